@@ -1,0 +1,72 @@
+cmake_minimum_required(VERSION 3.18)
+project(toi VERSION 0.1.0 LANGUAGES CXX)
+
+# ---- options ---------------------------------------------------------------
+option(TOI_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(TOI_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(TOI_USE_PCH "Precompile the LibTorch headers (faster rebuilds)" ON)
+option(TOI_WERROR "Treat warnings as errors" OFF)
+option(TOI_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+# ---- dependencies (all from Debian bookworm) --------------------------------
+find_package(Torch REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video videoio optflow)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+# LibTorch's exported flags carry -D_GLIBCXX_USE_CXX11_ABI; keep them on torch targets only.
+add_library(toi_warnings INTERFACE)
+target_compile_options(toi_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+if(TOI_WERROR)
+  target_compile_options(toi_warnings INTERFACE -Werror)
+endif()
+if(TOI_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Where the project's real sample data lives (CI lays ../shared beside the checkout).
+set(TOI_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Real sample data (../shared/data)")
+
+include(cmake/ToiHelpers.cmake)
+
+# ---- modules: dependencies run one way ---------------------------------------
+#   core  <- eval (std only)
+#   core  <- data <- synth, prep (OpenCV, no LibTorch)
+#   model (LibTorch, no OpenCV)
+#   config (YAML <-> every module's config struct)
+#   train, infer compose data + prep + model + eval;  apps/ only parse arguments.
+add_subdirectory(src/core)
+add_subdirectory(src/eval)
+add_subdirectory(src/data)
+add_subdirectory(src/synth)
+add_subdirectory(src/prep)
+add_subdirectory(src/model)
+add_subdirectory(src/config)
+add_subdirectory(src/train)
+add_subdirectory(src/infer)
+add_subdirectory(apps/toi)
+
+if(TOI_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(TOI_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

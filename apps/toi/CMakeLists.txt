@@ -1,0 +1,7 @@
+# The `toi` command line: parses arguments and calls into the modules, nothing more.
+add_executable(toi
+  main.cpp
+  common.cpp
+  cmd_config.cpp
+)
+target_link_libraries(toi PRIVATE toi_config toi_data toi_core CLI11::CLI11 spdlog::spdlog fmt::fmt toi_warnings)

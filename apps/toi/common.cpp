@@ -1,0 +1,39 @@
+#include "common.h"
+
+#include "core/fs.h"
+
+namespace toi::app {
+
+void ConfigOptions::add_to(CLI::App& cmd) {
+  cmd.add_option("--config", config_file, "experiment config YAML (default: built-in defaults)")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--set", overrides, "override a config value: section.key=value (repeatable)")
+      ->type_name("KEY=VALUE");
+}
+
+ExperimentConfig ConfigOptions::resolve() const {
+  ExperimentConfig config = config_file.empty() ? ExperimentConfig{} : load_config(config_file);
+  for (const auto& o : overrides) apply_override(config, o);
+  return config;
+}
+
+void DataOptions::add_to(CLI::App& cmd, bool require_annotations) {
+  auto* ann = cmd.add_option("--annotations", annotations_dir,
+                             "annotation folder (TOI: one XXXX.txt per drive; Ohn-Bar: S1..S18)")
+                  ->check(CLI::ExistingDirectory);
+  if (require_annotations) ann->required();
+  cmd.add_option("--raw", raw_dir, "KITTI raw root (holds 2011_09_26/2011_09_26_drive_XXXX_sync)")
+      ->check(CLI::ExistingDirectory);
+  cmd.add_option("--format", format, "annotation format (default: data.format of the config)")
+      ->check(CLI::IsMember({"toi", "ohnbar"}));
+}
+
+void DataOptions::apply(ExperimentConfig& config) const {
+  if (!format.empty()) config.data.format = format;
+}
+
+void write_resolved_config(const ExperimentConfig& config, const std::string& dir) {
+  atomic_write(dir + "/config.yaml", to_yaml(config));
+}
+
+}  // namespace toi::app

@@ -1,0 +1,37 @@
+#pragma once
+// Shared CLI plumbing: the options every command has (--config, --set, data flags) and the
+// resolved config written beside every output.
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+#include "config/experiment.h"
+
+namespace toi::app {
+
+// --config FILE and --set section.key=value (repeatable), common to every command.
+struct ConfigOptions {
+  std::string config_file;
+  std::vector<std::string> overrides;
+  void add_to(CLI::App& cmd);
+  ExperimentConfig resolve() const;  // defaults <- file <- overrides; throws toi::Error
+};
+
+// --raw DIR, --annotations DIR, --format toi|ohnbar: the data flags of every command.
+struct DataOptions {
+  std::string raw_dir;
+  std::string annotations_dir;
+  std::string format;  // empty: the config's data.format
+  void add_to(CLI::App& cmd, bool require_annotations = true);
+  void apply(ExperimentConfig& config) const;  // --format overrides data.format
+};
+
+// Writes the resolved config as DIR/config.yaml (atomically).
+void write_resolved_config(const ExperimentConfig& config, const std::string& dir);
+
+// Each command lives in its own file: cmd_<name>.cpp.
+void add_config_command(CLI::App& app);
+void add_dataset_command(CLI::App& app);
+
+}  // namespace toi::app

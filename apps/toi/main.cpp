@@ -1,0 +1,29 @@
+// toi: on-road object importance estimation (NeurIPS 2024, multi-fold top-down guidance).
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <iostream>
+
+#include "common.h"
+#include "core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "toi: on-road object importance estimation with multi-fold top-down guidance\n"
+      "(driver intention, semantic context, traffic rules). Run `toi <command> --help`."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "toi 0.1.0");
+  toi::app::add_config_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const toi::Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 3;
+  }
+  return 0;
+}

@@ -1,0 +1,1 @@
+# benchmarks: Google Benchmark programs, JSON output (see bench/README.md)

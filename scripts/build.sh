@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Configures and builds toi in Release into ./build (ccache when available).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUILD_DIR="${TOI_BUILD_DIR:-$ROOT/build}"
+# ccache keyed on paths relative to the checkout, so fresh clones share the cache.
+export CCACHE_BASEDIR="$ROOT"
+export CCACHE_NOHASHDIR=1
+export CCACHE_SLOPPINESS="${CCACHE_SLOPPINESS:-pch_defines,time_macros,include_file_mtime,include_file_ctime}"
+LAUNCHER=()
+if command -v ccache >/dev/null 2>&1; then LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+cmake -S "$ROOT" -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release "${LAUNCHER[@]}" ${TOI_CMAKE_ARGS:-}
+cmake --build "$BUILD_DIR" -j "${TOI_JOBS:-$(nproc)}"

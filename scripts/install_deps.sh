@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs every Debian package toi needs to build, test and run (Debian bookworm).
+# Safe to re-run: apt-get skips what is already installed.
+set -euo pipefail
+PACKAGES=(
+  build-essential cmake ninja-build ccache pkg-config git
+  libtorch-dev                       # LibTorch 1.13 (CPU)
+  libopenblas0-openmp                # fast BLAS for LibTorch's matrix products
+  libopencv-dev libopencv-contrib-dev  # OpenCV 4.6 + contrib (optflow: TV-L1)
+  libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  zlib1g-dev
+)
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "[install_deps] all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+echo "[install_deps] installing: ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"

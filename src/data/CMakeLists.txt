@@ -1,0 +1,4 @@
+# data: parsers of every real format, drives, clips, splits, statistics. No LibTorch, no OpenCV.
+toi_library(toi_data SOURCES
+  types.cpp
+  DEPS toi_core)

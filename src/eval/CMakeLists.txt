@@ -1,0 +1,1 @@
+# eval: (sources listed here by the module)

@@ -1,0 +1,18 @@
+#pragma once
+// Config of evaluation: metrics and reports.
+#include "core/config_fields.h"
+
+namespace toi::eval {
+
+struct EvalConfig {
+  double threshold = 0.5;  // important when score >= threshold (F1, accuracy)
+  bool pr_curve = true;    // write pr_curve.png beside the report
+
+  template <class V>
+  void visit(V& v) {
+    v.field("threshold", threshold, "important when score >= threshold");
+    v.field("pr_curve", pr_curve, "write a PR-curve PNG beside the report");
+  }
+};
+
+}  // namespace toi::eval

@@ -1,0 +1,1 @@
+# infer: (sources listed here by the module)

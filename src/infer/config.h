@@ -1,0 +1,20 @@
+#pragma once
+// Config of inference: `toi predict`, the streaming estimator and the annotated video.
+#include "core/config_fields.h"
+
+namespace toi::infer {
+
+struct InferConfig {
+  double video_fps = 10.0;   // frame rate of the annotated MP4
+  bool draw_gate = true;     // draw the TRG gate as blue (penalised) / yellow (kept) masks
+  bool draw_lanes = true;    // draw the lanes used by the model
+
+  template <class V>
+  void visit(V& v) {
+    v.field("video_fps", video_fps, "frame rate of the annotated MP4");
+    v.field("draw_gate", draw_gate, "draw the TRG gate as blue/yellow masks");
+    v.field("draw_lanes", draw_lanes, "draw the lanes");
+  }
+};
+
+}  // namespace toi::infer

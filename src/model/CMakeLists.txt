@@ -1,0 +1,1 @@
+# model: (sources listed here by the module)

@@ -1,0 +1,82 @@
+#pragma once
+// Config of the importance network (paper section 4 and appendix table; DESIGN.md "Model").
+// Plain structs: no LibTorch here, so the YAML layer can include it.
+#include <string>
+
+#include "core/config_fields.h"
+
+namespace toi::model {
+
+struct ModelConfig {
+  // ---- sizes (paper: W = H = 320, C = 512, C' = 256, W' = H' = 10) ----
+  int input_size = 320;        // W = H of V, M, G
+  int backbone_width = 64;     // ResNet18 stage-1 channels (64 = torchvision); C = 8 * width
+  int roi_size = 10;           // W' = H' of ROI pooling
+  std::string roi_mode = "max";  // max (paper) | align
+  int hidden = 256;            // C'
+  int lstm_layers = 2;         // layers of each temporal LSTM
+  int heads = 8;               // heads of every MHSA / MHCA
+  int oie_hidden = 128;        // OIE MLP hidden width (256 -> 128 -> 2)
+  int lanes = 4;               // lanes in L
+  int lane_points = 10;        // points per lane in L (10 fixed image rows)
+
+  // ---- ablation switches (paper Tables 3-7) ----
+  bool use_spatial = true;     // OFE spatial feature f_{o,s}
+  bool use_temporal = true;    // OFE temporal feature f_{o,t}
+  bool use_disg = true;        // Driver Intention and Semantics Guidance
+  bool use_semantics = true;   // DISG: semantic feature f_s from G
+  bool use_intention = true;   // DISG: intention mask m chosen by E and beta
+  bool use_trg = true;         // Traffic Rule Guidance
+  bool use_interaction = true; // TRG: object-lane interaction (MHCA)
+  bool use_weighting = true;   // TRG: interaction weighting gate p_c
+
+  // ---- hyperparameters ----
+  double mask_a = 1.0;         // intention mask value outside the attended region
+  double mask_b = 1.5;         // intention mask value inside the attended region
+  double alpha = 0.001;        // p_c when the gate closes (p >= 0.5)
+  double beta = 2.2;           // turning threshold on E, deg/s
+  std::string gate = "ste";    // hard | ste (straight-through, default) | soft
+
+  // ---- beyond the paper (off in configs/paper.yaml) ----
+  bool use_geometry = false;   // box-geometry stream: box trajectory over T -> 256, added before OIE
+  bool image_free = false;     // only geometry, lanes and E (no frames, no backbones)
+
+  // ---- execution ----
+  bool channels_last = true;   // backbones in channels-last memory format (oneDNN, ~4x faster here)
+  std::string precision = "fp32";  // fp32 | bf16 (autocast of the backbones)
+  std::string pretrained = ""; // torchvision resnet18 .pth loaded into every backbone (empty: random)
+
+  template <class V>
+  void visit(V& v) {
+    v.field("input_size", input_size, "W = H of V, M, G (pixels)");
+    v.field("backbone_width", backbone_width, "ResNet18 stage-1 channels (64 = torchvision); C = 8 x width");
+    v.field("roi_size", roi_size, "W' = H' of ROI pooling");
+    v.choice("roi_mode", roi_mode, {"max", "align"}, "ROI pooling (max, paper) or ROI align");
+    v.field("hidden", hidden, "C': width of temporal, lane and OIE features");
+    v.field("lstm_layers", lstm_layers, "layers of each temporal LSTM");
+    v.field("heads", heads, "heads of every attention layer");
+    v.field("oie_hidden", oie_hidden, "OIE MLP hidden width");
+    v.field("lanes", lanes, "lanes in L");
+    v.field("lane_points", lane_points, "points per lane in L");
+    v.field("use_spatial", use_spatial, "OFE spatial feature f_{o,s}");
+    v.field("use_temporal", use_temporal, "OFE temporal feature f_{o,t}");
+    v.field("use_disg", use_disg, "Driver Intention and Semantics Guidance");
+    v.field("use_semantics", use_semantics, "DISG semantic feature f_s");
+    v.field("use_intention", use_intention, "DISG intention mask");
+    v.field("use_trg", use_trg, "Traffic Rule Guidance");
+    v.field("use_interaction", use_interaction, "TRG object-lane interaction");
+    v.field("use_weighting", use_weighting, "TRG interaction weighting gate");
+    v.field("mask_a", mask_a, "intention mask value outside the attended region");
+    v.field("mask_b", mask_b, "intention mask value inside the attended region");
+    v.field("alpha", alpha, "p_c when the gate closes");
+    v.field("beta", beta, "turning threshold on E (deg/s)");
+    v.choice("gate", gate, {"hard", "ste", "soft"}, "interaction weighting gate");
+    v.field("use_geometry", use_geometry, "box-geometry stream (beyond the paper)");
+    v.field("image_free", image_free, "geometry, lanes and E only: no frames");
+    v.field("channels_last", channels_last, "backbones in channels-last memory format");
+    v.choice("precision", precision, {"fp32", "bf16"}, "backbone precision");
+    v.field("pretrained", pretrained, "torchvision resnet18 .pth for every backbone (empty: random)");
+  }
+};
+
+}  // namespace toi::model

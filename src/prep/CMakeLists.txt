@@ -1,0 +1,1 @@
+# prep: (sources listed here by the module)

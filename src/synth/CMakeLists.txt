@@ -1,0 +1,1 @@
+# synth: (sources listed here by the module)

@@ -1,0 +1,1 @@
+# train: (sources listed here by the module)
