@@ -1,1 +1,7 @@
-# eval: (sources listed here by the module)
+# eval: metrics (AP, F1, accuracy, PR curve), per-drive evaluation, reports, the paper's tables.
+# Standard library (and core) only.
+toi_library(toi_eval SOURCES
+  metrics.cpp
+  report.cpp
+  paper_tables.cpp
+  DEPS toi_core)

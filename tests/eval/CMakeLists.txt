@@ -1,1 +1,2 @@
 # tests of src/eval
+toi_test(eval SOURCES metrics_test.cpp report_test.cpp DEPS toi_eval)

@@ -1,0 +1,60 @@
+#pragma once
+// Scoring a set of objects per drive and overall, the per-object scores CSV, and the texts that
+// present a result: a terminal table and a Markdown report beside the paper's Table 2.
+// Standard library only.
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "eval/metrics.h"
+
+namespace toi::eval {
+
+// One scored object: the model's importance probability for object `obj_id` of the clip that
+// ends at `frame` of drive `drive_id`.
+struct ScoredObject {
+  std::string drive_id;
+  int frame = 0;
+  int obj_id = 0;
+  int label = 0;       // ground truth, 1 = important
+  double score = 0;    // predicted probability in [0, 1]
+};
+
+struct Evaluation {
+  double threshold = 0.5;
+  Metrics overall;                                         // every object pooled
+  std::vector<std::pair<std::string, Metrics>> per_drive;  // sorted by drive id
+};
+
+// Metrics over all objects pooled, and over each drive's objects.
+Evaluation evaluate(const std::vector<ScoredObject>& objects, double threshold);
+
+// CSV with header `drive,frame,obj_id,label,score` (score with 9 significant digits).
+std::string scores_csv(const std::vector<ScoredObject>& objects);
+// Reads what scores_csv wrote; throws toi::Error(origin, line, ...) on a malformed row.
+std::vector<ScoredObject> parse_scores_csv(const std::string& text, const std::string& origin);
+
+// A Markdown table with aligned columns; rows[0] is the header.
+std::string aligned_table(const std::vector<std::vector<std::string>>& rows);
+
+// A fixed-width table: one line per drive, then `overall` (AP, F1, Acc, P, R in percent).
+std::string metrics_table(const Evaluation& evaluation);
+
+// What the Markdown report says about where the result came from.
+struct ReportInfo {
+  std::string run;            // run folder
+  std::string config_name;    // ExperimentConfig::name
+  std::string dataset;        // toi | ohnbar | synth (which column of Table 2 applies)
+  std::string split;          // train | test | all
+  std::string split_kind;     // frames | drives
+  std::vector<std::string> drives;  // drives scored
+  std::string model_summary;  // e.g. "image_free, geometry stream" or "paper model"
+  std::string pr_curve_png;   // file name relative to the report (empty: none)
+  std::string scores_csv;     // file name relative to the report
+};
+
+// Markdown: the result beside the paper's Table 2 (TOI: AP 60 / F1 54 / Acc 92; Ohn-Bar: 64 /
+// 53 / 69), then the per-drive table, the confusion counts and the undefined-metric conventions.
+std::string markdown_report(const Evaluation& evaluation, const ReportInfo& info);
+
+}  // namespace toi::eval
