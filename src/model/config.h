@@ -45,6 +45,7 @@ struct ModelConfig {
   bool channels_last = true;   // backbones in channels-last memory format (oneDNN, ~4x faster here)
   std::string precision = "fp32";  // fp32 | bf16 (autocast of the backbones)
   std::string pretrained = ""; // torchvision resnet18 .pth loaded into every backbone (empty: random)
+  int backbone_batch = 1;      // images per backbone call (measured here: one at a time is fastest)
 
   template <class V>
   void visit(V& v) {
@@ -76,6 +77,7 @@ struct ModelConfig {
     v.field("channels_last", channels_last, "backbones in channels-last memory format");
     v.choice("precision", precision, {"fp32", "bf16"}, "backbone precision");
     v.field("pretrained", pretrained, "torchvision resnet18 .pth for every backbone (empty: random)");
+    v.field("backbone_batch", backbone_batch, "images per backbone call (1 is fastest on this CPU)");
   }
 };
 

@@ -1,0 +1,59 @@
+#pragma once
+// Object Importance Estimation (paper 4.5), and the two encoders beyond the paper: the
+// box-geometry stream and the ego (intention / E) embedding of image-free mode.
+#include <torch/torch.h>
+
+#include "model/config.h"
+
+namespace toi::model {
+
+class ObjectImportanceEstimationImpl : public torch::nn::Module {
+ public:
+  // spatial_features: 2C * R * R, the flattened size of f_{o-i-s} (0: no spatial branch).
+  ObjectImportanceEstimationImpl(const ModelConfig& config, int64_t spatial_features);
+  // f_ois: [V, R*R, 2C] tokens -> u = ReLU(LN(Linear(2C*R*R, H)(f_{o-i-s} as [2C, R, R])))
+  // [V, H].
+  torch::Tensor spatial_embedding(const torch::Tensor& f_ois);
+  // z: [B, N, H] the summed object feature -> logits [B, N, 2] = MLP(H -> 128 -> 2)(z).
+  torch::Tensor forward(const torch::Tensor& z);
+
+ private:
+  torch::nn::Linear spatial_linear_{nullptr};  // Linear(2C*R*R, H)
+  torch::nn::LayerNorm spatial_norm_{nullptr};
+  torch::nn::Linear hidden_{nullptr}, out_{nullptr};  // MLP(H, {128, 2})
+};
+TORCH_MODULE(ObjectImportanceEstimation);
+
+// Per-frame box features of a trajectory: boxes [B, N, T, 4] x1y1x2y2 input px ->
+// [B, N, T, 8] = (cx, cy, w, h) / S and their change from the previous frame (0 at t = 0).
+torch::Tensor box_trajectory_features(const torch::Tensor& boxes, double input_size);
+
+// Box-geometry stream: per-frame Linear(8, 64) + ReLU, pooled over T (last frame, mean), then
+// Linear(128, H) + LN + ReLU. T-independent (any clip length). boxes [B, N, T, 4] -> [B, N, H].
+class GeometryEncoderImpl : public torch::nn::Module {
+ public:
+  explicit GeometryEncoderImpl(const ModelConfig& config);
+  torch::Tensor forward(const torch::Tensor& boxes);
+
+ private:
+  double input_size_;
+  torch::nn::Linear frame_{nullptr}, pooled_{nullptr};
+  torch::nn::LayerNorm norm_{nullptr};
+};
+TORCH_MODULE(GeometryEncoder);
+
+// Ego embedding (image-free mode): [one-hot intention (left, straight, right), E / beta] ->
+// Linear(4, H) + LN + ReLU. yaw_rate [B] deg/s -> [B, H].
+class EgoEncoderImpl : public torch::nn::Module {
+ public:
+  explicit EgoEncoderImpl(const ModelConfig& config);
+  torch::Tensor forward(const torch::Tensor& yaw_rate);
+
+ private:
+  double beta_;
+  torch::nn::Linear linear_{nullptr};
+  torch::nn::LayerNorm norm_{nullptr};
+};
+TORCH_MODULE(EgoEncoder);
+
+}  // namespace toi::model

@@ -1,0 +1,70 @@
+#pragma once
+// The two top-down guidance modules: Driver Intention and Semantics Guidance (paper 4.3) and
+// Traffic Rule Guidance (paper 4.4).
+#include <torch/torch.h>
+
+#include <string>
+
+#include "model/config.h"
+
+namespace toi::model {
+
+// Intention of each clip from the ego yaw rate E (deg/s, + = left): +1 left (E > beta),
+// -1 right (E < -beta), 0 straight. yaw_rate: [B] -> [B] int64.
+torch::Tensor intention_class(const torch::Tensor& yaw_rate, double beta);
+// Intention masks (paper eq. 5-6) of size [B, h, w]: m_l has b on the right half, m_r on the
+// left half, m_s on the middle 4 of 10 columns (columns [floor(0.3 w), ceil(0.7 w))), a elsewhere.
+torch::Tensor intention_mask(const torch::Tensor& intention, int64_t h, int64_t w, double a, double b);
+
+class DriverIntentionSemanticsGuidanceImpl : public torch::nn::Module {
+ public:
+  // channels: C of the scene map (N_G output; N_V's when use_semantics=false).
+  DriverIntentionSemanticsGuidanceImpl(const ModelConfig& config, int64_t channels);
+  // f_os: [V, R*R, 2C] object cells; scene_maps: [B, C, h, w]; yaw_rate: [B] deg/s;
+  // clip_index: [V] int64 (clip of each object) -> f_{o-i-s}: [V, R*R, 2C]
+  // = MHCA(query f_{o,s}, key/value f_{i-s} = conv1x1(scene) * m) + f_{o,s}.
+  torch::Tensor forward(const torch::Tensor& f_os, const torch::Tensor& scene_maps,
+                        const torch::Tensor& yaw_rate, const torch::Tensor& clip_index);
+
+ private:
+  ModelConfig config_;
+  torch::nn::Conv2d project_{nullptr};                   // 1x1 conv C -> 2C
+  torch::nn::MultiheadAttention attention_{nullptr};     // MHCA(2C, 8)
+};
+TORCH_MODULE(DriverIntentionSemanticsGuidance);
+
+// L relative to each object's bottom-centre at the last frame: lanes [B, L, P, 2] (x, y) / S,
+// lane_valid [B, L], boxes_last [B, N, 4] input px -> [B, N, L*P*2]; missing lanes stay 0.
+torch::Tensor lanes_relative_to_objects(const torch::Tensor& lanes, const torch::Tensor& lane_valid,
+                                        const torch::Tensor& boxes_last, double input_size);
+
+// The interaction weighting coefficient p_c from the gate probability p ([...], in [0, 1]):
+// hard: 1 if p < 0.5 else alpha (no gradient); soft: 1 - p (1 - alpha);
+// ste: the hard value forward, the soft gradient backward.
+torch::Tensor gate_coefficient(const torch::Tensor& p, double alpha, const std::string& mode);
+
+struct TrafficRuleOutput {
+  torch::Tensor f_ol;  // [B, N, H] f_{o-l}
+  torch::Tensor p;     // [B, N] gate probability (undefined without weighting)
+  torch::Tensor pc;    // [B, N] p_c (undefined without weighting)
+};
+
+class TrafficRuleGuidanceImpl : public torch::nn::Module {
+ public:
+  explicit TrafficRuleGuidanceImpl(const ModelConfig& config);
+  // base: [B, N, H] the object feature refined (f_{o,t}); lanes_rel: [B, N, L*P*2];
+  // valid: [B, N] bool. f^m = MHCA(query f_l, key/value base across objects) + base;
+  // f_{o-l} = f^m * p_c, p = Sigmoid(Linear(H, 1)(f^m)).
+  TrafficRuleOutput forward(const torch::Tensor& base, const torch::Tensor& lanes_rel,
+                            const torch::Tensor& valid);
+
+ private:
+  ModelConfig config_;
+  torch::nn::Linear lane_linear_{nullptr};            // Linear(80, H)
+  torch::nn::LayerNorm lane_norm_{nullptr};           // LN(H)
+  torch::nn::MultiheadAttention attention_{nullptr};  // MHCA(H, 8)
+  torch::nn::Linear gate_{nullptr};                   // MLP(H, {1})
+};
+TORCH_MODULE(TrafficRuleGuidance);
+
+}  // namespace toi::model

@@ -1,0 +1,126 @@
+#pragma once
+// ImportanceNet: the paper's multi-fold top-down guidance network (sections 4.2-4.5, appendix
+// table; DESIGN.md "Model"), with every ablation switch of ModelConfig.
+//
+// Notation: B clips, N (padded) objects, T frames, S = input_size, C = 8 * backbone_width
+// (512 at paper size), h = w = S / 32 (10), R = roi_size (10), H = hidden (256).
+//
+// The forward pass is split into public STAGES, so that the streaming estimator (src/infer) can
+// cache per-frame work (backbone maps, ROI features, the LSTM layer-1 input projections) and
+// re-run only the cheap recurrent / attention part:
+//
+//   per frame    maps  = backbone_maps(kind, images)                 [K, C, h, w]
+//   per object   roi   = roi_features(maps, boxes)                    [K, C, R, R]
+//   per object   proj  = lstm_input_projection(stream, roi.flatten(1)) [K, 4H]
+//   per clip     heads(HeadInputs{mean_t(roi) per stream, proj per stream over T, ...})
+//
+// forward(batch) == heads(prepare(batch)) and prepare() is made of exactly these stages, so a
+// streaming result equals a from-scratch one (tested to 1e-5).
+//
+// What each switch removes, and what replaces it (every combination runs; a removed part's
+// parameters are not created):
+//   use_spatial=false   no f_{o,s}: no spatial MHSA, no DISG, no OIE spatial branch.
+//   use_temporal=false  no f_{o,t}: no LSTMs, no temporal MHSA / Linear(512, 256); TRG then
+//                       refines the OIE spatial embedding u instead (or the geometry embedding).
+//   use_disg=false      f_{o,s} goes straight to the OIE Linear(2C*R*R, 256).
+//   use_semantics=false no G backbone: DISG's scene map is the last frame's V map instead.
+//   use_intention=false m = 1 everywhere (f_{i-s} = f_s).
+//   use_trg=false       f_{o,t} goes straight into the OIE sum (f_{o-l} := f_{o,t}).
+//   use_interaction=false  no lane feature / MHCA: f^m_{o-l} := f_{o,t}.
+//   use_weighting=false    no gate MLP: p_c = 1.
+//   use_geometry        + box-trajectory embedding g added to the OIE sum.
+//   image_free          no backbones: objects are described by g only; + ego embedding of E.
+// OIE input z = u (spatial) + f_{o-l} (TRG of the base object feature) + g + ego, each when
+// present; the base object feature is f_{o,t}, else u, else g. docs/model.md has the details.
+#include <torch/torch.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "model/backbone.h"
+#include "model/batch.h"
+#include "model/config.h"
+#include "model/guidance.h"
+#include "model/lstm.h"
+#include "model/object_features.h"
+#include "model/estimation.h"
+
+namespace toi::model {
+
+enum class BackboneKind { kFrame, kFlow, kSemantic };  // N_V on V, N_M on M, N_G on G
+enum class Stream { kFrame, kFlow };                   // the two temporal LSTM streams
+
+// Everything heads() needs: the per-object results of the per-frame stages + the clip inputs.
+// Fields of a path that the config switches off may stay undefined.
+struct HeadInputs {
+  torch::Tensor frame_roi_mean;   // [B, N, C, R, R] mean over T of ROI features of V   (use_spatial)
+  torch::Tensor flow_roi_mean;    // [B, N, C, R, R] mean over T of ROI features of M   (use_spatial)
+  torch::Tensor frame_projection; // [B, N, T, 4H] layer-1 input projection, V stream  (use_temporal)
+  torch::Tensor flow_projection;  // [B, N, T, 4H] layer-1 input projection, M stream  (use_temporal)
+  torch::Tensor semantic_maps;    // [B, C, h, w] N_G(G); the last frame's N_V map when
+                                  //   use_semantics=false                           (use_disg)
+  torch::Tensor boxes;            // [B, N, T, 4] x1y1x2y2 input pixels
+  torch::Tensor valid;            // [B, N] bool
+  torch::Tensor lanes;            // [B, lanes, lane_points, 2] (x, y) / S
+  torch::Tensor lane_valid;       // [B, lanes] bool
+  torch::Tensor yaw_rate;         // [B] deg/s
+};
+
+class ImportanceNetImpl : public torch::nn::Module {
+ public:
+  explicit ImportanceNetImpl(const ModelConfig& config);
+
+  // The whole network. Uses batch.frames / flows / semantic when defined, else the *_maps fields
+  // (frozen mode). Scores are 0 at padded objects.
+  ModelOutput forward(const ClipBatch& batch);
+
+  // ---- stages ------------------------------------------------------------------------------
+  // images: [K, 3, S, S] in [0, 1] -> [K, C, S/32, S/32] (channels-last and bf16 per config;
+  // the result is contiguous fp32). Runs `backbone_batch` images per backbone call.
+  torch::Tensor backbone_maps(BackboneKind kind, const torch::Tensor& images);
+  // maps: [M, C, h, w]; boxes: [K, 4] x1y1x2y2 input pixels; map_index: [K] int64 (which map
+  // each box pools from; undefined: K == M and box k uses map k) -> [K, C, R, R].
+  torch::Tensor roi_features(const torch::Tensor& maps, const torch::Tensor& boxes,
+                             const torch::Tensor& map_index = {}) const;
+  // roi: [K, C * R * R] flattened ROI features -> [K, 4H] = W_ih_l0 x + b_ih_l0 of that stream.
+  torch::Tensor lstm_input_projection(Stream stream, const torch::Tensor& roi);
+  // Everything after the per-frame stages -> ModelOutput ([B, N] scores, 0 at padding).
+  ModelOutput heads(const HeadInputs& inputs);
+  // The per-frame stages of forward() applied to a whole batch.
+  HeadInputs prepare(const ClipBatch& batch);
+
+  // ---- introspection -------------------------------------------------------------------------
+  const ModelConfig& config() const { return config_; }
+  // The backbone of a kind, or nullptr when the config does not create it.
+  ResNet18Backbone backbone(BackboneKind kind) const;
+  // Top-level submodule names with their parameter counts (for `toi model-info`).
+  std::vector<std::pair<std::string, int64_t>> parameters_by_module() const;
+
+ private:
+  ModelConfig config_;
+  bool spatial_ = false, temporal_ = false, disg_ = false, geometry_ = false;
+  ResNet18Backbone frame_backbone_{nullptr}, flow_backbone_{nullptr}, semantic_backbone_{nullptr};
+  ObjectFeatureExtractor ofe_{nullptr};
+  DriverIntentionSemanticsGuidance disg_module_{nullptr};
+  TrafficRuleGuidance trg_{nullptr};
+  GeometryEncoder geometry_encoder_{nullptr};
+  EgoEncoder ego_encoder_{nullptr};
+  ObjectImportanceEstimation oie_{nullptr};
+};
+TORCH_MODULE(ImportanceNet);
+
+// Turns the model's precision setting into a CPU autocast scope (bf16) for the heavy stages.
+class PrecisionScope {
+ public:
+  explicit PrecisionScope(const std::string& precision);
+  ~PrecisionScope();
+  PrecisionScope(const PrecisionScope&) = delete;
+  PrecisionScope& operator=(const PrecisionScope&) = delete;
+
+ private:
+  bool enabled_ = false, was_enabled_ = false;
+  at::ScalarType was_dtype_ = at::kBFloat16;
+};
+
+}  // namespace toi::model

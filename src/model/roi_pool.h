@@ -1,0 +1,19 @@
+#pragma once
+// ROI pooling of backbone maps (paper: "ROI pooling(10)", Girshick's max pooling), written with
+// ATen ops so it needs no torchvision. `max` follows torchvision.ops.roi_pool exactly: the box
+// is quantised to map cells with round(x * scale), split into R x R bins
+// (floor / ceil bin edges, clipped to the map), each bin's max; empty bins are 0.
+// `align` is ROI align (aligned = true, 2 x 2 bilinear samples per bin, averaged).
+#include <torch/torch.h>
+
+#include <string>
+
+namespace toi::model {
+
+// maps: [M, C, h, w]; boxes: [K, 4] x1y1x2y2 in input pixels; map_index: [K] int64 (undefined:
+// K == M, box k pools map k); spatial_scale: map cells per input pixel (1/32) -> [K, C, R, R].
+torch::Tensor roi_pool(const torch::Tensor& maps, const torch::Tensor& boxes,
+                       const torch::Tensor& map_index, int64_t output_size, double spatial_scale,
+                       const std::string& mode = "max");
+
+}  // namespace toi::model
