@@ -1,4 +1,5 @@
 # data: parsers of every real format, drives, clips, splits, statistics. No LibTorch, no OpenCV.
 toi_library(toi_data SOURCES
   types.cpp
+  parsers.cpp
   DEPS toi_core)
