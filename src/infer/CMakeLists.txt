@@ -1,1 +1,8 @@
-# infer: (sources listed here by the module)
+# infer: `toi predict` (boxes files, drive folders, tables, annotated video), the streaming
+# estimator and the end-to-end benchmark. Composes data, prep and model (and train's runs).
+toi_library(toi_infer SOURCES
+  boxes_file.cpp
+  drive_folder.cpp
+  writers.cpp
+  draw.cpp
+  DEPS toi_data toi_core opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio nlohmann_json::nlohmann_json)
