@@ -1,0 +1,152 @@
+#pragma once
+// The checks behind every fuzz target, shared with the regression tests (tests/reliability).
+// The contract of every reader: return rows that satisfy the format's invariants, or throw
+// toi::Error naming the input. Anything else (another exception type, a sanitizer report, a row
+// that breaks an invariant, an error that does not name the file) is a finding: it is thrown as
+// toi::fuzz::Finding, which a fuzz target turns into an abort (libFuzzer keeps the input) and a
+// test into a failure.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <typeinfo>
+
+#include "config/experiment.h"
+#include "core/error.h"
+#include "data/parsers.h"
+
+namespace toi::fuzz {
+
+// The name every check passes as `origin`; errors must contain it.
+constexpr const char* kOrigin = "fuzz-input.txt";
+
+// A broken contract (never thrown by the project's own code).
+struct Finding : std::logic_error {
+  using std::logic_error::logic_error;
+};
+
+inline void check(bool ok, const char* invariant, const std::string& detail = "") {
+  if (!ok) throw Finding(std::string("broken invariant: ") + invariant + (detail.empty() ? "" : "\n" + detail));
+}
+
+inline bool is_finite(double v) { return std::isfinite(v); }
+
+// Runs `parse` (which validates what it returns); accepts only toi::Error naming kOrigin.
+template <class F>
+void rows_or_error(F&& parse) {
+  try {
+    parse();
+  } catch (const Finding&) {
+    throw;
+  } catch (const toi::Error& e) {
+    if (std::string_view(e.what()).find(kOrigin) == std::string_view::npos)
+      throw Finding(std::string("toi::Error does not name the input file: ") + e.what());
+  } catch (const std::exception& e) {
+    throw Finding(std::string("exception other than toi::Error: ") + typeid(e).name() + ": " + e.what());
+  } catch (...) {
+    throw Finding("exception of a non-std type");
+  }
+}
+
+// ---- one check per fuzz target ----------------------------------------------------------
+
+// TOI annotations: `frame obj_id x1 y1 x2 y2 label`.
+inline void check_toi(std::string_view text) {
+  rows_or_error([&] {
+    for (const auto& r : data::parse_toi(text, kOrigin)) {
+      check(r.frame >= 0, "TOI frame >= 0");
+      check(r.label == 0 || r.label == 1, "TOI label is 0 or 1");
+      check(is_finite(r.box.x1) && is_finite(r.box.y1) && is_finite(r.box.x2) && is_finite(r.box.y2),
+            "TOI box is finite");
+    }
+  });
+}
+
+// Ohn-Bar rankings: `frame obj_id x y w h rank`.
+inline void check_ohnbar(std::string_view text) {
+  rows_or_error([&] {
+    for (const auto& r : data::parse_ohnbar(text, kOrigin)) {
+      check(r.rank >= 1 && r.rank <= 3, "Ohn-Bar rank is 1, 2 or 3");
+      check(is_finite(r.x) && is_finite(r.y) && is_finite(r.w) && is_finite(r.h), "Ohn-Bar box is finite");
+    }
+  });
+}
+
+// One KITTI raw OXTS file: one line of 30 numbers.
+inline void check_oxts(std::string_view text) {
+  rows_or_error([&] {
+    data::OxtsRecord record = data::parse_oxts(text, kOrigin);
+    for (double v : record.values) check(is_finite(v), "OXTS values are finite");
+    check(is_finite(record.yaw_rate_deg_s()), "OXTS yaw rate in deg/s is finite");
+  });
+}
+
+// KITTI timestamps.txt: `YYYY-MM-DD HH:MM:SS.fffffffff` a line.
+inline void check_timestamps(std::string_view text) {
+  rows_or_error([&] {
+    std::vector<double> seconds = data::parse_timestamps(text, kOrigin);
+    check(!seconds.empty(), "timestamps: a result has rows (empty input is an error)");
+    check(seconds.front() == 0.0, "timestamps are seconds since the first");
+    for (double s : seconds) check(is_finite(s), "timestamps are finite");
+  });
+}
+
+// KITTI tracking label_02: 17 columns, DontCare dropped.
+inline void check_kitti_tracking(std::string_view text) {
+  rows_or_error([&] {
+    for (const auto& r : data::parse_kitti_tracking(text, kOrigin)) {
+      check(r.type != "DontCare", "tracking: DontCare rows are dropped");
+      check(!r.type.empty(), "tracking: type is not empty");
+      check(is_finite(r.box.x1) && is_finite(r.box.y1) && is_finite(r.box.x2) && is_finite(r.box.y2),
+            "tracking box is finite");
+      for (double v : r.dimensions) check(is_finite(v), "tracking dimensions are finite");
+      for (double v : r.location) check(is_finite(v), "tracking location is finite");
+      check(is_finite(r.alpha) && is_finite(r.rotation_y), "tracking angles are finite");
+    }
+  });
+}
+
+// CULane `.lines.txt`: one lane a line, `x y x y ...`.
+inline void check_culane(std::string_view text) {
+  rows_or_error([&] {
+    for (const auto& lane : data::parse_culane_lines(text, kOrigin)) {
+      check(lane.points.size() >= 2, "CULane: a lane has at least 2 points");
+      for (const auto& [x, y] : lane.points) check(is_finite(x) && is_finite(y), "CULane points are finite");
+    }
+  });
+}
+
+// The YAML experiment config over the defaults. Also: a config that loads writes back (to_yaml)
+// as YAML that loads into the same config (the resolved config saved beside a run reproduces it).
+inline void check_config(std::string_view text) {
+  rows_or_error([&] {
+    ExperimentConfig config;
+    apply_yaml(config, std::string(text), kOrigin);
+    std::string written = to_yaml(config);
+    ExperimentConfig again;
+    try {
+      apply_yaml(again, written, "resolved.yaml");
+    } catch (const std::exception& e) {
+      throw Finding(std::string("to_yaml wrote a config that does not load again: ") + e.what() + "\n" + written);
+    }
+    check(to_yaml(again) == written, "to_yaml(apply_yaml(to_yaml(c))) == to_yaml(c)", written);
+  });
+}
+
+}  // namespace toi::fuzz
+
+// Defines the libFuzzer entry point of one check: a Finding aborts, so libFuzzer keeps the input.
+#define TOI_FUZZ_TARGET(check_fn)                                                          \
+  extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {                \
+    try {                                                                                  \
+      check_fn(std::string_view(reinterpret_cast<const char*>(data), size));               \
+    } catch (const ::toi::fuzz::Finding& f) {                                              \
+      std::fprintf(stderr, "\n==toi-fuzz== FINDING in " #check_fn ": %s\n", f.what());     \
+      std::abort();                                                                        \
+    }                                                                                      \
+    return 0;                                                                              \
+  }

@@ -1,0 +1,2 @@
+base: &b {clip_length: 4}
+data: *b

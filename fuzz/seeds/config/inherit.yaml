@@ -1,0 +1,3 @@
+inherit: paper.yaml
+name: "quoted \"name\" with # hash"
+model: {precision: bf16, pretrained: ''}
