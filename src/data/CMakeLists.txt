@@ -2,4 +2,6 @@
 toi_library(toi_data SOURCES
   types.cpp
   parsers.cpp
+  dataset.cpp
+  split.cpp
   DEPS toi_core)

@@ -2,4 +2,7 @@
 toi_test(data SOURCES
   parsers_test.cpp
   parsers_realdata_test.cpp
+  dataset_test.cpp
+  dataset_realdata_test.cpp
+  split_test.cpp
   DEPS toi_data toi_core)
