@@ -3,5 +3,7 @@ add_executable(toi
   main.cpp
   common.cpp
   cmd_config.cpp
+  cmd_dataset.cpp
+  cmd_synth.cpp
 )
-target_link_libraries(toi PRIVATE toi_config toi_data toi_core CLI11::CLI11 spdlog::spdlog fmt::fmt toi_warnings)
+target_link_libraries(toi PRIVATE toi_config toi_synth toi_data toi_core CLI11::CLI11 spdlog::spdlog fmt::fmt toi_warnings)

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "toi 0.1.0");
   toi::app::add_config_command(app);
+  toi::app::add_dataset_command(app);
+  toi::app::add_synth_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

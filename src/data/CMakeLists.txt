@@ -4,4 +4,5 @@ toi_library(toi_data SOURCES
   parsers.cpp
   dataset.cpp
   split.cpp
+  stats.cpp
   DEPS toi_core)

@@ -5,4 +5,5 @@ toi_test(data SOURCES
   dataset_test.cpp
   dataset_realdata_test.cpp
   split_test.cpp
-  DEPS toi_data toi_core)
+  stats_test.cpp
+  DEPS toi_data toi_core nlohmann_json::nlohmann_json)
