@@ -1,0 +1,3 @@
+# Table 4 #4: semantic feature + intention mask (the full model)
+inherit: ../paper.yaml
+name: table4_row4

@@ -1,0 +1,64 @@
+#include "model/estimation.h"
+
+#include "model/guidance.h"
+
+namespace toi::model {
+namespace {
+constexpr int64_t kGeometryFrameWidth = 64;  // per-frame box embedding
+constexpr double kChangeScale = 10.0;        // per-frame box changes are ~0.01 of S: scale to ~0.1
+}  // namespace
+
+ObjectImportanceEstimationImpl::ObjectImportanceEstimationImpl(const ModelConfig& config, int64_t spatial_features) {
+  const int64_t hidden = config.hidden;
+  if (spatial_features > 0) {
+    spatial_linear_ = register_module("spatial_linear", torch::nn::Linear(spatial_features, hidden));
+    spatial_norm_ = register_module("spatial_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({hidden})));
+  }
+  hidden_ = register_module("mlp_hidden", torch::nn::Linear(hidden, config.oie_hidden));
+  out_ = register_module("mlp_out", torch::nn::Linear(config.oie_hidden, 2));
+}
+
+torch::Tensor ObjectImportanceEstimationImpl::spatial_embedding(const torch::Tensor& f_ois) {
+  torch::Tensor x = f_ois.transpose(1, 2).flatten(1);  // [V, 2C * R * R] in (channel, row, column) order
+  return torch::relu(spatial_norm_->forward(spatial_linear_->forward(x)));
+}
+
+torch::Tensor ObjectImportanceEstimationImpl::forward(const torch::Tensor& z) {
+  return out_->forward(torch::relu(hidden_->forward(z)));
+}
+
+torch::Tensor box_trajectory_features(const torch::Tensor& boxes, double input_size) {
+  torch::Tensor x1 = boxes.select(3, 0), y1 = boxes.select(3, 1), x2 = boxes.select(3, 2), y2 = boxes.select(3, 3);
+  torch::Tensor f = torch::stack({(x1 + x2) / 2.0, (y1 + y2) / 2.0, x2 - x1, y2 - y1}, 3) / input_size;
+  torch::Tensor change = torch::zeros_like(f);
+  if (f.size(2) > 1) {
+    change = torch::cat({torch::zeros_like(f.narrow(2, 0, 1)), f.narrow(2, 1, f.size(2) - 1) - f.narrow(2, 0, f.size(2) - 1)}, 2);
+  }
+  return torch::cat({f, change * kChangeScale}, 3);  // [B, N, T, 8]
+}
+
+GeometryEncoderImpl::GeometryEncoderImpl(const ModelConfig& config) : input_size_(config.input_size) {
+  frame_ = register_module("frame", torch::nn::Linear(8, kGeometryFrameWidth));
+  pooled_ = register_module("pooled", torch::nn::Linear(2 * kGeometryFrameWidth, config.hidden));
+  norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({config.hidden})));
+}
+
+torch::Tensor GeometryEncoderImpl::forward(const torch::Tensor& boxes) {
+  torch::Tensor e = torch::relu(frame_->forward(box_trajectory_features(boxes, input_size_)));  // [B, N, T, 64]
+  torch::Tensor pooled = torch::cat({e.select(2, e.size(2) - 1), e.mean(2)}, 2);              // [B, N, 128]
+  return torch::relu(norm_->forward(pooled_->forward(pooled)));
+}
+
+EgoEncoderImpl::EgoEncoderImpl(const ModelConfig& config) : beta_(config.beta) {
+  linear_ = register_module("linear", torch::nn::Linear(4, config.hidden));
+  norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({config.hidden})));
+}
+
+torch::Tensor EgoEncoderImpl::forward(const torch::Tensor& yaw_rate) {
+  torch::Tensor cls = intention_class(yaw_rate, beta_);
+  torch::Tensor x = torch::stack({(cls == 1).to(yaw_rate.dtype()), (cls == 0).to(yaw_rate.dtype()),
+                                  (cls == -1).to(yaw_rate.dtype()), yaw_rate / beta_}, 1);  // [B, 4]
+  return torch::relu(norm_->forward(linear_->forward(x)));
+}
+
+}  // namespace toi::model

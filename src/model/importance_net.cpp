@@ -1,0 +1,240 @@
+#include "model/importance_net.h"
+
+#include <ATen/autocast_mode.h>
+
+#include "core/error.h"
+#include "model/roi_pool.h"
+#include "model/weights.h"
+
+namespace toi::model {
+namespace {
+
+constexpr double kSpatialScale = 1.0 / 32.0;  // layer4 of ResNet18: stride 32
+// ImageNet normalisation of torchvision's ResNet18 (images arrive in [0, 1]).
+constexpr float kMean[3] = {0.485f, 0.456f, 0.406f};
+constexpr float kStd[3] = {0.229f, 0.224f, 0.225f};
+
+// Rows [V, ...] of the valid objects of x [B, N, ...] (row-major order).
+torch::Tensor pack_valid(const torch::Tensor& x, const torch::Tensor& flat_valid) {
+  return x.flatten(0, 1).index_select(0, flat_valid);
+}
+
+void require(bool ok, const std::string& what) {
+  if (!ok) throw Error("ImportanceNet: " + what);
+}
+
+}  // namespace
+
+PrecisionScope::PrecisionScope(const std::string& precision) : enabled_(precision == "bf16") {
+  if (!enabled_) return;
+  was_enabled_ = at::autocast::is_cpu_enabled();
+  was_dtype_ = at::autocast::get_autocast_cpu_dtype();
+  at::autocast::set_cpu_enabled(true);
+  at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+}
+
+PrecisionScope::~PrecisionScope() {
+  if (!enabled_) return;
+  at::autocast::set_cpu_enabled(was_enabled_);
+  at::autocast::set_autocast_cpu_dtype(was_dtype_);
+  if (!was_enabled_) at::autocast::clear_cache();
+}
+
+ImportanceNetImpl::ImportanceNetImpl(const ModelConfig& config) : config_(config) {
+  require(config.input_size % 32 == 0 && config.input_size > 0, "input_size must be a positive multiple of 32");
+  require(config.backbone_width > 0 && config.roi_size > 0 && config.hidden > 0 && config.lstm_layers > 0,
+          "backbone_width, roi_size, hidden and lstm_layers must be positive");
+  require(config.hidden % config.heads == 0, "hidden must be divisible by heads");
+  require(config.backbone_batch > 0, "backbone_batch must be positive");
+  const bool image_free = config.image_free;
+  spatial_ = config.use_spatial && !image_free;
+  temporal_ = config.use_temporal && !image_free;
+  disg_ = spatial_ && config.use_disg;
+  geometry_ = config.use_geometry || image_free || (!spatial_ && !temporal_);
+  const int64_t channels = 8 * static_cast<int64_t>(config.backbone_width);
+  const int64_t cells = static_cast<int64_t>(config.roi_size) * config.roi_size;
+
+  if (spatial_ || temporal_) {
+    frame_backbone_ = register_module("frame_backbone", ResNet18Backbone(config.backbone_width));
+    flow_backbone_ = register_module("flow_backbone", ResNet18Backbone(config.backbone_width));
+  }
+  if (disg_ && config.use_semantics) {
+    semantic_backbone_ = register_module("semantic_backbone", ResNet18Backbone(config.backbone_width));
+  }
+  if (spatial_ || temporal_) {
+    ModelConfig ofe_config = config;
+    ofe_config.use_spatial = spatial_;
+    ofe_config.use_temporal = temporal_;
+    ofe_ = register_module("ofe", ObjectFeatureExtractor(ofe_config, channels));
+  }
+  if (disg_) disg_module_ = register_module("disg", DriverIntentionSemanticsGuidance(config, channels));
+  if (config.use_trg) trg_ = register_module("trg", TrafficRuleGuidance(config));
+  if (geometry_) geometry_encoder_ = register_module("geometry", GeometryEncoder(config));
+  if (image_free) ego_encoder_ = register_module("ego", EgoEncoder(config));
+  oie_ = register_module("oie", ObjectImportanceEstimation(config, spatial_ ? 2 * channels * cells : 0));
+
+  for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic}) {
+    ResNet18Backbone bb = backbone(kind);
+    if (!bb) continue;
+    if (!config.pretrained.empty()) load_torchvision_resnet18(config.pretrained, *bb);
+    if (config.channels_last) {
+      torch::NoGradGuard no_grad;
+      for (auto& p : bb->parameters())
+        if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
+    }
+  }
+}
+
+ResNet18Backbone ImportanceNetImpl::backbone(BackboneKind kind) const {
+  switch (kind) {
+    case BackboneKind::kFrame: return frame_backbone_;
+    case BackboneKind::kFlow: return flow_backbone_;
+    case BackboneKind::kSemantic: return semantic_backbone_;
+  }
+  return nullptr;
+}
+
+torch::Tensor ImportanceNetImpl::backbone_maps(BackboneKind kind, const torch::Tensor& images) {
+  ResNet18Backbone bb = backbone(kind);
+  require(!bb.is_empty(), "backbone_maps: this config has no such backbone");
+  require(images.dim() == 4 && images.size(1) == 3 && images.size(2) == config_.input_size &&
+              images.size(3) == config_.input_size,
+          "backbone_maps: expected images [K, 3, " + std::to_string(config_.input_size) + ", " +
+              std::to_string(config_.input_size) + "]");
+  torch::Tensor mean = torch::tensor({kMean[0], kMean[1], kMean[2]}).view({1, 3, 1, 1});
+  torch::Tensor std = torch::tensor({kStd[0], kStd[1], kStd[2]}).view({1, 3, 1, 1});
+  PrecisionScope precision(config_.precision);
+  std::vector<torch::Tensor> parts;
+  for (int64_t s = 0; s < images.size(0); s += config_.backbone_batch) {
+    torch::Tensor x = (images.narrow(0, s, std::min<int64_t>(config_.backbone_batch, images.size(0) - s))
+                           .to(torch::kFloat) - mean) / std;
+    if (config_.channels_last) x = x.contiguous(at::MemoryFormat::ChannelsLast);
+    parts.push_back(bb->forward(x).to(torch::kFloat).contiguous());
+  }
+  if (parts.empty()) {
+    const int64_t cells = config_.input_size / 32;
+    return torch::zeros({0, bb->out_channels(), cells, cells});
+  }
+  return parts.size() == 1 ? parts[0] : torch::cat(parts, 0);
+}
+
+torch::Tensor ImportanceNetImpl::roi_features(const torch::Tensor& maps, const torch::Tensor& boxes,
+                                              const torch::Tensor& map_index) const {
+  return roi_pool(maps, boxes, map_index, config_.roi_size, kSpatialScale, config_.roi_mode);
+}
+
+torch::Tensor ImportanceNetImpl::lstm_input_projection(Stream stream, const torch::Tensor& roi) {
+  require(temporal_, "lstm_input_projection: this config has no temporal path");
+  Lstm lstm = stream == Stream::kFrame ? ofe_->frame_lstm() : ofe_->flow_lstm();
+  PrecisionScope precision(config_.precision);
+  return lstm->input_projection(roi).to(torch::kFloat);
+}
+
+HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {
+  require(batch.boxes.defined() && batch.boxes.dim() == 4 && batch.boxes.size(3) == 4,
+          "batch.boxes must be [B, N, T, 4]");
+  require(batch.valid.defined() && batch.valid.sizes() == batch.boxes.sizes().slice(0, 2),
+          "batch.valid must be [B, N] like boxes");
+  HeadInputs in;
+  in.boxes = batch.boxes.to(torch::kFloat);
+  in.valid = batch.valid.to(torch::kBool);
+  in.lanes = batch.lanes;
+  in.lane_valid = batch.lane_valid;
+  in.yaw_rate = batch.yaw_rate;
+  if (!spatial_ && !temporal_) return in;
+
+  const int64_t b = in.boxes.size(0), n = in.boxes.size(1), t = in.boxes.size(2);
+  auto maps_of = [&](BackboneKind kind, const torch::Tensor& images, const torch::Tensor& maps, const char* what) {
+    if (images.defined()) return backbone_maps(kind, images.flatten(0, 1));  // [B*T, C, h, w]
+    require(maps.defined(), std::string("batch has neither images nor maps for ") + what);
+    return maps.to(torch::kFloat).flatten(0, 1);
+  };
+  torch::Tensor frame_maps = maps_of(BackboneKind::kFrame, batch.frames, batch.frame_maps, "frames");
+  torch::Tensor flow_maps = maps_of(BackboneKind::kFlow, batch.flows, batch.flow_maps, "flows");
+  require(frame_maps.size(0) == b * t && flow_maps.size(0) == b * t, "frames / flows must be [B, T, ...] with T of boxes");
+
+  torch::Tensor flat_valid = in.valid.flatten().nonzero().squeeze(1);  // [V]
+  torch::Tensor clip_index = flat_valid.div(n, "floor");
+  const int64_t v = flat_valid.size(0);
+  torch::Tensor boxes_v = pack_valid(in.boxes, flat_valid).flatten(0, 1);  // [V*T, 4]
+  torch::Tensor map_index = (clip_index.unsqueeze(1) * t + torch::arange(t, torch::kLong).unsqueeze(0)).flatten();
+  for (auto stream : {Stream::kFrame, Stream::kFlow}) {
+    const torch::Tensor& maps = stream == Stream::kFrame ? frame_maps : flow_maps;
+    torch::Tensor roi = roi_features(maps, boxes_v, map_index);  // [V*T, C, R, R]
+    torch::Tensor per_object = roi.view({v, t, roi.size(1), roi.size(2), roi.size(3)});
+    if (spatial_) {
+      (stream == Stream::kFrame ? in.frame_roi_mean : in.flow_roi_mean) = scatter_valid(per_object.mean(1), in.valid);
+    }
+    if (temporal_) {
+      torch::Tensor proj = lstm_input_projection(stream, roi.flatten(1)).view({v, t, -1});
+      (stream == Stream::kFrame ? in.frame_projection : in.flow_projection) = scatter_valid(proj, in.valid);
+    }
+  }
+  if (disg_) {
+    if (!config_.use_semantics) {
+      in.semantic_maps = frame_maps.view({b, t, frame_maps.size(1), frame_maps.size(2), frame_maps.size(3)}).select(1, t - 1);
+    } else if (batch.semantic.defined()) {
+      in.semantic_maps = backbone_maps(BackboneKind::kSemantic, batch.semantic);
+    } else {
+      require(batch.semantic_maps.defined(), "batch has neither semantic images nor semantic_maps");
+      in.semantic_maps = batch.semantic_maps.to(torch::kFloat);
+    }
+  }
+  return in;
+}
+
+ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
+  const torch::Tensor& valid = in.valid;
+  const int64_t t = in.boxes.size(2);
+  torch::Tensor flat_valid = valid.flatten().nonzero().squeeze(1);
+  torch::Tensor clip_index = flat_valid.div(valid.size(1), "floor");
+  torch::Tensor valid_f = valid.unsqueeze(2).to(torch::kFloat);
+
+  torch::Tensor u, temporal, g;  // [B, N, H] each when present
+  if (spatial_) {
+    torch::Tensor f_os = ofe_->spatial(pack_valid(in.frame_roi_mean, flat_valid), pack_valid(in.flow_roi_mean, flat_valid));
+    torch::Tensor f_ois = disg_ ? disg_module_->forward(f_os, in.semantic_maps, in.yaw_rate, clip_index) : f_os;
+    u = scatter_valid(oie_->spatial_embedding(f_ois), valid);
+  }
+  if (temporal_) {
+    temporal = ofe_->temporal(pack_valid(in.frame_projection, flat_valid), pack_valid(in.flow_projection, flat_valid), valid);
+  }
+  if (geometry_) g = geometry_encoder_->forward(in.boxes) * valid_f;
+  const torch::Tensor& base = temporal.defined() ? temporal : (u.defined() ? u : g);
+
+  ModelOutput out;
+  torch::Tensor z = base;
+  if (trg_) {
+    require(in.lanes.defined() && in.lane_valid.defined(), "TRG needs lanes and lane_valid");
+    torch::Tensor lanes_rel = lanes_relative_to_objects(in.lanes.to(torch::kFloat), in.lane_valid,
+                                                        in.boxes.select(2, t - 1), config_.input_size);
+    TrafficRuleOutput r = trg_->forward(base, lanes_rel, valid);
+    z = r.f_ol;
+    if (r.p.defined()) {
+      out.gate_p = r.p * valid_f.squeeze(2);
+      out.gate_pc = r.pc * valid_f.squeeze(2);
+    }
+  }
+  if (u.defined() && !u.is_same(base)) z = z + u;
+  if (g.defined() && !g.is_same(base)) z = z + g;
+  if (ego_encoder_) z = z + ego_encoder_->forward(in.yaw_rate.to(torch::kFloat)).unsqueeze(1) * valid_f;
+
+  out.logits = oie_->forward(z);
+  out.scores = torch::softmax(out.logits, 2).select(2, 1) * valid_f.squeeze(2);
+  out.intention = intention_class(in.yaw_rate, config_.beta);
+  return out;
+}
+
+ModelOutput ImportanceNetImpl::forward(const ClipBatch& batch) { return heads(prepare(batch)); }
+
+std::vector<std::pair<std::string, int64_t>> ImportanceNetImpl::parameters_by_module() const {
+  std::vector<std::pair<std::string, int64_t>> out;
+  for (const auto& child : named_children()) {
+    int64_t count = 0;
+    for (const auto& p : child.value()->parameters()) count += p.numel();
+    out.emplace_back(child.key(), count);
+  }
+  return out;
+}
+
+}  // namespace toi::model

@@ -1,0 +1,79 @@
+#include "model/model_info.h"
+
+#include "model/importance_net.h"
+
+namespace toi::model {
+namespace {
+
+// Multiply-adds of a k x k convolution with `out_size` x `out_size` outputs.
+double conv_macs(int64_t in, int64_t out, int64_t k, int64_t out_size) {
+  return static_cast<double>(in) * out * k * k * out_size * out_size;
+}
+// Multiply-adds of attention with `lq` queries and `lk` keys of width e (projections included).
+double attention_macs(double lq, double lk, double e) { return 2 * lq * e * e + 2 * lk * e * e + 2 * lq * lk * e; }
+
+}  // namespace
+
+double resnet18_macs(int64_t w, int64_t s) {
+  double macs = conv_macs(3, w, 7, s / 2);
+  int64_t in = w, size = s / 4;
+  for (int stage = 0; stage < 4; ++stage) {
+    const int64_t out = w << stage;
+    if (stage > 0) size /= 2;
+    macs += conv_macs(in, out, 3, size) + 3 * conv_macs(out, out, 3, size);
+    if (in != out) macs += conv_macs(in, out, 1, size);
+    in = out;
+  }
+  return macs;
+}
+
+std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& c, int64_t t, int64_t n) {
+  const bool spatial = c.use_spatial && !c.image_free, temporal = c.use_temporal && !c.image_free;
+  const bool disg = spatial && c.use_disg;
+  const bool geometry = c.use_geometry || c.image_free || (!spatial && !temporal);
+  const double ch = 8.0 * c.backbone_width, cells = static_cast<double>(c.roi_size) * c.roi_size;
+  const double map_cells = (c.input_size / 32.0) * (c.input_size / 32.0), h = c.hidden;
+  std::vector<std::pair<std::string, double>> parts;
+  auto add = [&](const char* name, double macs) { parts.emplace_back(name, 2.0 * macs); };
+  const double images = (spatial || temporal ? 2.0 * t : 0.0) + (disg && c.use_semantics ? 1.0 : 0.0);
+  add("backbones", images * resnet18_macs(c.backbone_width, c.input_size));
+  if (spatial) add("spatial_attention", n * attention_macs(cells, cells, 2 * ch));
+  if (disg) {
+    add("disg", ch * 2 * ch * map_cells + n * attention_macs(cells, map_cells, 2 * ch));
+  }
+  if (spatial) add("oie_spatial_linear", n * 2 * ch * cells * h);
+  if (temporal) {
+    add("lstm_projection", 2.0 * n * t * ch * cells * 4 * h);
+    add("lstm_recurrence", 2.0 * n * t * (4 * h * h * (2 * c.lstm_layers - 1)));
+    add("temporal_attention", attention_macs(n, n, 2 * h) + n * 2 * h * h);
+  }
+  if (c.use_trg && c.use_interaction) add("trg", n * 2.0 * c.lanes * c.lane_points * h + attention_macs(n, n, h));
+  if (c.use_trg && c.use_weighting) add("trg_gate", n * h);
+  if (geometry) add("geometry", n * (t * 8.0 * 64 + 128.0 * h));
+  add("oie_mlp", n * (h * c.oie_hidden + c.oie_hidden * 2.0));
+  return parts;
+}
+
+ModelInfo describe_model(const ModelConfig& config, int64_t clip_length, int64_t objects) {
+  ModelInfo info;
+  info.clip_length = clip_length;
+  info.objects = objects;
+  {
+    torch::NoGradGuard no_grad;
+    ModelConfig build = config;
+    build.pretrained.clear();  // counting needs no weights
+    ImportanceNet net(build);
+    info.params_by_module = net->parameters_by_module();
+    for (const auto& [name, count] : info.params_by_module) info.params_total += count;
+  }
+  info.flops_by_part = flops_per_clip(config, clip_length, objects);
+  for (const auto& [name, f] : info.flops_by_part) info.flops_per_clip += f;
+  info.switches = {{"use_spatial", config.use_spatial},     {"use_temporal", config.use_temporal},
+                   {"use_disg", config.use_disg},           {"use_semantics", config.use_semantics},
+                   {"use_intention", config.use_intention}, {"use_trg", config.use_trg},
+                   {"use_interaction", config.use_interaction}, {"use_weighting", config.use_weighting},
+                   {"use_geometry", config.use_geometry},   {"image_free", config.image_free}};
+  return info;
+}
+
+}  // namespace toi::model
