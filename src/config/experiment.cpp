@@ -138,7 +138,10 @@ class YamlReader {
   }
   void check_unknown() const {
     for (auto it = node_.begin(); it != node_.end(); ++it) {
-      std::string key = it->first.as<std::string>();
+      if (!it->first.IsScalar())
+        fail(it->first, "expected a key name in " + (prefix_.empty() ? std::string("the config") : prefix_) +
+                            ", got a " + (it->first.IsMap() ? "mapping" : it->first.IsSequence() ? "list" : "null"));
+      std::string key = it->first.Scalar();
       if (prefix_.empty() && key == "inherit") continue;
       if (!used_.count(key)) {
         std::string known;
