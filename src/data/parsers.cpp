@@ -1,9 +1,11 @@
 #include "data/parsers.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <regex>
 #include <set>
 
@@ -49,7 +51,13 @@ int parse_in_range(std::string_view field, const std::string& origin, long line,
 }
 
 float parse_float(std::string_view field, const std::string& origin, long line, const char* what) {
-  return static_cast<float>(parse_double(field, origin, line, what));
+  double v = parse_double(field, origin, line, what);
+  if (std::fabs(v) > std::numeric_limits<float>::max()) {  // would become +-inf as a float
+    throw Error(origin, line,
+                std::string("expected a number within float range for ") + what + ", got '" +
+                    std::string(field) + "'");
+  }
+  return static_cast<float>(v);
 }
 
 // Subject folders S1..S18 (any S<number>) directly under `root`, in numeric order.
@@ -197,9 +205,9 @@ std::vector<TrackingRow> parse_kitti_tracking(std::string_view text, const std::
                   "Tram, Misc, DontCare), got '" + r.type + "'");
     }
     // Every number must parse, DontCare rows included; only then are DontCare rows dropped.
-    r.track_id = static_cast<int>(parse_int(f[1], origin, n, "track_id"));
-    r.truncated = static_cast<int>(parse_int(f[3], origin, n, "truncated"));
-    r.occluded = static_cast<int>(parse_int(f[4], origin, n, "occluded"));
+    r.track_id = parse_in_range(f[1], origin, n, "track_id", INT_MIN, INT_MAX);
+    r.truncated = parse_in_range(f[3], origin, n, "truncated", INT_MIN, INT_MAX);
+    r.occluded = parse_in_range(f[4], origin, n, "occluded", INT_MIN, INT_MAX);
     r.alpha = parse_double(f[5], origin, n, "alpha");
     r.box.x1 = parse_float(f[6], origin, n, "left");
     r.box.y1 = parse_float(f[7], origin, n, "top");
