@@ -1,1 +1,5 @@
-# tests of src/prep
+# tests of src/prep (the TorchScript segmenter test needs LibTorch, hence TORCH)
+toi_test(prep
+  SOURCES flow_test.cpp lanes_test.cpp semantic_test.cpp cache_test.cpp torchscript_test.cpp
+  DEPS toi_prep toi_prep_torch
+  TORCH)

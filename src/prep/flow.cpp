@@ -1,0 +1,194 @@
+#include "prep/flow.h"
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/optflow.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "core/error.h"
+#include "core/fs.h"
+#include "core/text.h"
+
+namespace toi::prep {
+
+cv::Mat read_rgb(const std::string& path) {
+  if (!file_exists(path)) throw Error(path, 0, "image not found");
+  cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+  if (bgr.empty()) throw Error(path, 0, "cannot decode image (expected a PNG/JPEG colour image)");
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return rgb;
+}
+
+std::string encode_png(const cv::Mat& image) {
+  cv::Mat stored;  // a separate buffer: converting in place would swap the caller's channels
+  if (image.channels() == 3) cv::cvtColor(image, stored, cv::COLOR_RGB2BGR);
+  else stored = image;
+  std::vector<uchar> bytes;
+  // Compression level fixed so that the same pixels always give the same bytes.
+  if (!cv::imencode(".png", stored, bytes, {cv::IMWRITE_PNG_COMPRESSION, 3}))
+    throw Error("cannot encode PNG");
+  return std::string(bytes.begin(), bytes.end());
+}
+
+void write_rgb_png(const std::string& path, const cv::Mat& rgb) { atomic_write(path, encode_png(rgb)); }
+
+cv::Mat resize_frame(const cv::Mat& frame, int size) {
+  if (frame.cols == size && frame.rows == size) return frame.clone();
+  cv::Mat out;
+  const bool shrink = frame.cols > size && frame.rows > size;
+  cv::resize(frame, out, cv::Size(size, size), 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  return out;
+}
+
+cv::Mat encode_flow(const cv::Mat& flow, double max_magnitude) {
+  CV_Assert(flow.type() == CV_32FC2);
+  cv::Mat hsv(flow.size(), CV_8UC3);
+  for (int y = 0; y < flow.rows; ++y) {
+    const auto* f = flow.ptr<cv::Vec2f>(y);
+    auto* o = hsv.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < flow.cols; ++x) {
+      const float dx = f[x][0], dy = f[x][1];
+      const double mag = std::sqrt(double(dx) * dx + double(dy) * dy);
+      double deg = std::atan2(double(dy), double(dx)) * 180.0 / CV_PI;
+      if (deg < 0) deg += 360.0;
+      int hue = int(std::lround(deg / 2.0)) % 180;
+      const double v = std::min(mag / max_magnitude, 1.0) * 255.0;
+      o[x] = cv::Vec3b(uchar(hue), 255, uchar(std::lround(v)));
+    }
+  }
+  cv::Mat rgb;
+  cv::cvtColor(hsv, rgb, cv::COLOR_HSV2RGB);
+  return rgb;
+}
+
+cv::Mat decode_flow(const cv::Mat& image_rgb, double max_magnitude) {
+  CV_Assert(image_rgb.type() == CV_8UC3);
+  cv::Mat hsv;
+  cv::cvtColor(image_rgb, hsv, cv::COLOR_RGB2HSV);
+  cv::Mat flow(image_rgb.size(), CV_32FC2);
+  for (int y = 0; y < hsv.rows; ++y) {
+    const auto* h = hsv.ptr<cv::Vec3b>(y);
+    auto* f = flow.ptr<cv::Vec2f>(y);
+    for (int x = 0; x < hsv.cols; ++x) {
+      const double angle = h[x][0] * 2.0 * CV_PI / 180.0;
+      const double mag = h[x][2] / 255.0 * max_magnitude;
+      f[x] = cv::Vec2f(float(mag * std::cos(angle)), float(mag * std::sin(angle)));
+    }
+  }
+  return flow;
+}
+
+namespace {
+constexpr float kFloMagic = 202021.25f;
+}
+
+cv::Mat read_flo(const std::string& path) {
+  const std::string bytes = read_file(path);
+  if (bytes.size() < 12) throw Error(path, 0, "truncated .flo header (expected 12 bytes)");
+  float magic;
+  int32_t w, h;
+  std::memcpy(&magic, bytes.data(), 4);
+  std::memcpy(&w, bytes.data() + 4, 4);
+  std::memcpy(&h, bytes.data() + 8, 4);
+  if (magic != kFloMagic) throw Error(path, 0, "not a Middlebury .flo file (magic 202021.25 expected)");
+  if (w <= 0 || h <= 0 || w > 100000 || h > 100000)
+    throw Error(path, 0, "bad .flo size " + std::to_string(w) + "x" + std::to_string(h));
+  const size_t need = 12 + size_t(w) * size_t(h) * 8;
+  if (bytes.size() != need)
+    throw Error(path, 0, "wrong .flo length " + std::to_string(bytes.size()) + " (expected " +
+                             std::to_string(need) + ")");
+  cv::Mat flow(h, w, CV_32FC2);
+  std::memcpy(flow.data, bytes.data() + 12, need - 12);
+  return flow;
+}
+
+void write_flo(const std::string& path, const cv::Mat& flow) {
+  CV_Assert(flow.type() == CV_32FC2 && flow.isContinuous());
+  std::string bytes(12 + flow.total() * 8, '\0');
+  const int32_t w = flow.cols, h = flow.rows;
+  std::memcpy(&bytes[0], &kFloMagic, 4);
+  std::memcpy(&bytes[4], &w, 4);
+  std::memcpy(&bytes[8], &h, 4);
+  std::memcpy(&bytes[12], flow.data, flow.total() * 8);
+  atomic_write(path, bytes);
+}
+
+double average_endpoint_error(const cv::Mat& flow, const cv::Mat& truth) {
+  CV_Assert(flow.type() == CV_32FC2 && truth.type() == CV_32FC2 && flow.size() == truth.size());
+  double sum = 0;
+  for (int y = 0; y < flow.rows; ++y) {
+    const auto* a = flow.ptr<cv::Vec2f>(y);
+    const auto* b = truth.ptr<cv::Vec2f>(y);
+    for (int x = 0; x < flow.cols; ++x) {
+      const double dx = a[x][0] - b[x][0], dy = a[x][1] - b[x][1];
+      sum += std::sqrt(dx * dx + dy * dy);
+    }
+  }
+  return sum / double(flow.total());
+}
+
+struct FlowEstimator::Impl {
+  cv::Ptr<cv::DenseOpticalFlow> dense;  // DIS or TV-L1 (nullptr for Farneback)
+};
+
+FlowEstimator::FlowEstimator(const FlowConfig& config, int input_size)
+    : impl_(std::make_unique<Impl>()), config_(config), input_size_(input_size) {
+  if (config.method == "dis") {
+    int preset = cv::DISOpticalFlow::PRESET_FAST;
+    if (config.dis_preset == "ultrafast") preset = cv::DISOpticalFlow::PRESET_ULTRAFAST;
+    else if (config.dis_preset == "medium") preset = cv::DISOpticalFlow::PRESET_MEDIUM;
+    else if (config.dis_preset != "fast") throw Error("prep.flow.dis_preset: unknown preset '" + config.dis_preset + "' (expected ultrafast|fast|medium)");
+    impl_->dense = cv::DISOpticalFlow::create(preset);
+  } else if (config.method == "tvl1") {
+    auto tvl1 = cv::optflow::DualTVL1OpticalFlow::create();
+    tvl1->setTau(config.tvl1_tau);
+    tvl1->setLambda(config.tvl1_lambda);
+    tvl1->setScalesNumber(config.tvl1_scales);
+    tvl1->setWarpingsNumber(config.tvl1_warps);
+    impl_->dense = tvl1;
+  } else if (config.method != "farneback") {
+    throw Error("prep.flow.method: unknown method '" + config.method + "' (expected dis|farneback|tvl1)");
+  }
+}
+
+FlowEstimator::~FlowEstimator() = default;
+FlowEstimator::FlowEstimator(FlowEstimator&&) noexcept = default;
+FlowEstimator& FlowEstimator::operator=(FlowEstimator&&) noexcept = default;
+
+cv::Mat FlowEstimator::compute(const cv::Mat& prev, const cv::Mat& next) {
+  CV_Assert(prev.size() == next.size() && prev.type() == CV_8UC3 && next.type() == CV_8UC3);
+  cv::Mat g0, g1, flow;
+  cv::cvtColor(prev, g0, cv::COLOR_RGB2GRAY);
+  cv::cvtColor(next, g1, cv::COLOR_RGB2GRAY);
+  if (impl_->dense) {
+    impl_->dense->calc(g0, g1, flow);
+  } else {
+    cv::calcOpticalFlowFarneback(g0, g1, flow, config_.farneback_pyr_scale, config_.farneback_levels,
+                                 config_.farneback_winsize, config_.farneback_iterations, 5, 1.1, 0);
+  }
+  return flow;
+}
+
+cv::Mat FlowEstimator::compute_image(const cv::Mat& prev, const cv::Mat& next) {
+  return encode_flow(compute(prev, next), config_.max_magnitude);
+}
+
+cv::Mat FlowEstimator::push(const cv::Mat& frame_rgb) {
+  cv::Mat frame = resize_frame(frame_rgb, input_size_);
+  cv::Mat out;
+  if (previous_.empty())
+    out = encode_flow(cv::Mat(frame.size(), CV_32FC2, cv::Scalar(0, 0)), config_.max_magnitude);
+  else
+    out = compute_image(previous_, frame);
+  previous_ = frame;
+  return out;
+}
+
+void FlowEstimator::reset() { previous_.release(); }
+
+}  // namespace toi::prep
