@@ -36,7 +36,11 @@ TEST(ModelSize, PaperConfigHas176Point6MillionParameters) {
   EXPECT_EQ(by_module["frame_backbone"], 11176512);
   EXPECT_EQ(by_module["semantic_backbone"], 11176512);
   const int64_t lstm = 4 * 256 * (51200 + 256) + 2 * 4 * 256 + 4 * 256 * (256 + 256) + 2 * 4 * 256;
-  EXPECT_NEAR(lstm, 53.2e6, 0.01e6);
+  EXPECT_NEAR(lstm, 53.2e6, 0.05e6);
+  int64_t frame_lstm = 0;
+  for (const auto& p : net->named_parameters())
+    if (p.key().rfind("ofe.frame_lstm.", 0) == 0) frame_lstm += p.value().numel();
+  EXPECT_EQ(frame_lstm, lstm);
   EXPECT_GT(by_module["ofe"], 2 * lstm);
   EXPECT_GT(by_module["oie"], 102400 * 256);
 }

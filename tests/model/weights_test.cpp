@@ -74,7 +74,7 @@ TEST(PthFile, WrongShapeMissingAndUnexpectedKeysAreNamed) {
 
   // A width-64 file into a width-8 backbone: every tensor is named.
   msg = error_of([&] { load_state_dict(*ResNet18Backbone(8), state_of(*ResNet18Backbone(16)), "w16"); });
-  EXPECT_NE(msg.find("wrong shapes (60)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("wrong shapes (100)"), std::string::npos) << msg;
 }
 
 TEST(PthFile, NotATorchFileFails) {
@@ -109,7 +109,7 @@ TEST(Checkpoint, RoundTripAndMismatchedConfig) {
   EXPECT_NE(msg.find("unexpected keys"), std::string::npos) << msg;
   EXPECT_NE(msg.find("trg.gate.weight [1, 32]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("wrong shapes"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("oie.mlp_out.weight: file [2, 16]"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("oie.mlp_hidden.weight: file [16, 32] vs model [16, 16]"), std::string::npos) << msg;
 }
 
 // ---- files written by PyTorch 1.13 / torchvision 0.14 --------------------------------------

@@ -1,0 +1,146 @@
+// Forward time of the importance network on one full-size clip (configs/paper.yaml: T = 16,
+// 320 x 320, N = 5 and 10), its FLOPs and achieved GFLOP/s, beside this machine's measured peak
+// (a large SGEMM and a large channels-last 3x3 convolution, 2 threads).
+//
+//   build-x/bench/model_bench --benchmark_repetitions=3 --benchmark_out=model.json --benchmark_out_format=json
+//   (--benchmark_filter=Peak|Tiny for the quick ones; the paper-size clip takes ~1-2 s an iteration)
+#include <ATen/Parallel.h>
+#include <benchmark/benchmark.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include "config/experiment.h"
+#include "model/importance_net.h"
+#include "model/model_info.h"
+
+namespace {
+
+using toi::model::ClipBatch;
+using toi::model::ImportanceNet;
+using toi::model::ModelConfig;
+
+constexpr int64_t kGemm = 2048;
+constexpr int64_t kConvBatch = 4, kConvChannels = 128, kConvSize = 80;
+
+double sgemm_flops() { return 2.0 * kGemm * kGemm * kGemm; }
+double conv_flops() { return 2.0 * kConvBatch * kConvChannels * kConvChannels * 9 * kConvSize * kConvSize; }
+
+struct ConvInputs {
+  torch::Tensor x, w;
+};
+ConvInputs conv_inputs() {
+  return {torch::randn({kConvBatch, kConvChannels, kConvSize, kConvSize}).contiguous(at::MemoryFormat::ChannelsLast),
+          torch::randn({kConvChannels, kConvChannels, 3, 3}).contiguous(at::MemoryFormat::ChannelsLast)};
+}
+
+// Best-of-5 GFLOP/s of `f` (after a warm-up), for the ratio counters of the clip benchmark.
+template <class F>
+double measure_gflops(F f, double flops) {
+  f();
+  double best = 1e30;
+  for (int i = 0; i < 5; ++i) {
+    auto t0 = std::chrono::steady_clock::now();
+    f();
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return flops / best / 1e9;
+}
+
+double peak_gflops() {
+  static const double peak = [] {
+    torch::NoGradGuard no_grad;
+    torch::Tensor a = torch::randn({kGemm, kGemm}), b = torch::randn({kGemm, kGemm});
+    const double gemm = measure_gflops([&] { benchmark::DoNotOptimize(torch::mm(a, b)); }, sgemm_flops());
+    ConvInputs c = conv_inputs();
+    const double conv = measure_gflops([&] { benchmark::DoNotOptimize(torch::conv2d(c.x, c.w, {}, 1, 1)); }, conv_flops());
+    return std::max(gemm, conv);
+  }();
+  return peak;
+}
+
+void BM_PeakSgemm(benchmark::State& state) {
+  torch::NoGradGuard no_grad;
+  torch::Tensor a = torch::randn({kGemm, kGemm}), b = torch::randn({kGemm, kGemm});
+  for (auto _ : state) benchmark::DoNotOptimize(torch::mm(a, b));
+  state.counters["GFLOPs"] = benchmark::Counter(sgemm_flops() / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_PeakSgemm)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_PeakConv3x3ChannelsLast(benchmark::State& state) {
+  torch::NoGradGuard no_grad;
+  ConvInputs c = conv_inputs();
+  for (auto _ : state) benchmark::DoNotOptimize(torch::conv2d(c.x, c.w, {}, 1, 1));
+  state.counters["GFLOPs"] = benchmark::Counter(conv_flops() / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_PeakConv3x3ChannelsLast)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+ClipBatch random_clip(const ModelConfig& c, int64_t t, int64_t n) {
+  const int64_t s = c.input_size;
+  ClipBatch batch;
+  batch.frames = torch::rand({1, t, 3, s, s});
+  batch.flows = torch::rand({1, t, 3, s, s});
+  batch.semantic = torch::rand({1, 3, s, s});
+  torch::Tensor lo = torch::rand({1, n, 1, 2}).expand({1, n, t, 2}) * (0.7 * s);
+  torch::Tensor hi = lo + torch::rand({1, n, 1, 2}).expand({1, n, t, 2}) * (0.25 * s) + 8.0;
+  batch.boxes = torch::cat({lo, hi}, 3).contiguous();
+  batch.valid = torch::ones({1, n}, torch::kBool);
+  batch.lanes = torch::rand({1, c.lanes, c.lane_points, 2});
+  batch.lane_valid = torch::ones({1, c.lanes}, torch::kBool);
+  batch.yaw_rate = torch::tensor({1.0f});
+  return batch;
+}
+
+// args: objects N, precision (0 fp32, 1 bf16); `file` is a config under configs/.
+void forward_clip(benchmark::State& state, const char* file) {
+  toi::ExperimentConfig config = toi::load_config(std::string(TOI_SOURCE_DIR) + "/configs/" + file);
+  if (state.range(1) == 1) config.model.precision = "bf16";
+  const int64_t t = config.data.clip_length, n = state.range(0);
+  static std::map<std::string, ImportanceNet> nets;  // built once per config and precision
+  const std::string key = std::string(file) + config.model.precision;
+  if (!nets.count(key)) nets.emplace(key, ImportanceNet(config.model));
+  ImportanceNet net = nets.at(key);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  ClipBatch batch = random_clip(config.model, t, n);
+  const double flops = toi::model::describe_model(config.model, t, n).flops_per_clip;
+  for (auto _ : state) benchmark::DoNotOptimize(net->forward(batch).scores);
+  state.counters["GFLOP_per_clip"] = flops / 1e9;
+  state.counters["GFLOPs"] = benchmark::Counter(flops / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["peak_GFLOPs"] = peak_gflops();
+}
+
+void BM_ForwardPaperClip(benchmark::State& state) { forward_clip(state, "paper.yaml"); }
+BENCHMARK(BM_ForwardPaperClip)->ArgNames({"objects", "bf16"})->Args({5, 0})->Args({10, 0})->Args({10, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+
+void BM_ForwardTinyClip(benchmark::State& state) { forward_clip(state, "tiny.yaml"); }
+BENCHMARK(BM_ForwardTinyClip)->ArgNames({"objects", "bf16"})->Args({5, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+std::string command_output(const std::string& cmd) {
+  std::string out;
+  if (FILE* p = popen(cmd.c_str(), "r")) {
+    char buf[256];
+    while (fgets(buf, sizeof buf, p)) out += buf;
+    pclose(p);
+  }
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  at::set_num_threads(2);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::AddCustomContext("commit", command_output("git -C " TOI_SOURCE_DIR " rev-parse --short HEAD 2>/dev/null"));
+  benchmark::AddCustomContext("cpu", command_output("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2"));
+  benchmark::AddCustomContext("torch_threads", std::to_string(at::get_num_threads()));
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
