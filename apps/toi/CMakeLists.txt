@@ -5,8 +5,9 @@ add_executable(toi
   cmd_config.cpp
   cmd_dataset.cpp
   cmd_synth.cpp
+  cmd_prepare.cpp
   cmd_model_info.cpp
 )
-target_link_libraries(toi PRIVATE toi_config toi_synth toi_data toi_core CLI11::CLI11 spdlog::spdlog fmt::fmt toi_warnings)
+target_link_libraries(toi PRIVATE toi_prep toi_prep_torch toi_config toi_synth toi_data toi_core CLI11::CLI11 spdlog::spdlog fmt::fmt toi_warnings)
 target_link_libraries(toi PRIVATE toi_model nlohmann_json::nlohmann_json)
 toi_use_torch(toi)

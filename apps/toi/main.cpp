@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   toi::app::add_config_command(app);
   toi::app::add_dataset_command(app);
   toi::app::add_synth_command(app);
+  toi::app::add_prepare_command(app);
   toi::app::add_model_info_command(app);
   try {
     app.parse(argc, argv);
