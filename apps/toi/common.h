@@ -33,6 +33,7 @@ void write_resolved_config(const ExperimentConfig& config, const std::string& di
 // Each command lives in its own file: cmd_<name>.cpp.
 void add_config_command(CLI::App& app);
 void add_dataset_command(CLI::App& app);
+void add_synth_command(CLI::App& app);
 void add_prepare_command(CLI::App& app);
 void add_model_info_command(CLI::App& app);
 
