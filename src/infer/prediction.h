@@ -24,6 +24,24 @@ struct FrameResult {
   int intention = 0;               // +1 left (E > beta), 0 straight, -1 right (E < -beta)
   std::vector<ObjectScore> objects;  // in track-id order
   std::vector<int> skipped_tracks;   // degenerate boxes dropped by data.degenerate = skip
+  std::vector<data::Lane> lanes;     // the lanes L was made of, pixels of the original frame
+};
+
+// Wall-clock milliseconds of the stages of the last push().
+struct StageTimes {
+  double resize_ms = 0;        // V at input size + image -> tensor
+  double flow_ms = 0;          // M from the previous frame (prep's flow estimator)
+  double lanes_ms = 0;         // L (prep's lane detector)
+  double frame_backbone_ms = 0, flow_backbone_ms = 0, semantic_backbone_ms = 0;
+  double clip_ms = 0;          // build_clip + batch builder (boxes, lanes, E as tensors)
+  double roi_ms = 0;           // ROI pooling of the boxes not yet cached
+  double lstm_ms = 0;          // LSTM layer-1 input projections of those ROI features
+  double gather_ms = 0;        // cached features -> the clip's T-means and [N, T, 4H] projections
+  double heads_ms = 0;         // ImportanceNet::heads (attention, LSTM recurrence, DISG, TRG, OIE)
+  double total_ms = 0;         // the whole push()
+  int objects = 0;             // objects scored
+  int roi_computed = 0;        // (frame, box) ROI features computed in this push
+  double backbones_ms() const { return frame_backbone_ms + flow_backbone_ms + semantic_backbone_ms; }
 };
 
 // "left" | "straight" | "right".

@@ -1,0 +1,362 @@
+#include "infer/streaming_estimator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+
+#include "core/error.h"
+#include "data/dataset.h"
+#include "train/batch_builder.h"
+#include "prep/flow.h"
+#include "prep/lanes.h"
+
+namespace toi::infer {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+std::array<float, 4> box_key(const torch::TensorAccessor<float, 1>& b) { return {b[0], b[1], b[2], b[3]}; }
+
+// The model's intention class of E: +1 left, 0 straight, -1 right.
+int intention_of(double yaw_rate_deg_s, double beta) {
+  return static_cast<int>(
+      model::intention_class(torch::tensor({static_cast<float>(yaw_rate_deg_s)}), beta)[0].item<int64_t>());
+}
+
+}  // namespace
+
+torch::Tensor image_tensor(const cv::Mat& rgb) {
+  if (rgb.empty() || rgb.type() != CV_8UC3) throw Error("image_tensor: expected a CV_8UC3 RGB image");
+  cv::Mat contiguous = rgb.isContinuous() ? rgb : rgb.clone();
+  return torch::from_blob(contiguous.data, {contiguous.rows, contiguous.cols, 3}, torch::kUInt8)
+      .permute({2, 0, 1})
+      .to(torch::kFloat)
+      .div_(255.0f)
+      .contiguous();
+}
+
+void set_batch_lanes(model::ClipBatch& batch, const prep::FrameLanes& lanes) {
+  batch.lanes = torch::from_blob(const_cast<float*>(lanes.points.data()), {1, prep::kMaxLanes, prep::kLaneRows, 2})
+                    .clone();
+  batch.lane_valid = torch::zeros({1, prep::kMaxLanes}, torch::kBool);
+  auto valid = batch.lane_valid.accessor<bool, 2>();
+  for (int l = 0; l < prep::kMaxLanes; ++l) valid[0][l] = lanes.valid[l];
+}
+
+StreamingEstimator::StreamingEstimator(model::ImportanceNet net, const data::DataConfig& data,
+                                       const prep::PrepConfig& prep, const InferConfig& infer)
+    : net_(std::move(net)), data_(data), prep_(prep), infer_(infer) {
+  const auto& mc = net_->config();
+  if (mc.input_size != prep_.input_size)
+    throw Error("model.input_size (" + std::to_string(mc.input_size) + ") and prep.input_size (" +
+                std::to_string(prep_.input_size) + ") differ: the model expects its own input size");
+  if (data_.clip_length < 1) throw Error("data.clip_length: expected at least 1");
+  if (mc.lanes != prep::kMaxLanes || mc.lane_points != prep::kLaneRows)
+    throw Error("model.lanes x model.lane_points must be " + std::to_string(prep::kMaxLanes) + " x " +
+                std::to_string(prep::kLaneRows) + " (prep's lane tensor)");
+  backbones_ = !mc.image_free;
+  spatial_ = backbones_ && mc.use_spatial;
+  temporal_ = backbones_ && mc.use_temporal;
+  disg_ = spatial_ && mc.use_disg;
+  needs_semantic_ = disg_ && mc.use_semantics;
+  net_->eval();
+  flow_ = std::make_unique<prep::FlowEstimator>(prep_.flow, prep_.input_size);
+  lanes_ = std::make_unique<prep::LaneDetector>(prep_.lane);
+  reset();
+}
+
+StreamingEstimator::~StreamingEstimator() = default;
+
+void StreamingEstimator::reset() {
+  next_frame_ = 0;
+  width_ = height_ = 0;
+  ring_.clear();
+  semantic_map_ = torch::Tensor();
+  history_ = data::Drive{};
+  history_.id = "stream";
+  history_.annotation_file = "stream";
+  flow_->reset();
+  lanes_->reset();
+  times_ = {};
+}
+
+void StreamingEstimator::update_history(int frame, const std::vector<TrackedBox>& objects, double yaw_rate) {
+  for (const auto& o : objects) history_.rows.push_back({frame, o.track_id, o.box, std::max(0, o.label)});
+  history_.yaw_rate_deg_s.push_back(yaw_rate);
+  history_.num_frames = frame + 1;
+  // Prune what build_clip can no longer use. The clip of any later frame t' covers frames
+  // >= w = t' - T + 1 > frame - T + 1. A box at frame o < w is a track's nearest box for a clip
+  // frame f >= w only if it is the track's last usable box before w (anything older is farther
+  // than that one), and only if f - o <= T - 1 (the track's box at t' is at most T - 1 away).
+  const int T = data_.clip_length;
+  const int window_start = frame - T + 2;  // first clip frame of the NEXT push
+  const bool skip = data_.degenerate == "skip";
+  auto usable = [&](const data::AnnotationRow& r) { return !(skip && data::too_small(r.box, data_.min_box_px)); };
+  std::map<int, int> last_usable_before;  // obj_id -> frame of its last usable box before window_start
+  for (const auto& r : history_.rows)
+    if (r.frame < window_start && usable(r)) last_usable_before[r.obj_id] = std::max(last_usable_before[r.obj_id], r.frame);
+  std::vector<data::AnnotationRow> kept;
+  kept.reserve(history_.rows.size());
+  for (const auto& r : history_.rows) {
+    if (r.frame >= window_start) {
+      kept.push_back(r);
+      continue;
+    }
+    auto it = last_usable_before.find(r.obj_id);
+    if (it != last_usable_before.end() && r.frame == it->second && window_start - r.frame <= T - 1 && usable(r))
+      kept.push_back(r);
+  }
+  history_.rows.swap(kept);  // still sorted by (frame, obj_id)
+}
+
+FrameResult StreamingEstimator::push(const StreamFrame& in) {
+  torch::NoGradGuard no_grad;
+  const auto start = Clock::now();
+  times_ = {};
+  const int frame = next_frame_;
+  const int T = data_.clip_length;
+  const int S = prep_.input_size;
+
+  if (in.rgb.empty() || in.rgb.type() != CV_8UC3)
+    throw Error("StreamingEstimator::push: frame " + std::to_string(frame) + ": expected an RGB image (CV_8UC3)");
+  if (frame == 0) {
+    width_ = in.rgb.cols;
+    height_ = in.rgb.rows;
+  } else if (in.rgb.cols != width_ || in.rgb.rows != height_) {
+    throw Error("StreamingEstimator::push: frame " + std::to_string(frame) + " is " +
+                std::to_string(in.rgb.cols) + "x" + std::to_string(in.rgb.rows) + ", the stream's frames are " +
+                std::to_string(width_) + "x" + std::to_string(height_));
+  }
+  for (size_t i = 1; i < in.objects.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (in.objects[i].track_id == in.objects[j].track_id)
+        throw Error("StreamingEstimator::push: frame " + std::to_string(frame) + ": track id " +
+                    std::to_string(in.objects[i].track_id) + " appears twice (expected one box per track)");
+  if (needs_semantic_ && in.semantic.empty() && !in.objects.empty())
+    throw Error("StreamingEstimator::push: frame " + std::to_string(frame) +
+                ": the model uses semantics (model.use_semantics) but no semantic image G was given");
+
+  // ---- per-frame inputs: V, M, L ----
+  auto t0 = Clock::now();
+  last_v_ = prep::resize_frame(in.rgb, S);
+  times_.resize_ms = ms_since(t0);
+  t0 = Clock::now();
+  if (!in.flow.empty()) {
+    if (in.flow.rows != S || in.flow.cols != S || in.flow.type() != CV_8UC3)
+      throw Error("StreamingEstimator::push: the given flow image must be [S, S] CV_8UC3 RGB");
+    last_m_ = in.flow;
+    flow_->push(in.rgb);  // keep the estimator's previous frame in step
+  } else {
+    last_m_ = flow_->push(in.rgb);
+  }
+  times_.flow_ms = ms_since(t0);
+  t0 = Clock::now();
+  last_lanes_ = in.lanes ? *in.lanes : lanes_->detect(in.rgb);
+  const prep::FrameLanes& lanes = last_lanes_;
+  if (in.lanes) times_.lanes_ms = 0;
+  else times_.lanes_ms = ms_since(t0);
+
+  // ---- one backbone pass per stream ----
+  Slot slot;
+  slot.frame = frame;
+  if (backbones_) {
+    t0 = Clock::now();
+    auto v = image_tensor(last_v_).unsqueeze(0);
+    times_.resize_ms += ms_since(t0);
+    t0 = Clock::now();
+    slot.frame_map = net_->backbone_maps(model::BackboneKind::kFrame, v)[0];
+    times_.frame_backbone_ms = ms_since(t0);
+    t0 = Clock::now();
+    slot.flow_map = net_->backbone_maps(model::BackboneKind::kFlow, image_tensor(last_m_).unsqueeze(0))[0];
+    times_.flow_backbone_ms = ms_since(t0);
+    if (needs_semantic_ && !in.objects.empty()) {
+      if (in.semantic.rows != S || in.semantic.cols != S || in.semantic.type() != CV_8UC3)
+        throw Error("StreamingEstimator::push: the semantic image must be [S, S] CV_8UC3 RGB");
+      t0 = Clock::now();
+      semantic_map_ = net_->backbone_maps(model::BackboneKind::kSemantic, image_tensor(in.semantic).unsqueeze(0))[0];
+      times_.semantic_backbone_ms = ms_since(t0);
+    }
+  }
+  ring_.push_back(std::move(slot));
+  while (static_cast<int>(ring_.size()) > T) ring_.pop_front();
+  update_history(frame, in.objects, in.yaw_rate_deg_s);
+  ++next_frame_;
+
+  FrameResult result;
+  result.frame = frame;
+  for (const auto& poly : lanes.polylines) {
+    data::Lane lane;
+    for (const auto& p : poly) lane.points.emplace_back(p.x * width_, p.y * height_);
+    result.lanes.push_back(std::move(lane));
+  }
+  if (in.objects.empty()) {
+    // No objects: nothing to score; the intention still follows the clip's E.
+    const int first = std::max(0, frame - T + 1);
+    result.yaw_rate_deg_s = history_.yaw_rate_deg_s[first];
+    result.intention = intention_of(result.yaw_rate_deg_s, net_->config().beta);
+    times_.total_ms = ms_since(start);
+    return result;
+  }
+
+  // ---- the clip of this frame, exactly as data::build_clip makes it ----
+  t0 = Clock::now();
+  history_.image_width = width_;
+  history_.image_height = height_;
+  const data::Clip clip = data::build_clip(history_, frame, data_);
+  result.yaw_rate_deg_s = clip.yaw_rate_deg_s;
+  for (const auto& o : in.objects) {
+    const bool kept = std::any_of(clip.objects.begin(), clip.objects.end(),
+                                  [&](const data::ClipObject& c) { return c.obj_id == o.track_id; });
+    if (!kept) result.skipped_tracks.push_back(o.track_id);
+  }
+  if (clip.objects.empty()) {
+    result.intention = intention_of(clip.yaw_rate_deg_s, net_->config().beta);
+    times_.total_ms = ms_since(start);
+    return result;
+  }
+  const train::BatchBuilder builder(net_->config(), {history_}, nullptr);
+  model::ClipBatch batch = builder.build({&clip}, train::InputNeeds{}).inputs;
+  set_batch_lanes(batch, lanes);
+  times_.clip_ms = ms_since(t0);
+  const int64_t n = static_cast<int64_t>(clip.objects.size());
+
+  model::HeadInputs heads_in;
+  heads_in.boxes = batch.boxes.to(torch::kFloat);
+  heads_in.valid = batch.valid.to(torch::kBool);
+  heads_in.lanes = batch.lanes;
+  heads_in.lane_valid = batch.lane_valid;
+  heads_in.yaw_rate = batch.yaw_rate;
+
+  if (spatial_ || temporal_) {
+    // Which (ring slot, box) pairs the clip needs, and which of them are not cached yet.
+    auto boxes = heads_in.boxes[0];  // [N, T, 4]
+    auto acc = boxes.accessor<float, 3>();
+    std::vector<std::pair<int, int64_t>> missing;  // (slot, box row n*T+t) to compute
+    const int first_frame = ring_.front().frame;
+    for (int64_t o = 0; o < n; ++o)
+      for (int t = 0; t < T; ++t) {
+        const int s = clip.frames[t] - first_frame;
+        if (s < 0 || s >= static_cast<int>(ring_.size()))
+          throw Error("StreamingEstimator: internal: clip frame outside the ring buffer");
+        const auto key = box_key(acc[o][t]);
+        auto& rois = ring_[s].rois;
+        auto it = std::find_if(rois.begin(), rois.end(), [&](const CachedRoi& c) { return c.box == key; });
+        if (it == rois.end()) {
+          bool queued = false;
+          for (const auto& [ms, row] : missing)
+            if (ms == s && box_key(acc[row / T][row % T]) == key) queued = true;
+          if (!queued) missing.emplace_back(s, o * T + t);
+        }
+      }
+    if (!missing.empty()) {
+      t0 = Clock::now();
+      std::vector<torch::Tensor> frame_maps, flow_maps;
+      for (const auto& s : ring_) {
+        frame_maps.push_back(s.frame_map);
+        flow_maps.push_back(s.flow_map);
+      }
+      const torch::Tensor fmaps = torch::stack(frame_maps), mmaps = torch::stack(flow_maps);
+      std::vector<int64_t> slot_index, rows;
+      for (const auto& [s, row] : missing) {
+        slot_index.push_back(s);
+        rows.push_back(row);
+      }
+      const torch::Tensor map_index = torch::tensor(slot_index, torch::kLong);
+      const torch::Tensor miss_boxes = boxes.view({n * T, 4}).index_select(0, torch::tensor(rows, torch::kLong));
+      const torch::Tensor froi = net_->roi_features(fmaps, miss_boxes, map_index);  // [K, C, R, R]
+      const torch::Tensor mroi = net_->roi_features(mmaps, miss_boxes, map_index);
+      times_.roi_ms = ms_since(t0);
+      torch::Tensor fproj, mproj;
+      if (temporal_) {
+        t0 = Clock::now();
+        fproj = net_->lstm_input_projection(model::Stream::kFrame, froi.flatten(1));  // [K, 4H]
+        mproj = net_->lstm_input_projection(model::Stream::kFlow, mroi.flatten(1));
+        times_.lstm_ms = ms_since(t0);
+      }
+      for (size_t k = 0; k < missing.size(); ++k) {
+        const auto [s, row] = missing[k];
+        CachedRoi c;
+        c.box = box_key(acc[row / T][row % T]);
+        if (spatial_) {
+          c.frame_roi = froi[k];
+          c.flow_roi = mroi[k];
+        }
+        if (temporal_) {
+          c.frame_projection = fproj[k];
+          c.flow_projection = mproj[k];
+        }
+        ring_[s].rois.push_back(std::move(c));
+      }
+      times_.roi_computed = static_cast<int>(missing.size());
+    }
+    // Gather the clip's [N, T, ...] from the cache.
+    t0 = Clock::now();
+    std::vector<torch::Tensor> froi_all, mroi_all, fproj_all, mproj_all;
+    for (int64_t o = 0; o < n; ++o)
+      for (int t = 0; t < T; ++t) {
+        auto& rois = ring_[clip.frames[t] - first_frame].rois;
+        const auto key = box_key(acc[o][t]);
+        const CachedRoi& c = *std::find_if(rois.begin(), rois.end(), [&](const CachedRoi& r) { return r.box == key; });
+        if (spatial_) {
+          froi_all.push_back(c.frame_roi);
+          mroi_all.push_back(c.flow_roi);
+        }
+        if (temporal_) {
+          fproj_all.push_back(c.frame_projection);
+          mproj_all.push_back(c.flow_projection);
+        }
+      }
+    auto stacked = [&](const std::vector<torch::Tensor>& parts) {
+      torch::Tensor x = torch::stack(parts);  // [N*T, ...]
+      std::vector<int64_t> shape{1, n, T};
+      for (int64_t d = 1; d < x.dim(); ++d) shape.push_back(x.size(d));
+      return x.view(shape);  // [1, N, T, ...]
+    };
+    if (spatial_) {
+      heads_in.frame_roi_mean = stacked(froi_all).mean(2);  // [1, N, C, R, R]
+      heads_in.flow_roi_mean = stacked(mroi_all).mean(2);
+    }
+    if (temporal_) {
+      heads_in.frame_projection = stacked(fproj_all);  // [1, N, T, 4H]
+      heads_in.flow_projection = stacked(mproj_all);
+    }
+    if (disg_) heads_in.semantic_maps = (needs_semantic_ ? semantic_map_ : ring_.back().frame_map).unsqueeze(0);
+    times_.gather_ms = ms_since(t0);
+  }
+
+  t0 = Clock::now();
+  model::ModelOutput out;
+  {
+    model::PrecisionScope precision(infer_.heads_precision);
+    out = net_->heads(heads_in);
+  }
+  times_.heads_ms = ms_since(t0);
+
+  const auto scores = out.scores.to(torch::kFloat)[0];
+  const bool gate = out.gate_p.defined();
+  result.intention = static_cast<int>(out.intention[0].item<int64_t>());
+  for (int64_t o = 0; o < n; ++o) {
+    const auto& co = clip.objects[o];
+    ObjectScore s;
+    s.track_id = co.obj_id;
+    s.box = co.boxes.back();
+    s.score = scores[o].item<float>();
+    s.important = s.score >= 0.5f;
+    if (gate) {
+      s.gate_p = out.gate_p.to(torch::kFloat)[0][o].item<float>();
+      s.gate_pc = out.gate_pc.to(torch::kFloat)[0][o].item<float>();
+    }
+    for (const auto& b : in.objects)
+      if (b.track_id == co.obj_id) s.label = b.label;
+    result.objects.push_back(s);
+  }
+  times_.objects = static_cast<int>(n);
+  times_.total_ms = ms_since(start);
+  return result;
+}
+
+}  // namespace toi::infer

@@ -1,0 +1,121 @@
+#pragma once
+// StreamingEstimator: importance of every object of a live stream, one frame at a time, equal to
+// the from-scratch clip model (ImportanceNet::forward on the clip data::build_clip makes for
+// that frame) but without recomputing the clip: a new frame costs one backbone pass per stream
+// (frame V, flow M, semantic G) plus the per-object heads.
+//
+// State, for the last T frames (T = data.clip_length):
+//   ring buffer   per frame: N_V(V) and N_M(M) maps [C, h, w]
+//   ROI cache     per frame and box: ROI features [C, R, R] of both streams and their LSTM
+//                 layer-1 input projections [4H] (computed once; lazily from the ring buffer for
+//                 a track that appears after the frame, which holds its nearest box in time)
+//   newest frame  N_G(G) map [C, h, w]
+//   track history the boxes data::build_clip needs to hold a track's nearest box in time
+// Clip rules are exactly data::build_clip's (it is called on the history): frames before the
+// stream's start repeat frame 0, E is the yaw rate at the clip's first frame, degenerate boxes
+// follow data.degenerate. Boxes, lanes and E become tensors through train's batch builder, so
+// both paths see bit-identical inputs.
+#include <torch/torch.h>
+#include <opencv2/core.hpp>
+
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "data/config.h"
+#include "data/types.h"
+#include "infer/boxes_file.h"
+#include "infer/config.h"
+#include "infer/prediction.h"
+#include "model/importance_net.h"
+#include "prep/cache.h"
+#include "prep/config.h"
+
+namespace toi::prep {
+class FlowEstimator;
+class LaneDetector;
+}  // namespace toi::prep
+
+namespace toi::infer {
+
+// One frame of the stream.
+struct StreamFrame {
+  cv::Mat rgb;                       // [H, W] CV_8UC3 RGB at the original size (same every frame)
+  std::vector<TrackedBox> objects;   // boxes in original pixels; track ids unique in the frame
+  double yaw_rate_deg_s = 0;         // ego yaw rate at this frame, deg/s (+ = turning left)
+  // Optional inputs computed elsewhere (else the estimator computes them):
+  cv::Mat flow;                      // M: [S, S] CV_8UC3 RGB flow image previous -> this frame
+  std::optional<prep::FrameLanes> lanes;  // L of this frame (else prep's lane detector)
+  cv::Mat semantic;                  // G: [S, S] CV_8UC3 RGB palette image; required when the
+                                     // model uses semantics (model.use_semantics and DISG)
+};
+
+class StreamingEstimator {
+ public:
+  // net: the model (put in eval mode; not trained further). data: clip length and degenerate
+  // policy; prep: input size, flow method, lane detector; infer: precision of the heads.
+  StreamingEstimator(model::ImportanceNet net, const data::DataConfig& data, const prep::PrepConfig& prep,
+                     const InferConfig& infer);
+  ~StreamingEstimator();
+  StreamingEstimator(const StreamingEstimator&) = delete;
+  StreamingEstimator& operator=(const StreamingEstimator&) = delete;
+
+  // Pushes the next frame (frame index = frames pushed so far) and scores its objects.
+  // Throws toi::Error on a frame of another size than the first, a non-RGB image, a track id
+  // used twice, a missing semantic image the model needs.
+  FrameResult push(const StreamFrame& frame);
+
+  // Forgets everything: the next push is frame 0 of a new stream.
+  void reset();
+
+  const StageTimes& last_times() const { return times_; }
+  int frames_pushed() const { return next_frame_; }
+  // The V, M images of the last pushed frame ([S, S] CV_8UC3 RGB), e.g. to check or draw.
+  const cv::Mat& last_frame_image() const { return last_v_; }
+  const cv::Mat& last_flow_image() const { return last_m_; }
+  const prep::FrameLanes& last_lanes() const { return last_lanes_; }
+  // Whether the model needs a semantic image G per frame.
+  bool needs_semantic() const { return needs_semantic_; }
+
+ private:
+  struct CachedRoi {
+    std::array<float, 4> box;                    // input pixels, as in the batch
+    torch::Tensor frame_roi, flow_roi;           // [C, R, R] (spatial path)
+    torch::Tensor frame_projection, flow_projection;  // [4H] (temporal path)
+  };
+  struct Slot {
+    int frame = 0;
+    torch::Tensor frame_map, flow_map;  // [C, h, w]
+    std::vector<CachedRoi> rois;
+  };
+
+  void update_history(int frame, const std::vector<TrackedBox>& objects, double yaw_rate);
+
+  model::ImportanceNet net_;
+  data::DataConfig data_;
+  prep::PrepConfig prep_;
+  InferConfig infer_;
+  bool spatial_ = false, temporal_ = false, disg_ = false, needs_semantic_ = false, backbones_ = false;
+  std::unique_ptr<prep::FlowEstimator> flow_;
+  std::unique_ptr<prep::LaneDetector> lanes_;
+
+  int next_frame_ = 0;
+  int width_ = 0, height_ = 0;
+  std::deque<Slot> ring_;          // frames max(0, t - T + 1) .. t
+  torch::Tensor semantic_map_;     // [C, h, w] of the newest frame
+  data::Drive history_;            // rows kept for build_clip (pruned), yaw rates of every frame
+  cv::Mat last_v_, last_m_;
+  prep::FrameLanes last_lanes_;
+  StageTimes times_;
+};
+
+// [S, S] CV_8UC3 RGB -> [3, S, S] float in [0, 1] (train's image conversion).
+torch::Tensor image_tensor(const cv::Mat& rgb);
+
+// Sets batch.lanes [1, 4, 10, 2] and batch.lane_valid [1, 4] from L (the cache's layout, which
+// train's batch builder copies the same way).
+void set_batch_lanes(model::ClipBatch& batch, const prep::FrameLanes& lanes);
+
+}  // namespace toi::infer
