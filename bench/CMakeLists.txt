@@ -9,3 +9,5 @@ target_compile_definitions(train_bench PRIVATE TOI_SOURCE_DIR="${CMAKE_SOURCE_DI
 toi_use_torch(train_bench)
 add_executable(prep_bench prep_bench.cpp)
 target_link_libraries(prep_bench PRIVATE toi_prep benchmark::benchmark toi_warnings)
+add_executable(synth_bench synth_bench.cpp)
+target_link_libraries(synth_bench PRIVATE toi_synth benchmark::benchmark toi_warnings)
