@@ -148,7 +148,7 @@ std::string markdown_report(const Evaluation& evaluation, const ReportInfo& info
   std::ostringstream md;
   md << "# Evaluation of `" << info.run << "`\n\n";
   md << "- config: `" << info.config_name << "`; model: " << info.model_summary << "\n";
-  md << "- data: " << info.dataset << "; split `" << info.split << "` of a " << info.split_kind
+  md << "- data: " << info.dataset << " annotations `" << info.annotations << "`; split `" << info.split << "` of a " << info.split_kind
      << " split; drives scored: ";
   for (size_t i = 0; i < info.drives.size(); ++i) md << (i ? ", " : "") << info.drives[i];
   md << "\n";

@@ -44,7 +44,8 @@ std::string metrics_table(const Evaluation& evaluation);
 struct ReportInfo {
   std::string run;            // run folder
   std::string config_name;    // ExperimentConfig::name
-  std::string dataset;        // toi | ohnbar | synth (which column of Table 2 applies)
+  std::string dataset;        // toi | ohnbar (annotation format: which column of Table 2 applies)
+  std::string annotations;    // annotation folder scored
   std::string split;          // train | test | all
   std::string split_kind;     // frames | drives
   std::vector<std::string> drives;  // drives scored

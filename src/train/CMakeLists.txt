@@ -1,5 +1,14 @@
-# train: composes data, prep, model and eval: losses, batches, the trainer, evaluation runs,
-# ablations. LibTorch + OpenCV (PR-curve PNG).
+# train: composes data, prep, model and eval: losses, batches, frozen-backbone map caches, the
+# trainer, evaluation runs, ablations. LibTorch + OpenCV (PR-curve PNG).
 toi_library(toi_train SOURCES
   loss.cpp
-  DEPS toi_eval toi_core TORCH)
+  batch_builder.cpp
+  backbone_cache.cpp
+  run_data.cpp
+  scoring.cpp
+  trainer.cpp
+  pr_plot.cpp
+  evaluate_run.cpp
+  ablate.cpp
+  DEPS toi_model toi_prep toi_data toi_eval toi_config toi_core ${OpenCV_LIBS}
+       nlohmann_json::nlohmann_json spdlog::spdlog TORCH)

@@ -1,0 +1,226 @@
+// Training and evaluation throughput of the importance network (clips/s) with the FLOPs of a
+// step, beside this machine's measured peak (a large SGEMM, 2 threads):
+//   BM_TrainStep/frozen    one SGD step (forward + BCE/focal loss + backward + update) on B clips
+//                          whose backbone maps come from the frozen-map cache (steady state:
+//                          every frame's map already computed)
+//   BM_TrainStep/finetune  the same, end to end through the three ResNet18 backbones
+//   BM_FrozenMapsPerFrame  computing one frame's maps once (V and M backbones, no grad): the
+//                          one-off cost frozen mode pays per frame of the data set
+//   BM_EvalClips           steady-state evaluation of consecutive clips: each new clip brings one
+//                          new frame (V and M maps) and one semantic map, then the heads
+// Paper size: configs/paper.yaml (320 x 320, T = 16, C = 512), N = 5 objects a clip.
+//
+//   build-x/bench/train_bench --benchmark_filter=Tiny --benchmark_repetitions=3 \
+//       --benchmark_out=train.json --benchmark_out_format=json        (quick)
+//   build-x/bench/train_bench --benchmark_filter=Paper --benchmark_out=train_paper.json \
+//       --benchmark_out_format=json      (paper size: several GB of RAM, minutes)
+#include <ATen/Parallel.h>
+#include <benchmark/benchmark.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+
+#include "config/experiment.h"
+#include "model/importance_net.h"
+#include "model/model_info.h"
+#include "train/loss.h"
+
+namespace {
+
+using toi::model::BackboneKind;
+using toi::model::ClipBatch;
+using toi::model::ImportanceNet;
+
+constexpr int64_t kObjects = 5;
+constexpr int64_t kGemm = 2048;
+
+double peak_sgemm_gflops() {
+  static const double peak = [] {
+    torch::NoGradGuard no_grad;
+    auto a = torch::randn({kGemm, kGemm}), b = torch::randn({kGemm, kGemm});
+    torch::mm(a, b);
+    double best = 1e30;
+    for (int i = 0; i < 5; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(torch::mm(a, b));
+      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return 2.0 * kGemm * kGemm * kGemm / best / 1e9;
+  }();
+  return peak;
+}
+
+toi::ExperimentConfig config_of(const char* file) {
+  return toi::load_config(std::string(TOI_SOURCE_DIR) + "/configs/" + file);
+}
+
+double flops_of(const toi::model::ModelConfig& c, int64_t t, int64_t n, bool backbones) {
+  double f = 0;
+  for (const auto& [part, flops] : toi::model::flops_per_clip(c, t, n))
+    if (backbones || part != "backbones") f += flops;
+  return f;
+}
+
+// A batch of b clips with n objects each; images or (frozen) maps, random.
+ClipBatch random_batch(const toi::model::ModelConfig& c, int64_t b, int64_t t, int64_t n, bool maps) {
+  const int64_t s = c.input_size, ch = 8 * c.backbone_width, cells = s / 32;
+  ClipBatch batch;
+  if (maps) {
+    batch.frame_maps = torch::rand({b, t, ch, cells, cells});
+    batch.flow_maps = torch::rand({b, t, ch, cells, cells});
+    batch.semantic_maps = torch::rand({b, ch, cells, cells});
+  } else {
+    batch.frames = torch::rand({b, t, 3, s, s});
+    batch.flows = torch::rand({b, t, 3, s, s});
+    batch.semantic = torch::rand({b, 3, s, s});
+  }
+  auto lo = torch::rand({b, n, 1, 2}).expand({b, n, t, 2}) * (0.7 * s);
+  auto hi = lo + torch::rand({b, n, 1, 2}).expand({b, n, t, 2}) * (0.25 * s) + 8.0;
+  batch.boxes = torch::cat({lo, hi}, 3).contiguous();
+  batch.valid = torch::ones({b, n}, torch::kBool);
+  batch.lanes = torch::rand({b, c.lanes, c.lane_points, 2});
+  batch.lane_valid = torch::ones({b, c.lanes}, torch::kBool);
+  batch.yaw_rate = torch::randn({b}) * 3.0;
+  return batch;
+}
+
+bool is_backbone(const std::string& name) { return name.find("backbone.") != std::string::npos; }
+
+// args: frozen (1) or finetune (0), clips per step B.
+void train_step(benchmark::State& state, const char* file) {
+  const toi::ExperimentConfig config = config_of(file);
+  const bool frozen = state.range(0) == 1;
+  const int64_t b = state.range(1), t = config.data.clip_length;
+  torch::manual_seed(0);
+  ImportanceNet net(config.model);
+  net->train();
+  std::vector<torch::Tensor> params;
+  for (auto& p : net->named_parameters()) {
+    if (frozen && is_backbone(p.key())) {
+      p.value().set_requires_grad(false);
+      continue;
+    }
+    params.push_back(p.value());
+  }
+  if (frozen)
+    for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic})
+      if (auto bb = net->backbone(kind); !bb.is_empty()) bb->eval();
+  torch::optim::SGD sgd(params, torch::optim::SGDOptions(config.train.lr)
+                                    .momentum(config.train.momentum)
+                                    .weight_decay(config.train.weight_decay));
+  const ClipBatch batch = random_batch(config.model, b, t, kObjects, frozen);
+  const auto labels = (torch::rand({b, kObjects}) < 0.3).to(torch::kFloat);
+  auto step = [&] {
+    const auto out = net->forward(batch);
+    const auto loss = toi::train::importance_loss(out.logits, labels, batch.valid,
+                                                  config.train.focal_gamma, config.train.focal_alpha);
+    sgd.zero_grad();
+    loss.total.backward();
+    sgd.step();
+    return loss.total.item<double>();
+  };
+  step();  // warm-up (allocations, oneDNN primitive creation)
+  for (auto _ : state) benchmark::DoNotOptimize(step());
+  // A training step costs about 3 forward passes (forward, and backward w.r.t. activations and
+  // weights) of the parts that train; frozen backbones cost nothing per step (cached maps).
+  const double fwd = flops_of(config.model, t, kObjects, !frozen) * b;
+  state.counters["clips_per_s"] = benchmark::Counter(static_cast<double>(b), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GFLOP_per_step"] = 3.0 * fwd / 1e9;
+  state.counters["GFLOPs"] = benchmark::Counter(3.0 * fwd / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["peak_GFLOPs"] = peak_sgemm_gflops();
+  state.counters["objects"] = kObjects;
+}
+
+void BM_TrainStepPaper(benchmark::State& state) { train_step(state, "paper.yaml"); }
+// Finetune at paper size with B = 8 needs tens of GB of activations: measured at B = 1 and 2.
+BENCHMARK(BM_TrainStepPaper)->ArgNames({"frozen", "clips"})->Args({1, 8})->Args({0, 1})->Args({0, 2})
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+void BM_TrainStepTiny(benchmark::State& state) { train_step(state, "tiny.yaml"); }
+BENCHMARK(BM_TrainStepTiny)->ArgNames({"frozen", "clips"})->Args({1, 8})->Args({0, 8})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One frame's V and M maps (the per-frame cost the frozen cache pays once).
+void frozen_maps(benchmark::State& state, const char* file) {
+  const toi::ExperimentConfig config = config_of(file);
+  ImportanceNet net(config.model);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const int64_t s = config.model.input_size;
+  const auto image = torch::rand({1, 3, s, s});
+  auto once = [&] {
+    benchmark::DoNotOptimize(net->backbone_maps(BackboneKind::kFrame, image));
+    benchmark::DoNotOptimize(net->backbone_maps(BackboneKind::kFlow, image));
+  };
+  once();
+  for (auto _ : state) once();
+  const double flops = 2.0 * 2.0 * toi::model::resnet18_macs(config.model.backbone_width, s);
+  state.counters["frames_per_s"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GFLOPs"] = benchmark::Counter(flops / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["peak_GFLOPs"] = peak_sgemm_gflops();
+}
+void BM_FrozenMapsPerFramePaper(benchmark::State& state) { frozen_maps(state, "paper.yaml"); }
+BENCHMARK(BM_FrozenMapsPerFramePaper)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+void BM_FrozenMapsPerFrameTiny(benchmark::State& state) { frozen_maps(state, "tiny.yaml"); }
+BENCHMARK(BM_FrozenMapsPerFrameTiny)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Steady-state evaluation of a batch of consecutive clips: per clip one new frame (V, M maps) and
+// one semantic map are computed, the other T - 1 frames' maps come from the cache.
+void eval_clips(benchmark::State& state, const char* file) {
+  const toi::ExperimentConfig config = config_of(file);
+  const int64_t b = state.range(0), t = config.data.clip_length, s = config.model.input_size;
+  ImportanceNet net(config.model);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  ClipBatch batch = random_batch(config.model, b, t, kObjects, /*maps=*/true);
+  const auto images = torch::rand({b, 3, s, s});
+  auto once = [&] {
+    auto v = net->backbone_maps(BackboneKind::kFrame, images);
+    auto m = net->backbone_maps(BackboneKind::kFlow, images);
+    auto g = net->backbone_maps(BackboneKind::kSemantic, images);
+    // The new frame is the last of each clip.
+    batch.frame_maps.select(1, t - 1).copy_(v);
+    batch.flow_maps.select(1, t - 1).copy_(m);
+    batch.semantic_maps.copy_(g);
+    return net->forward(batch).scores;
+  };
+  once();
+  for (auto _ : state) benchmark::DoNotOptimize(once());
+  const double flops = b * (flops_of(config.model, t, kObjects, false) +
+                            3.0 * 2.0 * toi::model::resnet18_macs(config.model.backbone_width, s));
+  state.counters["clips_per_s"] = benchmark::Counter(static_cast<double>(b), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GFLOP_per_batch"] = flops / 1e9;
+  state.counters["GFLOPs"] = benchmark::Counter(flops / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["peak_GFLOPs"] = peak_sgemm_gflops();
+}
+void BM_EvalClipsPaper(benchmark::State& state) { eval_clips(state, "paper.yaml"); }
+BENCHMARK(BM_EvalClipsPaper)->ArgNames({"clips"})->Arg(8)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+void BM_EvalClipsTiny(benchmark::State& state) { eval_clips(state, "tiny.yaml"); }
+BENCHMARK(BM_EvalClipsTiny)->ArgNames({"clips"})->Arg(8)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+std::string command_output(const std::string& cmd) {
+  std::string out;
+  if (FILE* p = popen(cmd.c_str(), "r")) {
+    char buf[256];
+    while (fgets(buf, sizeof buf, p)) out += buf;
+    pclose(p);
+  }
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  at::set_num_threads(2);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::AddCustomContext("commit", command_output("git -C " TOI_SOURCE_DIR " rev-parse --short HEAD 2>/dev/null"));
+  benchmark::AddCustomContext("cpu", command_output("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2"));
+  benchmark::AddCustomContext("torch_threads", std::to_string(at::get_num_threads()));
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,78 @@
+#pragma once
+// data::Clip + prepared inputs (prep cache) -> model::ClipBatch, with the labels and the identity
+// of every object so that scores can be attached back to them.
+//
+// Boxes are scaled with the frames (x by S / width, y by S / height of the drive's original
+// frames) and objects are padded to the batch's largest N with valid = false. Without a cache
+// (image-free runs) lanes are zeros with lane_valid = false; E is the clip's yaw rate (0 when the
+// drive has no OXTS).
+#include <torch/torch.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "data/types.h"
+#include "model/batch.h"
+#include "model/config.h"
+#include "model/importance_net.h"
+
+namespace toi::prep {
+class PreparedCache;
+}
+
+namespace toi::train {
+
+// The identity of one real object of a batch.
+struct ObjectRef {
+  std::string drive_id;
+  int frame = 0;   // the clip's end frame (the annotated frame)
+  int obj_id = 0;
+  int label = 0;
+};
+
+struct TrainBatch {
+  model::ClipBatch inputs;
+  torch::Tensor labels;                         // [B, N] float 0/1, 0 at padding
+  std::vector<std::vector<ObjectRef>> objects;  // [B][n_b]: the real objects in slot order
+  int64_t num_objects() const;                  // real objects in the batch
+};
+
+// Which inputs a model reads (its backbones decide): images of V and M, G, lanes.
+struct InputNeeds {
+  bool frames = false;    // V and M (frame and flow backbones)
+  bool semantic = false;  // G (semantic backbone)
+};
+InputNeeds input_needs(const model::ImportanceNet& net);
+
+class BatchBuilder {
+ public:
+  // drives: every drive clips may come from (their original frame sizes); cache: prepared
+  // inputs, or nullptr (image-free: no images, lanes zeros). The cache's input size must equal
+  // config.input_size (toi::Error otherwise).
+  BatchBuilder(const model::ModelConfig& config, const std::vector<data::Drive>& drives,
+               const prep::PreparedCache* cache);
+
+  // Boxes, validity, lanes, E and labels of `clips`; images as well when `images` is set
+  // (frames, flows: [B, T, 3, S, S]; semantic: [B, 3, S, S] when needs.semantic).
+  TrainBatch build(const std::vector<const data::Clip*>& clips, const InputNeeds& images) const;
+
+  // One image from the cache: [3, S, S] float in [0, 1]. kind: frame (V), flow (M) or semantic (G).
+  torch::Tensor image(const std::string& drive_id, int frame, model::BackboneKind kind) const;
+
+  bool has_cache() const { return cache_ != nullptr; }
+  int input_size() const { return input_size_; }
+
+ private:
+  struct FrameSize {
+    int width = 0, height = 0;
+  };
+  const FrameSize& frame_size(const std::string& drive_id) const;
+
+  int input_size_ = 320;
+  int lanes_ = 4, lane_points_ = 10;
+  std::map<std::string, FrameSize> sizes_;
+  const prep::PreparedCache* cache_ = nullptr;
+};
+
+}  // namespace toi::train

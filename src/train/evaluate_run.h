@@ -1,0 +1,46 @@
+#pragma once
+// `toi eval`: scores a trained run's checkpoint on the train, test or all clips of the given
+// drives, per drive and overall, and writes the outputs:
+//   OUT/scores.csv    every object's score (drive,frame,obj_id,label,score)
+//   OUT/metrics.json  overall and per-drive metrics
+//   OUT/pr_curve.png  precision-recall curve with the AP in the legend
+//   OUT/report.md     the result beside the paper's Table 2
+// OUT = RUN/eval for the test split, RUN/eval-train or RUN/eval-all otherwise (or out_dir).
+#include <string>
+#include <vector>
+
+#include "config/experiment.h"
+#include "eval/report.h"
+#include "train/run_data.h"
+
+namespace toi::train {
+
+struct EvalRequest {
+  std::string run_dir;
+  DataSources sources;
+  std::string split = "test";  // train | test (from RUN/split.txt) | all (every annotated frame)
+  std::string out_dir;         // empty: the default above
+  bool progress = true;
+  bool write_outputs = true;
+};
+
+struct EvalRunResult {
+  eval::Evaluation evaluation;
+  std::vector<eval::ScoredObject> objects;
+  std::vector<std::string> drives;  // drives scored
+  std::string out_dir;
+  double seconds = 0;               // wall time of the scoring
+  int64_t clips = 0;                // clips scored
+};
+
+// The run's config (RUN/config.yaml) with `overrides` ("section.key=value") applied on top;
+// only eval.* and train.threads / train.batch_size may change what evaluation does.
+ExperimentConfig run_config(const std::string& run_dir, const std::vector<std::string>& overrides);
+
+EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& request);
+
+// metrics.json text: {"ap", "f1", "acc", "precision", "recall", "objects", "positives",
+// "threshold", "split", "per_drive": {id: {...}}} (NaN as null).
+std::string evaluation_json(const eval::Evaluation& evaluation, const std::string& split);
+
+}  // namespace toi::train

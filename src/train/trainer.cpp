@@ -1,0 +1,523 @@
+#include "train/trainer.h"
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/fs.h"
+#include "core/progress.h"
+#include "core/text.h"
+#include "data/split.h"
+#include "model/importance_net.h"
+#include "model/weights.h"
+#include "train/backbone_cache.h"
+#include "train/batch_builder.h"
+#include "train/loss.h"
+#include "train/scoring.h"
+
+namespace toi::train {
+namespace {
+
+constexpr int kStateVersion = 1;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ---- signals: the handler only sets a flag; the loop checkpoints at the next step ----------
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
+
+class SignalGuard {
+ public:
+  explicit SignalGuard(bool enabled) : enabled_(enabled) {
+    g_stop_signal = 0;
+    if (!enabled_) return;
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~SignalGuard() {
+    if (!enabled_) return;
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  SignalGuard(const SignalGuard&) = delete;
+  SignalGuard& operator=(const SignalGuard&) = delete;
+
+ private:
+  bool enabled_;
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+// ---- the resumable state beside the weights ---------------------------------------------
+struct LoopState {
+  int epoch = 0;               // epochs finished
+  int64_t step_in_epoch = 0;   // optimiser steps done in the current epoch
+  int64_t global_step = 0;     // optimiser steps done in total
+  uint64_t prng = 0;           // clip-order PRNG (splitmix64) state
+  std::vector<int64_t> order;  // the current epoch's clip order (empty between epochs)
+  double loss_sum = 0, bce_sum = 0, focal_sum = 0;  // over the current epoch's steps
+  double epoch_seconds = 0;    // wall time spent in the current epoch so far
+  int64_t train_clips = 0, steps_per_epoch = 0;     // to refuse a resume on other data
+  std::vector<std::string> history;                 // metrics.jsonl lines
+};
+
+torch::Tensor i64(int64_t v) { return torch::tensor(v, torch::kLong); }
+torch::Tensor f64(double v) { return torch::tensor(v, torch::kDouble); }
+
+std::string encode_state(const LoopState& s, const torch::optim::SGD& optimizer) {
+  torch::serialize::OutputArchive archive;
+  archive.write("version", i64(kStateVersion));
+  archive.write("epoch", i64(s.epoch));
+  archive.write("step_in_epoch", i64(s.step_in_epoch));
+  archive.write("global_step", i64(s.global_step));
+  int64_t prng_bits;
+  std::memcpy(&prng_bits, &s.prng, sizeof prng_bits);
+  archive.write("prng", i64(prng_bits));
+  archive.write("order", torch::tensor(s.order.empty() ? std::vector<int64_t>{} : s.order,
+                                       torch::kLong));
+  archive.write("has_order", i64(s.order.empty() ? 0 : 1));
+  archive.write("loss_sum", f64(s.loss_sum));
+  archive.write("bce_sum", f64(s.bce_sum));
+  archive.write("focal_sum", f64(s.focal_sum));
+  archive.write("epoch_seconds", f64(s.epoch_seconds));
+  archive.write("train_clips", i64(s.train_clips));
+  archive.write("steps_per_epoch", i64(s.steps_per_epoch));
+  std::string history;
+  for (const auto& line : s.history) history += line + "\n";
+  archive.write("history", c10::IValue(history));
+  {
+    auto gen = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    archive.write("torch_generator", gen.get_state());
+  }
+  torch::serialize::OutputArchive opt;
+  optimizer.save(opt);
+  archive.write("optimizer", opt);
+  std::ostringstream out;
+  archive.save_to(out);
+  return out.str();
+}
+
+LoopState decode_state(const std::string& bytes, torch::optim::SGD& optimizer,
+                       const std::string& origin) {
+  LoopState s;
+  try {
+    torch::serialize::InputArchive archive;
+    std::istringstream in(bytes);
+    archive.load_from(in);
+    auto get_i64 = [&](const char* key) {
+      torch::Tensor t;
+      archive.read(key, t);
+      return t.item<int64_t>();
+    };
+    auto get_f64 = [&](const char* key) {
+      torch::Tensor t;
+      archive.read(key, t);
+      return t.item<double>();
+    };
+    if (get_i64("version") != kStateVersion)
+      throw Error(origin, 0, "training state of another version");
+    s.epoch = static_cast<int>(get_i64("epoch"));
+    s.step_in_epoch = get_i64("step_in_epoch");
+    s.global_step = get_i64("global_step");
+    const int64_t prng_bits = get_i64("prng");
+    std::memcpy(&s.prng, &prng_bits, sizeof s.prng);
+    if (get_i64("has_order")) {
+      torch::Tensor order;
+      archive.read("order", order);
+      order = order.contiguous();
+      s.order.assign(order.data_ptr<int64_t>(), order.data_ptr<int64_t>() + order.numel());
+    }
+    s.loss_sum = get_f64("loss_sum");
+    s.bce_sum = get_f64("bce_sum");
+    s.focal_sum = get_f64("focal_sum");
+    s.epoch_seconds = get_f64("epoch_seconds");
+    s.train_clips = get_i64("train_clips");
+    s.steps_per_epoch = get_i64("steps_per_epoch");
+    c10::IValue history;
+    archive.read("history", history);
+    for (const auto& line : split_lines(history.toStringRef()))
+      s.history.emplace_back(line.text);
+    torch::Tensor gen_state;
+    archive.read("torch_generator", gen_state);
+    {
+      auto gen = at::detail::getDefaultCPUGenerator();
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      gen.set_state(gen_state);
+    }
+    torch::serialize::InputArchive opt;
+    archive.read("optimizer", opt);
+    optimizer.load(opt);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(origin, 0, std::string("cannot read the training state: ") + e.what());
+  }
+  return s;
+}
+
+// ---- helpers ---------------------------------------------------------------------------
+std::vector<int64_t> shuffled_order(int64_t n, uint64_t& prng) {
+  std::vector<int64_t> order(static_cast<size_t>(n));
+  for (int64_t i = 0; i < n; ++i) order[i] = i;
+  // Fisher-Yates; uniform without modulo bias (rejection of the short top range).
+  for (int64_t i = n; i > 1; --i) {
+    const uint64_t bound = static_cast<uint64_t>(i);
+    const uint64_t threshold = (0 - bound) % bound;
+    uint64_t x;
+    do x = data::splitmix64_next(prng);
+    while (x < threshold);
+    std::swap(order[i - 1], order[x % bound]);
+  }
+  return order;
+}
+
+bool is_backbone_param(const std::string& name) {
+  return name.rfind("frame_backbone.", 0) == 0 || name.rfind("flow_backbone.", 0) == 0 ||
+         name.rfind("semantic_backbone.", 0) == 0;
+}
+
+// Training mode with frozen backbones kept in eval mode (BatchNorm uses its running stats).
+void set_training(model::ImportanceNet& net, bool frozen) {
+  net->train();
+  if (!frozen) return;
+  for (auto kind : {model::BackboneKind::kFrame, model::BackboneKind::kFlow,
+                    model::BackboneKind::kSemantic}) {
+    auto bb = net->backbone(kind);
+    if (!bb.is_empty()) bb->eval();
+  }
+}
+
+bool all_finite(const model::ImportanceNet& net) {
+  for (const auto& p : net->parameters())
+    if (!torch::isfinite(p).all().item<bool>()) return false;
+  return true;
+}
+
+std::string first_difference(const std::string& a, const std::string& b) {
+  const auto la = split_lines(a), lb = split_lines(b);
+  for (size_t i = 0; i < std::max(la.size(), lb.size()); ++i) {
+    const std::string x = i < la.size() ? std::string(la[i].text) : "<end>";
+    const std::string y = i < lb.size() ? std::string(lb[i].text) : "<end>";
+    if (x != y) return "run has `" + x + "`, this command `" + y + "`";
+  }
+  return "";
+}
+
+double json_number(const nlohmann::json& j, const char* key) {
+  if (!j.contains(key) || j[key].is_null()) return kNaN;
+  return j[key].get<double>();
+}
+
+EpochRecord parse_epoch_json(const std::string& line) {
+  const auto j = nlohmann::json::parse(line);
+  EpochRecord r;
+  r.epoch = j.at("epoch").get<int>();
+  r.steps = j.at("steps").get<int64_t>();
+  r.train_loss = json_number(j, "train_loss");
+  r.train_bce = json_number(j, "train_bce");
+  r.train_focal = json_number(j, "train_focal");
+  r.lr = json_number(j, "lr");
+  r.seconds = json_number(j, "seconds");
+  r.evaluated = j.at("evaluated").get<bool>();
+  if (r.evaluated) {
+    r.test.objects = j.at("test_objects").get<int64_t>();
+    r.test.positives = j.at("test_positives").get<int64_t>();
+    r.test.ap = json_number(j, "test_ap");
+    r.test.f1 = json_number(j, "test_f1");
+    r.test.accuracy = json_number(j, "test_acc");
+    r.test.precision = json_number(j, "test_precision");
+    r.test.recall = json_number(j, "test_recall");
+    r.test.confusion = {j.at("test_tp").get<int64_t>(), j.at("test_fp").get<int64_t>(),
+                        j.at("test_tn").get<int64_t>(), j.at("test_fn").get<int64_t>()};
+  }
+  return r;
+}
+
+void write_metrics_file(const std::string& run_dir, const LoopState& s) {
+  std::string text;
+  for (const auto& line : s.history) text += line + "\n";
+  atomic_write(run_dir + "/metrics.jsonl", text);
+}
+
+void validate(const TrainConfig& c) {
+  auto bad = [](const std::string& what) { throw Error("config: train." + what); };
+  if (c.epochs <= 0) bad("epochs must be positive");
+  if (c.batch_size <= 0) bad("batch_size must be positive");
+  if (!(c.lr > 0) || !std::isfinite(c.lr)) bad("lr must be positive and finite");
+  if (c.momentum < 0 || c.weight_decay < 0) bad("momentum and weight_decay must be >= 0");
+  if (c.threads <= 0) bad("threads must be positive");
+  if (c.checkpoint_every < 0 || c.eval_every < 0) bad("checkpoint_every and eval_every must be >= 0");
+  if (c.feature_cache_mb < 0) bad("feature_cache_mb must be >= 0");
+}
+
+}  // namespace
+
+std::string checkpoint_path(const std::string& run_dir) { return run_dir + "/checkpoint.pt"; }
+
+double learning_rate(const TrainConfig& config, int64_t step, int64_t total) {
+  if (config.schedule == "constant" || total <= 0) return config.lr;
+  const double progress = std::min(1.0, static_cast<double>(step) / static_cast<double>(total));
+  return 0.5 * config.lr * (1.0 + std::cos(M_PI * progress));
+}
+
+std::string epoch_json(const EpochRecord& r) {
+  nlohmann::ordered_json j;
+  j["epoch"] = r.epoch;
+  j["steps"] = r.steps;
+  j["train_loss"] = r.train_loss;
+  j["train_bce"] = r.train_bce;
+  j["train_focal"] = r.train_focal;
+  j["lr"] = r.lr;
+  j["evaluated"] = r.evaluated;
+  if (r.evaluated) {
+    j["test_objects"] = r.test.objects;
+    j["test_positives"] = r.test.positives;
+    j["test_ap"] = r.test.ap;  // NaN -> null
+    j["test_f1"] = r.test.f1;
+    j["test_acc"] = r.test.accuracy;
+    j["test_precision"] = r.test.precision;
+    j["test_recall"] = r.test.recall;
+    j["test_tp"] = r.test.confusion.tp;
+    j["test_fp"] = r.test.confusion.fp;
+    j["test_tn"] = r.test.confusion.tn;
+    j["test_fn"] = r.test.confusion.fn;
+  }
+  j["seconds"] = r.seconds;
+  return j.dump();
+}
+
+TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
+                         const TrainHooks& hooks) {
+  const TrainConfig& tc = config.train;
+  validate(tc);
+  if (request.run_dir.empty()) throw Error("train: a run folder (--out) is required");
+  at::set_num_threads(tc.threads);
+  make_dirs(request.run_dir);
+  const std::string config_yaml = to_yaml(config);
+  const std::string ckpt = checkpoint_path(request.run_dir);
+  const std::string split_path = request.run_dir + "/split.txt";
+
+  if (request.resume) {
+    if (!file_exists(ckpt))
+      throw Error(ckpt, 0, "--resume: the run folder has no checkpoint to continue");
+    const auto contents = model::read_checkpoint_contents(ckpt);
+    if (contents.config_yaml != config_yaml)
+      throw Error(ckpt, 0,
+                  "--resume: the config differs from the run's (" +
+                      first_difference(contents.config_yaml, config_yaml) +
+                      "); resume without --config/--set to use the run's config.yaml");
+  } else if (file_exists(ckpt)) {
+    throw Error(ckpt, 0,
+                "the run folder already holds a checkpoint: pass --resume to continue it, or "
+                "choose another --out");
+  }
+
+  RunData data = load_run_data(config, request.sources, request.resume ? split_path : "");
+  if (!request.resume) {
+    atomic_write(request.run_dir + "/config.yaml", config_yaml);
+    data::write_split(data.split, split_path,
+                      "split of run " + config.name + " (data.split=" + config.data.split + ")");
+  }
+  if (data.train_clips.empty()) throw Error(request.sources.annotations_dir, 0, "no training clip has an object");
+
+  torch::manual_seed(static_cast<uint64_t>(tc.seed));
+  model::ImportanceNet net(config.model);
+  const bool frozen = tc.backbone_mode == "frozen";
+  std::vector<torch::Tensor> params;
+  for (auto& p : net->named_parameters()) {
+    if (frozen && is_backbone_param(p.key())) {
+      p.value().set_requires_grad(false);
+      continue;
+    }
+    params.push_back(p.value());
+  }
+  torch::optim::SGD optimizer(params, torch::optim::SGDOptions(tc.lr)
+                                          .momentum(tc.momentum)
+                                          .weight_decay(tc.weight_decay));
+
+  const int64_t n_train = static_cast<int64_t>(data.train_clips.size());
+  const int64_t steps_per_epoch = (n_train + tc.batch_size - 1) / tc.batch_size;
+  const int64_t total_steps = steps_per_epoch * tc.epochs;
+
+  LoopState state;
+  state.prng = static_cast<uint64_t>(static_cast<int64_t>(tc.seed)) ^ 0x746f692d74726169ULL;
+  state.train_clips = n_train;
+  state.steps_per_epoch = steps_per_epoch;
+  if (request.resume) {
+    const auto contents = model::load_checkpoint(ckpt, *net);
+    state = decode_state(contents.training_state, optimizer, ckpt);
+    if (state.train_clips != n_train || state.steps_per_epoch != steps_per_epoch)
+      throw Error(ckpt, 0,
+                  "--resume: the run had " + std::to_string(state.train_clips) +
+                      " training clips, the data now give " + std::to_string(n_train));
+    spdlog::info("resuming {} at epoch {} step {} (global step {})", request.run_dir,
+                 state.epoch + 1, state.step_in_epoch, state.global_step);
+    write_metrics_file(request.run_dir, state);  // agrees with the checkpoint again
+  }
+
+  BatchBuilder builder(config.model, data.drives, data.cache.get());
+  const InputNeeds needs = input_needs(net);
+  if ((needs.frames || needs.semantic) && !data.cache)
+    throw Error("train: this model reads images; give --cache DIR (made by `toi prepare`), or "
+                "train the image-free model (model.image_free=true, e.g. configs/boxes.yaml)");
+  std::unique_ptr<BackboneMapCache> frozen_maps;
+  if (frozen && (needs.frames || needs.semantic)) {
+    BackboneCacheOptions options;
+    options.memory_mb = tc.feature_cache_mb;
+    if (tc.feature_cache == "disk")
+      options.disk_dir = tc.feature_cache_dir.empty() ? request.run_dir + "/backbone_maps"
+                                                      : tc.feature_cache_dir;
+    set_training(net, true);
+    frozen_maps = std::make_unique<BackboneMapCache>(net, builder, options);
+  }
+
+  spdlog::info("train: {} training clips, {} test clips ({} drives, {} clips without objects "
+               "skipped), {} steps/epoch, {} epochs, backbone {}",
+               n_train, data.test_clips.size(), data.drives.size(), data.empty_clips,
+               steps_per_epoch, tc.epochs, frozen ? "frozen" : "finetune");
+
+  SignalGuard signals(hooks.handle_signals);
+  TrainResult result;
+  result.checkpoint = ckpt;
+  auto save = [&]() {
+    if (!all_finite(net))
+      throw Error(ckpt, 0,
+                  "weights became NaN/Inf at global step " + std::to_string(state.global_step) +
+                      "; stopping, the last good checkpoint is kept");
+    model::save_checkpoint(ckpt, *net, config_yaml, encode_state(state, optimizer));
+  };
+  const auto train_clips = pointers(data.train_clips);
+  const auto test_clips = pointers(data.test_clips);
+
+  while (state.epoch < tc.epochs) {
+    const int epoch = state.epoch + 1;
+    if (state.order.empty()) state.order = shuffled_order(n_train, state.prng);
+    const auto epoch_start = std::chrono::steady_clock::now();
+    const double seconds_before = state.epoch_seconds;
+    set_training(net, frozen);
+    {
+      ProgressBar bar("epoch " + std::to_string(epoch) + "/" + std::to_string(tc.epochs),
+                      n_train - std::min(n_train, state.step_in_epoch * tc.batch_size), "clips",
+                      hooks.progress);
+      while (state.step_in_epoch < steps_per_epoch) {
+        const int64_t begin = state.step_in_epoch * tc.batch_size;
+        const int64_t end = std::min(n_train, begin + tc.batch_size);
+        std::vector<const data::Clip*> clips;
+        for (int64_t i = begin; i < end; ++i) clips.push_back(train_clips[state.order[i]]);
+        TrainBatch batch = builder.build(clips, frozen_maps ? InputNeeds{} : needs);
+        if (frozen_maps) frozen_maps->fill(batch, clips, needs);
+
+        const model::ModelOutput output = net->forward(batch.inputs);
+        const LossTerms loss = importance_loss(output.logits, batch.labels, batch.inputs.valid,
+                                               tc.focal_gamma, tc.focal_alpha);
+        const double loss_value = loss.total.item<double>();
+        if (!std::isfinite(loss_value))
+          throw Error(ckpt, 0,
+                      "loss is " + std::string(std::isnan(loss_value) ? "NaN" : "Inf") +
+                          " at epoch " + std::to_string(epoch) + " step " +
+                          std::to_string(state.step_in_epoch + 1) + " (global step " +
+                          std::to_string(state.global_step + 1) +
+                          "); stopping. The last good checkpoint is kept (try a smaller train.lr)");
+        optimizer.zero_grad();
+        loss.total.backward();
+        const double lr = learning_rate(tc, state.global_step, total_steps);
+        for (auto& group : optimizer.param_groups())
+          static_cast<torch::optim::SGDOptions&>(group.options()).lr(lr);
+        optimizer.step();
+
+        state.loss_sum += loss_value;
+        state.bce_sum += loss.bce.item<double>();
+        state.focal_sum += loss.focal.item<double>();
+        ++state.step_in_epoch;
+        ++state.global_step;
+        state.epoch_seconds =
+            seconds_before +
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
+        char postfix[96];
+        std::snprintf(postfix, sizeof postfix, "loss %.4f  lr %.2e",
+                      state.loss_sum / static_cast<double>(state.step_in_epoch), lr);
+        bar.set_postfix(postfix);
+        bar.advance(end - begin);
+        if (hooks.after_step) hooks.after_step(state.global_step, net);
+
+        if (g_stop_signal != 0) {
+          save();
+          bar.finish();
+          result.interrupted = true;
+          result.signal = g_stop_signal;
+          result.steps = state.global_step;
+          for (const auto& line : state.history) result.history.push_back(parse_epoch_json(line));
+          spdlog::warn("train: stopped by signal {} at epoch {} step {}; checkpoint {} written, "
+                       "continue with --resume",
+                       result.signal, epoch, state.step_in_epoch, ckpt);
+          return result;
+        }
+        if (tc.checkpoint_every > 0 && state.global_step % tc.checkpoint_every == 0 &&
+            state.step_in_epoch < steps_per_epoch)
+          save();
+      }
+      bar.finish();
+    }
+
+    EpochRecord record;
+    record.epoch = epoch;
+    record.steps = state.global_step;
+    record.train_loss = state.loss_sum / static_cast<double>(steps_per_epoch);
+    record.train_bce = state.bce_sum / static_cast<double>(steps_per_epoch);
+    record.train_focal = state.focal_sum / static_cast<double>(steps_per_epoch);
+    record.lr = learning_rate(tc, state.global_step - 1, total_steps);
+    const bool last = epoch == tc.epochs;
+    if (!test_clips.empty() && (last || (tc.eval_every > 0 && epoch % tc.eval_every == 0))) {
+      ScoringOptions options;
+      options.batch_size = tc.batch_size;
+      options.progress = hooks.progress;
+      options.label = "test " + std::to_string(epoch) + "/" + std::to_string(tc.epochs);
+      const auto scored = score_clips(net, builder, test_clips, frozen_maps.get(), options);
+      std::vector<double> scores;
+      std::vector<int> labels;
+      for (const auto& o : scored) {
+        scores.push_back(o.score);
+        labels.push_back(o.label);
+      }
+      record.evaluated = true;
+      record.test = eval::compute_metrics(scores, labels, config.eval.threshold);
+    }
+    record.seconds =
+        seconds_before +
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
+    spdlog::info("epoch {}/{}: train loss {:.4f} (bce {:.4f}, focal {:.4f}); test AP {} F1 {} "
+                 "Acc {} ({} objects); {:.1f} s",
+                 epoch, tc.epochs, record.train_loss, record.train_bce, record.train_focal,
+                 record.evaluated ? eval::format_percent(record.test.ap) : "-",
+                 record.evaluated ? eval::format_percent(record.test.f1) : "-",
+                 record.evaluated ? eval::format_percent(record.test.accuracy) : "-",
+                 record.test.objects, record.seconds);
+
+    state.history.push_back(epoch_json(record));
+    state.epoch = epoch;
+    state.step_in_epoch = 0;
+    state.order.clear();
+    state.loss_sum = state.bce_sum = state.focal_sum = 0;
+    state.epoch_seconds = 0;
+    save();
+    write_metrics_file(request.run_dir, state);
+  }
+  write_metrics_file(request.run_dir, state);
+  result.steps = state.global_step;
+  for (const auto& line : state.history) result.history.push_back(parse_epoch_json(line));
+  return result;
+}
+
+}  // namespace toi::train

@@ -1,0 +1,77 @@
+#pragma once
+// `toi train`: SGD (momentum, weight decay) over batches of clips with padded objects, a cosine
+// (or constant) learning-rate schedule, BCE + focal loss, evaluation of the test split each
+// epoch, and checkpoints that make a run resumable exactly.
+//
+// A run folder holds
+//   RUN/config.yaml      the resolved experiment config
+//   RUN/split.txt        the split (data::write_split)
+//   RUN/checkpoint.pt    the latest checkpoint (model::save_checkpoint; atomic), written at the end
+//                        of each epoch, every train.checkpoint_every steps, and on SIGINT/SIGTERM
+//   RUN/metrics.jsonl    one JSON object per finished epoch (rewritten atomically from the
+//                        checkpoint's history, so it always agrees with the checkpoint)
+//   RUN/backbone_maps/   frozen mode with feature_cache=disk: fp16 backbone maps
+//
+// Determinism: for a given config, data and thread count a run is reproducible, and a resumed
+// run continues bit-identically: the checkpoint holds the weights, the optimiser's momentum
+// buffers, the schedule step, the clip-order PRNG state and the epoch's clip order, the epoch
+// and the step within it, the running loss sums, LibTorch's CPU generator state and the history.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "config/experiment.h"
+#include "eval/metrics.h"
+#include "model/importance_net.h"
+#include "train/run_data.h"
+
+namespace toi::train {
+
+struct TrainRequest {
+  DataSources sources;
+  std::string run_dir;
+  bool resume = false;  // continue RUN/checkpoint.pt (the config must equal the run's)
+};
+
+struct TrainHooks {
+  bool progress = true;        // progress bars on stderr
+  bool handle_signals = true;  // SIGINT/SIGTERM: checkpoint at the next step and stop
+  // Called after each optimiser step with the model being trained (fault tests poison it).
+  std::function<void(int64_t global_step, model::ImportanceNet& net)> after_step;
+};
+
+struct EpochRecord {
+  int epoch = 0;              // 1-based
+  int64_t steps = 0;          // optimiser steps so far (global)
+  double train_loss = 0;      // mean of the epoch's batch losses (bce + focal)
+  double train_bce = 0, train_focal = 0;
+  double lr = 0;              // learning rate of the epoch's last step
+  bool evaluated = false;     // test metrics computed this epoch
+  eval::Metrics test;         // on the test split (when evaluated)
+  double seconds = 0;         // wall time of the epoch (training + evaluation)
+};
+
+struct TrainResult {
+  std::vector<EpochRecord> history;
+  int64_t steps = 0;         // optimiser steps done in total
+  bool interrupted = false;  // stopped by a signal (checkpoint written; resume with --resume)
+  int signal = 0;            // which signal
+  std::string checkpoint;    // RUN/checkpoint.pt
+};
+
+// Trains. Throws toi::Error on bad inputs, and when the loss becomes NaN/Inf (the last good
+// checkpoint is kept; the message names the epoch and step).
+TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
+                         const TrainHooks& hooks = {});
+
+// Learning rate of optimiser step `step` (0-based) of `total` (cosine: lr/2 (1 + cos(pi s/T))).
+double learning_rate(const TrainConfig& config, int64_t step, int64_t total);
+
+// One line of metrics.jsonl (NaN as null).
+std::string epoch_json(const EpochRecord& record);
+
+// Paths inside a run folder.
+std::string checkpoint_path(const std::string& run_dir);  // RUN/checkpoint.pt
+
+}  // namespace toi::train

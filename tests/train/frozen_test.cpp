@@ -1,0 +1,182 @@
+// Frozen backbones on a real pipeline (toi synth -> toi prepare at 64 x 64): the cached maps give
+// the same scores as recomputing them from the images (1e-5), each frame's map is computed once,
+// the fp16 disk cache round-trips, and training in both backbone modes runs end to end.
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "core/error.h"
+#include "core/fs.h"
+#include "data/dataset.h"
+#include "model/importance_net.h"
+#include "prep/cache.h"
+#include "prep/prepare.h"
+#include "synth/generate.h"
+#include "test_util.h"
+#include "train/backbone_cache.h"
+#include "train/batch_builder.h"
+#include "train/evaluate_run.h"
+#include "train/run_data.h"
+#include "train/scoring.h"
+#include "train/trainer.h"
+#include "train_fixtures.h"
+
+namespace toi::train {
+namespace {
+
+class Frozen : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    at::set_num_threads(2);
+    dir_ = new test::TempDir();
+    config_ = new ExperimentConfig(test::tiny_image_config());
+    config_->data.test_drives = {"0002"};
+    synth::SynthConfig synth = config_->synth;
+    synth.drives = 2;
+    synth.frames = 10;
+    synth.seed = 3;
+    synth.threads = 1;
+    synth::GenerateOptions quiet_synth;
+    quiet_synth.progress = false;
+    synth::generate(synth, *dir_ / "synth", quiet_synth);
+    prep::PrepConfig prep = config_->prep;
+    prep.input_size = config_->model.input_size;
+    prep.lanes = "culane:" + (*dir_ / "synth/lanes");
+    prep.semantic = "png:" + (*dir_ / "synth/semantic");
+    prep.threads = 1;
+    prep::PrepareHooks hooks;
+    hooks.progress = false;
+    prep::prepare({*dir_ / "synth/raw", *dir_ / "synth/annotations/toi", *dir_ / "cache"}, prep,
+                  config_->data, hooks);
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    delete config_;
+  }
+  static DataSources sources() {
+    return {*dir_ / "synth/annotations/toi", *dir_ / "synth/raw", *dir_ / "cache"};
+  }
+  static test::TempDir* dir_;
+  static ExperimentConfig* config_;
+};
+test::TempDir* Frozen::dir_ = nullptr;
+ExperimentConfig* Frozen::config_ = nullptr;
+
+TEST_F(Frozen, CachedMapsGiveTheScoresOfRecomputedOnes) {
+  const RunData data = load_run_data(*config_, sources());
+  ASSERT_GE(data.test_clips.size(), 4u);
+  torch::manual_seed(1);
+  model::ImportanceNet net(config_->model);
+  net->eval();
+  BatchBuilder builder(config_->model, data.drives, data.cache.get());
+  const InputNeeds needs = input_needs(net);
+  ASSERT_TRUE(needs.frames);
+  ASSERT_TRUE(needs.semantic);
+  const std::vector<const data::Clip*> clips = {&data.test_clips[0], &data.test_clips[1],
+                                                &data.test_clips[2], &data.test_clips[3]};
+  torch::NoGradGuard no_grad;
+  // Recomputed: the network runs its backbones on the images.
+  const TrainBatch with_images = builder.build(clips, needs);
+  const auto direct = net->forward(with_images.inputs).scores;
+  // Cached: maps through the BackboneMapCache, images absent.
+  BackboneMapCache cache(net, builder, {});
+  TrainBatch with_maps = builder.build(clips, InputNeeds{});
+  cache.fill(with_maps, clips, needs);
+  EXPECT_FALSE(with_maps.inputs.frames.defined());
+  const auto cached = net->forward(with_maps.inputs).scores;
+  EXPECT_LE((direct - cached).abs().max().item<double>(), 1e-5);
+  // Consecutive clips share T - 1 frames: each (frame, stream) is computed once.
+  std::set<std::pair<std::string, int>> frames;
+  for (const auto* c : clips)
+    for (int f : c->frames) frames.insert({c->drive_id, f});
+  EXPECT_EQ(cache.stats().computed, static_cast<int64_t>(2 * frames.size() + clips.size()));
+  cache.fill(with_maps, clips, needs);  // again: all from memory
+  EXPECT_EQ(cache.stats().computed, static_cast<int64_t>(2 * frames.size() + clips.size()));
+  // Scoring through score_clips gives the same numbers.
+  ScoringOptions options;
+  options.progress = false;
+  options.batch_size = 3;
+  const auto scored = score_clips(net, builder, clips, &cache, options);
+  ASSERT_EQ(static_cast<int64_t>(scored.size()), with_images.num_objects());
+  size_t k = 0;
+  for (size_t b = 0; b < clips.size(); ++b)
+    for (size_t n = 0; n < clips[b]->objects.size(); ++n, ++k)
+      EXPECT_NEAR(scored[k].score, direct[b][n].item<double>(), 1e-5);
+}
+
+TEST_F(Frozen, DiskCacheRoundTripsAndIsKeyedByWeights) {
+  const RunData data = load_run_data(*config_, sources());
+  torch::manual_seed(2);
+  model::ImportanceNet net(config_->model);
+  net->eval();
+  BatchBuilder builder(config_->model, data.drives, data.cache.get());
+  const InputNeeds needs = input_needs(net);
+  const std::vector<const data::Clip*> clips = {&data.test_clips[0], &data.test_clips[1]};
+  BackboneCacheOptions options;
+  options.disk_dir = *dir_ / "maps";
+  torch::NoGradGuard no_grad;
+  BackboneMapCache first(net, builder, options);
+  TrainBatch a = builder.build(clips, InputNeeds{});
+  first.fill(a, clips, needs);
+  EXPECT_GT(first.stats().computed, 0);
+  // A second cache (a resumed run) reads every map from disk: the same fp16-rounded values.
+  BackboneMapCache second(net, builder, options);
+  TrainBatch b = builder.build(clips, InputNeeds{});
+  second.fill(b, clips, needs);
+  EXPECT_EQ(second.stats().computed, 0);
+  EXPECT_EQ(second.stats().disk_hits, first.stats().computed);
+  EXPECT_TRUE(torch::equal(a.inputs.frame_maps, b.inputs.frame_maps));
+  EXPECT_TRUE(torch::equal(a.inputs.semantic_maps, b.inputs.semantic_maps));
+  // fp16 storage: close to the fp32 maps.
+  const auto exact = net->backbone_maps(model::BackboneKind::kFrame,
+                                        builder.image(clips[0]->drive_id, clips[0]->frames[0],
+                                                      model::BackboneKind::kFrame)
+                                            .unsqueeze(0))[0];
+  const auto stored = a.inputs.frame_maps[0][0];
+  EXPECT_LE((exact - stored).abs().max().item<double>(),
+            1e-3 * (1.0 + exact.abs().max().item<double>()));
+  // Other weights: another folder, nothing reused.
+  torch::manual_seed(3);
+  model::ImportanceNet other(config_->model);
+  other->eval();
+  BackboneMapCache third(other, builder, options);
+  EXPECT_NE(third.weights_hash(), first.weights_hash());
+  // A truncated map file is an error, not garbage.
+  const std::string bad = *dir_ / "bad.f16";
+  write_map_file(bad, torch::ones({2, 2, 2}));
+  const std::string bytes = read_file(bad);
+  atomic_write(bad, bytes.substr(0, bytes.size() - 3));
+  EXPECT_THROW(read_map_file(bad), Error);
+}
+
+TEST_F(Frozen, TrainsAndEvaluatesInBothBackboneModes) {
+  for (const std::string mode : {"frozen", "finetune"}) {
+    ExperimentConfig config = *config_;
+    config.train.backbone_mode = mode;
+    config.train.feature_cache = mode == "frozen" ? "disk" : "memory";
+    config.train.epochs = 1;
+    config.train.batch_size = 4;
+    TrainRequest request;
+    request.sources = sources();
+    request.run_dir = *dir_ / ("run_" + mode);
+    TrainHooks hooks;
+    hooks.progress = false;
+    hooks.handle_signals = false;
+    const auto result = run_training(config, request, hooks);
+    ASSERT_EQ(result.history.size(), 1u) << mode;
+    EXPECT_TRUE(std::isfinite(result.history[0].train_loss)) << mode;
+    EXPECT_TRUE(result.history[0].evaluated);
+    if (mode == "frozen") EXPECT_TRUE(file_exists(request.run_dir + "/backbone_maps"));
+    EvalRequest eval;
+    eval.run_dir = request.run_dir;
+    eval.sources = sources();
+    eval.progress = false;
+    const auto scored = evaluate_run(run_config(request.run_dir, {}), eval);
+    EXPECT_EQ(scored.evaluation.overall.objects, result.history[0].test.objects) << mode;
+    // Frozen: the trainer's and the evaluation's scores agree (same maps from disk).
+    EXPECT_NEAR(scored.evaluation.overall.accuracy, result.history[0].test.accuracy, 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace toi::train

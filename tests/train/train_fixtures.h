@@ -1,0 +1,72 @@
+#pragma once
+// Small datasets and tiny configs for the train tests, built in code.
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "config/experiment.h"
+#include "core/fs.h"
+
+namespace toi::test {
+
+// Writes `drives` TOI annotation files (XXXX.txt) into `dir`: `frames` annotated frames each,
+// 3 objects a frame moving with the frame index; object 1 (a box growing near the bottom centre)
+// is important, objects 2 and 3 (small, at the sides) are not, so the geometry is learnable.
+inline void write_toi_annotations(const std::string& dir, int drives, int frames) {
+  make_dirs(dir);
+  for (int d = 0; d < drives; ++d) {
+    char name[16];
+    std::snprintf(name, sizeof name, "%04d", d + 1);
+    std::string text;
+    for (int f = 0; f < frames; ++f) {
+      const float grow = 2.0f * f + 10.0f * d;
+      char line[128];
+      std::snprintf(line, sizeof line, "%d 1 %.1f %.1f %.1f %.1f 1\n", f, 520.0f - grow,
+                    200.0f - grow / 2, 720.0f + grow, 370.0f);
+      text += line;
+      std::snprintf(line, sizeof line, "%d 2 %.1f 150.0 %.1f 190.0 0\n", f, 40.0f + f,
+                    80.0f + f);
+      text += line;
+      std::snprintf(line, sizeof line, "%d 3 %.1f 160.0 %.1f 185.0 0\n", f, 1150.0f - f,
+                    1190.0f - f);
+      text += line;
+    }
+    atomic_write(dir + "/" + name + ".txt", text);
+  }
+}
+
+// The image-free geometry model at tiny sizes (T = 4), drives split, small steps.
+inline ExperimentConfig tiny_image_free_config() {
+  ExperimentConfig c;
+  c.name = "tiny_boxes";
+  c.data.clip_length = 4;
+  c.data.split = "drives";
+  c.data.test_drives = {"0002"};
+  c.model.image_free = true;
+  c.model.use_geometry = true;
+  c.model.input_size = 64;
+  c.model.hidden = 32;
+  c.model.heads = 4;
+  c.model.oie_hidden = 16;
+  c.train.batch_size = 2;
+  c.train.epochs = 3;
+  c.train.lr = 0.01;
+  c.train.checkpoint_every = 2;
+  c.train.threads = 1;
+  return c;
+}
+
+// The full model with backbones at tiny sizes (64 x 64, width 8, T = 4).
+inline ExperimentConfig tiny_image_config() {
+  ExperimentConfig c = tiny_image_free_config();
+  c.name = "tiny";
+  c.model.image_free = false;
+  c.model.use_geometry = false;
+  c.model.backbone_width = 8;
+  c.model.roi_size = 4;
+  c.prep.input_size = 64;
+  return c;
+}
+
+}  // namespace toi::test
