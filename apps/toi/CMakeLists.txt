@@ -7,7 +7,11 @@ add_executable(toi
   cmd_synth.cpp
   cmd_prepare.cpp
   cmd_model_info.cpp
+  cmd_train.cpp
+  cmd_eval.cpp
+  cmd_ablate.cpp
 )
 target_link_libraries(toi PRIVATE toi_prep toi_prep_torch toi_config toi_synth toi_data toi_core CLI11::CLI11 spdlog::spdlog fmt::fmt toi_warnings)
 target_link_libraries(toi PRIVATE toi_model nlohmann_json::nlohmann_json)
+target_link_libraries(toi PRIVATE toi_train toi_eval)
 toi_use_torch(toi)

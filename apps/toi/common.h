@@ -36,5 +36,8 @@ void add_dataset_command(CLI::App& app);
 void add_synth_command(CLI::App& app);
 void add_prepare_command(CLI::App& app);
 void add_model_info_command(CLI::App& app);
+void add_train_command(CLI::App& app);
+void add_eval_command(CLI::App& app);
+void add_ablate_command(CLI::App& app);
 
 }  // namespace toi::app

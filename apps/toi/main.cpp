@@ -18,6 +18,9 @@ int main(int argc, char** argv) {
   toi::app::add_synth_command(app);
   toi::app::add_prepare_command(app);
   toi::app::add_model_info_command(app);
+  toi::app::add_train_command(app);
+  toi::app::add_eval_command(app);
+  toi::app::add_ablate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
