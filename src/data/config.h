@@ -11,7 +11,9 @@ struct DataConfig {
   int clip_length = 16;            // T: frames per clip, ending at an annotated frame
   std::string format = "toi";      // annotation format: toi | ohnbar
   int ohnbar_important_rank = 1;   // Ohn-Bar: important when the median rank <= this
-  std::string degenerate = "clamp";  // boxes with x2<=x1 or y2<=y1: clamp (to min_box_px) | skip
+                                 // (lower median for an even number of votes)
+  std::string degenerate = "clamp";  // boxes with a side < min_box_px (all x2<=x1 or y2<=y1):
+                                   // clamp (grow to min_box_px) | skip (drop, counted)
   double min_box_px = 1.0;         // smallest box side after clamping, pixels
   std::string split = "frames";    // frames (paper's seeded random frame split) | drives
   double train_fraction = 0.824;   // share of frames (or drives) used for training
@@ -23,7 +25,7 @@ struct DataConfig {
   void visit(V& v) {
     v.field("clip_length", clip_length, "T: frames per clip, ending at an annotated frame");
     v.choice("format", format, {"toi", "ohnbar"}, "annotation format");
-    v.field("ohnbar_important_rank", ohnbar_important_rank, "Ohn-Bar: important when median rank <= this");
+    v.field("ohnbar_important_rank", ohnbar_important_rank, "Ohn-Bar: important when median rank <= this (lower median for even vote counts)");
     v.choice("degenerate", degenerate, {"clamp", "skip"}, "policy for boxes with x2<=x1 or y2<=y1");
     v.field("min_box_px", min_box_px, "smallest box side after clamping (pixels)");
     v.choice("split", split, {"frames", "drives"}, "paper's random frame split, or by drive");
