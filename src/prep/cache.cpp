@@ -63,7 +63,7 @@ nlohmann::json read_manifest(const std::string& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw Error(path, 0, std::string("malformed manifest: ") + e.what());
   }
-  if (!m.is_object() || m.value("format", "") != kManifestFormat || !m.contains("run") ||
+  if (!m.is_object() || m.value("format", nlohmann::json()) != kManifestFormat || !m.contains("run") ||
       !m.contains("drives") || !m.contains("files"))
     throw Error(path, 0, std::string("not a manifest of format ") + kManifestFormat);
   return m;
@@ -87,6 +87,15 @@ bool is_leftover_temporary(const std::string& filename) {
 }  // namespace detail
 
 using detail::relative_path;
+
+namespace {
+// A frame number used as a JSON key ("12"); toi::Error naming `origin` otherwise.
+int parse_frame_key(const std::string& key, const std::string& origin) {
+  long v = parse_int(key, origin, 0, "frame key");
+  if (v < 0 || v > 1000000000L) throw Error(origin, 0, "expected a frame number as key, got '" + key + "'");
+  return static_cast<int>(v);
+}
+}  // namespace
 
 PreparedCache PreparedCache::open(const std::string& dir) {
   const auto m = detail::read_manifest(dir);
@@ -114,7 +123,7 @@ PreparedCache PreparedCache::open(const std::string& dir) {
         throw Error(lanes_path, 0, std::string("malformed lanes file: ") + e.what());
       }
       for (const auto& [frame, entry] : lj.at("frames").items())
-        cache.lanes_[drive][std::stoi(frame)] = detail::lanes_from_json(entry, lanes_path);
+        cache.lanes_[drive][parse_frame_key(frame, lanes_path)] = detail::lanes_from_json(entry, lanes_path);
     }
   } catch (const nlohmann::json::exception& e) {
     throw Error(origin, 0, std::string("malformed manifest: ") + e.what());
@@ -182,7 +191,8 @@ const FrameLanes& PreparedCache::lanes(const std::string& drive, int frame) cons
   throw not_prepared(dir_ + "/" + relative_path(drive, "lanes"), drive, frame, "lanes");
 }
 
-std::vector<CacheProblem> check_cache(const std::string& dir) {
+namespace {
+std::vector<CacheProblem> check_cache_unguarded(const std::string& dir) {
   std::vector<CacheProblem> problems;
   const auto m = detail::read_manifest(dir);
   const auto& files = m.at("files");
@@ -227,6 +237,15 @@ std::vector<CacheProblem> check_cache(const std::string& dir) {
   if (!m.value("complete", false))
     problems.push_back({"manifest.json", "incomplete run (interrupted or failed; run toi prepare again to resume)"});
   return problems;
+}
+}  // namespace
+
+std::vector<CacheProblem> check_cache(const std::string& dir) {
+  try {
+    return check_cache_unguarded(dir);
+  } catch (const nlohmann::json::exception& e) {  // a manifest entry of the wrong shape
+    throw Error(dir + "/manifest.json", 0, std::string("malformed manifest: ") + e.what());
+  }
 }
 
 }  // namespace toi::prep

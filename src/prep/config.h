@@ -38,10 +38,11 @@ struct FlowConfig {
 // The built-in classical lane detector (prep/lanes.h), in pixels of its work_size square.
 struct LaneDetectorConfig {
   int work_size = 320;          // frames are resized to work_size x work_size first
-  double roi_top = 0.5;         // region of interest: rows below roi_top * height
-  int canny_low = 50;           // gradient cue: Canny thresholds
-  int canny_high = 150;
-  int white_min_value = 170;    // colour cue: white markings (HSV value >=, saturation <=)
+  double roi_top = 0.62;        // region of interest: rows below roi_top * height
+  int canny_low = 30;           // gradient cue: Canny thresholds
+  int canny_high = 90;
+  int ridge_min_contrast = 25;  // marking cue: brighter than the road beside it by this much
+  int white_min_value = 110;    // colour cue: white markings (HSV value >=, saturation <=)
   int white_max_saturation = 60;
   int hough_threshold = 15;     // probabilistic Hough: votes, min length, max gap (px)
   int hough_min_length = 10;
@@ -50,6 +51,7 @@ struct LaneDetectorConfig {
   double group_distance = 0.06; // segments join a lane when their lines meet the bottom row
                                 // within this fraction of the width
   int min_support = 25;         // a lane needs at least this many marking pixels
+  double min_span = 0.3;        // ... and to span this fraction of the region's height
   double smoothing = 0.5;       // temporal EMA weight of the previous frame (0: none)
 
   template <class V>
@@ -58,6 +60,7 @@ struct LaneDetectorConfig {
     v.field("roi_top", roi_top, "region of interest starts at this fraction of the height");
     v.field("canny_low", canny_low, "Canny low threshold");
     v.field("canny_high", canny_high, "Canny high threshold");
+    v.field("ridge_min_contrast", ridge_min_contrast, "marking: minimum brightness above the road beside it");
     v.field("white_min_value", white_min_value, "white marking: minimum HSV value");
     v.field("white_max_saturation", white_max_saturation, "white marking: maximum HSV saturation");
     v.field("hough_threshold", hough_threshold, "Hough votes");
@@ -66,6 +69,7 @@ struct LaneDetectorConfig {
     v.field("min_abs_slope", min_abs_slope, "ignore segments with |dy/dx| below this");
     v.field("group_distance", group_distance, "lane grouping distance at the bottom row (fraction of width)");
     v.field("min_support", min_support, "minimum marking pixels of a lane");
+    v.field("min_span", min_span, "minimum vertical extent of a lane (fraction of the region height)");
     v.field("smoothing", smoothing, "temporal smoothing: weight of the previous frame's lane");
   }
 };

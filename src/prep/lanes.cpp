@@ -161,14 +161,18 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
   const int top = std::clamp(int(dc.roi_top * S), 0, S - 2);
   const cv::Rect roi(0, top, S, S - top);
 
-  // Cues: white/yellow colour AND gradient, inside the region of interest.
-  cv::Mat hsv, gray, colour, yellow, edges;
+  // Cues: a marking is a thin ridge brighter than the road beside it (horizontal white top-hat,
+  // which ignores wide bright areas such as sidewalks), white or yellow in colour, AND an edge.
+  cv::Mat hsv, gray, ridge, colour, yellow, edges;
   cv::cvtColor(frame(roi), hsv, cv::COLOR_RGB2HSV);
   cv::cvtColor(frame(roi), gray, cv::COLOR_RGB2GRAY);
+  const int kernel = std::max(3, S / 40) | 1;
+  cv::morphologyEx(gray, ridge, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, {kernel, 1}));
+  cv::threshold(ridge, ridge, dc.ridge_min_contrast, 255, cv::THRESH_BINARY);
   cv::inRange(hsv, cv::Scalar(0, 0, dc.white_min_value), cv::Scalar(180, dc.white_max_saturation, 255), colour);
   cv::inRange(hsv, cv::Scalar(15, 80, 120), cv::Scalar(35, 255, 255), yellow);
-  colour |= yellow;
-  cv::dilate(colour, colour, cv::getStructuringElement(cv::MORPH_RECT, {5, 5}));
+  colour = (colour | yellow) & ridge;
+  cv::dilate(colour, colour, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
   cv::Canny(gray, edges, dc.canny_low, dc.canny_high);
   edges &= colour;
 
@@ -213,9 +217,10 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
   auto track_y = [&](int r) { return float(S - 1 - (S - 1 - top) * double(r) / (kTrackRows - 1)); };
   for (const auto& g : groups) {
     if (g.support < dc.min_support) continue;
+    float ymin = float(S), ymax = 0;
+    for (auto& p : g.points) { ymin = std::min(ymin, p.y); ymax = std::max(ymax, p.y); }
+    if (ymax - ymin < dc.min_span * (S - top)) continue;  // short blobs: crosswalks, stop lines
     const auto c = fit_poly(g, 0.3 * (S - top));
-    float ymin = float(S);
-    for (auto& p : g.points) ymin = std::min(ymin, p.y);
     std::vector<float> xs(kTrackRows, nan);
     int n = 0;
     for (int r = 0; r < kTrackRows; ++r) {
