@@ -510,13 +510,13 @@ void DriveSim::spawn_dynamic() {
       const RoadRef r = a.path->sample(a.s).road;
       if (!r.same_road(er) || r.dir != er.dir) continue;
       const double ahead = (along(er, a.x, a.y) - a_e) * er.dir;
-      if (ahead < 22 || ahead > 42 || !rng_.chance(0.06)) continue;
+      if (ahead < 18 || ahead > 45 || !rng_.chance(0.15)) continue;
       bool lane_clear = true;
       for (const auto& b : agents_) {
         if (!b.is_vehicle() || b.parked) continue;
         const double bd = (along(er, b.x, b.y) - a_e) * er.dir;
         const RoadRef br = b.path->sample(b.s).road;
-        if (br.same_road(er) && br.dir == er.dir && br.lane == er.lane && bd > -10 && bd < ahead + 25) lane_clear = false;
+        if (br.same_road(er) && br.dir == er.dir && br.lane == er.lane && bd > -8 && bd < ahead + 15) lane_clear = false;
       }
       if (!lane_clear) continue;
       a.pulling_out = true;
