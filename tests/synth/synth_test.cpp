@@ -142,7 +142,9 @@ TEST_F(SynthSet, LanesSemanticAndFlowRead) {
         for (size_t i = 0; i < lane.points.size(); ++i) {
           EXPECT_GE(lane.points[i].first, 0);
           EXPECT_LT(lane.points[i].first, 1242);
-          if (i) EXPECT_LT(lane.points[i].second, lane.points[i - 1].second) << "points go bottom to top";
+          if (i) {
+            EXPECT_LT(lane.points[i].second, lane.points[i - 1].second) << "points go bottom to top";
+          }
         }
       const cv::Mat sem = cv::imread(frame_file(dir_->str() + "/semantic/" + id, f, ".png"), cv::IMREAD_UNCHANGED);
       ASSERT_EQ(sem.type(), CV_8UC1);
@@ -231,7 +233,7 @@ TEST(SynthDeterminism, SameSeedSameBytesOtherSeedDiffers) {
   config.seed = 12;
   generate(config, c.str(), o);
   const std::string raw = "/raw/2011_09_26/2011_09_26_drive_0001_sync";
-  for (const std::string rel : {std::string("/annotations/toi/0001.txt"), raw + "/oxts/timestamps.txt",
+  for (const std::string& rel : {std::string("/annotations/toi/0001.txt"), raw + "/oxts/timestamps.txt",
                                 raw + "/oxts/data/0000000013.txt", raw + "/image_02/data/0000000013.png",
                                 std::string("/lanes/0001/0000000013.lines.txt"), std::string("/synth_labels.json")}) {
     EXPECT_EQ(read_file(a.str() + rel), read_file(b.str() + rel)) << rel;
