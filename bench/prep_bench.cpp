@@ -136,8 +136,11 @@ std::map<std::string, double> flow_epe() {
   return out;
 }
 
-prep::LaneMatch lane_scores(int* frames_scored) {
+// All frames, and `road`: frames whose every true lane spans >= 100 px vertically (no
+// intersection or stop line cutting the lanes short: straight and gently curved road).
+prep::LaneMatch lane_scores(int* frames_scored, prep::LaneMatch* road, int* road_frames) {
   prep::LaneMatch total;
+  *road_frames = 0;
   *frames_scored = 0;
   for (const auto& drive : synth_drives()) {
     prep::LaneConfig config;
@@ -162,6 +165,14 @@ prep::LaneMatch lane_scores(int* frames_scored) {
       total.false_positives += m.false_positives;
       total.false_negatives += m.false_negatives;
       ++*frames_scored;
+      bool open_road = !truth.empty();
+      for (const auto& l : truth) open_road = open_road && std::abs(l.front().y - l.back().y) >= 100;
+      if (open_road) {
+        road->true_positives += m.true_positives;
+        road->false_positives += m.false_positives;
+        road->false_negatives += m.false_negatives;
+        ++*road_frames;
+      }
     }
   }
   return total;
@@ -184,8 +195,12 @@ int main(int argc, char** argv) {
   if (!g_synth.empty()) {
     for (const auto& [method, epe] : flow_epe())
       benchmark::AddCustomContext("flow_epe_" + method, std::to_string(epe));
-    int frames = 0;
-    const auto m = lane_scores(&frames);
+    int frames = 0, road_frames = 0;
+    prep::LaneMatch road;
+    const auto m = lane_scores(&frames, &road, &road_frames);
+    std::printf("lanes detector F1 %.3f (tp %d fp %d fn %d) over %d open-road frames\n", prep::lane_f1(road),
+                road.true_positives, road.false_positives, road.false_negatives, road_frames);
+    benchmark::AddCustomContext("lane_f1_open_road", std::to_string(prep::lane_f1(road)));
     const double f1 = prep::lane_f1(m);
     std::printf("lanes detector F1 %.3f (tp %d fp %d fn %d) over %d frames, 30 px at the frame size, IoU > 0.5\n",
                 f1, m.true_positives, m.false_positives, m.false_negatives, frames);
