@@ -5,4 +5,9 @@ toi_library(toi_infer SOURCES
   drive_folder.cpp
   writers.cpp
   draw.cpp
-  DEPS toi_data toi_core opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio nlohmann_json::nlohmann_json)
+  streaming_estimator.cpp
+  predict.cpp
+  bench.cpp
+  DEPS toi_train toi_model toi_prep toi_prep_torch toi_config toi_data toi_core opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
+       nlohmann_json::nlohmann_json spdlog::spdlog
+  TORCH)

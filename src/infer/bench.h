@@ -1,0 +1,56 @@
+#pragma once
+// `toi bench`: the end-to-end benchmark of inference on this machine. For each N (objects per
+// frame) a synthetic stream of original-size frames with N moving boxes runs through
+//   from scratch  ImportanceNet::forward on the whole clip (T frames of V and M, G), as the
+//                 paper's "ms/clip", plus the new frame's flow and lanes (clip_e2e_ms)
+//   streaming     StreamingEstimator::push of one new frame (flow, lanes, 3 backbone passes,
+//                 ROI + LSTM projections of the new frame, the per-object heads)
+// with warm-up, repetitions, median and spread, and per-stage medians. The streaming scores of
+// the last frame are compared with the clip model's (max_abs_diff).
+#include <string>
+#include <vector>
+
+#include "config/experiment.h"
+#include "infer/prediction.h"
+
+namespace toi::infer {
+
+struct BenchOptions {
+  std::vector<int> objects{5, 10};  // N values
+  int frames = 10;             // streaming frames measured (after the ring buffer is full)
+  int warmup = 2;              // warm-up pushes / clip forwards before measuring
+  int clip_repetitions = 3;    // measured clip forwards per N
+  int width = 1242, height = 375;  // original frame size (KITTI)
+};
+
+// Median and spread of repeated measurements, milliseconds.
+struct Spread {
+  double median = 0, min = 0, max = 0, p25 = 0, p75 = 0;
+  int count = 0;
+};
+Spread spread_of(std::vector<double> values);
+
+struct BenchResult {
+  int objects = 0;
+  Spread clip_ms;              // forward on a prepared clip (the paper's ms/clip)
+  double clip_e2e_ms = 0;      // clip_ms median + the new frame's flow, lanes and resize
+  Spread stream_ms;            // push() of one new frame, everything included
+  StageTimes stages;           // per-stage medians of the measured pushes
+  double speedup = 0;          // clip_e2e_ms / stream_ms.median
+  double max_abs_diff = 0;     // |streaming - clip| scores at the last frame
+};
+
+struct BenchReport {
+  std::vector<BenchResult> results;
+  int input_size = 0, clip_length = 0, backbone_width = 0, threads = 0;
+  std::string precision, heads_precision, flow_method, lanes_source;
+  int64_t parameters = 0;
+};
+
+// Runs the benchmark with `config` (model, data.clip_length, prep, infer); random weights.
+BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& options, bool progress = true);
+
+std::string bench_table(const BenchReport& report);  // human-readable table
+std::string bench_json(const BenchReport& report);   // {"results": [...], "config": {...}}
+
+}  // namespace toi::infer
