@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 #include <ATen/autocast_mode.h>
 
+#include <filesystem>
 #include <set>
 #include <tuple>
 
@@ -341,6 +342,45 @@ TEST(Lstm, MatchesTorchLstmWithTheSameWeights) {
   torch::Tensor expected = std::get<0>(ref->forward(x)).select(1, 4);
   EXPECT_TRUE(torch::allclose(ours->forward(x), expected, 1e-5, 1e-6));
   EXPECT_TRUE(torch::allclose(ours->forward_projected(ours->input_projection(x)), expected, 1e-5, 1e-6));
+}
+
+}  // namespace
+}  // namespace toi::model
+
+namespace toi::model {
+namespace {
+
+// Every ablation file of the paper's Tables 3-7 loads, keeps the paper's sizes and runs at tiny
+// sizes with its switches.
+TEST(AblationConfigs, EveryRowLoadsAndRuns) {
+  const ModelConfig paper = test::config_file("paper.yaml").model;
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(TOI_SOURCE_DIR) + "/configs/ablation")) {
+    ExperimentConfig e = load_config(entry.path().string());
+    ++files;
+    EXPECT_EQ(e.model.input_size, paper.input_size) << entry.path();
+    EXPECT_EQ(e.model.backbone_width, paper.backbone_width) << entry.path();
+    EXPECT_EQ(e.data.clip_length, 16) << entry.path();
+    ModelConfig c = tiny_config();
+    c.use_spatial = e.model.use_spatial;
+    c.use_temporal = e.model.use_temporal;
+    c.use_disg = e.model.use_disg;
+    c.use_semantics = e.model.use_semantics;
+    c.use_intention = e.model.use_intention;
+    c.use_trg = e.model.use_trg;
+    c.use_interaction = e.model.use_interaction;
+    c.use_weighting = e.model.use_weighting;
+    c.mask_a = e.model.mask_a;
+    c.mask_b = e.model.mask_b;
+    c.alpha = e.model.alpha;
+    ImportanceNet net(c);
+    torch::NoGradGuard no_grad;
+    ModelOutput out = net->forward(random_batch(c, 1, 2, test::tiny_clip_length(), {2}));
+    EXPECT_TRUE(out.scores.isfinite().all().item<bool>()) << entry.path();
+  }
+  EXPECT_EQ(files, 4 + 4 + 3 + 3 + 7);
+  EXPECT_FALSE(load_config(std::string(TOI_SOURCE_DIR) + "/configs/ablation/table3_row1.yaml").model.use_trg);
+  EXPECT_EQ(load_config(std::string(TOI_SOURCE_DIR) + "/configs/ablation/table7_row1.yaml").model.mask_b, 2.5);
 }
 
 }  // namespace
