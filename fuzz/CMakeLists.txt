@@ -3,7 +3,9 @@
 #         -DTOI_BUILD_TESTS=OFF -DTOI_BUILD_BENCH=OFF
 #   cmake --build build-fuzz --target fuzz -j2      # then scripts/fuzz.sh
 # The libraries under test are instrumented in this build folder (coverage + ASan + UBSan);
-# LibTorch is never linked: only non-torch code is fuzzed.
+# LibTorch is never linked: only non-torch code is fuzzed (OpenCV, yaml-cpp and nlohmann_json
+# are linked uninstrumented). The checkpoint reader (src/model, LibTorch) is not a fuzz target:
+# tests/reliability sweeps truncations and bit flips of real checkpoints instead.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "TOI_FUZZ=ON needs clang (libFuzzer): add -DCMAKE_CXX_COMPILER=clang++")
 endif()
@@ -13,7 +15,7 @@ set(TOI_FUZZ_FLAGS -fsanitize=fuzzer-no-link,${TOI_FUZZ_SANITIZERS} -fno-sanitiz
     -fno-omit-frame-pointer -g)
 
 # Instrument the code under test; anything else linking it in this folder gets the runtimes.
-set(TOI_FUZZED_LIBRARIES toi_core toi_data toi_config)
+set(TOI_FUZZED_LIBRARIES toi_core toi_data toi_config toi_prep)
 foreach(lib ${TOI_FUZZED_LIBRARIES})
   target_compile_options(${lib} PRIVATE ${TOI_FUZZ_FLAGS})
   target_link_options(${lib} INTERFACE -fsanitize=${TOI_FUZZ_SANITIZERS})
@@ -39,3 +41,4 @@ toi_fuzz_target(timestamps)
 toi_fuzz_target(kitti_tracking)
 toi_fuzz_target(culane)
 toi_fuzz_target(config)
+toi_fuzz_target(manifest DEPS toi_prep)

@@ -32,6 +32,7 @@ add oxts $(ls "$DRIVE"/oxts/data/*.txt | head -n 20)
 add timestamps "$DRIVE"/oxts/timestamps.txt "$DRIVE"/image_02/timestamps.txt
 add kitti_tracking "$DATA"/kitti/tracking/label_02/*.txt
 add culane "$ROOT"/fuzz/seeds/culane/*
+add manifest "$ROOT"/fuzz/seeds/manifest/*
 add config "$ROOT"/fuzz/seeds/config/* "$ROOT"/configs/*.yaml "$ROOT"/configs/*/*.yaml
 for d in "$OUT"/*/; do
   echo "build_corpus: $(basename "$d"): $(ls "$d" | wc -l) seeds"

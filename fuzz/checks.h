@@ -14,6 +14,7 @@
 #include <string>
 #include <string_view>
 #include <typeinfo>
+#include <utility>
 
 #include "config/experiment.h"
 #include "core/error.h"
@@ -35,21 +36,25 @@ inline void check(bool ok, const char* invariant, const std::string& detail = ""
 
 inline bool is_finite(double v) { return std::isfinite(v); }
 
-// Runs `parse` (which validates what it returns); accepts only toi::Error naming kOrigin.
+// Runs `parse` (which validates what it returns); accepts only toi::Error naming `origin`.
 template <class F>
-void rows_or_error(F&& parse) {
+void rows_or_error(std::string_view origin, F&& parse) {
   try {
     parse();
   } catch (const Finding&) {
     throw;
   } catch (const toi::Error& e) {
-    if (std::string_view(e.what()).find(kOrigin) == std::string_view::npos)
+    if (std::string_view(e.what()).find(origin) == std::string_view::npos)
       throw Finding(std::string("toi::Error does not name the input file: ") + e.what());
   } catch (const std::exception& e) {
     throw Finding(std::string("exception other than toi::Error: ") + typeid(e).name() + ": " + e.what());
   } catch (...) {
     throw Finding("exception of a non-std type");
   }
+}
+template <class F>
+void rows_or_error(F&& parse) {
+  rows_or_error(kOrigin, std::forward<F>(parse));
 }
 
 // ---- one check per fuzz target ----------------------------------------------------------

@@ -11,11 +11,11 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD="${TOI_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
 SECONDS_PER_TARGET=300
 if [ "${1:-}" = "-t" ]; then SECONDS_PER_TARGET="$2"; shift 2; fi
-ALL_TARGETS=(toi ohnbar oxts timestamps kitti_tracking culane config)
+ALL_TARGETS=(toi ohnbar oxts timestamps kitti_tracking culane config manifest)
 # Entry function of each target (its own coverage is reported separately).
 declare -A ENTRY=([toi]=parse_toi [ohnbar]=parse_ohnbar [oxts]=parse_oxts
   [timestamps]=parse_timestamps [kitti_tracking]=parse_kitti_tracking
-  [culane]=parse_culane_lines [config]=apply_yaml)
+  [culane]=parse_culane_lines [config]=apply_yaml [manifest]=PreparedCache::open)
 TARGETS=("$@")
 [ ${#TARGETS[@]} -gt 0 ] || TARGETS=("${ALL_TARGETS[@]}")
 
@@ -62,7 +62,7 @@ for t in "${TARGETS[@]}"; do
   # Per-function coverage of the final corpus (a replay, no mutation).
   covlog="$work/coverage.log"
   (cd "$work" && "$exe" -runs=0 -print_coverage=1 "$work/corpus" "$SEEDS/$t") >"$covlog" 2>&1 || true
-  entry=$({ grep -E '^(UN)?COVERED_FUNC: ' "$covlog" || true; } | { grep " toi::[a-z:]*${ENTRY[$t]}(" || true; } |
+  entry=$({ grep -E '^(UN)?COVERED_FUNC: ' "$covlog" || true; } | { grep " toi::[A-Za-z_:]*${ENTRY[$t]}(" || true; } |
     awk '{split($5, e, "/"); a += e[1]; b += e[2]} END {printf "%s %d/%d", "'"${ENTRY[$t]}"'", a, b}')
   reached=$({ grep -E '^COVERED_FUNC: ' "$covlog" || true; } | { grep ' /[^ ]*/src/[^ ]*$' || true; } |
     awk '{split($5, e, "/"); a += e[1]; b += e[2]; n++} END {printf "%d/%d (%.0f%%) in %d functions", a, b, b ? 100 * a / b : 0, n}')
