@@ -5,4 +5,4 @@ toi_test(train
   DEPS toi_train toi_synth toi_prep nlohmann_json::nlohmann_json TORCH)
 # The resume test runs the real `toi train` binary (killed with SIGKILL mid-epoch).
 target_compile_definitions(test_train PRIVATE TOI_BINARY="$<TARGET_FILE:toi>")
-# add_dependencies(test_train toi)
+add_dependencies(test_train toi)

@@ -3,10 +3,13 @@
 // the fp16 disk cache round-trips, and training in both backbone modes runs end to end.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <memory>
+#include <set>
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/text.h"
 #include "data/dataset.h"
 #include "model/importance_net.h"
 #include "prep/cache.h"
@@ -166,7 +169,9 @@ TEST_F(Frozen, TrainsAndEvaluatesInBothBackboneModes) {
     ASSERT_EQ(result.history.size(), 1u) << mode;
     EXPECT_TRUE(std::isfinite(result.history[0].train_loss)) << mode;
     EXPECT_TRUE(result.history[0].evaluated);
-    if (mode == "frozen") EXPECT_TRUE(file_exists(request.run_dir + "/backbone_maps"));
+    if (mode == "frozen") {
+      EXPECT_TRUE(std::filesystem::is_directory(request.run_dir + "/backbone_maps"));
+    }
     EvalRequest eval;
     eval.run_dir = request.run_dir;
     eval.sources = sources();

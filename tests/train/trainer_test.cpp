@@ -202,7 +202,9 @@ TEST(Evaluate, WritesReportCurveScoresAndJson) {
   // The scores agree with the trainer's last test evaluation.
   const auto lines = split_lines(read_file(tmp / "e/metrics.jsonl"));
   const auto last = nlohmann::json::parse(std::string(lines.back().text));
-  if (!last["test_ap"].is_null()) EXPECT_NEAR(j["ap"].get<double>(), last["test_ap"].get<double>(), 1e-9);
+  if (!last["test_ap"].is_null()) {
+    EXPECT_NEAR(j["ap"].get<double>(), last["test_ap"].get<double>(), 1e-9);
+  }
   // All annotated frames of both drives.
   request.split = "all";
   const auto all = evaluate_run(run_config(tmp / "e", {}), request);
