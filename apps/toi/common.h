@@ -34,6 +34,8 @@ void write_resolved_config(const ExperimentConfig& config, const std::string& di
 void add_config_command(CLI::App& app);
 void add_dataset_command(CLI::App& app);
 void add_synth_command(CLI::App& app);
+void add_predict_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 void add_prepare_command(CLI::App& app);
 void add_model_info_command(CLI::App& app);
 void add_train_command(CLI::App& app);

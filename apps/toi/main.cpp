@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   toi::app::add_dataset_command(app);
   toi::app::add_synth_command(app);
   toi::app::add_prepare_command(app);
+  toi::app::add_predict_command(app);
+  toi::app::add_bench_command(app);
   toi::app::add_model_info_command(app);
   toi::app::add_train_command(app);
   toi::app::add_eval_command(app);

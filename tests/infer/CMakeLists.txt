@@ -2,4 +2,7 @@
 toi_test(infer SOURCES
   inputs_test.cpp
   draw_test.cpp
-  DEPS toi_infer toi_data toi_core)
+  streaming_test.cpp
+  predict_test.cpp
+  DEPS toi_infer toi_train toi_model toi_prep toi_data toi_core
+  TORCH)

@@ -1,0 +1,198 @@
+// `toi predict` end to end on a small drive folder: tables, PNG, MP4; a saved run loads back to
+// the same scores; and the bad inputs of the issue are clear errors that write nothing.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <filesystem>
+
+#include "core/error.h"
+#include "core/fs.h"
+#include "core/text.h"
+#include "infer/draw.h"
+#include "infer/predict.h"
+#include "infer/run.h"
+#include "model/weights.h"
+#include "stream_fixture.h"
+#include "test_util.h"
+
+namespace toi::infer {
+namespace {
+namespace fs = std::filesystem;
+
+constexpr int kFrames = 12;
+
+std::string name10(int f) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%010d", f);
+  return buf;
+}
+
+// DIR/raw/2011_09_26/2011_09_26_drive_0042_sync (frames + OXTS), DIR/0042.txt (TOI boxes),
+// DIR/semantic/0042/%010d.png (train ids). Returns the drive folder.
+std::string write_drive(const ::toi::test::TempDir& tmp, int frames = kFrames) {
+  const std::string drive = tmp / "raw/2011_09_26/2011_09_26_drive_0042_sync";
+  make_dirs(drive + "/image_02/data");
+  make_dirs(drive + "/oxts/data");
+  make_dirs(tmp / "semantic/0042");
+  const auto boxes = test::drive_boxes(frames);
+  std::string rows;
+  for (int f = 0; f < frames; ++f) {
+    cv::Mat bgr;
+    cv::cvtColor(test::drive_frame(f, boxes.at(f)), bgr, cv::COLOR_RGB2BGR);
+    cv::imwrite(drive + "/image_02/data/" + name10(f) + ".png", bgr);
+    cv::imwrite(tmp / ("semantic/0042/" + name10(f) + ".png"), test::drive_labels(f, boxes.at(f)));
+    std::string oxts;
+    for (int i = 0; i < 30; ++i)
+      oxts += (i == 22 ? std::to_string(test::drive_yaw(f) * M_PI / 180.0) : std::string("0.1")) + " ";
+    atomic_write(drive + "/oxts/data/" + name10(f) + ".txt", oxts + "\n");
+    for (const auto& b : boxes.at(f)) {
+      char line[128];
+      std::snprintf(line, sizeof line, "%d %d %.1f %.1f %.1f %.1f %d\n", f, b.track_id, b.box.x1, b.box.y1, b.box.x2,
+                    b.box.y2, b.label);
+      rows += line;
+    }
+  }
+  atomic_write(tmp / "0042.txt", rows);
+  return drive;
+}
+
+ExperimentConfig predict_config(const ::toi::test::TempDir& tmp) {
+  ExperimentConfig c = test::tiny_config();
+  c.prep.semantic = "png:" + (tmp / "semantic");
+  return c;
+}
+
+PredictRequest request(const ::toi::test::TempDir& tmp, const std::string& drive) {
+  PredictRequest r;
+  r.drive_dir = drive;
+  r.boxes_file = tmp / "0042.txt";
+  r.out_dir = tmp / "out";
+  r.progress = false;
+  return r;
+}
+
+TEST(Predict, WritesTablesPngAndVideo) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = write_drive(tmp);
+  PredictRequest req = request(tmp, drive);
+  req.video_path = tmp / "video/drive.mp4";
+  const auto s = run_predict("", predict_config(tmp), {}, req);
+  EXPECT_EQ(s.frames, kFrames);
+  EXPECT_TRUE(s.has_oxts);
+  int64_t boxes = 0;
+  for (const auto& [f, list] : test::drive_boxes(kFrames)) boxes += static_cast<int64_t>(list.size());
+  EXPECT_EQ(s.rows, boxes);  // clamp policy: every box scored
+
+  const auto lines = split_lines(read_file(s.jsonl));
+  ASSERT_EQ(static_cast<int64_t>(lines.size()), boxes);
+  int previous_frame = -1;
+  for (const auto& line : lines) {
+    const auto j = nlohmann::json::parse(line.text);
+    EXPECT_GE(j["frame"].get<int>(), previous_frame);
+    previous_frame = j["frame"].get<int>();
+    const double score = j["score"].get<double>();
+    EXPECT_GE(score, 0.0);
+    EXPECT_LE(score, 1.0);
+    EXPECT_EQ(j["important"].get<bool>(), score >= 0.5);
+    EXPECT_FALSE(j["gate_p"].is_null());
+    const std::string intention = j["intention"];
+    const double e = j["yaw_rate_deg_s"].get<double>();
+    EXPECT_EQ(intention, e > 2.2 ? "left" : e < -2.2 ? "right" : "straight");
+  }
+  EXPECT_EQ(static_cast<int64_t>(split_lines(read_file(s.csv)).size()), boxes + 1);
+  const cv::Mat png = cv::imread(s.png);
+  ASSERT_FALSE(png.empty());
+  EXPECT_EQ(png.cols, test::kWidth);
+  EXPECT_EQ(png.rows, test::kHeight);
+  EXPECT_EQ(s.video_frames, kFrames);
+  EXPECT_EQ(count_video_frames(req.video_path), kFrames);
+  EXPECT_TRUE(file_exists(tmp / "out/config.yaml"));
+}
+
+TEST(Predict, SavedRunLoadsBackToTheSameScores) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = write_drive(tmp, 6);
+  ExperimentConfig config = predict_config(tmp);
+  config.train.seed = 11;
+  LoadedModel random = load_model("", config);
+  // A run folder as `toi train` leaves it: config.yaml + checkpoint.pt.
+  make_dirs(tmp / "run");
+  atomic_write(tmp / "run/config.yaml", to_yaml(config));
+  model::save_checkpoint(tmp / "run/checkpoint.pt", *random.net, to_yaml(config));
+  PredictRequest req = request(tmp, drive);
+  const auto a = predict(req, random);
+  const std::string first = read_file(a.csv);
+  config.train.seed = 12;  // another seed: other random weights unless the checkpoint is loaded
+  const auto b = run_predict(tmp / "run", config, {}, req);
+  EXPECT_EQ(read_file(b.csv), first);
+  // A checkpoint of another model shape is refused, naming the run's file.
+  atomic_write(tmp / "run/config.yaml", to_yaml(config));
+  EXPECT_THROW(run_predict(tmp / "run", config, {"model.hidden=32"}, req), Error);
+  EXPECT_THROW(run_predict(tmp / "nothing", config, {}, req), Error);
+}
+
+// The bad inputs of the issue: each a toi::Error, and no output written.
+void expect_error_and_no_output(const ::toi::test::TempDir& tmp, const PredictRequest& req, const ExperimentConfig& c,
+                                const std::string& expected) {
+  try {
+    run_predict("", c, {}, req);
+    ADD_FAILURE() << "expected toi::Error containing '" << expected << "'";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(file_exists(tmp / "out/predictions.jsonl"));
+  EXPECT_FALSE(file_exists(tmp / "out/predictions.csv"));
+  if (!req.video_path.empty()) EXPECT_FALSE(file_exists(req.video_path));
+}
+
+TEST(PredictBadInputs, BoxesFileOfAnotherDrive) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = write_drive(tmp, 6);
+  PredictRequest req = request(tmp, drive);
+  // Longer drive: boxes beyond frame 5.
+  atomic_write(tmp / "0042.txt", "0 1 10 10 20 20 1\n40 1 10 10 20 20 1\n");
+  expect_error_and_no_output(tmp, req, predict_config(tmp), "has boxes at frame 40 but the drive has 6 frames");
+  // A TOI file named after another drive.
+  atomic_write(tmp / "0009.txt", "0 1 10 10 20 20 1\n");
+  req.boxes_file = tmp / "0009.txt";
+  expect_error_and_no_output(tmp, req, predict_config(tmp), "annotation of drive 0009 but the frames are drive 0042");
+}
+
+TEST(PredictBadInputs, FramesMissingInTheMiddle) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = write_drive(tmp, 8);
+  fs::remove(drive + "/image_02/data/" + name10(4) + ".png");
+  expect_error_and_no_output(tmp, request(tmp, drive), predict_config(tmp), "0000000004.png is missing (found 0..3, 5..7)");
+}
+
+TEST(PredictBadInputs, CorruptPng) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = write_drive(tmp, 8);
+  const std::string bad = drive + "/image_02/data/" + name10(5) + ".png";
+  const std::string bytes = read_file(bad);
+  atomic_write(bad, bytes.substr(0, bytes.size() / 3));  // truncated PNG
+  PredictRequest req = request(tmp, drive);
+  req.video_path = tmp / "v.mp4";
+  expect_error_and_no_output(tmp, req, predict_config(tmp), bad);
+}
+
+TEST(PredictBadInputs, TrackIdReused) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = write_drive(tmp, 6);
+  atomic_write(tmp / "0042.txt", "0 1 10 10 20 20 1\n2 3 10 10 20 20 1\n2 3 50 10 70 20 0\n");
+  expect_error_and_no_output(tmp, request(tmp, drive), predict_config(tmp), "frame 2");
+}
+
+TEST(PredictBadInputs, SemanticModelWithoutSemanticSource) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = write_drive(tmp, 4);
+  ExperimentConfig c = test::tiny_config();  // prep.semantic = none
+  expect_error_and_no_output(tmp, request(tmp, drive), c, "prep.semantic");
+  c.model.use_semantics = false;  // then no G is needed
+  EXPECT_NO_THROW(run_predict("", c, {}, request(tmp, drive)));
+}
+
+}  // namespace
+}  // namespace toi::infer

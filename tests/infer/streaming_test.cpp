@@ -1,0 +1,197 @@
+// The streaming estimator equals the from-scratch clip model (ImportanceNet::forward on the clip
+// data::build_clip makes, through train's batch builder) over a whole drive with objects that
+// appear, disappear, pause and come back, degenerate boxes and a frame without objects.
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <deque>
+#include <tuple>
+
+#include "core/error.h"
+#include "data/dataset.h"
+#include "infer/streaming_estimator.h"
+#include "prep/flow.h"
+#include "prep/lanes.h"
+#include "prep/semantic.h"
+#include "stream_fixture.h"
+#include "train/batch_builder.h"
+
+namespace toi::infer {
+namespace {
+
+constexpr int kFrames = 20;
+
+// L of frame f: two straight lanes drifting with f (given to both paths).
+prep::FrameLanes frame_lanes(int f, const prep::LaneConfig& config) {
+  std::vector<prep::Polyline> lanes{{{0.2f + 0.005f * f, 1.0f}, {0.45f, 0.55f}}, {{0.85f - 0.004f * f, 1.0f}, {0.6f, 0.55f}}};
+  return prep::resample_lanes(lanes, config);
+}
+
+cv::Mat semantic_image(int f, const std::vector<TrackedBox>& boxes, int size) {
+  cv::Mat coloured = prep::colour_labels(test::drive_labels(f, boxes), "test"), out;
+  cv::resize(coloured, out, cv::Size(size, size), 0, 0, cv::INTER_NEAREST);
+  return out;
+}
+
+struct Variant {
+  const char* name;
+  void (*apply)(ExperimentConfig&);
+};
+
+class StreamingEqualsClip : public ::testing::TestWithParam<Variant> {};
+
+TEST_P(StreamingEqualsClip, OverAWholeDrive) {
+  at::set_num_threads(2);
+  ExperimentConfig config = test::tiny_config();
+  GetParam().apply(config);
+  torch::manual_seed(3);
+  model::ImportanceNet net(config.model);
+  net->eval();
+  const int T = config.data.clip_length, S = config.model.input_size;
+  const auto boxes = test::drive_boxes(kFrames);
+
+  // The whole drive as the data layer sees it (rows of every frame, also the future ones).
+  data::Drive drive;
+  drive.id = "0042";
+  drive.annotation_file = "test";
+  drive.image_width = test::kWidth;
+  drive.image_height = test::kHeight;
+  drive.num_frames = kFrames;
+  for (const auto& [f, list] : boxes)
+    for (const auto& b : list) drive.rows.push_back({f, b.track_id, b.box, std::max(0, b.label)});
+  for (int f = 0; f < kFrames; ++f) drive.yaw_rate_deg_s.push_back(test::drive_yaw(f));
+  const train::BatchBuilder builder(config.model, {drive}, nullptr);
+
+  StreamingEstimator stream(net, config.data, config.prep, config.infer);
+  prep::FlowEstimator reference_flow(config.prep.flow, S);
+  std::vector<torch::Tensor> v_images, m_images;  // [3, S, S] per frame, computed independently
+  int compared = 0, held = 0, skipped = 0;
+  double worst = 0;
+  for (int f = 0; f < kFrames; ++f) {
+    StreamFrame in;
+    in.objects = boxes.at(f);
+    in.rgb = test::drive_frame(f, in.objects);
+    in.yaw_rate_deg_s = test::drive_yaw(f);
+    in.lanes = frame_lanes(f, config.prep.lane);
+    in.semantic = semantic_image(f, in.objects, S);
+    const FrameResult r = stream.push(in);
+
+    v_images.push_back(image_tensor(prep::resize_frame(in.rgb, S)));
+    const cv::Mat m = reference_flow.compute_image(f == 0 ? prep::resize_frame(in.rgb, S) : prep::resize_frame(test::drive_frame(f - 1, boxes.at(f - 1)), S),
+                                                   prep::resize_frame(in.rgb, S));
+    m_images.push_back(image_tensor(f == 0 ? cv::Mat(S, S, CV_8UC3, cv::Scalar(0, 0, 0)) : m));
+    ASSERT_TRUE(torch::equal(m_images.back(), image_tensor(stream.last_flow_image()))) << "flow of frame " << f;
+    EXPECT_EQ(r.frame, f);
+    if (in.objects.empty()) {
+      EXPECT_TRUE(r.objects.empty());
+      continue;
+    }
+
+    // From scratch: the clip of frame f, the batch builder, ImportanceNet::forward.
+    const data::Clip clip = data::build_clip(drive, f, config.data);
+    skipped += clip.skipped_degenerate;
+    ASSERT_EQ(r.objects.size(), clip.objects.size()) << "frame " << f;
+    EXPECT_EQ(r.skipped_tracks.size(), static_cast<size_t>(clip.skipped_degenerate));
+    if (clip.objects.empty()) continue;
+    for (const auto& o : clip.objects)
+      for (bool seen : o.observed) held += !seen;
+    model::ClipBatch batch = builder.build({&clip}, train::InputNeeds{}).inputs;
+    set_batch_lanes(batch, *in.lanes);
+    std::vector<torch::Tensor> v, m;
+    for (int frame : clip.frames) {
+      v.push_back(v_images[frame]);
+      m.push_back(m_images[frame]);
+    }
+    batch.frames = torch::stack(v).unsqueeze(0);
+    batch.flows = torch::stack(m).unsqueeze(0);
+    batch.semantic = image_tensor(in.semantic).unsqueeze(0);
+    model::ModelOutput out;
+    {
+      torch::NoGradGuard no_grad;
+      out = net->forward(batch);
+    }
+    EXPECT_EQ(r.intention, out.intention[0].item<int64_t>()) << "frame " << f;
+    EXPECT_DOUBLE_EQ(r.yaw_rate_deg_s, clip.yaw_rate_deg_s);
+    for (size_t o = 0; o < clip.objects.size(); ++o) {
+      EXPECT_EQ(r.objects[o].track_id, clip.objects[o].obj_id);
+      const double diff = std::abs(r.objects[o].score - out.scores[0][o].item<double>());
+      worst = std::max(worst, diff);
+      EXPECT_LE(diff, 1e-4) << "frame " << f << " object " << clip.objects[o].obj_id;
+      if (out.gate_p.defined()) {
+        EXPECT_NEAR(r.objects[o].gate_p, out.gate_p[0][o].item<double>(), 1e-4);
+        EXPECT_FLOAT_EQ(r.objects[o].gate_pc, out.gate_pc[0][o].item<float>());
+      } else {
+        EXPECT_LT(r.objects[o].gate_p, 0);
+      }
+      ++compared;
+    }
+    // After the ring is full, a new frame computes ROI features only for boxes it has not seen.
+    if (f >= T) EXPECT_LE(stream.last_times().roi_computed, static_cast<int>(clip.objects.size()) * T);
+  }
+  EXPECT_GT(compared, 40);
+  EXPECT_GT(held, 10) << "the drive must hold boxes of tracks that appear / pause";
+  if (config.data.degenerate == "skip") EXPECT_GT(skipped, 0);
+  std::cout << "[ " << GetParam().name << " ] " << compared << " scores, max |stream - clip| = " << worst << "\n";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Configs, StreamingEqualsClip,
+    ::testing::Values(Variant{"full", [](ExperimentConfig&) {}},
+                      Variant{"skip_degenerate", [](ExperimentConfig& c) { c.data.degenerate = "skip"; c.data.min_box_px = 2; }},
+                      Variant{"no_semantics_T6", [](ExperimentConfig& c) { c.model.use_semantics = false; c.data.clip_length = 6; }},
+                      Variant{"no_temporal", [](ExperimentConfig& c) { c.model.use_temporal = false; }},
+                      Variant{"no_spatial_soft_gate", [](ExperimentConfig& c) { c.model.use_spatial = false; c.model.gate = "soft"; }},
+                      Variant{"no_trg_align_T1", [](ExperimentConfig& c) { c.model.use_trg = false; c.model.roi_mode = "align"; c.data.clip_length = 1; }}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+TEST(StreamingEstimator, NewFrameReusesCachedRoiFeatures) {
+  ExperimentConfig config = test::tiny_config();
+  model::ImportanceNet net(config.model);
+  StreamingEstimator stream(net, config.data, config.prep, config.infer);
+  const int T = config.data.clip_length;
+  for (int f = 0; f < T + 2; ++f) {
+    StreamFrame in;
+    in.objects = {{1, {10.f + f, 10, 40.f + f, 30}, -1}, {2, {60, 20, 90, 50}, -1}};
+    in.rgb = test::drive_frame(f, in.objects);
+    in.semantic = semantic_image(f, in.objects, config.model.input_size);
+    stream.push(in);
+    if (f == 0) EXPECT_EQ(stream.last_times().roi_computed, 2);  // one frame, repeated T times
+    if (f >= T) EXPECT_EQ(stream.last_times().roi_computed, 2) << "only the new frame's two boxes";
+  }
+  EXPECT_EQ(stream.frames_pushed(), T + 2);
+  stream.reset();
+  EXPECT_EQ(stream.frames_pushed(), 0);
+}
+
+TEST(StreamingEstimator, BadFramesAreErrors) {
+  ExperimentConfig config = test::tiny_config();
+  model::ImportanceNet net(config.model);
+  StreamingEstimator stream(net, config.data, config.prep, config.infer);
+  StreamFrame in;
+  in.objects = {{1, {10, 10, 40, 30}, -1}, {1, {60, 20, 90, 50}, -1}};
+  in.rgb = test::drive_frame(0, in.objects);
+  in.semantic = semantic_image(0, in.objects, config.model.input_size);
+  EXPECT_THROW(stream.push(in), Error);  // track id 1 twice
+  in.objects.pop_back();
+  in.semantic = cv::Mat();
+  EXPECT_THROW(stream.push(in), Error);  // the model needs G
+  in.semantic = semantic_image(0, in.objects, config.model.input_size);
+  EXPECT_NO_THROW(stream.push(in));
+  StreamFrame bigger = in;
+  cv::resize(in.rgb, bigger.rgb, cv::Size(test::kWidth * 2, test::kHeight));
+  EXPECT_THROW(stream.push(bigger), Error);  // frames of a stream have one size
+  StreamFrame grey = in;
+  cv::cvtColor(in.rgb, grey.rgb, cv::COLOR_RGB2GRAY);
+  EXPECT_THROW(stream.push(grey), Error);
+  EXPECT_EQ(stream.frames_pushed(), 1);
+}
+
+TEST(StreamingEstimator, InputSizesMustAgree) {
+  ExperimentConfig config = test::tiny_config();
+  model::ImportanceNet net(config.model);
+  config.prep.input_size = 96;
+  EXPECT_THROW(StreamingEstimator(net, config.data, config.prep, config.infer), Error);
+}
+
+}  // namespace
+}  // namespace toi::infer
