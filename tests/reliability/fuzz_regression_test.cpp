@@ -53,6 +53,17 @@ TEST(FuzzRegression, ConfigKeyThatIsAMappingIsAnError) {
             std::string::npos);
 }
 
+// fuzz_config, 2026-12-13: a string with a newline ("a\nb") was written back raw inside double
+// quotes, which YAML folds to "a b": the resolved config did not reproduce the run's.
+TEST(FuzzRegression, ConfigStringWithControlBytesRoundTrips) {
+  EXPECT_NO_THROW(fuzz::check_config("name: \"a\\nb\\tc\\x01d\"\n"));
+  ExperimentConfig config, again;
+  apply_yaml(config, "name: \"a\\nb\"\n", "in.yaml");
+  ASSERT_EQ(config.name, "a\nb");
+  apply_yaml(again, to_yaml(config), "resolved.yaml");
+  EXPECT_EQ(again.name, "a\nb");
+}
+
 // fuzz_ohnbar and fuzz_culane, 2026-12-13: a coordinate beyond float range (1.8e72) came back
 // as +inf (silent garbage) instead of an error.
 TEST(FuzzRegression, CoordinateBeyondFloatRangeIsAnError) {
