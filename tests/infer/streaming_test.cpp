@@ -77,9 +77,9 @@ TEST_P(StreamingEqualsClip, OverAWholeDrive) {
     const FrameResult r = stream.push(in);
 
     v_images.push_back(image_tensor(prep::resize_frame(in.rgb, S)));
-    const cv::Mat m = reference_flow.compute_image(f == 0 ? prep::resize_frame(in.rgb, S) : prep::resize_frame(test::drive_frame(f - 1, boxes.at(f - 1)), S),
+    const cv::Mat flow_ref = reference_flow.compute_image(f == 0 ? prep::resize_frame(in.rgb, S) : prep::resize_frame(test::drive_frame(f - 1, boxes.at(f - 1)), S),
                                                    prep::resize_frame(in.rgb, S));
-    m_images.push_back(image_tensor(f == 0 ? cv::Mat(S, S, CV_8UC3, cv::Scalar(0, 0, 0)) : m));
+    m_images.push_back(image_tensor(f == 0 ? cv::Mat(S, S, CV_8UC3, cv::Scalar(0, 0, 0)) : flow_ref));
     ASSERT_TRUE(torch::equal(m_images.back(), image_tensor(stream.last_flow_image()))) << "flow of frame " << f;
     EXPECT_EQ(r.frame, f);
     if (in.objects.empty()) {
