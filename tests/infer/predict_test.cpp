@@ -85,7 +85,8 @@ TEST(Predict, WritesTablesPngAndVideo) {
   for (const auto& [f, list] : test::drive_boxes(kFrames)) boxes += static_cast<int64_t>(list.size());
   EXPECT_EQ(s.rows, boxes);  // clamp policy: every box scored
 
-  const auto lines = split_lines(read_file(s.jsonl));
+  const std::string jsonl = read_file(s.jsonl);  // split_lines returns views into it
+  const auto lines = split_lines(jsonl);
   ASSERT_EQ(static_cast<int64_t>(lines.size()), boxes);
   int previous_frame = -1;
   for (const auto& line : lines) {
@@ -101,7 +102,8 @@ TEST(Predict, WritesTablesPngAndVideo) {
     const double e = j["yaw_rate_deg_s"].get<double>();
     EXPECT_EQ(intention, e > 2.2 ? "left" : e < -2.2 ? "right" : "straight");
   }
-  EXPECT_EQ(static_cast<int64_t>(split_lines(read_file(s.csv)).size()), boxes + 1);
+  const std::string csv = read_file(s.csv);
+  EXPECT_EQ(static_cast<int64_t>(split_lines(csv).size()), boxes + 1);
   const cv::Mat png = cv::imread(s.png);
   ASSERT_FALSE(png.empty());
   EXPECT_EQ(png.cols, test::kWidth);
