@@ -55,7 +55,8 @@ double max_abs_diff(const std::string& a_path, const std::string& b_path,
 // metrics.jsonl without the wall-time field.
 std::vector<nlohmann::json> metrics(const std::string& run) {
   std::vector<nlohmann::json> out;
-  for (const auto& line : split_lines(read_file(run + "/metrics.jsonl"))) {
+  const std::string text = read_file(run + "/metrics.jsonl");  // split_lines views into it
+  for (const auto& line : split_lines(text)) {
     auto j = nlohmann::json::parse(std::string(line.text));
     j.erase("seconds");
     out.push_back(j);

@@ -68,7 +68,8 @@ TEST(Trainer, WritesRunFolderAndIsDeterministic) {
   EXPECT_EQ(a.steps, 15);  // 10 training clips of drive 0001, batch 2, 3 epochs
   for (const char* f : {"config.yaml", "split.txt", "checkpoint.pt", "metrics.jsonl"})
     EXPECT_TRUE(file_exists(tmp / ("a/" + std::string(f)))) << f;
-  const auto lines = split_lines(read_file(tmp / "a/metrics.jsonl"));
+  const std::string metrics_text = read_file(tmp / "a/metrics.jsonl");
+  const auto lines = split_lines(metrics_text);
   ASSERT_EQ(lines.size(), 3u);
   const auto j = nlohmann::json::parse(std::string(lines[2].text));
   EXPECT_EQ(j["epoch"], 3);
@@ -200,7 +201,8 @@ TEST(Evaluate, WritesReportCurveScoresAndJson) {
   for (const char* k : {"ap", "f1", "acc", "objects"}) EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["objects"], 30);
   // The scores agree with the trainer's last test evaluation.
-  const auto lines = split_lines(read_file(tmp / "e/metrics.jsonl"));
+  const std::string metrics_text = read_file(tmp / "e/metrics.jsonl");
+  const auto lines = split_lines(metrics_text);
   const auto last = nlohmann::json::parse(std::string(lines.back().text));
   if (!last["test_ap"].is_null()) {
     EXPECT_NEAR(j["ap"].get<double>(), last["test_ap"].get<double>(), 1e-9);
