@@ -11,3 +11,5 @@ model:
   hidden: 32
   heads: 4
   oie_hidden: 16
+prep:
+  input_size: 64           # prepared inputs at the model's input size
