@@ -7,9 +7,9 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="${TOI_DEMO_DIR:-$ROOT/demo}"
-DRIVES="${TOI_DEMO_DRIVES:-6}"     # synthetic drives (the last ones are the test drives)
-FRAMES="${TOI_DEMO_FRAMES:-120}"   # frames per drive, 10 FPS
-EPOCHS="${TOI_DEMO_EPOCHS:-6}"
+DRIVES="${TOI_DEMO_DRIVES:-5}"     # synthetic drives (the last ones are the test drives)
+FRAMES="${TOI_DEMO_FRAMES:-100}"   # frames per drive, 10 FPS
+EPOCHS="${TOI_DEMO_EPOCHS:-4}"
 
 bash "$ROOT/scripts/install_deps.sh"
 bash "$ROOT/scripts/build.sh"
