@@ -88,12 +88,13 @@ void StreamingEstimator::update_history(int frame, const std::vector<TrackedBox>
   for (const auto& o : objects) history_.rows.push_back({frame, o.track_id, o.box, std::max(0, o.label)});
   history_.yaw_rate_deg_s.push_back(yaw_rate);
   history_.num_frames = frame + 1;
-  // Prune what build_clip can no longer use. The clip of any later frame t' covers frames
-  // >= w = t' - T + 1 > frame - T + 1. A box at frame o < w is a track's nearest box for a clip
-  // frame f >= w only if it is the track's last usable box before w (anything older is farther
-  // than that one), and only if f - o <= T - 1 (the track's box at t' is at most T - 1 away).
+  // Prune what build_clip can no longer use. This runs before the clip of `frame` itself is
+  // built, and the clip of any frame t' >= frame covers frames >= w = t' - T + 1 >= frame - T + 1.
+  // A box at frame o < w is a track's nearest box for a clip frame f >= w only if it is the
+  // track's last usable box before w (anything older is farther than that one), and only if
+  // f - o <= T - 1 (the track's box at t' is at most T - 1 away; ties go to the earlier box).
   const int T = data_.clip_length;
-  const int window_start = frame - T + 2;  // first clip frame of the NEXT push
+  const int window_start = frame - T + 1;  // first clip frame of THIS push (later ones start later)
   const bool skip = data_.degenerate == "skip";
   auto usable = [&](const data::AnnotationRow& r) { return !(skip && data::too_small(r.box, data_.min_box_px)); };
   std::map<int, int> last_usable_before;  // obj_id -> frame of its last usable box before window_start

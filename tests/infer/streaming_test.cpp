@@ -129,7 +129,8 @@ TEST_P(StreamingEqualsClip, OverAWholeDrive) {
     if (f >= T) EXPECT_LE(stream.last_times().roi_computed, static_cast<int>(clip.objects.size()) * T);
   }
   EXPECT_GT(compared, 40);
-  EXPECT_GT(held, 10) << "the drive must hold boxes of tracks that appear / pause";
+  // A one-frame clip never holds a box; longer clips must exercise hold-nearest.
+  if (T > 1) EXPECT_GT(held, 10) << "the drive must hold boxes of tracks that appear / pause";
   if (config.data.degenerate == "skip") EXPECT_GT(skipped, 0);
   std::cout << "[ " << GetParam().name << " ] " << compared << " scores, max |stream - clip| = " << worst << "\n";
 }
