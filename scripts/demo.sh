@@ -9,7 +9,10 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="${TOI_DEMO_DIR:-$ROOT/demo}"
 DRIVES="${TOI_DEMO_DRIVES:-5}"     # synthetic drives (the last ones are the test drives)
 FRAMES="${TOI_DEMO_FRAMES:-100}"   # frames per drive, 10 FPS
-EPOCHS="${TOI_DEMO_EPOCHS:-4}"
+EPOCHS="${TOI_DEMO_EPOCHS:-10}"
+# The paper trains with lr 1e-4; from random weights the tiny model barely moves at that rate in a
+# few epochs (test AP stays at the base rate), so the demo uses 1e-2 (test AP about 0.3).
+LR="${TOI_DEMO_LR:-0.01}"
 
 bash "$ROOT/scripts/install_deps.sh"
 bash "$ROOT/scripts/build.sh"
@@ -35,7 +38,7 @@ echo "== 2/5 toi prepare: optical flow (DIS), semantic maps and lanes from the s
 echo "== 3/5 toi train: tiny config, drives $prev and $last held out =="
 "$TOI" train --config "$CONFIG" --raw "$RAW" --annotations "$ANN" --cache "$OUT/cache" \
   --out "$OUT/run" --set data.split=drives --set "data.test_drives=$prev,$last" \
-  --set "train.epochs=$EPOCHS"
+  --set "train.epochs=$EPOCHS" --set "train.lr=$LR"
 
 echo "== 4/5 toi eval: held-out drives =="
 "$TOI" eval --run "$OUT/run" --raw "$RAW" --annotations "$ANN" --cache "$OUT/cache"
