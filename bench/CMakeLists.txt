@@ -1,4 +1,4 @@
-# benchmarks: Google Benchmark programs, JSON output (see bench/README.md)
+# benchmarks: Google Benchmark programs, JSON output (warm-up, repetitions, commit and CPU in the context)
 add_executable(model_bench model_bench.cpp)
 target_link_libraries(model_bench PRIVATE toi_model toi_config benchmark::benchmark toi_warnings)
 target_compile_definitions(model_bench PRIVATE TOI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

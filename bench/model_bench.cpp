@@ -13,6 +13,7 @@
 #include <fstream>
 #include <memory>
 
+#include "bench_context.h"
 #include "config/experiment.h"
 #include "model/importance_net.h"
 #include "model/model_info.h"
@@ -120,25 +121,13 @@ BENCHMARK(BM_ForwardPaperClip)->ArgNames({"objects", "bf16"})->Args({5, 0})->Arg
 void BM_ForwardTinyClip(benchmark::State& state) { forward_clip(state, "tiny.yaml"); }
 BENCHMARK(BM_ForwardTinyClip)->ArgNames({"objects", "bf16"})->Args({5, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 
-std::string command_output(const std::string& cmd) {
-  std::string out;
-  if (FILE* p = popen(cmd.c_str(), "r")) {
-    char buf[256];
-    while (fgets(buf, sizeof buf, p)) out += buf;
-    pclose(p);
-  }
-  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
-  return out;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   at::set_num_threads(2);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::AddCustomContext("commit", command_output("git -C " TOI_SOURCE_DIR " rev-parse --short HEAD 2>/dev/null"));
-  benchmark::AddCustomContext("cpu", command_output("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2"));
+  toi::bench::add_build_context();
   benchmark::AddCustomContext("torch_threads", std::to_string(at::get_num_threads()));
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
