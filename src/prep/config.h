@@ -35,41 +35,60 @@ struct FlowConfig {
   }
 };
 
-// The built-in classical lane detector (prep/lanes.h), in pixels of its work_size square.
+// The built-in classical lane detector (prep/lanes.h). Distances across the road are in metres
+// on the ground, turned into pixels of a row by the flat-road perspective: at normalised row y
+// one metre spans metre_at_bottom * (y - horizon) / (1 - horizon) of the width.
 struct LaneDetectorConfig {
-  int work_size = 320;          // frames are resized to work_size x work_size first
-  double roi_top = 0.62;        // region of interest: rows below roi_top * height
-  int canny_low = 30;           // gradient cue: Canny thresholds
-  int canny_high = 90;
-  int ridge_min_contrast = 25;  // marking cue: brighter than the road beside it by this much
-  int white_min_value = 110;    // colour cue: white markings (HSV value >=, saturation <=)
+  int work_width = 640;         // frames are resized to work_width x work_height first (keeps
+  int work_height = 320;        // thin far dashes a few pixels wide)
+  double horizon = 0.46;        // normalised row of the level road's vanishing point (KITTI 172.85/375)
+  double metre_at_bottom = 0.099;  // width fraction 1 m across the road spans at the bottom row
+                                // (KITTI camera: f 721.5 px, 1.65 m high, 1242 px wide)
+  double roi_top = 0.52;        // region of interest: rows below roi_top * height
+  double ridge_offset_m = 0.4;  // marking cue: a pixel is compared with the road this far to
+  int ridge_min_contrast = 25;  // its left AND right, and must be brighter than both by this much
+  double ridge_symmetry = 0.6;  // ... and the smaller of the two contrasts at least this fraction
+                                // of the larger (a curb is brighter than the road, not than the sidewalk)
+  double max_marking_m = 0.5;   // wider bright runs (zebra stripes, sidewalks) are not markings
+  int white_min_value = 100;    // colour cue: white markings (HSV value >=, saturation <=) or yellow
   int white_max_saturation = 60;
-  int hough_threshold = 15;     // probabilistic Hough: votes, min length, max gap (px)
-  int hough_min_length = 10;
-  int hough_max_gap = 8;
-  double min_abs_slope = 0.3;   // segments flatter than |dy/dx| < this are ignored
-  double group_distance = 0.06; // segments join a lane when their lines meet the bottom row
-                                // within this fraction of the width
-  int min_support = 25;         // a lane needs at least this many marking pixels
-  double min_span = 0.3;        // ... and to span this fraction of the region's height
+  int hough_threshold = 10;     // probabilistic Hough on the markings' centre points: votes,
+  int hough_min_length = 8;     // minimum length and maximum gap (px)
+  int hough_max_gap = 10;
+  double min_abs_slope = 0.25;  // segments flatter than |dy/dx| < this are ignored (stop lines)
+  double group_distance_m = 0.5;  // a segment or point joins a lane whose line passes this close
+  int min_group_support = 28;   // a group of segments needs this much summed length (px) to compete
+                                // for the marking points
+  double merge_distance_m = 0.7;  // lanes closer than this are one marking (double lines)
+  int min_rows = 10;            // a lane needs marking points on at least this many rows
+  double min_span = 0.25;       // ... spanning this fraction of the region's height
+  double max_turn_slope = 0.5;  // a quadratic x(y) whose dx/dy changes sign over the lane and
+                                // exceeds this at one end is replaced by the straight line
   double smoothing = 0.5;       // temporal EMA weight of the previous frame (0: none)
 
   template <class V>
   void visit(V& v) {
-    v.field("work_size", work_size, "detector works on a work_size x work_size frame");
+    v.field("work_width", work_width, "detector works on a work_width x work_height frame");
+    v.field("work_height", work_height, "detector works on a work_width x work_height frame");
+    v.field("horizon", horizon, "normalised row of the vanishing point of a level road");
+    v.field("metre_at_bottom", metre_at_bottom, "fraction of the width 1 m across the road spans at the bottom row");
     v.field("roi_top", roi_top, "region of interest starts at this fraction of the height");
-    v.field("canny_low", canny_low, "Canny low threshold");
-    v.field("canny_high", canny_high, "Canny high threshold");
-    v.field("ridge_min_contrast", ridge_min_contrast, "marking: minimum brightness above the road beside it");
+    v.field("ridge_offset_m", ridge_offset_m, "marking: compared with the road this far left and right (m)");
+    v.field("ridge_min_contrast", ridge_min_contrast, "marking: minimum brightness above the road on both sides");
+    v.field("ridge_symmetry", ridge_symmetry, "marking: smaller side contrast at least this fraction of the larger");
+    v.field("max_marking_m", max_marking_m, "marking: maximum width (m); wider bright runs are ignored");
     v.field("white_min_value", white_min_value, "white marking: minimum HSV value");
     v.field("white_max_saturation", white_max_saturation, "white marking: maximum HSV saturation");
     v.field("hough_threshold", hough_threshold, "Hough votes");
     v.field("hough_min_length", hough_min_length, "Hough minimum segment length (px)");
     v.field("hough_max_gap", hough_max_gap, "Hough maximum gap (px)");
     v.field("min_abs_slope", min_abs_slope, "ignore segments with |dy/dx| below this");
-    v.field("group_distance", group_distance, "lane grouping distance at the bottom row (fraction of width)");
-    v.field("min_support", min_support, "minimum marking pixels of a lane");
+    v.field("group_distance_m", group_distance_m, "a segment joins a lane whose line passes this close (m)");
+    v.field("min_group_support", min_group_support, "minimum summed Hough segment length of a lane candidate (px)");
+    v.field("merge_distance_m", merge_distance_m, "lanes closer than this are one marking (m)");
+    v.field("min_rows", min_rows, "minimum rows with marking points of a lane");
     v.field("min_span", min_span, "minimum vertical extent of a lane (fraction of the region height)");
+    v.field("max_turn_slope", max_turn_slope, "quadratic fits turning (dx/dy sign change, beyond this) become lines");
     v.field("smoothing", smoothing, "temporal smoothing: weight of the previous frame's lane");
   }
 };

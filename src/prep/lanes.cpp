@@ -96,57 +96,58 @@ FrameLanes lanes_from_culane(const std::vector<data::Lane>& lanes, int width, in
 
 namespace {
 
-constexpr int kTrackRows = 24;  // a detected lane is kept as x at these rows of the ROI
+constexpr int kTrackRows = 32;  // a detected lane is kept as x at these rows (bottom to ROI top)
+
+// Pixels of the work image that one metre across the road spans at work row y (flat road).
+struct Perspective {
+  double width, height, horizon, metre_at_bottom;
+  double px_per_m(double y) const {
+    const double t = (y / height - horizon) / (1 - horizon);
+    return std::max(0.02, t) * metre_at_bottom * width;
+  }
+};
 
 struct Segment {
   cv::Point2f a, b;  // a.y < b.y
   float length() const { return float(cv::norm(b - a)); }
+  float slope() const { return (b.x - a.x) / (b.y - a.y); }  // dx/dy
 };
 
-struct Group {
-  std::vector<cv::Point2f> points;  // samples along the member segments
-  std::vector<float> weights;
-  double support = 0;               // summed segment length (px)
-  double a = 0, b = 0;              // current linear fit x = a + b * y
-  void refit() {
-    double sw = 0, sy = 0, sx = 0, syy = 0, sxy = 0;
-    for (size_t i = 0; i < points.size(); ++i) {
-      const double w = weights[i], y = points[i].y, x = points[i].x;
-      sw += w; sy += w * y; sx += w * x; syy += w * y * y; sxy += w * x * y;
-    }
-    const double det = sw * syy - sy * sy;
-    if (std::abs(det) < 1e-9) { a = sx / sw; b = 0; return; }
-    b = (sw * sxy - sy * sx) / det;
-    a = (sx - b * sy) / sw;
-  }
-  void add(const Segment& s) {
-    const int n = std::max(2, int(s.length() / 3));
-    for (int i = 0; i <= n; ++i) {
-      points.push_back(s.a + (s.b - s.a) * (float(i) / n));
-      weights.push_back(s.length() / (n + 1));
-    }
-    support += s.length();
-    refit();
-  }
+// A marking's centre on one row: x (sub-pixel), its row and its width (weight).
+struct MarkPoint {
+  float x, y, weight;
 };
 
-// Weighted least squares x = c0 + c1 y + c2 y^2 (degree 1 when the span is short).
-std::array<double, 3> fit_poly(const Group& g, double min_span_for_quadratic) {
+// Weighted least squares x = c0 + c1 y + c2 y^2 over the points (y centred at y0 for
+// conditioning); degree 1 when their span is short.
+struct Fit {
+  std::array<double, 3> c{0, 0, 0};
+  double y0 = 0;
+  double x(double y) const { const double t = y - y0; return c[0] + c[1] * t + c[2] * t * t; }
+  double slope(double y) const { return c[1] + 2 * c[2] * (y - y0); }
+};
+Fit fit_points(const std::vector<MarkPoint>& pts, double min_span_for_quadratic, double y0) {
   double ymin = 1e9, ymax = -1e9;
-  for (auto& p : g.points) { ymin = std::min<double>(ymin, p.y); ymax = std::max<double>(ymax, p.y); }
+  for (const auto& p : pts) { ymin = std::min<double>(ymin, p.y); ymax = std::max<double>(ymax, p.y); }
   const int degree = (ymax - ymin) >= min_span_for_quadratic ? 2 : 1;
-  cv::Mat A(int(g.points.size()), degree + 1, CV_64F), bvec(int(g.points.size()), 1, CV_64F);
+  cv::Mat A(int(pts.size()), degree + 1, CV_64F), bvec(int(pts.size()), 1, CV_64F);
   for (int i = 0; i < A.rows; ++i) {
-    const double w = std::sqrt(g.weights[i]), y = g.points[i].y;
-    for (int d = 0; d <= degree; ++d) A.at<double>(i, d) = w * std::pow(y, d);
-    bvec.at<double>(i) = w * g.points[i].x;
+    const double w = std::sqrt(pts[i].weight), t = pts[i].y - y0;
+    for (int d = 0; d <= degree; ++d) A.at<double>(i, d) = w * std::pow(t, d);
+    bvec.at<double>(i) = w * pts[i].x;
   }
   cv::Mat c;
   cv::solve(A, bvec, c, cv::DECOMP_SVD);
-  std::array<double, 3> out{0, 0, 0};
-  for (int d = 0; d <= degree; ++d) out[d] = c.at<double>(d);
+  Fit out;
+  out.y0 = y0;
+  for (int d = 0; d <= degree; ++d) out.c[d] = c.at<double>(d);
   return out;
 }
+
+struct Track {
+  std::vector<float> xs;  // x at kTrackRows rows (NaN outside the lane)
+  double support = 0;     // rows with marking points
+};
 
 }  // namespace
 
@@ -156,32 +157,62 @@ void LaneDetector::reset() { previous_.clear(); }
 
 FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
   const auto& dc = config_.detector;
-  const int S = dc.work_size;
-  cv::Mat frame = resize_frame(frame_rgb, S);
-  const int top = std::clamp(int(dc.roi_top * S), 0, S - 2);
-  const cv::Rect roi(0, top, S, S - top);
+  const int W = dc.work_width, H = dc.work_height;
+  cv::Mat frame;
+  cv::resize(frame_rgb, frame, cv::Size(W, H), 0, 0, cv::INTER_AREA);
+  const int top = std::clamp(int(dc.roi_top * H), int(dc.horizon * H) + 2, H - 2);
+  const Perspective view{double(W), double(H), dc.horizon, dc.metre_at_bottom};
 
-  // Cues: a marking is a thin ridge brighter than the road beside it (horizontal white top-hat,
-  // which ignores wide bright areas such as sidewalks), white or yellow in colour, AND an edge.
-  cv::Mat hsv, gray, ridge, colour, yellow, edges;
-  cv::cvtColor(frame(roi), hsv, cv::COLOR_RGB2HSV);
-  cv::cvtColor(frame(roi), gray, cv::COLOR_RGB2GRAY);
-  const int kernel = std::max(3, S / 40) | 1;
-  cv::morphologyEx(gray, ridge, cv::MORPH_TOPHAT, cv::getStructuringElement(cv::MORPH_RECT, {kernel, 1}));
-  cv::threshold(ridge, ridge, dc.ridge_min_contrast, 255, cv::THRESH_BINARY);
-  cv::inRange(hsv, cv::Scalar(0, 0, dc.white_min_value), cv::Scalar(180, dc.white_max_saturation, 255), colour);
-  cv::inRange(hsv, cv::Scalar(15, 80, 120), cv::Scalar(35, 255, 255), yellow);
-  colour = (colour | yellow) & ridge;
-  cv::dilate(colour, colour, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
-  cv::Canny(gray, edges, dc.canny_low, dc.canny_high);
-  edges &= colour;
+  cv::Mat hsv, gray;
+  cv::cvtColor(frame, hsv, cv::COLOR_RGB2HSV);
+  cv::cvtColor(frame, gray, cv::COLOR_RGB2GRAY);
+
+  // Marking cue, row by row: a pixel brighter than the road ridge_offset_m to its left AND to
+  // its right (a curb, brighter than the road but not than the sidewalk, fails; so do wide
+  // bright areas), white or yellow; each run of such pixels no wider than max_marking_m gives
+  // one centre point. Stop lines and zebra bars across the road have no bright-dark-bright
+  // profile along a row, and are not found.
+  cv::Mat centres = cv::Mat::zeros(H, W, CV_8UC1);
+  std::vector<MarkPoint> points;
+  for (int y = top; y < H; ++y) {
+    const double ppm = view.px_per_m(y);
+    const int d = std::max(2, int(std::lround(dc.ridge_offset_m * ppm)));
+    const double max_run = dc.max_marking_m * ppm + 2;
+    const uint8_t* g = gray.ptr<uint8_t>(y);
+    const cv::Vec3b* c = hsv.ptr<cv::Vec3b>(y);
+    int run_start = -1;
+    double run_sum = 0, run_w = 0;
+    for (int x = 0; x <= W; ++x) {
+      bool mark = false;
+      double strength = 0;
+      if (x >= d && x < W - d) {
+        const int left = int(g[x]) - g[x - d], right = int(g[x]) - g[x + d];
+        const int r = std::min(left, right);
+        const bool white = c[x][2] >= dc.white_min_value && c[x][1] <= dc.white_max_saturation;
+        const bool yellow = c[x][0] >= 15 && c[x][0] <= 35 && c[x][1] >= 80 && c[x][2] >= 110;
+        mark = r >= dc.ridge_min_contrast && r >= dc.ridge_symmetry * std::max(left, right) && (white || yellow);
+        strength = r;
+      }
+      if (mark) {
+        if (run_start < 0) { run_start = x; run_sum = run_w = 0; }
+        run_sum += strength * x;
+        run_w += strength;
+      } else if (run_start >= 0) {
+        if (x - run_start <= max_run) {
+          const float cx = float(run_sum / run_w);
+          points.push_back({cx, float(y), float(x - run_start)});
+          centres.at<uint8_t>(y, std::clamp(int(std::lround(cx)), 0, W - 1)) = 255;
+        }
+        run_start = -1;
+      }
+    }
+  }
 
   std::vector<cv::Vec4i> lines;
-  cv::HoughLinesP(edges, lines, 1, CV_PI / 180, dc.hough_threshold, dc.hough_min_length, dc.hough_max_gap);
-
+  cv::HoughLinesP(centres, lines, 1, CV_PI / 180, dc.hough_threshold, dc.hough_min_length, dc.hough_max_gap);
   std::vector<Segment> segments;
   for (const auto& l : lines) {
-    cv::Point2f a(float(l[0]), float(l[1] + top)), b(float(l[2]), float(l[3] + top));
+    cv::Point2f a{float(l[0]), float(l[1])}, b{float(l[2]), float(l[3])};
     if (a.y > b.y) std::swap(a, b);
     const float dx = b.x - a.x, dy = b.y - a.y;
     if (dy < 1e-3f || std::abs(dy / (dx == 0 ? 1e-6f : dx)) < dc.min_abs_slope) continue;
@@ -189,90 +220,173 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
   }
   std::sort(segments.begin(), segments.end(), [](auto& s, auto& t) { return s.length() > t.length(); });
 
-  // Grouping: a segment joins the group whose current line passes nearest its midpoint, within a
-  // tolerance that shrinks towards the horizon (perspective), and with a similar direction.
-  const double horizon = top;
+  // Grouping: a segment joins the group whose line passes nearest its midpoint, within
+  // group_distance_m (perspective-scaled), with a similar direction.
+  struct Group {
+    Fit line;  // linear, from the member segments
+    double support = 0;
+    std::vector<MarkPoint> ends;
+  };
   std::vector<Group> groups;
   for (const auto& s : segments) {
     const cv::Point2f mid = (s.a + s.b) * 0.5f;
-    const double depth = std::max(0.25, (mid.y - horizon) / (S - horizon));
-    const double tol = dc.group_distance * S * depth;
-    const double slope = (s.b.x - s.a.x) / (s.b.y - s.a.y);
+    const double tol = dc.group_distance_m * view.px_per_m(mid.y);
     int best = -1;
     double best_d = tol;
-    for (size_t g = 0; g < groups.size(); ++g) {
-      const double d = std::abs(groups[g].a + groups[g].b * mid.y - mid.x);
-      if (d < best_d && std::abs(groups[g].b - slope) < 0.8) { best_d = d; best = int(g); }
+    for (size_t k = 0; k < groups.size(); ++k) {
+      const double dist = std::abs(groups[k].line.x(mid.y) - mid.x);
+      if (dist < best_d && std::abs(groups[k].line.slope(mid.y) - s.slope()) < 0.6) { best_d = dist; best = int(k); }
     }
     if (best < 0) {
       groups.emplace_back();
       best = int(groups.size()) - 1;
     }
-    groups[best].add(s);
+    Group& g = groups[size_t(best)];
+    g.ends.push_back({s.a.x, s.a.y, s.length()});
+    g.ends.push_back({s.b.x, s.b.y, s.length()});
+    g.support += s.length();
+    g.line = fit_points(g.ends, 1e9, H);
   }
 
-  // Fit each supported group and sample it at fixed rows from the bottom up to its top support.
-  std::vector<std::vector<float>> tracks;  // x at kTrackRows rows (NaN outside the lane)
+  // All groups at once: every marking point goes to the group whose line passes nearest it
+  // (within group_distance_m; dashes Hough missed included, and near the vanishing point a point
+  // is not shared by two converging lanes); each group then fits x(y) (quadratic when long
+  // enough), three times with a tightening tolerance.
+  std::vector<Fit> fits;
+  for (const auto& g : groups)
+    if (g.support >= dc.min_group_support) fits.push_back(g.line);
+  std::vector<std::vector<MarkPoint>> members(fits.size());
+  for (int pass = 0; pass < 3; ++pass) {
+    const double scale = pass == 0 ? 1.0 : 0.6;
+    for (auto& m : members) m.clear();
+    for (const auto& p : points) {
+      int best = -1;
+      double best_d = scale * dc.group_distance_m * view.px_per_m(p.y);
+      for (size_t k = 0; k < fits.size(); ++k) {
+        const double dist = std::abs(fits[k].x(p.y) - p.x);
+        if (dist < best_d) { best_d = dist; best = int(k); }
+      }
+      if (best >= 0) members[size_t(best)].push_back(p);
+    }
+    for (size_t k = 0; k < fits.size(); ++k) {
+      const auto& near = members[k];
+      if (near.size() < 3) continue;
+      Fit fit = fit_points(near, 0.4 * (H - top), H);
+      // Gentle curves only: a quadratic whose direction turns over the lane's extent (a hook
+      // at one end) has picked up something else; keep the straight line instead.
+      if (fit.c[2] != 0) {
+        double ymin = H;
+        for (const auto& p : near) ymin = std::min<double>(ymin, p.y);
+        const double s0 = fit.slope(ymin), s1 = fit.slope(H - 1);
+        if (s0 * s1 < 0 && std::max(std::abs(s0), std::abs(s1)) > dc.max_turn_slope) fit = fit_points(near, 1e9, H);
+      }
+      fits[k] = fit;
+    }
+  }
+
+  // Keep the fits with enough rows and extent, sampled at fixed rows.
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  auto track_y = [&](int r) { return float(S - 1 - (S - 1 - top) * double(r) / (kTrackRows - 1)); };
-  for (const auto& g : groups) {
-    if (g.support < dc.min_support) continue;
-    float ymin = float(S), ymax = 0;
-    for (auto& p : g.points) { ymin = std::min(ymin, p.y); ymax = std::max(ymax, p.y); }
-    if (ymax - ymin < dc.min_span * (S - top)) continue;  // short blobs: crosswalks, stop lines
-    const auto c = fit_poly(g, 0.3 * (S - top));
-    std::vector<float> xs(kTrackRows, nan);
+  auto track_y = [&](int r) { return float(H - 1 - (H - 1 - top) * double(r) / (kTrackRows - 1)); };
+  std::vector<Track> tracks;
+  for (size_t k = 0; k < fits.size(); ++k) {
+    const auto& near = members[k];
+    const Fit& fit = fits[k];
+    if (near.size() < 3) continue;
+    std::vector<int> rows;
+    for (const auto& p : near) rows.push_back(int(p.y));
+    std::sort(rows.begin(), rows.end());
+    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+    if (int(rows.size()) < dc.min_rows) continue;
+    const float ymin = float(rows.front()), ymax = float(rows.back());
+    if (ymax - ymin < dc.min_span * (H - top)) continue;  // short blobs: zebra stripes, arrows
+    Track t{std::vector<float>(kTrackRows, nan), double(rows.size())};
     int n = 0;
     for (int r = 0; r < kTrackRows; ++r) {
       const float y = track_y(r);
-      if (y < ymin - 2) break;
-      const float x = float(c[0] + c[1] * y + c[2] * y * y);
-      if (x < -0.1f * S || x > 1.1f * S) continue;
-      xs[r] = x;
+      if (y < ymin - 1) break;
+      const float x = float(fit.x(y));
+      if (x < 0 || x > W - 1) continue;  // lanes leave the image at its sides
+      t.xs[r] = x;
       ++n;
     }
-    if (n >= 3) tracks.push_back(xs);
+    if (n >= 3) tracks.push_back(t);
   }
 
-  // Merge tracks that describe the same lane (both edges of one marking, or broken dashes).
-  auto mean_gap = [&](const std::vector<float>& p, const std::vector<float>& q) {
+  // Merge tracks that describe one marking (double lines, both edges, split dashes): mean gap
+  // over their common rows below merge_distance_m.
+  auto mean_gap_m = [&](const Track& p, const Track& q) {
     double sum = 0;
     int n = 0;
     for (int r = 0; r < kTrackRows; ++r)
-      if (!std::isnan(p[r]) && !std::isnan(q[r])) { sum += std::abs(p[r] - q[r]); ++n; }
-    return n ? sum / n : 1e9;
+      if (!std::isnan(p.xs[r]) && !std::isnan(q.xs[r])) {
+        sum += std::abs(p.xs[r] - q.xs[r]) / view.px_per_m(track_y(r));
+        ++n;
+      }
+    return n >= 2 ? sum / n : 1e9;
   };
+  std::sort(tracks.begin(), tracks.end(), [](auto& a, auto& b) { return a.support > b.support; });
   for (size_t i = 0; i < tracks.size(); ++i)
     for (size_t j = i + 1; j < tracks.size();) {
-      if (mean_gap(tracks[i], tracks[j]) < dc.group_distance * S * 0.6) {
+      if (mean_gap_m(tracks[i], tracks[j]) < dc.merge_distance_m) {
+        const double wi = tracks[i].support, wj = tracks[j].support;
         for (int r = 0; r < kTrackRows; ++r) {
-          if (std::isnan(tracks[i][r])) tracks[i][r] = tracks[j][r];
-          else if (!std::isnan(tracks[j][r])) tracks[i][r] = 0.5f * (tracks[i][r] + tracks[j][r]);
+          float& xi = tracks[i].xs[r];
+          const float xj = tracks[j].xs[r];
+          if (std::isnan(xi)) xi = xj;
+          else if (!std::isnan(xj)) xi = float((wi * xi + wj * xj) / (wi + wj));
         }
+        tracks[i].support += wj;
         tracks.erase(tracks.begin() + long(j));
       } else {
         ++j;
       }
     }
 
+  // Up to two lanes each side of the ego (the image centre), nearest first, as CULane.
+  auto bottom_x = [&](const Track& t) {
+    for (int r = 0; r < kTrackRows; ++r)
+      if (!std::isnan(t.xs[r])) {
+        // extrapolate to the bottom row along the lane's lowest two rows
+        int r2 = r + 1;
+        while (r2 < kTrackRows && std::isnan(t.xs[r2])) ++r2;
+        if (r2 >= kTrackRows) return double(t.xs[r]);
+        const double slope = (t.xs[r2] - t.xs[r]) / (track_y(r2) - track_y(r));
+        return t.xs[r] + slope * (track_y(0) - track_y(r));
+      }
+    return 0.0;
+  };
+  std::vector<std::pair<double, Track>> left, right;
+  for (auto& t : tracks) {
+    const double bx = bottom_x(t) - 0.5 * W;
+    (bx < 0 ? left : right).push_back({std::abs(bx), t});
+  }
+  auto nearest = [](auto& v) { std::sort(v.begin(), v.end(), [](auto& a, auto& b) { return a.first < b.first; }); if (v.size() > 2) v.resize(2); };
+  nearest(left);
+  nearest(right);
+  tracks.clear();
+  for (auto& [d, t] : left) tracks.push_back(t);
+  for (auto& [d, t] : right) tracks.push_back(t);
+
   // Temporal smoothing: each lane is matched to the nearest lane of the previous frame.
   std::vector<Polyline> lanes;
   std::vector<Polyline> prev = previous_;
-  for (auto& xs : tracks) {
+  for (const auto& t : tracks) {
     Polyline lane;
     for (int r = 0; r < kTrackRows; ++r)
-      if (!std::isnan(xs[r])) lane.emplace_back(xs[r] / S, track_y(r) / S);
+      if (!std::isnan(t.xs[r])) lane.emplace_back(t.xs[r] / W, track_y(r) / H);
     if (dc.smoothing > 0) {
       int best = -1;
-      double best_d = dc.group_distance;
+      double best_d = 0.5 * dc.metre_at_bottom;  // half a metre at the bottom row
       for (size_t p = 0; p < prev.size(); ++p) {
+        const Polyline old = sorted_by_y(prev[p]);
         double sum = 0;
-        for (auto& pt : lane) sum += std::abs(pt.x - x_at(sorted_by_y(prev[p]), pt.y));
-        const double d = sum / lane.size();
-        if (d < best_d) { best_d = d; best = int(p); }
+        for (const auto& pt : lane)
+          sum += std::abs(pt.x - x_at(old, pt.y)) / std::max(0.05, (pt.y - dc.horizon) / (1 - dc.horizon));
+        const double dist = sum / double(lane.size());
+        if (dist < best_d) { best_d = dist; best = int(p); }
       }
       if (best >= 0) {
-        const Polyline old = sorted_by_y(prev[best]);
+        const Polyline old = sorted_by_y(prev[size_t(best)]);
         for (auto& pt : lane)
           if (pt.y >= old.front().y - 1e-6f && pt.y <= old.back().y + 1e-6f)
             pt.x = float(dc.smoothing * x_at(old, pt.y) + (1 - dc.smoothing) * pt.x);

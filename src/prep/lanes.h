@@ -27,15 +27,17 @@ FrameLanes resample_lanes(const std::vector<Polyline>& lanes, const LaneConfig& 
 FrameLanes lanes_from_culane(const std::vector<data::Lane>& lanes, int width, int height,
                              const LaneConfig& config);
 
-// The built-in classical lane detector: region of interest below the horizon, white/yellow
-// colour cue AND gradient cue, probabilistic Hough segments, grouping by the lane line they lie
-// on (x where the line meets the bottom row, and its slope), a quadratic x(y) fit per group,
-// and temporal smoothing of each lane's fixed-row positions across consecutive frames.
-// Not thread-safe (it keeps state); one per drive.
+// The built-in classical lane detector (docs/prepare.md "Lanes L"): region of interest below
+// the horizon, a row-wise marking cue (a thin white/yellow ridge brighter than the road on both
+// sides, widths in metres through the flat-road perspective), probabilistic Hough segments on the
+// markings' centre points, grouping by the lane line they lie on, a per-lane x(y) fit (quadratic
+// for gentle curves), merging of double lines, up to two lanes each side of the ego, and temporal
+// smoothing of each lane across consecutive frames. Meant for straight and gently curved road;
+// prep/lane_eval.h scores it. Not thread-safe (it keeps state); one per drive.
 class LaneDetector {
  public:
   explicit LaneDetector(const LaneConfig& config);
-  // frame: [H, W] CV_8UC3 RGB (any size; resized to config.detector.work_size internally).
+  // frame: [H, W] CV_8UC3 RGB (any size; resized to detector.work_width x work_height inside).
   // Returns L with polylines normalised to [0, 1].
   FrameLanes detect(const cv::Mat& frame_rgb);
   void reset();  // forget the temporal state (start of a drive, or a gap in frames)
