@@ -2,6 +2,7 @@
 toi_library(toi_prep SOURCES
   cache.cpp
   flow.cpp
+  lane_eval.cpp
   lanes.cpp
   prepare.cpp
   semantic.cpp
