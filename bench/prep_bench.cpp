@@ -3,9 +3,12 @@
 // Speed: frames per second of each optical-flow method and of the lane detector at 320x320,
 // on ONE thread (cv::setNumThreads(1); the machine's other core is shared). Quality, with
 // --synth=DIR (a `toi synth --flow` set): average endpoint error of each flow method against the
-// true flow, at 320x320 (true flow resized and scaled by 320/width, 320/height), and the
-// lane detector's CULane-style F1 against the true lanes (30 px wide at the original frame size,
-// IoU > 0.5, Hungarian matching). Quality figures are printed and attached as counters.
+// true flow, at 320x320 (true flow resized and scaled by 320/width, 320/height), beside the
+// zero-flow baseline (the EPE of predicting flow = 0 everywhere, i.e. the mean true flow
+// magnitude), and the lane detector's CULane-style F1, precision and recall against the true
+// lanes (30 px wide at the original frame size, IoU > 0.5, Hungarian matching) on all frames
+// and on open-road frames (prep::is_open_road: not turning, no intersection in view).
+// Quality figures are printed and attached to the JSON context.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -18,9 +21,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/fs.h"
-#include "core/text.h"
-#include "data/parsers.h"
 #include "prep/flow.h"
+#include "prep/lane_eval.h"
 #include "prep/lanes.h"
 
 namespace fs = std::filesystem;
@@ -102,11 +104,12 @@ void BM_LaneDetector(benchmark::State& state) {
 
 // ---- quality on the synthetic set ------------------------------------------------------
 
+// EPE of each method, and of "zero" (flow = 0 everywhere: the baseline a method must beat).
 std::map<std::string, double> flow_epe() {
   std::map<std::string, double> out;
-  for (const std::string method : {"dis", "farneback", "tvl1"}) {
+  for (const std::string method : {"zero", "dis", "farneback", "tvl1"}) {
     prep::FlowConfig config;
-    config.method = method;
+    if (method != "zero") config.method = method;
     prep::FlowEstimator estimator(config, kSize);
     double sum = 0;
     int n = 0;
@@ -125,7 +128,8 @@ std::map<std::string, double> flow_epe() {
         cv::merge(ch, truth);
         const cv::Mat a = prep::resize_frame(prep::read_rgb(image_path(drive, f - 1)), kSize);
         const cv::Mat b = prep::resize_frame(prep::read_rgb(image_path(drive, f)), kSize);
-        sum += prep::average_endpoint_error(estimator.compute(a, b), truth);
+        const cv::Mat flow = method == "zero" ? cv::Mat(cv::Mat::zeros(kSize, kSize, CV_32FC2)) : estimator.compute(a, b);
+        sum += prep::average_endpoint_error(flow, truth);
         ++n;
       }
     }
@@ -134,48 +138,6 @@ std::map<std::string, double> flow_epe() {
                 kSize, kSize, n);
   }
   return out;
-}
-
-// All frames, and `road`: frames whose every true lane spans >= 100 px vertically (no
-// intersection or stop line cutting the lanes short: straight and gently curved road).
-prep::LaneMatch lane_scores(int* frames_scored, prep::LaneMatch* road, int* road_frames) {
-  prep::LaneMatch total;
-  *road_frames = 0;
-  *frames_scored = 0;
-  for (const auto& drive : synth_drives()) {
-    prep::LaneConfig config;
-    prep::LaneDetector detector(config);
-    const int frames = synth_frames(drive);
-    for (int f = 0; f < frames; ++f) {
-      const cv::Mat image = prep::read_rgb(image_path(drive, f));
-      const prep::FrameLanes found = detector.detect(image);
-      const std::string path = g_synth + "/lanes/" + drive + "/" + frame_name(f, ".lines.txt");
-      std::vector<prep::Polyline> truth, predicted;
-      for (const auto& lane : data::parse_culane_lines(read_file(path), path)) {
-        prep::Polyline p;
-        for (const auto& [x, y] : lane.points) p.emplace_back(x, y);
-        truth.push_back(p);
-      }
-      for (auto lane : found.polylines) {
-        for (auto& p : lane) p = {p.x * image.cols, p.y * image.rows};
-        predicted.push_back(lane);
-      }
-      const auto m = prep::match_lanes(predicted, truth, image.cols, image.rows, 30, 0.5);
-      total.true_positives += m.true_positives;
-      total.false_positives += m.false_positives;
-      total.false_negatives += m.false_negatives;
-      ++*frames_scored;
-      bool open_road = !truth.empty();
-      for (const auto& l : truth) open_road = open_road && std::abs(l.front().y - l.back().y) >= 100;
-      if (open_road) {
-        road->true_positives += m.true_positives;
-        road->false_positives += m.false_positives;
-        road->false_negatives += m.false_negatives;
-        ++*road_frames;
-      }
-    }
-  }
-  return total;
 }
 
 }  // namespace
@@ -195,16 +157,24 @@ int main(int argc, char** argv) {
   if (!g_synth.empty()) {
     for (const auto& [method, epe] : flow_epe())
       benchmark::AddCustomContext("flow_epe_" + method, std::to_string(epe));
-    int frames = 0, road_frames = 0;
-    prep::LaneMatch road;
-    const auto m = lane_scores(&frames, &road, &road_frames);
-    std::printf("lanes detector F1 %.3f (tp %d fp %d fn %d) over %d open-road frames\n", prep::lane_f1(road),
-                road.true_positives, road.false_positives, road.false_negatives, road_frames);
-    benchmark::AddCustomContext("lane_f1_open_road", std::to_string(prep::lane_f1(road)));
-    const double f1 = prep::lane_f1(m);
-    std::printf("lanes detector F1 %.3f (tp %d fp %d fn %d) over %d frames, 30 px at the frame size, IoU > 0.5\n",
-                f1, m.true_positives, m.false_positives, m.false_negatives, frames);
-    benchmark::AddCustomContext("lane_f1", std::to_string(f1));
+    const prep::LaneEvaluation lanes = prep::evaluate_lane_detector(g_synth, prep::LaneConfig{});
+    auto report = [](const char* name, const prep::LaneMatch& m, int frames) {
+      std::printf("lanes detector %-9s F1 %.3f precision %.3f recall %.3f (tp %d fp %d fn %d) over %d frames\n", name,
+                  prep::lane_f1(m), prep::lane_precision(m), prep::lane_recall(m), m.true_positives,
+                  m.false_positives, m.false_negatives, frames);
+    };
+    report("open road", lanes.open_road, lanes.open_road_frames);
+    report("all", lanes.all, lanes.frames);
+    std::printf("(30 px at the frame size, IoU > 0.5; open road: |yaw rate| <= 2.2 deg/s, every true lane from the "
+                "bottom or side of the frame up to row 0.52)\n");
+    benchmark::AddCustomContext("lane_f1_open_road", std::to_string(prep::lane_f1(lanes.open_road)));
+    benchmark::AddCustomContext("lane_precision_open_road", std::to_string(prep::lane_precision(lanes.open_road)));
+    benchmark::AddCustomContext("lane_recall_open_road", std::to_string(prep::lane_recall(lanes.open_road)));
+    benchmark::AddCustomContext("lane_open_road_frames", std::to_string(lanes.open_road_frames));
+    benchmark::AddCustomContext("lane_f1", std::to_string(prep::lane_f1(lanes.all)));
+    benchmark::AddCustomContext("lane_precision", std::to_string(prep::lane_precision(lanes.all)));
+    benchmark::AddCustomContext("lane_recall", std::to_string(prep::lane_recall(lanes.all)));
+    benchmark::AddCustomContext("lane_frames", std::to_string(lanes.frames));
   }
   benchmark::RegisterBenchmark("BM_Flow/dis", BM_Flow, std::string("dis"))->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_Flow/farneback", BM_Flow, std::string("farneback"))->Unit(benchmark::kMillisecond);
