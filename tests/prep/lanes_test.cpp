@@ -8,7 +8,10 @@
 
 #include "core/error.h"
 #include "data/parsers.h"
+#include "prep/lane_eval.h"
 #include "prep/lanes.h"
+#include "synth/generate.h"
+#include "test_util.h"
 
 namespace toi::prep {
 namespace {
@@ -202,6 +205,62 @@ TEST(LaneDetector, EmptyRoadHasNoLanes) {
   const FrameLanes l = detector.detect(img);
   EXPECT_EQ(l.num_lanes(), 0);
   for (float v : l.points) EXPECT_EQ(v, 0.0f);
+}
+
+TEST(OpenRoad, NotTurningAndEveryTrueLaneFromTheBottomToFarAhead) {
+  // 1242 x 375 frame: far_row 0.52 -> the lanes must reach y <= 195.
+  const Polyline left = {{300, 370}, {560, 190}}, right = {{1000, 370}, {660, 190}};
+  EXPECT_TRUE(is_open_road({left, right}, 0.5, 1242, 375));
+  EXPECT_FALSE(is_open_road({left, right}, 3.0, 1242, 375));   // turning: |wu| > 2.2 deg/s
+  EXPECT_FALSE(is_open_road({left, right}, -3.0, 1242, 375));
+  const Polyline stops = {{1000, 370}, {700, 230}};             // paint ends at an intersection
+  EXPECT_FALSE(is_open_road({left, stops}, 0.0, 1242, 375));
+  const Polyline starts_late = {{900, 300}, {660, 190}};         // intersection just behind
+  EXPECT_FALSE(is_open_road({left, starts_late}, 0.0, 1242, 375));
+  const Polyline from_side = {{1235, 300}, {660, 190}};          // leaves the frame at its side
+  EXPECT_TRUE(is_open_road({left, from_side}, 0.0, 1242, 375));
+  EXPECT_FALSE(is_open_road({}, 0.0, 1242, 375));                // no lanes: nothing to judge
+}
+
+TEST(LanePrecisionRecall, HandComputed) {
+  EXPECT_NEAR(lane_precision({3, 1, 2}), 0.75, 1e-12);
+  EXPECT_NEAR(lane_recall({3, 1, 2}), 0.6, 1e-12);
+  EXPECT_NEAR(lane_precision({0, 0, 2}), 1.0, 1e-12);  // nothing predicted
+  LaneMatch total{1, 2, 3};
+  add_match(total, {4, 5, 6});
+  EXPECT_EQ(total.true_positives, 5);
+  EXPECT_EQ(total.false_positives, 7);
+  EXPECT_EQ(total.false_negatives, 9);
+}
+
+// Issue 4 acceptance: F1 >= 0.8 on the open-road frames of a `toi synth` set against its true
+// lanes. The detector was developed on seed 1 and checked on seed 2; this set uses seed 3, with
+// parked cars only (the static world - markings, curbs, crosswalks - is what the lanes see, and
+// it keeps the test near 20 s: 200 frames rendered, about 20 of them open road).
+TEST(LaneDetector, F1OnOpenRoadOfASynthSet) {
+  test::TempDir dir;
+  synth::SynthConfig config;
+  config.drives = 2;
+  config.frames = 100;
+  config.seed = 3;
+  config.scenarios = {"parked"};
+  config.semantic = false;
+  config.png_compression = 0;
+  synth::GenerateOptions options;
+  options.progress = false;
+  synth::generate(config, dir.str(), options);
+  const LaneEvaluation e = evaluate_lane_detector(dir.str(), LaneConfig{});
+  const LaneMatch& m = e.open_road;
+  const std::string counts = "tp " + std::to_string(m.true_positives) + " fp " + std::to_string(m.false_positives) +
+                             " fn " + std::to_string(m.false_negatives) + " over " +
+                             std::to_string(e.open_road_frames) + " open-road frames of " + std::to_string(e.frames);
+  EXPECT_EQ(e.frames, 200);
+  ASSERT_GE(e.open_road_frames, 15) << counts;  // enough open road for the figure to mean something
+  EXPECT_GE(lane_f1(m), 0.8) << counts;
+  EXPECT_GE(lane_precision(m), 0.7) << counts;
+  EXPECT_GE(lane_recall(m), 0.7) << counts;
+  RecordProperty("lane_f1_open_road", std::to_string(lane_f1(m)));
+  RecordProperty("lane_f1_all", std::to_string(lane_f1(e.all)));
 }
 
 }  // namespace
