@@ -1,3 +1,7 @@
+# The checkpoint container without LibTorch (read and verified before any tensor is unpickled;
+# fuzzed by fuzz/fuzz_checkpoint.cpp, hence its own library).
+toi_library(toi_model_format SOURCES checkpoint_format.cpp DEPS toi_core)
+
 # model: the importance network in LibTorch (no OpenCV).
 toi_library(toi_model TORCH
   SOURCES
@@ -10,5 +14,5 @@ toi_library(toi_model TORCH
     importance_net.cpp
     weights.cpp
     model_info.cpp
-  DEPS toi_core
+  DEPS toi_model_format toi_core
 )

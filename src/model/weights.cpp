@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/text.h"
+#include "core/zip.h"
 
 namespace toi::model {
 namespace {
@@ -397,6 +398,7 @@ bool is_zip(const std::string& bytes) { return bytes.size() >= 4 && bytes.compar
 
 StateDict read_state_dict_bytes(const std::string& bytes, const std::string& origin) {
   if (!is_zip(bytes)) return read_legacy_state_dict(bytes, origin);
+  read_zip_index(bytes, origin);  // structure + CRC-32 of every entry: PyTorch's reader skips them
   try {
     std::istringstream in(bytes);
     caffe2::serialize::PyTorchStreamReader reader(&in);
@@ -426,11 +428,6 @@ StateDict module_state(const torch::nn::Module& module) {
   return out;
 }
 
-constexpr const char* kVersionRecord = "version";
-constexpr const char* kConfigRecord = "config.yaml";
-constexpr const char* kTrainingRecord = "training_state.bin";
-constexpr const char* kModelRecord = "model.pth";
-
 struct CheckpointFile {
   CheckpointContents contents;
   std::string model_bytes;
@@ -438,28 +435,13 @@ struct CheckpointFile {
 
 CheckpointFile read_checkpoint_file(const std::string& path) {
   const std::string bytes = read_file(path);
-  if (!is_zip(bytes)) throw Error(path, 0, "not a toi checkpoint (expected a zip archive)");
-  try {
-    std::istringstream in(bytes);
-    caffe2::serialize::PyTorchStreamReader reader(&in);
-    for (const char* r : {kVersionRecord, kConfigRecord, kTrainingRecord, kModelRecord})
-      if (!reader.hasRecord(r)) throw Error(path, 0, std::string("not a toi checkpoint: no '") + r + "' entry");
-    auto text = [&](const char* name) {
-      auto [data, size] = reader.getRecord(name);
-      return std::string(static_cast<const char*>(data.get()), size);
-    };
-    CheckpointFile file;
-    const std::string version = text(kVersionRecord);
-    file.contents.version = std::atoi(version.c_str());
-    if (file.contents.version != kCheckpointVersion)
-      throw Error(path, 0, "checkpoint format version " + version + " (this build reads " + std::to_string(kCheckpointVersion) + ")");
-    file.contents.config_yaml = text(kConfigRecord);
-    file.contents.training_state = text(kTrainingRecord);
-    file.model_bytes = text(kModelRecord);
-    return file;
-  } catch (const c10::Error& e) {
-    throw Error(path, 0, std::string("bad checkpoint archive: ") + e.what_without_backtrace());
-  }
+  const CheckpointHeader header = read_checkpoint_header(bytes, path);
+  CheckpointFile file;
+  file.contents.version = header.version;
+  file.contents.config_yaml = header.config_yaml;
+  file.contents.training_state = header.training_state;
+  file.model_bytes = std::string(header.model_bytes);
+  return file;
 }
 
 }  // namespace
@@ -516,10 +498,10 @@ void save_checkpoint(const std::string& path, const torch::nn::Module& model, co
     });
     const std::string version = std::to_string(kCheckpointVersion);
     const std::string model_bytes = pickle_state_dict(module_state(model));
-    writer.writeRecord(kVersionRecord, version.data(), version.size());
-    writer.writeRecord(kConfigRecord, config_yaml.data(), config_yaml.size());
-    writer.writeRecord(kTrainingRecord, training_state.data(), training_state.size());
-    writer.writeRecord(kModelRecord, model_bytes.data(), model_bytes.size());
+    writer.writeRecord(kCheckpointVersionRecord, version.data(), version.size());
+    writer.writeRecord(kCheckpointConfigRecord, config_yaml.data(), config_yaml.size());
+    writer.writeRecord(kCheckpointTrainingRecord, training_state.data(), training_state.size());
+    writer.writeRecord(kCheckpointModelRecord, model_bytes.data(), model_bytes.size());
     writer.writeEndOfFile();
   }
   atomic_write(path, out);

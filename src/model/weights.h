@@ -1,22 +1,24 @@
 #pragma once
 // Weights I/O: toi checkpoints, and torchvision's ResNet18 `.pth` state dicts.
 //
-// A checkpoint is a zip (PyTorch's container format) holding
+// A checkpoint is a zip (PyTorch's container format; model/checkpoint_format.h) holding
 //   version             the format version (kCheckpointVersion), text
 //   config.yaml         the resolved experiment config given by the caller
 //   training_state.bin  opaque bytes given by the caller (optimiser, epoch, ...)
-//   model/              the model's parameters and buffers as a torch.save-compatible state dict
-// written atomically (tmp file + rename).
+//   model.pth           the model's parameters and buffers as a torch.save-compatible state dict
+// written atomically (tmp file + rename). Every zip read here (checkpoints, `.pth` files) is
+// verified first (structure and the CRC-32 of every entry, core/zip.h): a truncated or
+// bit-flipped file is a toi::Error naming it. Legacy (pre-1.6) `.pth` files carry no checksum.
 #include <torch/torch.h>
 
 #include <map>
 #include <string>
 
+#include "model/checkpoint_format.h"
+
 namespace toi::model {
 
 class ResNet18BackboneImpl;
-
-constexpr int kCheckpointVersion = 1;
 
 struct CheckpointContents {
   int version = 0;

@@ -4,12 +4,14 @@
 #include <torch/torch.h>
 
 #include <mutex>
+#include <sstream>
 
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/text.h"
+#include "core/zip.h"
 
 namespace toi::prep {
 namespace {
@@ -18,13 +20,19 @@ class TorchscriptSegmenter : public Segmenter {
  public:
   TorchscriptSegmenter(const std::string& file, int threads, int size)
       : file_(file), threads_(threads), size_(size) {
+    const std::string bytes = read_file(file);
+    // torch::jit::load skips the zip's CRC-32 checks: a truncated or bit-flipped file would load
+    // other code or other weights. Verify the container first (an error naming the file).
+    if (!looks_like_zip(bytes)) throw Error(file, 0, "not a TorchScript model (expected a zip archive)");
+    read_zip_index(bytes, file);
     try {
-      module_ = torch::jit::load(file);
+      std::istringstream in(bytes);  // exactly the verified bytes
+      module_ = torch::jit::load(in);
     } catch (const std::exception& e) {
       throw Error(file, 0, std::string("cannot load TorchScript model: ") + e.what());
     }
     module_.eval();
-    hash_ = fnv1a_hex(read_file(file));
+    hash_ = fnv1a_hex(bytes);
   }
 
   cv::Mat segment(const cv::Mat& frame_rgb) override {
