@@ -7,12 +7,16 @@
 #include <string_view>
 
 #include "checks.h"
+#include "core/fs.h"
 #include "prep/cache.h"
 
 namespace toi::fuzz {
 
 // Separates the two files of one input: manifest.json, then (optional) drive 0001's lanes.json.
 constexpr std::string_view kLanesSeparator = "\n--0001/lanes.json--\n";
+// Replaced in the manifest by the content hash of the lanes part, so that inputs reach the lanes
+// parser past the reader's hash check (a mutated placeholder exercises the mismatch).
+constexpr std::string_view kLanesHashPlaceholder = "@LANES_HASH@";
 
 inline void write_bytes(const std::filesystem::path& path, std::string_view bytes) {
   std::filesystem::create_directories(path.parent_path());
@@ -25,7 +29,12 @@ inline void write_bytes(const std::filesystem::path& path, std::string_view byte
 inline void check_manifest(std::string_view input, const std::string& dir) {
   namespace fs = std::filesystem;
   const size_t cut = input.find(kLanesSeparator);
-  write_bytes(fs::path(dir) / "manifest.json", input.substr(0, cut));
+  std::string manifest(input.substr(0, cut));
+  if (cut != std::string_view::npos)
+    for (size_t at; (at = manifest.find(kLanesHashPlaceholder)) != std::string::npos;)
+      manifest.replace(at, kLanesHashPlaceholder.size(),
+                       fnv1a_hex(input.substr(cut + kLanesSeparator.size())));
+  write_bytes(fs::path(dir) / "manifest.json", manifest);
   const fs::path lanes = fs::path(dir) / "0001" / "lanes.json";
   std::error_code ec;
   if (cut == std::string_view::npos) fs::remove(lanes, ec);

@@ -4,6 +4,9 @@
 #include <filesystem>
 #include <set>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/text.h"
@@ -111,6 +114,7 @@ PreparedCache PreparedCache::open(const std::string& dir) {
     cache.info_.lanes_source = run.at("lanes").get<std::string>();
     cache.info_.raw_dir = run.at("raw_dir").get<std::string>();
     cache.info_.annotations_dir = run.at("annotations_dir").get<std::string>();
+    for (const auto& [rel, entry] : m.at("files").items()) cache.hashes_[rel] = entry.at("hash").get<std::string>();
     for (const auto& [drive, d] : m.at("drives").items()) {
       cache.frames_[drive] = d.at("frames").get<std::vector<int>>();
       cache.semantic_frames_[drive] = d.at("annotated").get<std::vector<int>>();
@@ -118,7 +122,7 @@ PreparedCache PreparedCache::open(const std::string& dir) {
       if (!file_exists(lanes_path)) continue;  // reported by check_cache(); lanes() throws
       nlohmann::json lj;
       try {
-        lj = nlohmann::json::parse(read_file(lanes_path));
+        lj = nlohmann::json::parse(cache.verified_bytes(relative_path(drive, "lanes")));
       } catch (const nlohmann::json::exception& e) {
         throw Error(lanes_path, 0, std::string("malformed lanes file: ") + e.what());
       }
@@ -151,6 +155,27 @@ std::string PreparedCache::path(const std::string& drive, const std::string& kin
   return dir_ + "/" + relative_path(drive, kind, frame);
 }
 
+std::string PreparedCache::verified_bytes(const std::string& rel) const {
+  const std::string p = dir_ + "/" + rel;
+  auto it = hashes_.find(rel);
+  if (it == hashes_.end())
+    throw Error(p, 0, "not recorded in manifest.json (an interrupted `toi prepare`? run it again; see toi prepare --check)");
+  std::string bytes = read_file(p);
+  if (fnv1a_hex(bytes) != it->second)
+    throw Error(p, 0, "content hash " + fnv1a_hex(bytes) + " differs from the manifest's " + it->second +
+                          " (the file is truncated or corrupt; run `toi prepare` again to recompute it)");
+  return bytes;
+}
+
+cv::Mat PreparedCache::verified_png(const std::string& rel) const {
+  const std::string bytes = verified_bytes(rel);
+  cv::Mat bgr = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
+  if (bgr.empty()) throw Error(dir_ + "/" + rel, 0, "cannot decode image (expected a PNG colour image)");
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return rgb;
+}
+
 namespace {
 Error not_prepared(const std::string& path, const std::string& drive, int frame, const char* what) {
   return Error(path, 0, std::string(what) + " of drive " + drive + " frame " + std::to_string(frame) +
@@ -161,13 +186,13 @@ Error not_prepared(const std::string& path, const std::string& drive, int frame,
 cv::Mat PreparedCache::rgb(const std::string& drive, int frame) const {
   const std::string p = path(drive, "rgb", frame);
   if (!has_frame(drive, frame)) throw not_prepared(p, drive, frame, "rgb");
-  return read_rgb(p);
+  return verified_png(relative_path(drive, "rgb", frame));
 }
 
 cv::Mat PreparedCache::flow(const std::string& drive, int frame) const {
   const std::string p = path(drive, "flow", frame);
   if (!has_frame(drive, frame)) throw not_prepared(p, drive, frame, "flow");
-  return read_rgb(p);
+  return verified_png(relative_path(drive, "flow", frame));
 }
 
 cv::Mat PreparedCache::semantic(const std::string& drive, int frame) const {
@@ -179,7 +204,7 @@ cv::Mat PreparedCache::semantic(const std::string& drive, int frame) const {
   auto it = semantic_frames_.find(drive);
   if (it == semantic_frames_.end() || !std::binary_search(it->second.begin(), it->second.end(), frame))
     throw not_prepared(p, drive, frame, "semantic map (annotated frames only)");
-  return read_rgb(p);
+  return verified_png(relative_path(drive, "semantic", frame));
 }
 
 const FrameLanes& PreparedCache::lanes(const std::string& drive, int frame) const {

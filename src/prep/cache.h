@@ -48,8 +48,11 @@ struct CacheInfo {
 // Read-only view of a prepared cache. Thread-safe (no mutable state after open()).
 class PreparedCache {
  public:
-  // Reads CACHE/manifest.json; throws toi::Error(dir/manifest.json, 0, ...) when it is missing
-  // or malformed. Does not hash files (use check_cache() for a full verification).
+  // Reads CACHE/manifest.json and every drive's lanes.json; throws toi::Error(dir/manifest.json,
+  // 0, ...) when the manifest is missing or malformed. Every file read (lanes.json here, each PNG
+  // by rgb() / flow() / semantic()) is checked against its content hash in the manifest: a
+  // truncated or changed file, or one the manifest does not record, is a toi::Error naming it
+  // (never silently different inputs). check_cache() verifies the whole cache at once.
   static PreparedCache open(const std::string& dir);
 
   const CacheInfo& info() const { return info_; }
@@ -73,8 +76,13 @@ class PreparedCache {
   std::string path(const std::string& drive, const std::string& kind, int frame) const;
 
  private:
+  // The bytes of DIR/rel after checking them against the manifest's content hash.
+  std::string verified_bytes(const std::string& rel) const;
+  cv::Mat verified_png(const std::string& rel) const;
+
   std::string dir_;
   CacheInfo info_;
+  std::map<std::string, std::string> hashes_;               // relative path -> content hash
   std::map<std::string, std::map<int, FrameLanes>> lanes_;  // drive -> frame -> L
   std::map<std::string, std::vector<int>> frames_;          // drive -> prepared frames
   std::map<std::string, std::vector<int>> semantic_frames_; // drive -> annotated frames

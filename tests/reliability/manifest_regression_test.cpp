@@ -16,8 +16,10 @@ const char* kRun =
     R"("run": {"annotations_dir": "/a", "flow": {"method": "dis"}, "input_size": 320, "lanes": "detect",)"
     R"( "raw_dir": "/r", "semantic": "none"}, "toi_version": "0.1.0")";
 
-std::string manifest(const std::string& drives, const std::string& run = kRun) {
-  return R"({"format": "toi-prepared-cache/1", "params": {}, "files": {}, "drives": )" + drives + ", " + run + "}";
+std::string manifest(const std::string& drives, const std::string& run = kRun,
+                     const std::string& files = "{}") {
+  return R"({"format": "toi-prepared-cache/1", "params": {}, "files": )" + files + R"(, "drives": )" + drives +
+         ", " + run + "}";
 }
 
 std::string error_of_check(const std::string& input, const std::string& dir, bool open) {
@@ -55,7 +57,9 @@ TEST(FuzzRegression, LanesFrameKeyThatIsNotANumberIsAnError) {
   std::string points = "0";
   for (int i = 1; i < 80; ++i) points += ",0";
   const std::string entry = R"({"points": [)" + points + R"(], "valid": [false, false, false, false], "polylines": []})";
-  const std::string input = manifest(R"({"0001": {"frames": [0], "annotated": [0]}})") +
+  // The reader checks lanes.json against its manifest hash first (fuzz::check_manifest fills it in).
+  const std::string files = R"({"0001/lanes.json": {"hash": ")" + std::string(fuzz::kLanesHashPlaceholder) + R"("}})";
+  const std::string input = manifest(R"({"0001": {"frames": [0], "annotated": [0]}})", kRun, files) +
                             std::string(fuzz::kLanesSeparator) + R"({"frames": {"x1": )" + entry + "}}";
   std::string message = error_of_check(input, dir.str(), true);
   EXPECT_NE(message.find(dir / "0001/lanes.json"), std::string::npos) << message;
