@@ -155,7 +155,17 @@ class Preparer {
     for (auto& t : pool) t.join();
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      write_manifest_locked(!failure);
+      if (!failure) {
+        write_manifest_locked(true);
+      } else {
+        // Record what was finished so that the next run resumes from it; when even that fails
+        // (a full disk), the first error is the one to report: the previous manifest stays.
+        try {
+          write_manifest_locked(false);
+        } catch (const std::exception& e) {
+          spdlog::warn("prepare: cannot record the progress of the failed run ({})", e.what());
+        }
+      }
     }
     if (failure) std::rethrow_exception(failure);
     bar.finish();
