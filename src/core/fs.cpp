@@ -42,8 +42,11 @@ void atomic_write(const std::string& path, std::string_view bytes) {
     }
     done += static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    int err = errno;
+  const bool synced = ::fsync(fd) == 0;
+  int err = errno;
+  const bool closed = ::close(fd) == 0;  // always closed, also when fsync failed
+  if (!closed && synced) err = errno;
+  if (!synced || !closed) {
     ::unlink(tmp.c_str());
     throw Error(path, 0, std::string("write failed: ") + std::strerror(err));
   }
