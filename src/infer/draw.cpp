@@ -116,7 +116,19 @@ void VideoSink::close() {
     return;
   }
   writer_.release();
+  // OpenCV reports no write error (e.g. a full disk): read the temporary back before it may
+  // take the final name, so that a truncated video never looks whole.
+  int read_back = -1;
+  try {
+    read_back = count_video_frames(tmp_path_);
+  } catch (const Error&) {
+  }
   std::error_code ec;
+  if (read_back != frames_) {
+    std::filesystem::remove(tmp_path_, ec);
+    throw Error(path_, 0, "the video is incomplete: " + std::to_string(std::max(read_back, 0)) + " of " +
+                              std::to_string(frames_) + " frames read back (is the disk full?); nothing was written");
+  }
   std::filesystem::rename(tmp_path_, path_, ec);
   if (ec) throw Error(path_, 0, "cannot rename " + tmp_path_ + " into place: " + ec.message());
 }
