@@ -15,6 +15,7 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,13 @@ class SmallTmpfs {
   ~SmallTmpfs() {
     if (mounted_) ::umount2(dir_.str().c_str(), MNT_DETACH);
   }
+  // Grows (or shrinks) the mounted tmpfs in place (mount -o remount,size=...): "the next run,
+  // with space". Throws std::runtime_error when remounting fails.
+  void resize(size_t bytes) {
+    std::string options = "size=" + std::to_string(bytes) + ",mode=0700";
+    if (::mount("tmpfs", dir_.str().c_str(), "tmpfs", MS_REMOUNT | MS_NOSUID | MS_NODEV, options.c_str()) != 0)
+      throw std::runtime_error("cannot remount " + dir_.str() + " with " + options + ": " + std::strerror(errno));
+  }
   bool ok() const { return mounted_; }
   const std::string& reason() const { return reason_; }
   std::string str() const { return dir_.str(); }
@@ -49,6 +57,23 @@ class SmallTmpfs {
   bool mounted_ = false;
   std::string reason_;
 };
+
+// Every regular file under `dir` (recursive), relative to it, sorted.
+inline std::vector<std::string> list_files(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) out.push_back(std::filesystem::relative(e.path(), dir).string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Files under `dir` whose name marks an interrupted atomic write (NAME.tmp.PID, NAME.tmp.mp4).
+inline std::vector<std::string> leftover_temporaries(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const auto& f : list_files(dir))
+    if (f.find(".tmp.") != std::string::npos) out.push_back(f);
+  return out;
+}
 
 // Names of the entries of a folder, sorted.
 inline std::vector<std::string> list_dir(const std::string& dir) {
