@@ -4,8 +4,9 @@
 #   cmake --build build-fuzz --target fuzz -j2      # then scripts/fuzz.sh
 # The libraries under test are instrumented in this build folder (coverage + ASan + UBSan);
 # LibTorch is never linked: only non-torch code is fuzzed (OpenCV, yaml-cpp and nlohmann_json
-# are linked uninstrumented). The checkpoint reader (src/model, LibTorch) is not a fuzz target:
-# tests/reliability sweeps truncations and bit flips of real checkpoints instead.
+# are linked uninstrumented). Of the checkpoint reader, the container (zip index, CRC-32 checks,
+# records: toi_model_format) is fuzzed; the unpickling of the tensors (LibTorch) is covered by
+# the truncation and bit-flip sweeps of tests/reliability instead.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "TOI_FUZZ=ON needs clang (libFuzzer): add -DCMAKE_CXX_COMPILER=clang++")
 endif()
@@ -15,7 +16,7 @@ set(TOI_FUZZ_FLAGS -fsanitize=fuzzer-no-link,${TOI_FUZZ_SANITIZERS} -fno-sanitiz
     -fno-omit-frame-pointer -g)
 
 # Instrument the code under test; anything else linking it in this folder gets the runtimes.
-set(TOI_FUZZED_LIBRARIES toi_core toi_data toi_config toi_prep)
+set(TOI_FUZZED_LIBRARIES toi_core toi_data toi_config toi_prep toi_model_format)
 foreach(lib ${TOI_FUZZED_LIBRARIES})
   target_compile_options(${lib} PRIVATE ${TOI_FUZZ_FLAGS})
   target_link_options(${lib} INTERFACE -fsanitize=${TOI_FUZZ_SANITIZERS})
@@ -42,3 +43,4 @@ toi_fuzz_target(kitti_tracking)
 toi_fuzz_target(culane)
 toi_fuzz_target(config)
 toi_fuzz_target(manifest DEPS toi_prep)
+toi_fuzz_target(checkpoint DEPS toi_model_format)

@@ -33,6 +33,7 @@ add timestamps "$DRIVE"/oxts/timestamps.txt "$DRIVE"/image_02/timestamps.txt
 add kitti_tracking "$DATA"/kitti/tracking/label_02/*.txt
 add culane "$ROOT"/fuzz/seeds/culane/*
 add manifest "$ROOT"/fuzz/seeds/manifest/*
+add checkpoint "$ROOT"/fuzz/seeds/checkpoint/*
 add config "$ROOT"/fuzz/seeds/config/* "$ROOT"/configs/*.yaml "$ROOT"/configs/*/*.yaml
 for d in "$OUT"/*/; do
   echo "build_corpus: $(basename "$d"): $(ls "$d" | wc -l) seeds"

@@ -11,11 +11,12 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD="${TOI_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
 SECONDS_PER_TARGET=300
 if [ "${1:-}" = "-t" ]; then SECONDS_PER_TARGET="$2"; shift 2; fi
-ALL_TARGETS=(toi ohnbar oxts timestamps kitti_tracking culane config manifest)
+ALL_TARGETS=(toi ohnbar oxts timestamps kitti_tracking culane config manifest checkpoint)
 # Entry function of each target (its own coverage is reported separately).
 declare -A ENTRY=([toi]=parse_toi [ohnbar]=parse_ohnbar [oxts]=parse_oxts
   [timestamps]=parse_timestamps [kitti_tracking]=parse_kitti_tracking
-  [culane]=parse_culane_lines [config]=apply_yaml [manifest]=PreparedCache::open)
+  [culane]=parse_culane_lines [config]=apply_yaml [manifest]=PreparedCache::open
+  [checkpoint]=read_checkpoint_header)
 TARGETS=("$@")
 [ ${#TARGETS[@]} -gt 0 ] || TARGETS=("${ALL_TARGETS[@]}")
 
