@@ -10,7 +10,7 @@ struct InferConfig {
   double video_fps = 10.0;   // frame rate of the annotated MP4
   bool draw_gate = true;     // draw the TRG gate as blue (penalised) / yellow (kept) masks
   bool draw_lanes = true;    // draw the lanes used by the model
-  std::string heads_precision = "fp32";  // fp32 | bf16: CPU autocast of the per-object heads
+  std::string heads_precision = "fp32";  // fp32 | bf16: per-object heads on a bf16 copy of the weights
                                          // (bf16 is faster, no longer equal to the fp32 clip model)
 
   template <class V>

@@ -64,6 +64,7 @@ StreamingEstimator::StreamingEstimator(model::ImportanceNet net, const data::Dat
   disg_ = spatial_ && mc.use_disg;
   needs_semantic_ = disg_ && mc.use_semantics;
   net_->eval();
+  if (infer_.heads_precision == "bf16") heads_net_ = model::converted_copy(net_, torch::kBFloat16);
   flow_ = std::make_unique<prep::FlowEstimator>(prep_.flow, prep_.input_size);
   lanes_ = std::make_unique<prep::LaneDetector>(prep_.lane);
   reset();
@@ -294,36 +295,41 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
       }
       times_.roi_computed = static_cast<int>(missing.size());
     }
-    // Gather the clip's [N, T, ...] from the cache.
+    // Gather the clip's [N, T, ...] from the cache: the ROI features summed over T in place
+    // (stacking N * T maps of C * R * R first costs ~100 ms at N = 10), the projections stacked.
     t0 = Clock::now();
-    std::vector<torch::Tensor> froi_all, mroi_all, fproj_all, mproj_all;
+    torch::Tensor froi_sum, mroi_sum;  // [N, C, R, R]
+    std::vector<torch::Tensor> fproj_all, mproj_all;
     for (int64_t o = 0; o < n; ++o)
       for (int t = 0; t < T; ++t) {
         auto& rois = ring_[clip.frames[t] - first_frame].rois;
         const auto key = box_key(acc[o][t]);
         const CachedRoi& c = *std::find_if(rois.begin(), rois.end(), [&](const CachedRoi& r) { return r.box == key; });
         if (spatial_) {
-          froi_all.push_back(c.frame_roi);
-          mroi_all.push_back(c.flow_roi);
+          if (!froi_sum.defined()) {
+            std::vector<int64_t> shape{n};
+            for (int64_t d = 0; d < c.frame_roi.dim(); ++d) shape.push_back(c.frame_roi.size(d));
+            froi_sum = torch::zeros(shape, c.frame_roi.options());
+            mroi_sum = torch::zeros(shape, c.flow_roi.options());
+          }
+          froi_sum[o].add_(c.frame_roi);
+          mroi_sum[o].add_(c.flow_roi);
         }
         if (temporal_) {
           fproj_all.push_back(c.frame_projection);
           mproj_all.push_back(c.flow_projection);
         }
       }
-    auto stacked = [&](const std::vector<torch::Tensor>& parts) {
-      torch::Tensor x = torch::stack(parts);  // [N*T, ...]
-      std::vector<int64_t> shape{1, n, T};
-      for (int64_t d = 1; d < x.dim(); ++d) shape.push_back(x.size(d));
-      return x.view(shape);  // [1, N, T, ...]
-    };
     if (spatial_) {
-      heads_in.frame_roi_mean = stacked(froi_all).mean(2);  // [1, N, C, R, R]
-      heads_in.flow_roi_mean = stacked(mroi_all).mean(2);
+      heads_in.frame_roi_mean = (froi_sum / static_cast<double>(T)).unsqueeze(0);  // [1, N, C, R, R]
+      heads_in.flow_roi_mean = (mroi_sum / static_cast<double>(T)).unsqueeze(0);
     }
     if (temporal_) {
-      heads_in.frame_projection = stacked(fproj_all);  // [1, N, T, 4H]
-      heads_in.flow_projection = stacked(mproj_all);
+      auto stacked = [&](const std::vector<torch::Tensor>& parts) {
+        return torch::stack(parts).view({1, n, T, parts.front().size(0)});  // [1, N, T, 4H]
+      };
+      heads_in.frame_projection = stacked(fproj_all).to(torch::kFloat);
+      heads_in.flow_projection = stacked(mproj_all).to(torch::kFloat);
     }
     if (disg_) heads_in.semantic_maps = (needs_semantic_ ? semantic_map_ : ring_.back().frame_map).unsqueeze(0);
     times_.gather_ms = ms_since(t0);
@@ -333,7 +339,7 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
   model::ModelOutput out;
   {
     model::PrecisionScope precision(infer_.heads_precision);
-    out = net_->heads(heads_in);
+    out = (heads_net_.is_empty() ? net_ : heads_net_)->heads(heads_in);
   }
   times_.heads_ms = ms_since(t0);
 

@@ -94,6 +94,7 @@ class StreamingEstimator {
   void update_history(int frame, const std::vector<TrackedBox>& objects, double yaw_rate);
 
   model::ImportanceNet net_;
+  model::ImportanceNet heads_net_{nullptr};  // bf16 copy of net_ for heads() (infer.heads_precision=bf16)
   data::DataConfig data_;
   prep::PrepConfig prep_;
   InferConfig infer_;

@@ -43,7 +43,7 @@ struct ModelConfig {
 
   // ---- execution ----
   bool channels_last = true;   // backbones in channels-last memory format (oneDNN, ~4x faster here)
-  std::string precision = "fp32";  // fp32 | bf16 (autocast of the backbones)
+  std::string precision = "fp32";  // fp32 | bf16: autocast of the per-frame stages (backbones, LSTM input projection)
   std::string pretrained = ""; // torchvision resnet18 .pth loaded into every backbone (empty: random)
   int backbone_batch = 1;      // images per backbone call (measured here: one at a time is fastest)
 
@@ -75,7 +75,7 @@ struct ModelConfig {
     v.field("use_geometry", use_geometry, "box-geometry stream (beyond the paper)");
     v.field("image_free", image_free, "geometry, lanes and E only: no frames");
     v.field("channels_last", channels_last, "backbones in channels-last memory format");
-    v.choice("precision", precision, {"fp32", "bf16"}, "backbone precision");
+    v.choice("precision", precision, {"fp32", "bf16"}, "precision of the per-frame stages: backbones and the LSTM input projection");
     v.field("pretrained", pretrained, "torchvision resnet18 .pth for every backbone (empty: random)");
     v.field("backbone_batch", backbone_batch, "images per backbone call (1 is fastest on this CPU)");
   }

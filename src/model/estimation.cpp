@@ -1,4 +1,5 @@
 #include "model/estimation.h"
+#include "model/fp32_ops.h"
 
 #include "model/guidance.h"
 
@@ -20,7 +21,7 @@ ObjectImportanceEstimationImpl::ObjectImportanceEstimationImpl(const ModelConfig
 
 torch::Tensor ObjectImportanceEstimationImpl::spatial_embedding(const torch::Tensor& f_ois) {
   torch::Tensor x = f_ois.transpose(1, 2).flatten(1);  // [V, 2C * R * R] in (channel, row, column) order
-  return torch::relu(spatial_norm_->forward(spatial_linear_->forward(x)));
+  return torch::relu(layer_norm_fp32(spatial_norm_, spatial_linear_->forward(x)));
 }
 
 torch::Tensor ObjectImportanceEstimationImpl::forward(const torch::Tensor& z) {
@@ -46,7 +47,7 @@ GeometryEncoderImpl::GeometryEncoderImpl(const ModelConfig& config) : input_size
 torch::Tensor GeometryEncoderImpl::forward(const torch::Tensor& boxes) {
   torch::Tensor e = torch::relu(frame_->forward(box_trajectory_features(boxes, input_size_)));  // [B, N, T, 64]
   torch::Tensor pooled = torch::cat({e.select(2, e.size(2) - 1), e.mean(2)}, 2);              // [B, N, 128]
-  return torch::relu(norm_->forward(pooled_->forward(pooled)));
+  return torch::relu(layer_norm_fp32(norm_, pooled_->forward(pooled)));
 }
 
 EgoEncoderImpl::EgoEncoderImpl(const ModelConfig& config) : beta_(config.beta) {
@@ -58,7 +59,7 @@ torch::Tensor EgoEncoderImpl::forward(const torch::Tensor& yaw_rate) {
   torch::Tensor cls = intention_class(yaw_rate, beta_);
   torch::Tensor x = torch::stack({(cls == 1).to(yaw_rate.dtype()), (cls == 0).to(yaw_rate.dtype()),
                                   (cls == -1).to(yaw_rate.dtype()), yaw_rate / beta_}, 1);  // [B, 4]
-  return torch::relu(norm_->forward(linear_->forward(x)));
+  return torch::relu(layer_norm_fp32(norm_, linear_->forward(x)));
 }
 
 }  // namespace toi::model

@@ -1,4 +1,5 @@
 #include "model/guidance.h"
+#include "model/fp32_ops.h"
 
 #include "core/error.h"
 #include "model/object_features.h"
@@ -81,9 +82,9 @@ TrafficRuleOutput TrafficRuleGuidanceImpl::forward(const torch::Tensor& base, co
   TrafficRuleOutput out;
   torch::Tensor fm = base;  // f^m_{o-l}
   if (config_.use_interaction) {
-    torch::Tensor fl = torch::relu(lane_norm_->forward(lane_linear_->forward(lanes_rel)));  // f_l: [B, N, H]
+    torch::Tensor fl = torch::relu(layer_norm_fp32(lane_norm_, lane_linear_->forward(lanes_rel)));  // f_l: [B, N, H]
     torch::Tensor q = fl.transpose(0, 1), kv = base.transpose(0, 1);                       // [N, B, H]
-    torch::Tensor y = std::get<0>(attention_->forward(q, kv, kv, object_padding_mask(valid), false));
+    torch::Tensor y = masked_attention_fp32(attention_, q, kv, kv, object_padding_mask(valid));
     fm = y.transpose(0, 1) + base;
   }
   if (config_.use_weighting) {

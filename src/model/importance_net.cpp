@@ -227,6 +227,18 @@ ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
 
 ModelOutput ImportanceNetImpl::forward(const ClipBatch& batch) { return heads(prepare(batch)); }
 
+ImportanceNet converted_copy(const ImportanceNet& net, torch::ScalarType dtype) {
+  ImportanceNet copy(net->config());
+  torch::NoGradGuard no_grad;
+  const auto from_params = net->named_parameters(true);
+  for (auto& p : copy->named_parameters(true)) p.value().copy_(from_params[p.key()]);
+  const auto from_buffers = net->named_buffers(true);
+  for (auto& b : copy->named_buffers(true)) b.value().copy_(from_buffers[b.key()]);
+  copy->to(dtype);
+  copy->eval();
+  return copy;
+}
+
 std::vector<std::pair<std::string, int64_t>> ImportanceNetImpl::parameters_by_module() const {
   std::vector<std::pair<std::string, int64_t>> out;
   for (const auto& child : named_children()) {

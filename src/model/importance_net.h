@@ -110,6 +110,12 @@ class ImportanceNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(ImportanceNet);
 
+// A copy of `net` (same config, same parameter and buffer values) with every floating parameter
+// and buffer in `dtype`, in eval mode. For inference in bf16: under bf16 autocast the copy's
+// heads() run the large products on bf16 weights without casting 176 M weights every call
+// (LayerNorm and the masked attentions still run in fp32, see fp32_ops.h).
+ImportanceNet converted_copy(const ImportanceNet& net, torch::ScalarType dtype);
+
 // Turns the model's precision setting into a CPU autocast scope (bf16) for the heavy stages.
 class PrecisionScope {
  public:

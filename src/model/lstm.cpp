@@ -1,5 +1,7 @@
 #include "model/lstm.h"
 
+#include <ATen/autocast_mode.h>
+
 #include <cmath>
 #include <string>
 
@@ -22,7 +24,22 @@ LstmImpl::LstmImpl(int64_t input_size, int64_t hidden_size, int64_t num_layers)
 }
 
 torch::Tensor LstmImpl::input_projection(const torch::Tensor& x) {
-  return torch::nn::functional::linear(x, w_ih_[0], b_ih_[0]);
+  const bool bf16_inference = at::autocast::is_cpu_enabled() &&
+                              at::autocast::get_autocast_cpu_dtype() == at::kBFloat16 &&
+                              !torch::GradMode::is_enabled();
+  if (!bf16_inference) return torch::nn::functional::linear(x, w_ih_[0], b_ih_[0]);
+  // Autocast would cast the 52 M weights of W_ih_l0 at every call (its cache lives only as long
+  // as one autocast scope): keep one bf16 copy, refreshed when the weight changes.
+  if (!w_ih0_bf16_.defined() || w_ih0_version_ != w_ih_[0]._version() ||
+      w_ih0_source_ != w_ih_[0].data_ptr() || b_ih0_version_ != b_ih_[0]._version()) {
+    w_ih0_bf16_ = w_ih_[0].to(at::kBFloat16);
+    b_ih0_bf16_ = b_ih_[0].to(at::kBFloat16);
+    w_ih0_version_ = w_ih_[0]._version();
+    b_ih0_version_ = b_ih_[0]._version();
+    w_ih0_source_ = w_ih_[0].data_ptr();
+  }
+  c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::DispatchKey::AutocastCPU);
+  return torch::nn::functional::linear(x.to(at::kBFloat16), w_ih0_bf16_, b_ih0_bf16_);
 }
 
 torch::Tensor LstmImpl::forward_projected(const torch::Tensor& projection) {

@@ -13,6 +13,8 @@ class LstmImpl : public torch::nn::Module {
   LstmImpl(int64_t input_size, int64_t hidden_size, int64_t num_layers);
 
   // x: [K, in] -> [K, 4H] = x W_ih_l0^T + b_ih_l0 (any leading shape [..., in] -> [..., 4H]).
+  // Under bf16 autocast without grad (inference) it multiplies with a cached bf16 copy of
+  // W_ih_l0 and returns bf16.
   torch::Tensor input_projection(const torch::Tensor& x);
   // projection: [M, T, 4H] layer-1 input projections -> hidden state of the last layer at the
   // last step [M, H] (zero initial state).
@@ -26,6 +28,10 @@ class LstmImpl : public torch::nn::Module {
  private:
   int64_t input_, hidden_, layers_;
   std::vector<torch::Tensor> w_ih_, w_hh_, b_ih_, b_hh_;
+  // bf16 copies of W_ih_l0 / b_ih_l0 for inference, with the version and storage they copy.
+  torch::Tensor w_ih0_bf16_, b_ih0_bf16_;
+  int64_t w_ih0_version_ = -1, b_ih0_version_ = -1;
+  const void* w_ih0_source_ = nullptr;
 };
 TORCH_MODULE(Lstm);
 

@@ -1,4 +1,5 @@
 #include "model/object_features.h"
+#include "model/fp32_ops.h"
 
 namespace toi::model {
 
@@ -50,9 +51,8 @@ torch::Tensor ObjectFeatureExtractorImpl::temporal(const torch::Tensor& frame_pr
   torch::Tensor h = torch::cat({frame_lstm_->forward_projected(frame_projection),
                                 flow_lstm_->forward_projected(flow_projection)}, 1);  // [V, 2H]
   torch::Tensor x = scatter_valid(h, valid).transpose(0, 1);                          // [N, B, 2H]
-  torch::Tensor y = std::get<0>(
-      temporal_attention_->forward(x, x, x, object_padding_mask(valid), /*need_weights=*/false));
-  torch::Tensor f = torch::relu(temporal_norm_->forward(temporal_linear_->forward(y.transpose(0, 1))));
+  torch::Tensor y = masked_attention_fp32(temporal_attention_, x, x, x, object_padding_mask(valid));
+  torch::Tensor f = torch::relu(layer_norm_fp32(temporal_norm_, temporal_linear_->forward(y.transpose(0, 1))));
   return f * valid.unsqueeze(2).to(f.dtype());  // [B, N, H]
 }
 

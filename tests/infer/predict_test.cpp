@@ -146,7 +146,9 @@ void expect_error_and_no_output(const ::toi::test::TempDir& tmp, const PredictRe
   }
   EXPECT_FALSE(file_exists(tmp / "out/predictions.jsonl"));
   EXPECT_FALSE(file_exists(tmp / "out/predictions.csv"));
-  if (!req.video_path.empty()) EXPECT_FALSE(file_exists(req.video_path));
+  if (!req.video_path.empty()) {
+    EXPECT_FALSE(file_exists(req.video_path));
+  }
 }
 
 TEST(PredictBadInputs, BoxesFileOfAnotherDrive) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
 #include <deque>
 #include <tuple>
 
@@ -162,6 +163,35 @@ TEST(StreamingEstimator, NewFrameReusesCachedRoiFeatures) {
   EXPECT_EQ(stream.frames_pushed(), T + 2);
   stream.reset();
   EXPECT_EQ(stream.frames_pushed(), 0);
+}
+
+// bf16 deployment mode (model.precision and infer.heads_precision bf16: the heads run on a bf16
+// copy of the weights): the same objects, scores near the fp32 ones, on every frame.
+TEST(StreamingEstimator, Bf16HeadsScoreCloseToFp32) {
+  ExperimentConfig config = test::tiny_config();
+  torch::manual_seed(3);
+  model::ImportanceNet net(config.model);
+  ExperimentConfig bf16 = config;
+  bf16.model.precision = "bf16";
+  bf16.infer.heads_precision = "bf16";
+  StreamingEstimator exact(net, config.data, config.prep, config.infer);
+  StreamingEstimator fast(net, bf16.data, bf16.prep, bf16.infer);
+  const int T = config.data.clip_length;
+  double worst = 0;
+  for (int f = 0; f < T + 3; ++f) {
+    StreamFrame in;
+    in.objects = {{1, {10.f + f, 10, 40.f + f, 30}, -1}, {2, {60, 20, 90, 50}, -1}, {3, {5, 40, 30, 60.f - f}, -1}};
+    in.rgb = test::drive_frame(f, in.objects);
+    in.semantic = semantic_image(f, in.objects, config.model.input_size);
+    const auto a = exact.push(in), b = fast.push(in);
+    ASSERT_EQ(a.objects.size(), b.objects.size()) << "frame " << f;
+    for (size_t k = 0; k < a.objects.size(); ++k) {
+      EXPECT_EQ(a.objects[k].track_id, b.objects[k].track_id);
+      EXPECT_TRUE(std::isfinite(b.objects[k].score));
+      worst = std::max(worst, std::abs(static_cast<double>(a.objects[k].score) - b.objects[k].score));
+    }
+  }
+  EXPECT_LT(worst, 0.05) << "bf16 heads drift from fp32";
 }
 
 TEST(StreamingEstimator, BadFramesAreErrors) {

@@ -317,6 +317,38 @@ TEST(Stages, Bf16PrecisionStaysClose) {
   EXPECT_FALSE(at::autocast::is_cpu_enabled());  // the scope is restored
 }
 
+// The bf16 copy used for deployment: same keys, bf16 values equal to the rounded fp32 ones, and
+// its heads under bf16 autocast (LayerNorm and masked attention in fp32) stay near fp32 scores
+// for every switch that adds a LayerNorm or a masked attention.
+TEST(Stages, Bf16CopyHeadsStayClose) {
+  for (const bool image_free : {false, true}) {
+    torch::manual_seed(7);
+    ModelConfig c = tiny_config();
+    c.image_free = image_free;
+    c.use_geometry = true;
+    ImportanceNet net(c);
+    net->eval();
+    torch::NoGradGuard no_grad;
+    ClipBatch batch = random_batch(c, 2, 3, test::tiny_clip_length(), {3, 1});
+    const HeadInputs in = net->prepare(batch);
+    const ModelOutput fp32 = net->heads(in);
+    ImportanceNet copy = converted_copy(net, torch::kBFloat16);
+    const auto src = net->named_parameters();
+    for (const auto& p : copy->named_parameters()) {
+      ASSERT_EQ(p.value().scalar_type(), torch::kBFloat16) << p.key();
+      ASSERT_TRUE(p.value().equal(src[p.key()].to(torch::kBFloat16))) << p.key();
+    }
+    ModelOutput half;
+    {
+      PrecisionScope scope("bf16");
+      half = copy->heads(in);
+    }
+    const torch::Tensor diff = (half.scores.to(torch::kFloat) - fp32.scores).abs();
+    EXPECT_LT(diff.max().item<float>(), 0.05f) << "image_free " << image_free;
+    EXPECT_EQ(half.scores.to(torch::kFloat)[1][1].item<float>(), 0.f) << "padding stays masked";
+  }
+}
+
 TEST(ImageFree, RunsWithoutFramesForAnyClipLength) {
   ModelConfig c = test::config_file("boxes.yaml").model;
   ImportanceNet net(c);
