@@ -11,8 +11,10 @@ struct TrainConfig {
   int batch_size = 8;              // clips per step (objects padded to the batch's largest N)
   double lr = 1e-4;                // initial learning rate
   std::string schedule = "cosine"; // cosine | constant
-  double momentum = 0.9;           // SGD momentum
-  double weight_decay = 5e-4;      // SGD weight decay
+  std::string optimizer = "sgd";   // sgd (the paper's) | adamw (decoupled weight decay; for
+                                   // models trained from scratch, e.g. configs/boxes.yaml)
+  double momentum = 0.9;           // SGD momentum (adamw: beta1 = 0.9, beta2 = 0.999)
+  double weight_decay = 5e-4;      // SGD weight decay / AdamW decoupled weight decay
   double focal_gamma = 2.0;        // focal loss gamma
   double focal_alpha = 0.25;       // focal loss alpha (weight of the positive class)
   std::string backbone_mode = "finetune";  // finetune | frozen
@@ -30,8 +32,9 @@ struct TrainConfig {
     v.field("batch_size", batch_size, "clips per step");
     v.field("lr", lr, "initial learning rate");
     v.choice("schedule", schedule, {"cosine", "constant"}, "learning-rate schedule");
+    v.choice("optimizer", optimizer, {"sgd", "adamw"}, "optimiser: SGD with momentum (paper) or AdamW");
     v.field("momentum", momentum, "SGD momentum");
-    v.field("weight_decay", weight_decay, "SGD weight decay");
+    v.field("weight_decay", weight_decay, "SGD weight decay (adamw: decoupled weight decay)");
     v.field("focal_gamma", focal_gamma, "focal loss gamma");
     v.field("focal_alpha", focal_alpha, "focal loss alpha");
     v.choice("backbone_mode", backbone_mode, {"finetune", "frozen"}, "train backbones end to end, or freeze and cache their maps");

@@ -75,7 +75,7 @@ struct LoopState {
 torch::Tensor i64(int64_t v) { return torch::tensor(v, torch::kLong); }
 torch::Tensor f64(double v) { return torch::tensor(v, torch::kDouble); }
 
-std::string encode_state(const LoopState& s, const torch::optim::SGD& optimizer) {
+std::string encode_state(const LoopState& s, const torch::optim::Optimizer& optimizer) {
   torch::serialize::OutputArchive archive;
   archive.write("version", i64(kStateVersion));
   archive.write("epoch", i64(s.epoch));
@@ -109,7 +109,7 @@ std::string encode_state(const LoopState& s, const torch::optim::SGD& optimizer)
   return out.str();
 }
 
-LoopState decode_state(const std::string& bytes, torch::optim::SGD& optimizer,
+LoopState decode_state(const std::string& bytes, torch::optim::Optimizer& optimizer,
                        const std::string& origin) {
   LoopState s;
   try {
@@ -343,9 +343,15 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
     }
     params.push_back(p.value());
   }
-  torch::optim::SGD optimizer(params, torch::optim::SGDOptions(tc.lr)
-                                          .momentum(tc.momentum)
-                                          .weight_decay(tc.weight_decay));
+  std::unique_ptr<torch::optim::Optimizer> optimizer_owner;
+  if (tc.optimizer == "adamw") {
+    optimizer_owner = std::make_unique<torch::optim::AdamW>(
+        params, torch::optim::AdamWOptions(tc.lr).weight_decay(tc.weight_decay));
+  } else {
+    optimizer_owner = std::make_unique<torch::optim::SGD>(
+        params, torch::optim::SGDOptions(tc.lr).momentum(tc.momentum).weight_decay(tc.weight_decay));
+  }
+  torch::optim::Optimizer& optimizer = *optimizer_owner;
 
   const int64_t n_train = static_cast<int64_t>(data.train_clips.size());
   const int64_t steps_per_epoch = (n_train + tc.batch_size - 1) / tc.batch_size;
@@ -433,8 +439,13 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
         optimizer.zero_grad();
         loss.total.backward();
         const double lr = learning_rate(tc, state.global_step, total_steps);
-        for (auto& group : optimizer.param_groups())
-          static_cast<torch::optim::SGDOptions&>(group.options()).lr(lr);
+        for (auto& group : optimizer.param_groups()) {
+          if (tc.optimizer == "adamw") {
+            static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+          } else {
+            static_cast<torch::optim::SGDOptions&>(group.options()).lr(lr);
+          }
+        }
         optimizer.step();
 
         state.loss_sum += loss_value;

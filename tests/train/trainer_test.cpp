@@ -104,11 +104,17 @@ TEST(Trainer, ResumeRefusesAnotherConfig) {
   }
 }
 
-TEST(Trainer, ResumeInProcessMatchesUninterrupted) {
+// For each optimiser (the paper's SGD, AdamW of configs/boxes.yaml: its moments are part of the
+// checkpointed state).
+class ResumeWithOptimizer : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ResumeWithOptimizer, ResumeInProcessMatchesUninterrupted) {
   // Stops at a signal-like flag after step 7 (mid epoch 2) via the hook, then resumes.
   test::TempDir tmp;
   test::write_toi_annotations(tmp / "ann", 2, 10);
-  const ExperimentConfig config = test::tiny_image_free_config();
+  ExperimentConfig config = test::tiny_image_free_config();
+  config.train.optimizer = GetParam();
+  if (config.train.optimizer == "adamw") config.train.lr = 1e-3;
   const auto full = run_training(config, request_for(tmp, "full"), quiet());
   // Interrupt with a real SIGTERM raised by the hook: the handler sets the flag, the loop
   // checkpoints after this step and returns.
@@ -135,6 +141,8 @@ TEST(Trainer, ResumeInProcessMatchesUninterrupted) {
     EXPECT_EQ(rest.history[e].test.f1, full.history[e].test.f1) << "epoch " << e + 1;
   }
 }
+INSTANTIATE_TEST_SUITE_P(Trainer, ResumeWithOptimizer, ::testing::Values("sgd", "adamw"),
+                         [](const auto& info) { return std::string(info.param); });
 
 TEST(Trainer, NanLossStopsAndKeepsLastGoodCheckpoint) {
   test::TempDir tmp;
