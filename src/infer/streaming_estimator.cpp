@@ -307,10 +307,8 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
         const CachedRoi& c = *std::find_if(rois.begin(), rois.end(), [&](const CachedRoi& r) { return r.box == key; });
         if (spatial_) {
           if (!froi_sum.defined()) {
-            std::vector<int64_t> shape{n};
-            for (int64_t d = 0; d < c.frame_roi.dim(); ++d) shape.push_back(c.frame_roi.size(d));
-            froi_sum = torch::zeros(shape, c.frame_roi.options());
-            mroi_sum = torch::zeros(shape, c.flow_roi.options());
+            froi_sum = torch::zeros_like(c.frame_roi).unsqueeze(0).repeat({n, 1, 1, 1});
+            mroi_sum = torch::zeros_like(froi_sum);
           }
           froi_sum[o].add_(c.frame_roi);
           mroi_sum[o].add_(c.flow_roi);
@@ -328,8 +326,8 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
       auto stacked = [&](const std::vector<torch::Tensor>& parts) {
         return torch::stack(parts).view({1, n, T, parts.front().size(0)});  // [1, N, T, 4H]
       };
-      heads_in.frame_projection = stacked(fproj_all).to(torch::kFloat);
-      heads_in.flow_projection = stacked(mproj_all).to(torch::kFloat);
+      heads_in.frame_projection = stacked(fproj_all);  // fp32: lstm_input_projection returns fp32
+      heads_in.flow_projection = stacked(mproj_all);
     }
     if (disg_) heads_in.semantic_maps = (needs_semantic_ ? semantic_map_ : ring_.back().frame_map).unsqueeze(0);
     times_.gather_ms = ms_since(t0);

@@ -439,13 +439,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
         optimizer.zero_grad();
         loss.total.backward();
         const double lr = learning_rate(tc, state.global_step, total_steps);
-        for (auto& group : optimizer.param_groups()) {
-          if (tc.optimizer == "adamw") {
-            static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-          } else {
-            static_cast<torch::optim::SGDOptions&>(group.options()).lr(lr);
-          }
-        }
+        for (auto& group : optimizer.param_groups()) group.options().set_lr(lr);
         optimizer.step();
 
         state.loss_sum += loss_value;
