@@ -6,6 +6,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
   libtorch-dev                       # LibTorch 1.13 (CPU)
   libopenblas0-openmp                # fast BLAS for LibTorch's matrix products
+  libdnnl-dev                        # oneDNN headers (LibTorch links libdnnl2): AVX-512 fp32 GEMM
   libopencv-dev libopencv-contrib-dev  # OpenCV 4.6 + contrib (optflow: TV-L1)
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -2,6 +2,11 @@
 # fuzzed by fuzz/fuzz_checkpoint.cpp, hence its own library).
 toi_library(toi_model_format SOURCES checkpoint_format.cpp DEPS toi_core)
 
+# oneDNN (the library LibTorch already links for its convolutions): its headers come from
+# libdnnl-dev; fp32 matrix products run on its AVX-512 GEMM (model/onednn_gemm.h).
+find_path(TOI_DNNL_INCLUDE_DIR oneapi/dnnl/dnnl.hpp REQUIRED)
+find_library(TOI_DNNL_LIBRARY NAMES dnnl REQUIRED)
+
 # model: the importance network in LibTorch (no OpenCV).
 toi_library(toi_model TORCH
   SOURCES
@@ -14,5 +19,8 @@ toi_library(toi_model TORCH
     importance_net.cpp
     weights.cpp
     model_info.cpp
+    onednn_gemm.cpp
   DEPS toi_model_format toi_core
 )
+target_include_directories(toi_model PRIVATE ${TOI_DNNL_INCLUDE_DIR})
+target_link_libraries(toi_model PRIVATE ${TOI_DNNL_LIBRARY})

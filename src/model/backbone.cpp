@@ -23,23 +23,57 @@ void init_like_torchvision(torch::nn::Module& module) {
 
 }  // namespace
 
+std::vector<int64_t> ConvBn::fold_key() const {
+  std::vector<int64_t> key;
+  for (const torch::Tensor* t : {&conv_->weight, &bn_->weight, &bn_->bias, &bn_->running_mean, &bn_->running_var}) {
+    key.push_back(t->_version());
+    key.push_back(reinterpret_cast<int64_t>(t->data_ptr()));
+    key.push_back(static_cast<int64_t>(t->scalar_type()));
+  }
+  return key;
+}
+
+torch::Tensor ConvBn::forward(const torch::Tensor& x) {
+  if (bn_->is_training() || torch::GradMode::is_enabled()) return bn_->forward(conv_->forward(x));
+  std::vector<int64_t> key = fold_key();
+  if (!weight_.defined() || key != key_) {
+    // BN(conv(x)) = conv(x) * s + (beta - mean * s) with s = gamma / sqrt(var + eps), in fp32.
+    const torch::Tensor& w = conv_->weight;
+    torch::Tensor s = bn_->weight.to(torch::kFloat) * (bn_->running_var.to(torch::kFloat) + bn_->options.eps()).rsqrt();
+    weight_ = (w.to(torch::kFloat) * s.view({-1, 1, 1, 1})).to(w.scalar_type()).contiguous(w.suggest_memory_format());
+    bias_ = (bn_->bias.to(torch::kFloat) - bn_->running_mean.to(torch::kFloat) * s).to(w.scalar_type());
+    key_ = std::move(key);
+    ++folds_;
+  }
+  return torch::conv2d(x, weight_, bias_, stride_, padding_);
+}
+
 BasicBlockImpl::BasicBlockImpl(int64_t in_channels, int64_t out_channels, int64_t stride)
     : conv1_(register_module("conv1", conv(in_channels, out_channels, 3, stride, 1))),
       conv2_(register_module("conv2", conv(out_channels, out_channels, 3, 1, 1))),
       bn1_(register_module("bn1", torch::nn::BatchNorm2d(out_channels))),
       bn2_(register_module("bn2", torch::nn::BatchNorm2d(out_channels))) {
+  conv_bn_.emplace_back(conv1_, bn1_, stride, 1);
+  conv_bn_.emplace_back(conv2_, bn2_, 1, 1);
   if (stride != 1 || in_channels != out_channels) {
-    downsample_ = register_module(
-        "downsample", torch::nn::Sequential(conv(in_channels, out_channels, 1, stride, 0),
-                                            torch::nn::BatchNorm2d(out_channels)));
+    torch::nn::Conv2d down_conv = conv(in_channels, out_channels, 1, stride, 0);
+    torch::nn::BatchNorm2d down_bn(out_channels);
+    downsample_ = register_module("downsample", torch::nn::Sequential(down_conv, down_bn));
+    conv_bn_.emplace_back(down_conv, down_bn, stride, 0);
   }
 }
 
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
-  torch::Tensor out = torch::relu(bn1_->forward(conv1_->forward(x)));
-  out = bn2_->forward(conv2_->forward(out));
-  torch::Tensor identity = downsample_ ? downsample_->forward(x) : x;
+  torch::Tensor out = torch::relu(conv_bn_[0].forward(x));
+  out = conv_bn_[1].forward(out);
+  torch::Tensor identity = downsample_ ? conv_bn_[2].forward(x) : x;
   return torch::relu(out + identity);
+}
+
+int64_t BasicBlockImpl::folds() const {
+  int64_t n = 0;
+  for (const auto& c : conv_bn_) n += c.folds();
+  return n;
 }
 
 ResNet18BackboneImpl::ResNet18BackboneImpl(int64_t width) : width_(width) {
@@ -53,15 +87,23 @@ ResNet18BackboneImpl::ResNet18BackboneImpl(int64_t width) : width_(width) {
   layer3_ = register_module("layer3", stage(2 * width, 4 * width, 2));
   layer4_ = register_module("layer4", stage(4 * width, 8 * width, 2));
   init_like_torchvision(*this);
+  stem_ = std::make_unique<ConvBn>(conv1_, bn1_, 2, 3);
 }
 
 torch::Tensor ResNet18BackboneImpl::forward(const torch::Tensor& images) {
-  torch::Tensor x = torch::relu(bn1_->forward(conv1_->forward(images)));
+  torch::Tensor x = torch::relu(stem_->forward(images));
   x = torch::max_pool2d(x, /*kernel_size=*/3, /*stride=*/2, /*padding=*/1);
   x = layer1_->forward(x);
   x = layer2_->forward(x);
   x = layer3_->forward(x);
   return layer4_->forward(x);
+}
+
+int64_t ResNet18BackboneImpl::folds() const {
+  int64_t n = stem_->folds();
+  for (const auto& stage : {layer1_, layer2_, layer3_, layer4_})
+    for (const auto& block : stage->children()) n += std::dynamic_pointer_cast<BasicBlockImpl>(block)->folds();
+  return n;
 }
 
 }  // namespace toi::model

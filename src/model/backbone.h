@@ -4,17 +4,44 @@
 // torchvision state dict loads by name. Width configurable: stage channels w, 2w, 4w, 8w.
 #include <torch/torch.h>
 
+#include <memory>
+#include <vector>
+
 namespace toi::model {
+
+// A convolution (no bias) followed by BatchNorm. In training, or whenever gradients are
+// recorded, exactly the two modules; in eval mode without grad one convolution with the
+// BatchNorm folded in (weight scaled per output channel, a bias added), which saves a pass over
+// every activation map. The folded weights are cached until the convolution weight or any
+// BatchNorm tensor changes (data pointer or version counter).
+class ConvBn {
+ public:
+  ConvBn(torch::nn::Conv2d conv, torch::nn::BatchNorm2d bn, int64_t stride, int64_t padding)
+      : conv_(std::move(conv)), bn_(std::move(bn)), stride_(stride), padding_(padding) {}
+  torch::Tensor forward(const torch::Tensor& x);  // [K, in, H, W] -> [K, out, H/stride, W/stride]
+  int64_t folds() const { return folds_; }       // times the folded weights were (re)computed
+
+ private:
+  std::vector<int64_t> fold_key() const;
+  torch::nn::Conv2d conv_;
+  torch::nn::BatchNorm2d bn_;
+  int64_t stride_, padding_;
+  torch::Tensor weight_, bias_;  // folded
+  std::vector<int64_t> key_;     // versions and data pointers the folded weights were made from
+  int64_t folds_ = 0;
+};
 
 class BasicBlockImpl : public torch::nn::Module {
  public:
   BasicBlockImpl(int64_t in_channels, int64_t out_channels, int64_t stride);
   torch::Tensor forward(const torch::Tensor& x);  // [K, in, H, W] -> [K, out, H/stride, W/stride]
+  int64_t folds() const;
 
  private:
   torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr};
   torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr};
-  torch::nn::Sequential downsample_{nullptr};
+  torch::nn::Sequential downsample_{nullptr};  // conv 1x1 + BatchNorm (torchvision's names .0 / .1)
+  std::vector<ConvBn> conv_bn_;                // conv1+bn1, conv2+bn2[, downsample]
 };
 TORCH_MODULE(BasicBlock);
 
@@ -25,9 +52,12 @@ class ResNet18BackboneImpl : public torch::nn::Module {
   // images: [K, 3, S, S] -> layer4 features [K, 8 * width, S/32, S/32] (memory format kept).
   torch::Tensor forward(const torch::Tensor& images);
   int64_t out_channels() const { return 8 * width_; }
+  // Convolutions whose eval-mode BatchNorm folding was (re)computed so far (20 per weight change).
+  int64_t folds() const;
 
  private:
   int64_t width_;
+  std::unique_ptr<ConvBn> stem_;  // conv1 + bn1
   torch::nn::Conv2d conv1_{nullptr};
   torch::nn::BatchNorm2d bn1_{nullptr};
   torch::nn::Sequential layer1_{nullptr}, layer2_{nullptr}, layer3_{nullptr}, layer4_{nullptr};

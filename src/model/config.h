@@ -46,6 +46,7 @@ struct ModelConfig {
   std::string precision = "fp32";  // fp32 | bf16: autocast of the per-frame stages (backbones, LSTM input projection)
   std::string pretrained = ""; // torchvision resnet18 .pth loaded into every backbone (empty: random)
   int backbone_batch = 1;      // images per backbone call (measured here: one at a time is fastest)
+  std::string gemm = "onednn"; // fp32 matrix products: onednn (AVX-512, ~3x OpenBLAS here) | blas (system BLAS)
 
   template <class V>
   void visit(V& v) {
@@ -78,6 +79,7 @@ struct ModelConfig {
     v.choice("precision", precision, {"fp32", "bf16"}, "precision of the per-frame stages: backbones and the LSTM input projection");
     v.field("pretrained", pretrained, "torchvision resnet18 .pth for every backbone (empty: random)");
     v.field("backbone_batch", backbone_batch, "images per backbone call (1 is fastest on this CPU)");
+    v.choice("gemm", gemm, {"onednn", "blas"}, "fp32 matrix products: oneDNN's AVX-512 GEMM or the system BLAS (process-wide)");
   }
 };
 

@@ -3,6 +3,7 @@
 #include <ATen/autocast_mode.h>
 
 #include "core/error.h"
+#include "model/onednn_gemm.h"
 #include "model/roi_pool.h"
 #include "model/weights.h"
 
@@ -46,6 +47,7 @@ ImportanceNetImpl::ImportanceNetImpl(const ModelConfig& config) : config_(config
           "backbone_width, roi_size, hidden and lstm_layers must be positive");
   require(config.hidden % config.heads == 0, "hidden must be divisible by heads");
   require(config.backbone_batch > 0, "backbone_batch must be positive");
+  set_gemm_backend(parse_gemm_backend(config.gemm));  // process-wide: the last net built decides
   const bool image_free = config.image_free;
   spatial_ = config.use_spatial && !image_free;
   temporal_ = config.use_temporal && !image_free;

@@ -27,7 +27,12 @@ torch::Tensor LstmImpl::input_projection(const torch::Tensor& x) {
   const bool bf16_inference = at::autocast::is_cpu_enabled() &&
                               at::autocast::get_autocast_cpu_dtype() == at::kBFloat16 &&
                               !torch::GradMode::is_enabled();
-  if (!bf16_inference) return torch::nn::functional::linear(x, w_ih_[0], b_ih_[0]);
+  if (!bf16_inference) {
+    if (torch::GradMode::is_enabled() || x.dim() < 2) return torch::nn::functional::linear(x, w_ih_[0], b_ih_[0]);
+    std::vector<int64_t> shape = x.sizes().vec();
+    shape.back() = w_ih_[0].size(0);
+    return w_ih0_packed_.linear(x.reshape({-1, x.size(-1)}), w_ih_[0], b_ih_[0]).view(shape);
+  }
   // Autocast would cast the 52 M weights of W_ih_l0 at every call (its cache lives only as long
   // as one autocast scope): keep one bf16 copy, refreshed when the weight changes.
   if (!w_ih0_bf16_.defined() || w_ih0_version_ != w_ih_[0]._version() ||

@@ -6,6 +6,8 @@
 // cached by the streaming estimator; the recurrence then runs on the cached projections.
 #include <torch/torch.h>
 
+#include "model/onednn_gemm.h"
+
 namespace toi::model {
 
 class LstmImpl : public torch::nn::Module {
@@ -13,8 +15,8 @@ class LstmImpl : public torch::nn::Module {
   LstmImpl(int64_t input_size, int64_t hidden_size, int64_t num_layers);
 
   // x: [K, in] -> [K, 4H] = x W_ih_l0^T + b_ih_l0 (any leading shape [..., in] -> [..., 4H]).
-  // Under bf16 autocast without grad (inference) it multiplies with a cached bf16 copy of
-  // W_ih_l0 and returns bf16.
+  // Without grad (inference) it multiplies with a cached copy of W_ih_l0: under bf16 autocast
+  // a bf16 copy (returns bf16), in fp32 with the oneDNN backend a PackedLinear.
   torch::Tensor input_projection(const torch::Tensor& x);
   // projection: [M, T, 4H] layer-1 input projections -> hidden state of the last layer at the
   // last step [M, H] (zero initial state).
@@ -32,6 +34,7 @@ class LstmImpl : public torch::nn::Module {
   torch::Tensor w_ih0_bf16_, b_ih0_bf16_;
   int64_t w_ih0_version_ = -1, b_ih0_version_ = -1;
   const void* w_ih0_source_ = nullptr;
+  PackedLinearCache w_ih0_packed_;  // fp32 inference with the oneDNN GEMM backend
 };
 TORCH_MODULE(Lstm);
 

@@ -1,5 +1,7 @@
 #include "model/roi_pool.h"
 
+#include <ATen/Parallel.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -9,63 +11,112 @@
 namespace toi::model {
 namespace {
 
-constexpr int64_t kChunk = 32;  // boxes per gather (bounds the temporary memory)
+constexpr int64_t kChunk = 32;  // boxes per ROI-align call (bounds the temporary memory)
 
-// Bin edges of torchvision's roi_pool along one axis, for every box: index [K, R, width] of the
-// cells of each bin (the last cell repeated to pad), and empty [K, R] for bins with no cell.
-struct AxisBins {
-  torch::Tensor index;  // int64 [K, R, width]
-  torch::Tensor empty;  // bool [K, R]
-};
-
-AxisBins axis_bins(const torch::Tensor& lo, const torch::Tensor& hi, int64_t bins, double scale,
-                   int64_t size) {
+// Bin edges of torchvision's roi_pool along one axis for every box: bins [start, end) of map
+// cells, clipped to [0, size); end <= start is an empty bin.
+std::vector<int64_t> axis_edges(const torch::Tensor& lo, const torch::Tensor& hi, int64_t bins, double scale,
+                                int64_t size) {
   const int64_t k = lo.size(0);
   auto lo_a = lo.accessor<float, 1>();
   auto hi_a = hi.accessor<float, 1>();
-  std::vector<int64_t> start(k * bins), end(k * bins);
-  int64_t width = 1;
+  std::vector<int64_t> edges(2 * k * bins);  // (start, end) per box and bin
   for (int64_t i = 0; i < k; ++i) {
     const int64_t s = static_cast<int64_t>(std::round(lo_a[i] * scale));
     const int64_t e = static_cast<int64_t>(std::round(hi_a[i] * scale));
     const double bin = static_cast<double>(std::max<int64_t>(e - s + 1, 1)) / static_cast<double>(bins);
     for (int64_t p = 0; p < bins; ++p) {
-      const int64_t a = std::clamp<int64_t>(static_cast<int64_t>(std::floor(p * bin)) + s, 0, size);
-      const int64_t b = std::clamp<int64_t>(static_cast<int64_t>(std::ceil((p + 1) * bin)) + s, 0, size);
-      start[i * bins + p] = a;
-      end[i * bins + p] = b;
-      width = std::max(width, b - a);
+      edges[2 * (i * bins + p)] = std::clamp<int64_t>(static_cast<int64_t>(std::floor(p * bin)) + s, 0, size);
+      edges[2 * (i * bins + p) + 1] = std::clamp<int64_t>(static_cast<int64_t>(std::ceil((p + 1) * bin)) + s, 0, size);
     }
   }
-  torch::Tensor index = torch::empty({k, bins, width}, torch::kLong);
-  torch::Tensor empty = torch::empty({k, bins}, torch::kBool);
-  auto ia = index.accessor<int64_t, 3>();
-  auto ea = empty.accessor<bool, 2>();
-  for (int64_t i = 0; i < k; ++i) {
-    for (int64_t p = 0; p < bins; ++p) {
-      const int64_t a = start[i * bins + p], b = end[i * bins + p];
-      ea[i][p] = b <= a;
-      for (int64_t j = 0; j < width; ++j) ia[i][p][j] = b <= a ? 0 : a + std::min(j, b - a - 1);
-    }
-  }
-  return {index, empty};
+  return edges;
 }
 
-// Max ROI pooling of x [K, C, H, W] (one map per box), separably: max over each bin's columns,
-// then over its rows (max, not amax: the gradient goes to one cell per bin, as torchvision's).
-torch::Tensor roi_max(const torch::Tensor& x, const torch::Tensor& boxes, int64_t r, double scale) {
-  const int64_t k = x.size(0), c = x.size(1), h = x.size(2), w = x.size(3);
-  torch::Tensor b = boxes.to(torch::kCPU, torch::kFloat).contiguous();
-  AxisBins cols = axis_bins(b.select(1, 0).contiguous(), b.select(1, 2).contiguous(), r, scale, w);
-  AxisBins rows = axis_bins(b.select(1, 1).contiguous(), b.select(1, 3).contiguous(), r, scale, h);
-  const int64_t bw = cols.index.size(2), bh = rows.index.size(2);
-  torch::Tensor col_index = cols.index.to(x.device()).view({k, 1, 1, r * bw}).expand({k, c, h, r * bw});
-  torch::Tensor per_col = std::get<0>(x.gather(3, col_index).view({k, c, h, r, bw}).max(4));  // [K,C,H,R]
-  torch::Tensor row_index = rows.index.to(x.device()).view({k, 1, r * bh, 1}).expand({k, c, r * bh, r});
-  torch::Tensor out = std::get<0>(per_col.gather(2, row_index).view({k, c, r, bh, r}).max(3));  // [K,C,R,R]
-  torch::Tensor empty = (rows.empty.unsqueeze(2) | cols.empty.unsqueeze(1)).to(x.device());  // [K,R,R]
-  return out.masked_fill(empty.unsqueeze(1), 0.0);
-}
+// Max ROI pooling straight from the maps (no per-box copy): a loop over boxes x channels.
+// Saves, per output cell, the flat index y * w + x of the max in its map plane (-1: empty bin),
+// and the backward pass adds each output gradient to that one cell, as torchvision's does.
+class RoiMaxFunction : public torch::autograd::Function<RoiMaxFunction> {
+ public:
+  // maps: [M, C, h, w]; boxes: [K, 4]; map_index: [K] int64 -> [K, C, R, R] in maps' dtype.
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& maps,
+                               const torch::Tensor& boxes, const torch::Tensor& map_index, int64_t r,
+                               double scale) {
+    const torch::Tensor x = maps.to(torch::kFloat).contiguous();
+    const int64_t k = boxes.size(0), c = x.size(1), h = x.size(2), w = x.size(3);
+    const torch::Tensor b = boxes.to(torch::kCPU, torch::kFloat).contiguous();
+    const std::vector<int64_t> cols = axis_edges(b.select(1, 0).contiguous(), b.select(1, 2).contiguous(), r, scale, w);
+    const std::vector<int64_t> rows = axis_edges(b.select(1, 1).contiguous(), b.select(1, 3).contiguous(), r, scale, h);
+    const torch::Tensor index = map_index.to(torch::kCPU, torch::kLong).contiguous();
+    const int64_t* mi = index.data_ptr<int64_t>();
+    for (int64_t i = 0; i < k; ++i)
+      if (mi[i] < 0 || mi[i] >= x.size(0))
+        throw Error("roi_pool: map_index " + std::to_string(mi[i]) + " out of range [0, " +
+                    std::to_string(x.size(0)) + ")");
+    torch::Tensor out = torch::empty({k, c, r, r}, x.options());
+    torch::Tensor argmax = torch::empty({k, c, r, r}, torch::kLong);
+    const float* src = x.data_ptr<float>();
+    float* dst = out.data_ptr<float>();
+    int64_t* arg = argmax.data_ptr<int64_t>();
+    at::parallel_for(0, k * c, 16, [&](int64_t begin, int64_t end) {
+      for (int64_t kc = begin; kc < end; ++kc) {
+        const int64_t box = kc / c, channel = kc % c;
+        const float* plane = src + (mi[box] * c + channel) * h * w;
+        float* o = dst + kc * r * r;
+        int64_t* a = arg + kc * r * r;
+        for (int64_t py = 0; py < r; ++py) {
+          const int64_t y0 = rows[2 * (box * r + py)], y1 = rows[2 * (box * r + py) + 1];
+          for (int64_t px = 0; px < r; ++px) {
+            const int64_t x0 = cols[2 * (box * r + px)], x1 = cols[2 * (box * r + px) + 1];
+            float best = 0.0f;
+            int64_t where = -1;
+            for (int64_t yy = y0; yy < y1; ++yy)
+              for (int64_t xx = x0; xx < x1; ++xx) {
+                const float v = plane[yy * w + xx];
+                if (where < 0 || v > best) {  // the first max wins, as in torchvision
+                  best = v;
+                  where = yy * w + xx;
+                }
+              }
+            o[py * r + px] = best;
+            a[py * r + px] = where;
+          }
+        }
+      }
+    });
+    ctx->save_for_backward({argmax, index});
+    ctx->saved_data["maps_sizes"] = maps.sizes().vec();
+    ctx->saved_data["maps_dtype"] = static_cast<int64_t>(maps.scalar_type());
+    return out.to(maps.scalar_type());
+  }
+
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor& argmax = saved[0];
+    const int64_t* mi = saved[1].data_ptr<int64_t>();
+    const std::vector<int64_t> sizes = ctx->saved_data["maps_sizes"].toIntVector();
+    const auto dtype = static_cast<torch::ScalarType>(ctx->saved_data["maps_dtype"].toInt());
+    const torch::Tensor g = grads[0].to(torch::kFloat).contiguous();
+    const int64_t k = argmax.size(0), c = argmax.size(1), cells = argmax.size(2) * argmax.size(3);
+    const int64_t plane = sizes[2] * sizes[3];
+    torch::Tensor grad_maps = torch::zeros(sizes, torch::kFloat);
+    float* gm = grad_maps.data_ptr<float>();
+    const float* go = g.data_ptr<float>();
+    const int64_t* arg = argmax.data_ptr<int64_t>();
+    // Channels are independent: parallel over them, serial (deterministic) over boxes.
+    at::parallel_for(0, c, 8, [&](int64_t begin, int64_t end) {
+      for (int64_t channel = begin; channel < end; ++channel)
+        for (int64_t box = 0; box < k; ++box) {
+          const int64_t o = (box * c + channel) * cells;
+          float* target = gm + (mi[box] * c + channel) * plane;
+          for (int64_t j = 0; j < cells; ++j)
+            if (arg[o + j] >= 0) target[arg[o + j]] += go[o + j];
+        }
+    });
+    return {grad_maps.to(dtype), torch::Tensor(), torch::Tensor(), torch::Tensor(), torch::Tensor()};
+  }
+};
 
 // ROI align (aligned = true, 2 x 2 samples per bin): bilinear samples of x [K, C, H, W].
 torch::Tensor roi_align(const torch::Tensor& x, const torch::Tensor& boxes, int64_t r, double scale) {
@@ -110,15 +161,17 @@ torch::Tensor roi_pool(const torch::Tensor& maps, const torch::Tensor& boxes, co
   if (mode != "max" && mode != "align") throw Error("roi_pool: mode '" + mode + "' (expected max | align)");
   const int64_t k = boxes.size(0);
   if (k == 0) return torch::zeros({0, maps.size(1), output_size, output_size}, maps.options());
+  if (mode == "max") {
+    const torch::Tensor index = map_index.defined() ? map_index : torch::arange(k, torch::kLong);
+    return RoiMaxFunction::apply(maps, boxes, index, output_size, spatial_scale);
+  }
   std::vector<torch::Tensor> parts;
   for (int64_t s = 0; s < k; s += kChunk) {
     const int64_t len = std::min(kChunk, k - s);
     torch::Tensor bx = boxes.narrow(0, s, len);
     torch::Tensor x = map_index.defined() ? maps.index_select(0, map_index.narrow(0, s, len).to(maps.device()))
                                           : maps.narrow(0, s, len);
-    x = x.contiguous();
-    parts.push_back(mode == "max" ? roi_max(x, bx, output_size, spatial_scale)
-                                  : roi_align(x, bx, output_size, spatial_scale));
+    parts.push_back(roi_align(x.contiguous(), bx, output_size, spatial_scale));
   }
   return parts.size() == 1 ? parts[0] : torch::cat(parts, 0);
 }

@@ -1,6 +1,7 @@
 #pragma once
-// ROI pooling of backbone maps (paper: "ROI pooling(10)", Girshick's max pooling), written with
-// ATen ops so it needs no torchvision. `max` follows torchvision.ops.roi_pool exactly: the box
+// ROI pooling of backbone maps (paper: "ROI pooling(10)", Girshick's max pooling), without
+// torchvision: `max` is a direct CPU kernel with its own backward (argmax per output cell),
+// reading each box's map in place. `max` follows torchvision.ops.roi_pool exactly: the box
 // is quantised to map cells with round(x * scale), split into R x R bins
 // (floor / ceil bin edges, clipped to the map), each bin's max; empty bins are 0.
 // `align` is ROI align (aligned = true, 2 x 2 bilinear samples per bin, averaged).

@@ -7,6 +7,7 @@
 #include <set>
 #include <tuple>
 
+#include "model/backbone.h"
 #include "model/guidance.h"
 #include "model/importance_net.h"
 #include "model/lstm.h"
@@ -53,6 +54,49 @@ TEST(ModelSize, ModelInfoAgreesWithTheModel) {
   EXPECT_GT(info.flops_per_clip, 0);
   // Paper-size backbone: ResNet18 at 224 is 1.82 G multiply-adds.
   EXPECT_NEAR(resnet18_macs(64, 224), 1.814e9, 0.01e9);
+}
+
+TEST(Backbone, EvalFoldsBatchNormIntoTheConvolutionsAndFollowsChanges) {
+  torch::manual_seed(21);
+  ResNet18Backbone bb(8);
+  // Non-trivial BatchNorm statistics and affine parameters.
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& m : bb->modules(false))
+      if (auto* bn = m->as<torch::nn::BatchNorm2d>()) {
+        bn->running_mean.uniform_(-0.5, 0.5);
+        bn->running_var.uniform_(0.5, 2.0);
+        bn->weight.uniform_(0.5, 1.5);
+        bn->bias.uniform_(-0.2, 0.2);
+      }
+  }
+  bb->eval();
+  const torch::Tensor x = torch::rand({2, 3, 64, 64}).contiguous(at::MemoryFormat::ChannelsLast);
+  const torch::Tensor unfolded = bb->forward(x).detach();  // grad mode on: the modules themselves
+  EXPECT_EQ(bb->folds(), 0);
+  torch::NoGradGuard no_grad;
+  torch::Tensor folded = bb->forward(x);
+  EXPECT_EQ(bb->folds(), 20);  // stem + 8 blocks x 2 + 3 downsamples
+  EXPECT_LE((folded - unfolded).abs().max().item<double>(), 1e-4 * (1.0 + unfolded.abs().max().item<double>()));
+  bb->forward(x);
+  EXPECT_EQ(bb->folds(), 20);  // cached
+  // Changing one BatchNorm (as load_state_dict or an optimiser step would) refolds that conv.
+  for (auto& m : bb->modules(false))
+    if (auto* bn = m->as<torch::nn::BatchNorm2d>()) {
+      bn->running_var.mul_(4.0);
+      break;
+    }
+  folded = bb->forward(x);
+  EXPECT_EQ(bb->folds(), 21);
+  torch::GradMode::set_enabled(true);
+  const torch::Tensor changed = bb->forward(x).detach();
+  torch::GradMode::set_enabled(false);
+  EXPECT_GT((changed - unfolded).abs().max().item<double>(), 1e-3);
+  EXPECT_LE((folded - changed).abs().max().item<double>(), 1e-4 * (1.0 + changed.abs().max().item<double>()));
+  // Training mode never folds: batch statistics.
+  bb->train();
+  bb->forward(x);
+  EXPECT_EQ(bb->folds(), 21);
 }
 
 // ---- every combination of the 8 switches --------------------------------------------------
