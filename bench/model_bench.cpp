@@ -1,6 +1,7 @@
 // Forward time of the importance network on one full-size clip (configs/paper.yaml: T = 16,
 // 320 x 320, N = 5 and 10), its FLOPs and achieved GFLOP/s, beside this machine's measured peak
-// (a large SGEMM and a large channels-last 3x3 convolution, 2 threads).
+// (a large SGEMM, through the system BLAS and through oneDNN, and a large channels-last 3x3
+// convolution, 2 threads).
 //
 //   build-x/bench/model_bench --benchmark_repetitions=3 --benchmark_out=model.json --benchmark_out_format=json
 //   (--benchmark_filter=Peak|Tiny for the quick ones; the paper-size clip takes ~1-2 s an iteration)
@@ -17,6 +18,7 @@
 #include "config/experiment.h"
 #include "model/importance_net.h"
 #include "model/model_info.h"
+#include "model/onednn_gemm.h"
 
 namespace {
 
@@ -51,25 +53,38 @@ double measure_gflops(F f, double flops) {
   return flops / best / 1e9;
 }
 
+using toi::model::GemmBackend;
+
+// The best of the three (SGEMM in BLAS, SGEMM in oneDNN, convolution): the machine's fp32 limit.
 double peak_gflops() {
   static const double peak = [] {
     torch::NoGradGuard no_grad;
+    const GemmBackend before = toi::model::gemm_backend();
     torch::Tensor a = torch::randn({kGemm, kGemm}), b = torch::randn({kGemm, kGemm});
-    const double gemm = measure_gflops([&] { benchmark::DoNotOptimize(torch::mm(a, b)); }, sgemm_flops());
+    double best = 0.0;
+    for (GemmBackend backend : {GemmBackend::kBlas, GemmBackend::kOneDnn}) {
+      toi::model::set_gemm_backend(backend);
+      best = std::max(best, measure_gflops([&] { benchmark::DoNotOptimize(torch::mm(a, b)); }, sgemm_flops()));
+    }
+    toi::model::set_gemm_backend(before);
     ConvInputs c = conv_inputs();
     const double conv = measure_gflops([&] { benchmark::DoNotOptimize(torch::conv2d(c.x, c.w, {}, 1, 1)); }, conv_flops());
-    return std::max(gemm, conv);
+    return std::max(best, conv);
   }();
   return peak;
 }
 
+// arg: 0 the system BLAS (OpenBLAS), 1 oneDNN (model.gemm = onednn).
 void BM_PeakSgemm(benchmark::State& state) {
   torch::NoGradGuard no_grad;
+  const GemmBackend before = toi::model::gemm_backend();
+  toi::model::set_gemm_backend(state.range(0) == 1 ? GemmBackend::kOneDnn : GemmBackend::kBlas);
   torch::Tensor a = torch::randn({kGemm, kGemm}), b = torch::randn({kGemm, kGemm});
   for (auto _ : state) benchmark::DoNotOptimize(torch::mm(a, b));
+  toi::model::set_gemm_backend(before);
   state.counters["GFLOPs"] = benchmark::Counter(sgemm_flops() / 1e9, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_PeakSgemm)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PeakSgemm)->ArgName("onednn")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_PeakConv3x3ChannelsLast(benchmark::State& state) {
   torch::NoGradGuard no_grad;
@@ -95,15 +110,18 @@ ClipBatch random_clip(const ModelConfig& c, int64_t t, int64_t n) {
   return batch;
 }
 
-// args: objects N, precision (0 fp32, 1 bf16); `file` is a config under configs/.
+// args: objects N, precision (0 fp32, 1 bf16), gemm (0 onednn, 1 blas); `file` is a config under
+// configs/.
 void forward_clip(benchmark::State& state, const char* file) {
   toi::ExperimentConfig config = toi::load_config(std::string(TOI_SOURCE_DIR) + "/configs/" + file);
   if (state.range(1) == 1) config.model.precision = "bf16";
+  if (state.range(2) == 1) config.model.gemm = "blas";
   const int64_t t = config.data.clip_length, n = state.range(0);
   static std::map<std::string, ImportanceNet> nets;  // built once per config and precision
   const std::string key = std::string(file) + config.model.precision;
   if (!nets.count(key)) nets.emplace(key, ImportanceNet(config.model));
   ImportanceNet net = nets.at(key);
+  toi::model::set_gemm_backend(toi::model::parse_gemm_backend(config.model.gemm));
   net->eval();
   torch::NoGradGuard no_grad;
   ClipBatch batch = random_clip(config.model, t, n);
@@ -115,11 +133,12 @@ void forward_clip(benchmark::State& state, const char* file) {
 }
 
 void BM_ForwardPaperClip(benchmark::State& state) { forward_clip(state, "paper.yaml"); }
-BENCHMARK(BM_ForwardPaperClip)->ArgNames({"objects", "bf16"})->Args({5, 0})->Args({10, 0})->Args({10, 1})
+BENCHMARK(BM_ForwardPaperClip)->ArgNames({"objects", "bf16", "blas"})
+    ->Args({5, 0, 0})->Args({10, 0, 0})->Args({5, 0, 1})->Args({10, 1, 0})
     ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 
 void BM_ForwardTinyClip(benchmark::State& state) { forward_clip(state, "tiny.yaml"); }
-BENCHMARK(BM_ForwardTinyClip)->ArgNames({"objects", "bf16"})->Args({5, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ForwardTinyClip)->ArgNames({"objects", "bf16", "blas"})->Args({5, 0, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

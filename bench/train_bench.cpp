@@ -10,9 +10,9 @@
 //                          new frame (V and M maps) and one semantic map, then the heads
 // Paper size: configs/paper.yaml (320 x 320, T = 16, C = 512), N = 5 objects a clip.
 //
-//   build-x/bench/train_bench --benchmark_filter=Tiny --benchmark_repetitions=3 \
+//   build-x/bench/train_bench --benchmark_filter=Tiny --benchmark_repetitions=3
 //       --benchmark_out=train.json --benchmark_out_format=json        (quick)
-//   build-x/bench/train_bench --benchmark_filter=Paper --benchmark_out=train_paper.json \
+//   build-x/bench/train_bench --benchmark_filter=Paper --benchmark_out=train_paper.json
 //       --benchmark_out_format=json      (paper size: several GB of RAM, minutes)
 #include <ATen/Parallel.h>
 #include <benchmark/benchmark.h>

@@ -22,7 +22,7 @@ TARGETS=("$@")
 
 CXX="${TOI_FUZZ_CXX:-$(command -v clang++ || command -v clang++-14)}"
 export CCACHE_BASEDIR="$ROOT" CCACHE_NOHASHDIR=1
-export CCACHE_SLOPPINESS="${CCACHE_SLOPPINESS:-pch_defines,time_macros,include_file_mtime,include_file_ctime}"
+export CCACHE_SLOPPINESS="${CCACHE_SLOPPINESS:-pch_defines,time_macros}"
 LAUNCHER=()
 if command -v ccache >/dev/null 2>&1; then LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 # The compiler is chosen once: changing it later makes CMake drop the whole cache.

@@ -127,12 +127,18 @@ TEST_P(StreamingEqualsClip, OverAWholeDrive) {
       ++compared;
     }
     // After the ring is full, a new frame computes ROI features only for boxes it has not seen.
-    if (f >= T) EXPECT_LE(stream.last_times().roi_computed, static_cast<int>(clip.objects.size()) * T);
+    if (f >= T) {
+      EXPECT_LE(stream.last_times().roi_computed, static_cast<int>(clip.objects.size()) * T);
+    }
   }
   EXPECT_GT(compared, 40);
   // A one-frame clip never holds a box; longer clips must exercise hold-nearest.
-  if (T > 1) EXPECT_GT(held, 10) << "the drive must hold boxes of tracks that appear / pause";
-  if (config.data.degenerate == "skip") EXPECT_GT(skipped, 0);
+  if (T > 1) {
+    EXPECT_GT(held, 10) << "the drive must hold boxes of tracks that appear / pause";
+  }
+  if (config.data.degenerate == "skip") {
+    EXPECT_GT(skipped, 0);
+  }
   std::cout << "[ " << GetParam().name << " ] " << compared << " scores, max |stream - clip| = " << worst << "\n";
 }
 
@@ -157,8 +163,12 @@ TEST(StreamingEstimator, NewFrameReusesCachedRoiFeatures) {
     in.rgb = test::drive_frame(f, in.objects);
     in.semantic = semantic_image(f, in.objects, config.model.input_size);
     stream.push(in);
-    if (f == 0) EXPECT_EQ(stream.last_times().roi_computed, 2);  // one frame, repeated T times
-    if (f >= T) EXPECT_EQ(stream.last_times().roi_computed, 2) << "only the new frame's two boxes";
+    if (f == 0) {
+      EXPECT_EQ(stream.last_times().roi_computed, 2);  // one frame, repeated T times
+    }
+    if (f >= T) {
+      EXPECT_EQ(stream.last_times().roi_computed, 2) << "only the new frame's two boxes";
+    }
   }
   EXPECT_EQ(stream.frames_pushed(), T + 2);
   stream.reset();
