@@ -10,9 +10,11 @@ OUT="${TOI_DEMO_DIR:-$ROOT/demo}"
 DRIVES="${TOI_DEMO_DRIVES:-5}"     # synthetic drives (the last ones are the test drives)
 FRAMES="${TOI_DEMO_FRAMES:-100}"   # frames per drive, 10 FPS
 EPOCHS="${TOI_DEMO_EPOCHS:-10}"
-# The paper trains with lr 1e-4; from random weights the tiny model barely moves at that rate in a
-# few epochs (test AP stays at the base rate), so the demo uses 1e-2 (test AP about 0.3).
-LR="${TOI_DEMO_LR:-0.01}"
+# The paper trains with SGD at lr 1e-4; from random weights the tiny model barely moves at that
+# rate in a few epochs (test AP stays at the base rate; SGD at 1e-2 reaches about 0.2-0.3), so
+# the demo trains with AdamW at lr 1e-3, weight decay 0.05 (docs/training.md: test AP about 0.6
+# on an 8-drive synthetic set).
+LR="${TOI_DEMO_LR:-0.001}"
 
 bash "$ROOT/scripts/install_deps.sh"
 bash "$ROOT/scripts/build.sh"
@@ -38,7 +40,7 @@ echo "== 2/5 toi prepare: optical flow (DIS), semantic maps and lanes from the s
 echo "== 3/5 toi train: tiny config, drives $prev and $last held out =="
 "$TOI" train --config "$CONFIG" --raw "$RAW" --annotations "$ANN" --cache "$OUT/cache" \
   --out "$OUT/run" --set data.split=drives --set "data.test_drives=$prev,$last" \
-  --set "train.epochs=$EPOCHS" --set "train.lr=$LR"
+  --set "train.epochs=$EPOCHS" --set train.optimizer=adamw --set "train.lr=$LR" --set train.weight_decay=0.05
 
 echo "== 4/5 toi eval: held-out drives =="
 "$TOI" eval --run "$OUT/run" --raw "$RAW" --annotations "$ANN" --cache "$OUT/cache"

@@ -64,10 +64,12 @@ BasicBlockImpl::BasicBlockImpl(int64_t in_channels, int64_t out_channels, int64_
 }
 
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
-  torch::Tensor out = torch::relu(conv_bn_[0].forward(x));
+  // In place, as torchvision's ReLU(inplace=True) and `out += identity`: the BatchNorm / conv
+  // outputs are not needed by any backward, and it saves two fresh activation maps a block.
+  torch::Tensor out = conv_bn_[0].forward(x).relu_();
   out = conv_bn_[1].forward(out);
-  torch::Tensor identity = downsample_ ? conv_bn_[2].forward(x) : x;
-  return torch::relu(out + identity);
+  out += downsample_ ? conv_bn_[2].forward(x) : x;
+  return out.relu_();
 }
 
 int64_t BasicBlockImpl::folds() const {
@@ -91,7 +93,7 @@ ResNet18BackboneImpl::ResNet18BackboneImpl(int64_t width) : width_(width) {
 }
 
 torch::Tensor ResNet18BackboneImpl::forward(const torch::Tensor& images) {
-  torch::Tensor x = torch::relu(stem_->forward(images));
+  torch::Tensor x = stem_->forward(images).relu_();
   x = torch::max_pool2d(x, /*kernel_size=*/3, /*stride=*/2, /*padding=*/1);
   x = layer1_->forward(x);
   x = layer2_->forward(x);

@@ -34,56 +34,62 @@ std::vector<int64_t> axis_edges(const torch::Tensor& lo, const torch::Tensor& hi
 }
 
 // Max ROI pooling straight from the maps (no per-box copy): a loop over boxes x channels.
-// Saves, per output cell, the flat index y * w + x of the max in its map plane (-1: empty bin),
-// and the backward pass adds each output gradient to that one cell, as torchvision's does.
-class RoiMaxFunction : public torch::autograd::Function<RoiMaxFunction> {
- public:
-  // maps: [M, C, h, w]; boxes: [K, 4]; map_index: [K] int64 -> [K, C, R, R] in maps' dtype.
-  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& maps,
-                               const torch::Tensor& boxes, const torch::Tensor& map_index, int64_t r,
-                               double scale) {
-    const torch::Tensor x = maps.to(torch::kFloat).contiguous();
-    const int64_t k = boxes.size(0), c = x.size(1), h = x.size(2), w = x.size(3);
-    const torch::Tensor b = boxes.to(torch::kCPU, torch::kFloat).contiguous();
-    const std::vector<int64_t> cols = axis_edges(b.select(1, 0).contiguous(), b.select(1, 2).contiguous(), r, scale, w);
-    const std::vector<int64_t> rows = axis_edges(b.select(1, 1).contiguous(), b.select(1, 3).contiguous(), r, scale, h);
-    const torch::Tensor index = map_index.to(torch::kCPU, torch::kLong).contiguous();
-    const int64_t* mi = index.data_ptr<int64_t>();
-    for (int64_t i = 0; i < k; ++i)
-      if (mi[i] < 0 || mi[i] >= x.size(0))
-        throw Error("roi_pool: map_index " + std::to_string(mi[i]) + " out of range [0, " +
-                    std::to_string(x.size(0)) + ")");
-    torch::Tensor out = torch::empty({k, c, r, r}, x.options());
-    torch::Tensor argmax = torch::empty({k, c, r, r}, torch::kLong);
-    const float* src = x.data_ptr<float>();
-    float* dst = out.data_ptr<float>();
-    int64_t* arg = argmax.data_ptr<int64_t>();
-    at::parallel_for(0, k * c, 16, [&](int64_t begin, int64_t end) {
-      for (int64_t kc = begin; kc < end; ++kc) {
-        const int64_t box = kc / c, channel = kc % c;
-        const float* plane = src + (mi[box] * c + channel) * h * w;
-        float* o = dst + kc * r * r;
-        int64_t* a = arg + kc * r * r;
-        for (int64_t py = 0; py < r; ++py) {
-          const int64_t y0 = rows[2 * (box * r + py)], y1 = rows[2 * (box * r + py) + 1];
-          for (int64_t px = 0; px < r; ++px) {
-            const int64_t x0 = cols[2 * (box * r + px)], x1 = cols[2 * (box * r + px) + 1];
-            float best = 0.0f;
-            int64_t where = -1;
-            for (int64_t yy = y0; yy < y1; ++yy)
-              for (int64_t xx = x0; xx < x1; ++xx) {
-                const float v = plane[yy * w + xx];
-                if (where < 0 || v > best) {  // the first max wins, as in torchvision
-                  best = v;
-                  where = yy * w + xx;
-                }
+// maps: [M, C, h, w]; boxes: [K, 4]; index: [K] int64 (checked) -> [K, C, R, R] fp32, and with
+// `argmax` the flat index y * w + x of each output's max in its map plane (-1: empty bin).
+torch::Tensor roi_max_forward(const torch::Tensor& maps, const torch::Tensor& boxes, const torch::Tensor& index,
+                              int64_t r, double scale, torch::Tensor* argmax) {
+  const torch::Tensor x = maps.to(torch::kFloat).contiguous();
+  const int64_t k = boxes.size(0), c = x.size(1), h = x.size(2), w = x.size(3);
+  const torch::Tensor b = boxes.to(torch::kCPU, torch::kFloat).contiguous();
+  const std::vector<int64_t> cols = axis_edges(b.select(1, 0).contiguous(), b.select(1, 2).contiguous(), r, scale, w);
+  const std::vector<int64_t> rows = axis_edges(b.select(1, 1).contiguous(), b.select(1, 3).contiguous(), r, scale, h);
+  const int64_t* mi = index.data_ptr<int64_t>();
+  for (int64_t i = 0; i < k; ++i)
+    if (mi[i] < 0 || mi[i] >= x.size(0))
+      throw Error("roi_pool: map_index " + std::to_string(mi[i]) + " out of range [0, " + std::to_string(x.size(0)) +
+                  ")");
+  torch::Tensor out = torch::empty({k, c, r, r}, x.options());
+  if (argmax) *argmax = torch::empty({k, c, r, r}, torch::kInt);
+  const float* src = x.data_ptr<float>();
+  float* dst = out.data_ptr<float>();
+  int32_t* arg = argmax ? argmax->data_ptr<int32_t>() : nullptr;
+  at::parallel_for(0, k * c, 64, [&](int64_t begin, int64_t end) {
+    for (int64_t kc = begin; kc < end; ++kc) {
+      const int64_t box = kc / c, channel = kc % c;
+      const float* plane = src + (mi[box] * c + channel) * h * w;
+      float* o = dst + kc * r * r;
+      for (int64_t py = 0; py < r; ++py) {
+        const int64_t y0 = rows[2 * (box * r + py)], y1 = rows[2 * (box * r + py) + 1];
+        for (int64_t px = 0; px < r; ++px) {
+          const int64_t x0 = cols[2 * (box * r + px)], x1 = cols[2 * (box * r + px) + 1];
+          float best = 0.0f;
+          int64_t where = -1;
+          for (int64_t yy = y0; yy < y1; ++yy)
+            for (int64_t xx = x0; xx < x1; ++xx) {
+              const float v = plane[yy * w + xx];
+              if (where < 0 || v > best) {  // the first max wins, as in torchvision
+                best = v;
+                where = yy * w + xx;
               }
-            o[py * r + px] = best;
-            a[py * r + px] = where;
-          }
+            }
+          o[py * r + px] = best;
+          if (arg) arg[kc * r * r + py * r + px] = static_cast<int32_t>(where);
         }
       }
-    });
+    }
+  });
+  return out;
+}
+
+// The autograd wrapper: the backward pass adds each output gradient to the one map cell that
+// held the max, as torchvision's does.
+class RoiMaxFunction : public torch::autograd::Function<RoiMaxFunction> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& maps,
+                               const torch::Tensor& boxes, const torch::Tensor& index, int64_t r,
+                               double scale) {
+    torch::Tensor argmax;
+    torch::Tensor out = roi_max_forward(maps, boxes, index, r, scale, &argmax);
     ctx->save_for_backward({argmax, index});
     ctx->saved_data["maps_sizes"] = maps.sizes().vec();
     ctx->saved_data["maps_dtype"] = static_cast<int64_t>(maps.scalar_type());
@@ -103,7 +109,7 @@ class RoiMaxFunction : public torch::autograd::Function<RoiMaxFunction> {
     torch::Tensor grad_maps = torch::zeros(sizes, torch::kFloat);
     float* gm = grad_maps.data_ptr<float>();
     const float* go = g.data_ptr<float>();
-    const int64_t* arg = argmax.data_ptr<int64_t>();
+    const int32_t* arg = argmax.data_ptr<int32_t>();
     // Channels are independent: parallel over them, serial (deterministic) over boxes.
     at::parallel_for(0, c, 8, [&](int64_t begin, int64_t end) {
       for (int64_t channel = begin; channel < end; ++channel)
@@ -162,8 +168,11 @@ torch::Tensor roi_pool(const torch::Tensor& maps, const torch::Tensor& boxes, co
   const int64_t k = boxes.size(0);
   if (k == 0) return torch::zeros({0, maps.size(1), output_size, output_size}, maps.options());
   if (mode == "max") {
-    const torch::Tensor index = map_index.defined() ? map_index : torch::arange(k, torch::kLong);
-    return RoiMaxFunction::apply(maps, boxes, index, output_size, spatial_scale);
+    const torch::Tensor index = (map_index.defined() ? map_index : torch::arange(k, torch::kLong))
+                                    .to(torch::kCPU, torch::kLong).contiguous();
+    if (torch::GradMode::is_enabled() && maps.requires_grad())
+      return RoiMaxFunction::apply(maps, boxes, index, output_size, spatial_scale);
+    return roi_max_forward(maps, boxes, index, output_size, spatial_scale, nullptr).to(maps.scalar_type());
   }
   std::vector<torch::Tensor> parts;
   for (int64_t s = 0; s < k; s += kChunk) {
