@@ -126,6 +126,9 @@ void forward_clip(benchmark::State& state, const char* file) {
   torch::NoGradGuard no_grad;
   ClipBatch batch = random_clip(config.model, t, n);
   const double flops = toi::model::describe_model(config.model, t, n).flops_per_clip;
+  // Warm-up: the first forward packs W_ih_l0 for oneDNN, folds BatchNorm and creates the oneDNN
+  // primitives; the measured iterations are the steady state of an inference process.
+  net->forward(batch);
   for (auto _ : state) benchmark::DoNotOptimize(net->forward(batch).scores);
   state.counters["GFLOP_per_clip"] = flops / 1e9;
   state.counters["GFLOPs"] = benchmark::Counter(flops / 1e9, benchmark::Counter::kIsIterationInvariantRate);
