@@ -23,41 +23,6 @@ namespace fs = std::filesystem;
 
 constexpr int kFrames = 12;
 
-std::string name10(int f) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%010d", f);
-  return buf;
-}
-
-// DIR/raw/2011_09_26/2011_09_26_drive_0042_sync (frames + OXTS), DIR/0042.txt (TOI boxes),
-// DIR/semantic/0042/%010d.png (train ids). Returns the drive folder.
-std::string write_drive(const ::toi::test::TempDir& tmp, int frames = kFrames) {
-  const std::string drive = tmp / "raw/2011_09_26/2011_09_26_drive_0042_sync";
-  make_dirs(drive + "/image_02/data");
-  make_dirs(drive + "/oxts/data");
-  make_dirs(tmp / "semantic/0042");
-  const auto boxes = test::drive_boxes(frames);
-  std::string rows;
-  for (int f = 0; f < frames; ++f) {
-    cv::Mat bgr;
-    cv::cvtColor(test::drive_frame(f, boxes.at(f)), bgr, cv::COLOR_RGB2BGR);
-    cv::imwrite(drive + "/image_02/data/" + name10(f) + ".png", bgr);
-    cv::imwrite(tmp / ("semantic/0042/" + name10(f) + ".png"), test::drive_labels(f, boxes.at(f)));
-    std::string oxts;
-    for (int i = 0; i < 30; ++i)
-      oxts += (i == 22 ? std::to_string(test::drive_yaw(f) * M_PI / 180.0) : std::string("0.1")) + " ";
-    atomic_write(drive + "/oxts/data/" + name10(f) + ".txt", oxts + "\n");
-    for (const auto& b : boxes.at(f)) {
-      char line[128];
-      std::snprintf(line, sizeof line, "%d %d %.1f %.1f %.1f %.1f %d\n", f, b.track_id, b.box.x1, b.box.y1, b.box.x2,
-                    b.box.y2, b.label);
-      rows += line;
-    }
-  }
-  atomic_write(tmp / "0042.txt", rows);
-  return drive;
-}
-
 ExperimentConfig predict_config(const ::toi::test::TempDir& tmp) {
   ExperimentConfig c = test::tiny_config();
   c.prep.semantic = "png:" + (tmp / "semantic");
@@ -75,7 +40,7 @@ PredictRequest request(const ::toi::test::TempDir& tmp, const std::string& drive
 
 TEST(Predict, WritesTablesPngAndVideo) {
   ::toi::test::TempDir tmp;
-  const std::string drive = write_drive(tmp);
+  const std::string drive = test::write_drive(tmp, kFrames);
   PredictRequest req = request(tmp, drive);
   req.video_path = tmp / "video/drive.mp4";
   const auto s = run_predict("", predict_config(tmp), {}, req);
@@ -115,7 +80,7 @@ TEST(Predict, WritesTablesPngAndVideo) {
 
 TEST(Predict, SavedRunLoadsBackToTheSameScores) {
   ::toi::test::TempDir tmp;
-  const std::string drive = write_drive(tmp, 6);
+  const std::string drive = test::write_drive(tmp, 6);
   ExperimentConfig config = predict_config(tmp);
   config.train.seed = 11;
   LoadedModel random = load_model("", config);
@@ -153,7 +118,7 @@ void expect_error_and_no_output(const ::toi::test::TempDir& tmp, const PredictRe
 
 TEST(PredictBadInputs, BoxesFileOfAnotherDrive) {
   ::toi::test::TempDir tmp;
-  const std::string drive = write_drive(tmp, 6);
+  const std::string drive = test::write_drive(tmp, 6);
   PredictRequest req = request(tmp, drive);
   // Longer drive: boxes beyond frame 5.
   atomic_write(tmp / "0042.txt", "0 1 10 10 20 20 1\n40 1 10 10 20 20 1\n");
@@ -166,15 +131,15 @@ TEST(PredictBadInputs, BoxesFileOfAnotherDrive) {
 
 TEST(PredictBadInputs, FramesMissingInTheMiddle) {
   ::toi::test::TempDir tmp;
-  const std::string drive = write_drive(tmp, 8);
-  fs::remove(drive + "/image_02/data/" + name10(4) + ".png");
+  const std::string drive = test::write_drive(tmp, 8);
+  fs::remove(drive + "/image_02/data/" + test::name10(4) + ".png");
   expect_error_and_no_output(tmp, request(tmp, drive), predict_config(tmp), "0000000004.png is missing (found 0..3, 5..7)");
 }
 
 TEST(PredictBadInputs, CorruptPng) {
   ::toi::test::TempDir tmp;
-  const std::string drive = write_drive(tmp, 8);
-  const std::string bad = drive + "/image_02/data/" + name10(5) + ".png";
+  const std::string drive = test::write_drive(tmp, 8);
+  const std::string bad = drive + "/image_02/data/" + test::name10(5) + ".png";
   const std::string bytes = read_file(bad);
   atomic_write(bad, bytes.substr(0, bytes.size() / 3));  // truncated PNG
   PredictRequest req = request(tmp, drive);
@@ -184,14 +149,14 @@ TEST(PredictBadInputs, CorruptPng) {
 
 TEST(PredictBadInputs, TrackIdReused) {
   ::toi::test::TempDir tmp;
-  const std::string drive = write_drive(tmp, 6);
+  const std::string drive = test::write_drive(tmp, 6);
   atomic_write(tmp / "0042.txt", "0 1 10 10 20 20 1\n2 3 10 10 20 20 1\n2 3 50 10 70 20 0\n");
   expect_error_and_no_output(tmp, request(tmp, drive), predict_config(tmp), "frame 2");
 }
 
 TEST(PredictBadInputs, SemanticModelWithoutSemanticSource) {
   ::toi::test::TempDir tmp;
-  const std::string drive = write_drive(tmp, 4);
+  const std::string drive = test::write_drive(tmp, 4);
   ExperimentConfig c = test::tiny_config();  // prep.semantic = none
   expect_error_and_no_output(tmp, request(tmp, drive), c, "prep.semantic");
   c.model.use_semantics = false;  // then no G is needed

@@ -1,16 +1,22 @@
 #pragma once
 // A small synthetic drive for the inference tests: frames with texture and moving boxes, tracks
 // that appear, disappear, pause and come back, a degenerate box, a frame without objects, and a
-// yaw rate that turns left and right. Sizes are tiny so that the tests stay fast.
+// yaw rate that turns left and right. Sizes are tiny so that the tests stay fast. `write_drive`
+// writes it as a KITTI raw drive folder with TOI boxes and label PNGs.
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <map>
 #include <vector>
 
 #include "config/experiment.h"
+#include "core/fs.h"
 #include "data/types.h"
 #include "infer/boxes_file.h"
+#include "test_util.h"
 
 namespace toi::infer::test {
 
@@ -76,6 +82,41 @@ inline cv::Mat drive_labels(int f, const std::vector<TrackedBox>& boxes) {
     if (!b.box.degenerate())
       cv::rectangle(ids, cv::Point(b.box.x1, b.box.y1), cv::Point(b.box.x2, b.box.y2), cv::Scalar(13), cv::FILLED);
   return ids;
+}
+
+inline std::string name10(int f) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%010d", f);
+  return buf;
+}
+
+// DIR/raw/2011_09_26/2011_09_26_drive_0042_sync (frames + OXTS), DIR/0042.txt (TOI boxes),
+// DIR/semantic/0042/%010d.png (train ids). Returns the drive folder.
+inline std::string write_drive(const ::toi::test::TempDir& tmp, int frames) {
+  const std::string drive = tmp / "raw/2011_09_26/2011_09_26_drive_0042_sync";
+  make_dirs(drive + "/image_02/data");
+  make_dirs(drive + "/oxts/data");
+  make_dirs(tmp / "semantic/0042");
+  const auto boxes = drive_boxes(frames);
+  std::string rows;
+  for (int f = 0; f < frames; ++f) {
+    cv::Mat bgr;
+    cv::cvtColor(drive_frame(f, boxes.at(f)), bgr, cv::COLOR_RGB2BGR);
+    cv::imwrite(drive + "/image_02/data/" + name10(f) + ".png", bgr);
+    cv::imwrite(tmp / ("semantic/0042/" + name10(f) + ".png"), drive_labels(f, boxes.at(f)));
+    std::string oxts;
+    for (int i = 0; i < 30; ++i)
+      oxts += (i == 22 ? std::to_string(drive_yaw(f) * M_PI / 180.0) : std::string("0.1")) + " ";
+    atomic_write(drive + "/oxts/data/" + name10(f) + ".txt", oxts + "\n");
+    for (const auto& b : boxes.at(f)) {
+      char line[128];
+      std::snprintf(line, sizeof line, "%d %d %.1f %.1f %.1f %.1f %d\n", f, b.track_id, b.box.x1, b.box.y1, b.box.x2,
+                    b.box.y2, b.label);
+      rows += line;
+    }
+  }
+  atomic_write(tmp / "0042.txt", rows);
+  return drive;
 }
 
 }  // namespace toi::infer::test

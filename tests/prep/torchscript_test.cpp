@@ -8,27 +8,10 @@
 #include "prep/semantic.h"
 #include "prep/torchscript_segmenter.h"
 #include "test_util.h"
+#include "tiny_segmenter.h"
 
 namespace toi::prep {
 namespace {
-
-// A "segmentation model": the class is the index of the centre nearest the normalised red
-// channel; centres evenly spread over [-2.2, 2.3] (the range of ImageNet-normalised red).
-constexpr const char* kTinySegmenter = R"(
-def forward(self, x):
-    k = torch.arange(19).to(x.dtype).view(1, 19, 1, 1)
-    centres = -2.2 + k * (4.5 / 18.0)
-    r = x[:, 0:1, :, :]
-    return -(r - centres) * (r - centres)
-)";
-
-constexpr const char* kTinyDictSegmenter = R"(
-def forward(self, x):
-    k = torch.arange(19).to(x.dtype).view(1, 19, 1, 1)
-    centres = -2.2 + k * (4.5 / 18.0)
-    r = x[:, 0:1, ::2, ::2]
-    return {"out": -(r - centres) * (r - centres), "aux": r}
-)";
 
 std::string save_module(const std::string& path, const char* source) {
   torch::jit::Module m("TinySegmenter");
@@ -53,7 +36,7 @@ cv::Mat two_halves() {
 
 TEST(TorchscriptSegmenter, RunsASavedModelAndTakesTheArgmax) {
   test::TempDir dir;
-  auto seg = make_torchscript_segmenter(save_module(dir / "tiny.pt", kTinySegmenter), 1);
+  auto seg = make_torchscript_segmenter(save_module(dir / "tiny.pt", test::kTinySegmenter), 1);
   const cv::Mat ids = seg->segment(two_halves());
   ASSERT_EQ(ids.type(), CV_8UC1);
   ASSERT_EQ(ids.size(), cv::Size(12, 8));
@@ -65,7 +48,7 @@ TEST(TorchscriptSegmenter, RunsASavedModelAndTakesTheArgmax) {
 
 TEST(TorchscriptSegmenter, AcceptsTorchvisionStyleDictAndResizesOutput) {
   test::TempDir dir;
-  auto seg = make_torchscript_segmenter(save_module(dir / "dict.pt", kTinyDictSegmenter), 1);
+  auto seg = make_torchscript_segmenter(save_module(dir / "dict.pt", test::kTinyDictSegmenter), 1);
   const cv::Mat ids = seg->segment(two_halves());
   ASSERT_EQ(ids.size(), cv::Size(12, 8));  // the [1, 19, 4, 6] output is resized to the frame
   EXPECT_EQ(ids.at<uchar>(3, 1), expected_class(0));

@@ -24,6 +24,7 @@
 #include "model/importance_net.h"
 #include "model/weights.h"
 #include "prep/semantic.h"
+#include "prep/tiny_segmenter.h"
 #include "prep/torchscript_segmenter.h"
 #include "test_util.h"
 #include "train/train_fixtures.h"
@@ -208,19 +209,12 @@ TEST(RealDataCorruptWeights, TorchvisionPthLegacyTruncatedIsAnErrorAndFlipsNever
 
 // ---- TorchScript ------------------------------------------------------------------------------
 
-constexpr const char* kTinySegmenter = R"(
-def forward(self, x):
-    k = torch.arange(19).to(x.dtype).view(1, 19, 1, 1)
-    centres = -2.2 + k * (4.5 / 18.0)
-    r = x[:, 0:1, :, :]
-    return -(r - centres) * (r - centres)
-)";
 
 TEST(CorruptWeights, TorchScriptTruncatedOrBitFlippedIsAnErrorNamingItOrTheSameOutput) {
   test::TempDir dir;
   torch::jit::Module m("TinySegmenter");
   m.register_parameter("scale", torch::ones({16}), false);  // a tensor inside the file as well
-  m.define(kTinySegmenter);
+  m.define(test::kTinySegmenter);
   m.save(dir / "good.pt");
   cv::Mat frame(6, 8, CV_8UC3);
   for (int x = 0; x < 8; ++x) frame.col(x).setTo(cv::Scalar(30 * x, 40, 50));

@@ -31,29 +31,6 @@ namespace {
 constexpr size_t kPage = 4096;
 size_t pages(size_t bytes) { return (bytes + kPage - 1) / kPage; }
 
-// metrics.jsonl without the wall-time field.
-std::vector<nlohmann::json> metrics(const std::string& run) {
-  std::vector<nlohmann::json> out;
-  const std::string text = read_file(run + "/metrics.jsonl");
-  for (const auto& line : split_lines(text)) {
-    auto j = nlohmann::json::parse(std::string(line.text));
-    j.erase("seconds");
-    out.push_back(j);
-  }
-  return out;
-}
-
-double max_abs_diff(const std::string& a_path, const std::string& b_path, const model::ModelConfig& config) {
-  model::ImportanceNet a(config), b(config);
-  model::load_checkpoint(a_path, *a);
-  model::load_checkpoint(b_path, *b);
-  auto pb = b->named_parameters();
-  double worst = 0;
-  for (const auto& p : a->named_parameters())
-    worst = std::max(worst, (p.value() - pb[p.key()]).abs().max().item<double>());
-  return worst;
-}
-
 TEST(FaultFullDisk, TrainOnAFullDiskKeepsTheLastCheckpointAndResumesToTheSameResult) {
   test::TempDir tmp;
   test::write_toi_annotations(tmp / "ann", 2, 10);
@@ -87,37 +64,8 @@ TEST(FaultFullDisk, TrainOnAFullDiskKeepsTheLastCheckpointAndResumesToTheSameRes
 
   disk.resize(64 << 20);
   train::run_training(config, {{tmp / "ann", "", ""}, run, true}, hooks);
-  EXPECT_LE(max_abs_diff(tmp / "whole/checkpoint.pt", run + "/checkpoint.pt", config.model), 1e-6);
-  EXPECT_EQ(metrics(tmp / "whole"), metrics(run));
-}
-
-// A small drive folder as predict_test.cpp writes it: frames, OXTS, TOI boxes, label PNGs.
-std::string write_drive(const test::TempDir& tmp, int frames) {
-  const std::string drive = tmp / "raw/2011_09_26/2011_09_26_drive_0042_sync";
-  make_dirs(drive + "/image_02/data");
-  make_dirs(drive + "/oxts/data");
-  make_dirs(tmp / "semantic/0042");
-  const auto boxes = infer::test::drive_boxes(frames);
-  std::string rows;
-  for (int f = 0; f < frames; ++f) {
-    char name[32];
-    std::snprintf(name, sizeof name, "%010d", f);
-    cv::Mat bgr;
-    cv::cvtColor(infer::test::drive_frame(f, boxes.at(f)), bgr, cv::COLOR_RGB2BGR);
-    cv::imwrite(drive + "/image_02/data/" + name + ".png", bgr);
-    cv::imwrite(tmp / ("semantic/0042/" + std::string(name) + ".png"), infer::test::drive_labels(f, boxes.at(f)));
-    std::string oxts;
-    for (int i = 0; i < 30; ++i) oxts += (i == 22 ? std::to_string(infer::test::drive_yaw(f) * M_PI / 180.0) : "0.1") + std::string(" ");
-    atomic_write(drive + "/oxts/data/" + name + ".txt", oxts + "\n");
-    for (const auto& b : boxes.at(f)) {
-      char line[128];
-      std::snprintf(line, sizeof line, "%d %d %.1f %.1f %.1f %.1f %d\n", f, b.track_id, b.box.x1, b.box.y1, b.box.x2,
-                    b.box.y2, b.label);
-      rows += line;
-    }
-  }
-  atomic_write(tmp / "0042.txt", rows);
-  return drive;
+  EXPECT_LE(test::checkpoint_max_abs_diff(tmp / "whole/checkpoint.pt", run + "/checkpoint.pt", config.model), 1e-6);
+  EXPECT_EQ(test::metrics_without_time(tmp / "whole"), test::metrics_without_time(run));
 }
 
 struct PredictSetup {
@@ -125,7 +73,7 @@ struct PredictSetup {
   std::string drive;
   infer::LoadedModel model;
   PredictSetup() {
-    drive = write_drive(tmp, 8);
+    drive = infer::test::write_drive(tmp, 8);
     ExperimentConfig config = infer::test::tiny_config();
     config.prep.semantic = "png:" + (tmp / "semantic");
     config.train.threads = 1;

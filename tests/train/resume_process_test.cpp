@@ -40,29 +40,6 @@ int run_toi(const std::vector<std::string>& args, const std::vector<std::string>
   return status;
 }
 
-double max_abs_diff(const std::string& a_path, const std::string& b_path,
-                    const model::ModelConfig& config) {
-  model::ImportanceNet a(config), b(config);
-  model::load_checkpoint(a_path, *a);
-  model::load_checkpoint(b_path, *b);
-  auto pb = b->named_parameters();
-  double worst = 0;
-  for (const auto& p : a->named_parameters())
-    worst = std::max(worst, (p.value() - pb[p.key()]).abs().max().item<double>());
-  return worst;
-}
-
-// metrics.jsonl without the wall-time field.
-std::vector<nlohmann::json> metrics(const std::string& run) {
-  std::vector<nlohmann::json> out;
-  const std::string text = read_file(run + "/metrics.jsonl");  // split_lines views into it
-  for (const auto& line : split_lines(text)) {
-    auto j = nlohmann::json::parse(std::string(line.text));
-    j.erase("seconds");
-    out.push_back(j);
-  }
-  return out;
-}
 
 class ResumeProcess : public ::testing::Test {
  protected:
@@ -87,14 +64,14 @@ TEST_F(ResumeProcess, SigkillMidEpochThenResumeEqualsUninterrupted) {
   const int killed = run_toi(train_args("killed"), {"TOI_FAULT_SIGNAL_AFTER_STEP=8:KILL"});
   ASSERT_TRUE(WIFSIGNALED(killed)) << "status " << killed;
   EXPECT_EQ(WTERMSIG(killed), SIGKILL);
-  EXPECT_EQ(metrics(tmp_ / "killed").size(), 1u);  // one epoch finished before the kill
+  EXPECT_EQ(test::metrics_without_time(tmp_ / "killed").size(), 1u);  // one epoch finished before the kill
   const int resumed = run_toi({"train", "--out", tmp_ / "killed", "--resume", "--annotations",
                                tmp_ / "ann", "--quiet"});
   ASSERT_TRUE(WIFEXITED(resumed) && WEXITSTATUS(resumed) == 0) << "status " << resumed;
-  EXPECT_LE(max_abs_diff(tmp_ / "full/checkpoint.pt", tmp_ / "killed/checkpoint.pt",
+  EXPECT_LE(test::checkpoint_max_abs_diff(tmp_ / "full/checkpoint.pt", tmp_ / "killed/checkpoint.pt",
                          config_.model),
             1e-6);
-  EXPECT_EQ(metrics(tmp_ / "full"), metrics(tmp_ / "killed"));
+  EXPECT_EQ(test::metrics_without_time(tmp_ / "full"), test::metrics_without_time(tmp_ / "killed"));
 }
 
 TEST_F(ResumeProcess, SigtermCheckpointsAndExits143) {
@@ -108,9 +85,9 @@ TEST_F(ResumeProcess, SigtermCheckpointsAndExits143) {
   const int resumed =
       run_toi({"train", "--out", tmp_ / "term", "--resume", "--annotations", tmp_ / "ann", "--quiet"});
   ASSERT_TRUE(WIFEXITED(resumed) && WEXITSTATUS(resumed) == 0);
-  EXPECT_LE(max_abs_diff(tmp_ / "full/checkpoint.pt", tmp_ / "term/checkpoint.pt", config_.model),
+  EXPECT_LE(test::checkpoint_max_abs_diff(tmp_ / "full/checkpoint.pt", tmp_ / "term/checkpoint.pt", config_.model),
             1e-6);
-  EXPECT_EQ(metrics(tmp_ / "full"), metrics(tmp_ / "term"));
+  EXPECT_EQ(test::metrics_without_time(tmp_ / "full"), test::metrics_without_time(tmp_ / "term"));
 }
 
 TEST_F(ResumeProcess, EvalJsonHasTheKeys) {

@@ -1,5 +1,9 @@
 #pragma once
-// Small datasets and tiny configs for the train tests, built in code.
+// Small datasets and tiny configs for the train tests, built in code, and the comparisons of
+// two runs (weights of two checkpoints, metrics.jsonl without wall times).
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -7,6 +11,9 @@
 
 #include "config/experiment.h"
 #include "core/fs.h"
+#include "core/text.h"
+#include "model/importance_net.h"
+#include "model/weights.h"
 
 namespace toi::test {
 
@@ -67,6 +74,31 @@ inline ExperimentConfig tiny_image_config() {
   c.model.roi_size = 4;
   c.prep.input_size = 64;
   return c;
+}
+
+// Largest absolute difference between the parameters of two checkpoints of `config`.
+inline double checkpoint_max_abs_diff(const std::string& a_path, const std::string& b_path,
+                                      const model::ModelConfig& config) {
+  model::ImportanceNet a(config), b(config);
+  model::load_checkpoint(a_path, *a);
+  model::load_checkpoint(b_path, *b);
+  auto pb = b->named_parameters();
+  double worst = 0;
+  for (const auto& p : a->named_parameters())
+    worst = std::max(worst, (p.value() - pb[p.key()]).abs().max().item<double>());
+  return worst;
+}
+
+// RUN/metrics.jsonl without the wall-time field, one object an epoch.
+inline std::vector<nlohmann::json> metrics_without_time(const std::string& run) {
+  std::vector<nlohmann::json> out;
+  const std::string text = read_file(run + "/metrics.jsonl");  // split_lines views into it
+  for (const auto& line : split_lines(text)) {
+    auto j = nlohmann::json::parse(std::string(line.text));
+    j.erase("seconds");
+    out.push_back(j);
+  }
+  return out;
 }
 
 }  // namespace toi::test
