@@ -23,26 +23,17 @@ void init_like_torchvision(torch::nn::Module& module) {
 
 }  // namespace
 
-std::vector<int64_t> ConvBn::fold_key() const {
-  std::vector<int64_t> key;
-  for (const torch::Tensor* t : {&conv_->weight, &bn_->weight, &bn_->bias, &bn_->running_mean, &bn_->running_var}) {
-    key.push_back(t->_version());
-    key.push_back(reinterpret_cast<int64_t>(t->data_ptr()));
-    key.push_back(static_cast<int64_t>(t->scalar_type()));
-  }
-  return key;
-}
-
 torch::Tensor ConvBn::forward(const torch::Tensor& x) {
   if (bn_->is_training() || torch::GradMode::is_enabled()) return bn_->forward(conv_->forward(x));
-  std::vector<int64_t> key = fold_key();
-  if (!weight_.defined() || key != key_) {
+  TensorStamp stamp =
+      tensor_stamp({&conv_->weight, &bn_->weight, &bn_->bias, &bn_->running_mean, &bn_->running_var});
+  if (!weight_.defined() || stamp != stamp_) {
     // BN(conv(x)) = conv(x) * s + (beta - mean * s) with s = gamma / sqrt(var + eps), in fp32.
     const torch::Tensor& w = conv_->weight;
     torch::Tensor s = bn_->weight.to(torch::kFloat) * (bn_->running_var.to(torch::kFloat) + bn_->options.eps()).rsqrt();
     weight_ = (w.to(torch::kFloat) * s.view({-1, 1, 1, 1})).to(w.scalar_type()).contiguous(w.suggest_memory_format());
     bias_ = (bn_->bias.to(torch::kFloat) - bn_->running_mean.to(torch::kFloat) * s).to(w.scalar_type());
-    key_ = std::move(key);
+    stamp_ = std::move(stamp);
     ++folds_;
   }
   return torch::conv2d(x, weight_, bias_, stride_, padding_);

@@ -7,6 +7,8 @@
 #include <memory>
 #include <vector>
 
+#include "model/tensor_stamp.h"
+
 namespace toi::model {
 
 // A convolution (no bias) followed by BatchNorm. In training, or whenever gradients are
@@ -22,12 +24,11 @@ class ConvBn {
   int64_t folds() const { return folds_; }       // times the folded weights were (re)computed
 
  private:
-  std::vector<int64_t> fold_key() const;
   torch::nn::Conv2d conv_;
   torch::nn::BatchNorm2d bn_;
   int64_t stride_, padding_;
   torch::Tensor weight_, bias_;  // folded
-  std::vector<int64_t> key_;     // versions and data pointers the folded weights were made from
+  TensorStamp stamp_;            // of the five tensors the folded weights were made from
   int64_t folds_ = 0;
 };
 

@@ -28,20 +28,19 @@ torch::Tensor LstmImpl::input_projection(const torch::Tensor& x) {
                               at::autocast::get_autocast_cpu_dtype() == at::kBFloat16 &&
                               !torch::GradMode::is_enabled();
   if (!bf16_inference) {
-    if (torch::GradMode::is_enabled() || x.dim() < 2) return torch::nn::functional::linear(x, w_ih_[0], b_ih_[0]);
+    // [..., in] -> [M, in] -> [..., 4H]; the cache falls back to LibTorch's linear where packing
+    // does not apply (gradients, the BLAS backend).
     std::vector<int64_t> shape = x.sizes().vec();
     shape.back() = w_ih_[0].size(0);
     return w_ih0_packed_.linear(x.reshape({-1, x.size(-1)}), w_ih_[0], b_ih_[0]).view(shape);
   }
   // Autocast would cast the 52 M weights of W_ih_l0 at every call (its cache lives only as long
   // as one autocast scope): keep one bf16 copy, refreshed when the weight changes.
-  if (!w_ih0_bf16_.defined() || w_ih0_version_ != w_ih_[0]._version() ||
-      w_ih0_source_ != w_ih_[0].data_ptr() || b_ih0_version_ != b_ih_[0]._version()) {
+  TensorStamp stamp = tensor_stamp({&w_ih_[0], &b_ih_[0]});
+  if (!w_ih0_bf16_.defined() || stamp != w_ih0_bf16_stamp_) {
     w_ih0_bf16_ = w_ih_[0].to(at::kBFloat16);
     b_ih0_bf16_ = b_ih_[0].to(at::kBFloat16);
-    w_ih0_version_ = w_ih_[0]._version();
-    b_ih0_version_ = b_ih_[0]._version();
-    w_ih0_source_ = w_ih_[0].data_ptr();
+    w_ih0_bf16_stamp_ = std::move(stamp);
   }
   c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::DispatchKey::AutocastCPU);
   return torch::nn::functional::linear(x.to(at::kBFloat16), w_ih0_bf16_, b_ih0_bf16_);

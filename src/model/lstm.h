@@ -7,6 +7,7 @@
 #include <torch/torch.h>
 
 #include "model/onednn_gemm.h"
+#include "model/tensor_stamp.h"
 
 namespace toi::model {
 
@@ -30,10 +31,9 @@ class LstmImpl : public torch::nn::Module {
  private:
   int64_t input_, hidden_, layers_;
   std::vector<torch::Tensor> w_ih_, w_hh_, b_ih_, b_hh_;
-  // bf16 copies of W_ih_l0 / b_ih_l0 for inference, with the version and storage they copy.
+  // bf16 copies of W_ih_l0 / b_ih_l0 for inference, with the stamp of the tensors they copy.
   torch::Tensor w_ih0_bf16_, b_ih0_bf16_;
-  int64_t w_ih0_version_ = -1, b_ih0_version_ = -1;
-  const void* w_ih0_source_ = nullptr;
+  TensorStamp w_ih0_bf16_stamp_;
   PackedLinearCache w_ih0_packed_;  // fp32 inference with the oneDNN GEMM backend
 };
 TORCH_MODULE(Lstm);

@@ -170,13 +170,10 @@ torch::Tensor PackedLinearCache::linear(const torch::Tensor& x, const torch::Ten
                       x.scalar_type() == at::kFloat && weight.scalar_type() == at::kFloat && bias.defined() &&
                       x.device().is_cpu();
   if (!packed) return torch::nn::functional::linear(x, weight, bias);
-  if (!packed_ || weight_data_ != weight.data_ptr() || bias_data_ != bias.data_ptr() ||
-      weight_version_ != weight._version() || bias_version_ != bias._version()) {
+  TensorStamp stamp = tensor_stamp({&weight, &bias});
+  if (!packed_ || stamp != stamp_) {
     packed_ = std::make_shared<PackedLinear>(weight, bias);
-    weight_data_ = weight.data_ptr();
-    bias_data_ = bias.data_ptr();
-    weight_version_ = weight._version();
-    bias_version_ = bias._version();
+    stamp_ = std::move(stamp);
   }
   return packed_->forward(x);
 }

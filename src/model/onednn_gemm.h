@@ -23,6 +23,8 @@
 #include <memory>
 #include <string>
 
+#include "model/tensor_stamp.h"
+
 namespace toi::model {
 
 enum class GemmBackend { kBlas, kOneDnn };
@@ -52,8 +54,7 @@ class PackedLinear {
   int64_t in_ = 0, out_ = 0;
 };
 
-// A PackedLinear of (weight, bias) rebuilt whenever either changes (data pointer or version
-// counter: an optimiser step, load_state_dict or copy_ all bump it).
+// A PackedLinear of (weight, bias) rebuilt whenever either changes (tensor_stamp).
 class PackedLinearCache {
  public:
   // x: [M, K] -> [M, N]; fp32 inference with oneDNN; LibTorch's linear otherwise.
@@ -61,9 +62,7 @@ class PackedLinearCache {
 
  private:
   std::shared_ptr<PackedLinear> packed_;
-  const void* weight_data_ = nullptr;
-  const void* bias_data_ = nullptr;
-  int64_t weight_version_ = -1, bias_version_ = -1;
+  TensorStamp stamp_;  // of (weight, bias) when packed_ was made
 };
 
 }  // namespace toi::model

@@ -394,10 +394,8 @@ StateDict read_legacy_state_dict(const std::string& bytes, const std::string& or
   return to_state_dict(root, origin);
 }
 
-bool is_zip(const std::string& bytes) { return bytes.size() >= 4 && bytes.compare(0, 4, "PK\x03\x04") == 0; }
-
 StateDict read_state_dict_bytes(const std::string& bytes, const std::string& origin) {
-  if (!is_zip(bytes)) return read_legacy_state_dict(bytes, origin);
+  if (!looks_like_zip(bytes)) return read_legacy_state_dict(bytes, origin);
   read_zip_index(bytes, origin);  // structure + CRC-32 of every entry: PyTorch's reader skips them
   try {
     std::istringstream in(bytes);
@@ -428,20 +426,8 @@ StateDict module_state(const torch::nn::Module& module) {
   return out;
 }
 
-struct CheckpointFile {
-  CheckpointContents contents;
-  std::string model_bytes;
-};
-
-CheckpointFile read_checkpoint_file(const std::string& path) {
-  const std::string bytes = read_file(path);
-  const CheckpointHeader header = read_checkpoint_header(bytes, path);
-  CheckpointFile file;
-  file.contents.version = header.version;
-  file.contents.config_yaml = header.config_yaml;
-  file.contents.training_state = header.training_state;
-  file.model_bytes = std::string(header.model_bytes);
-  return file;
+CheckpointContents contents_of(const CheckpointHeader& header) {
+  return {header.version, header.config_yaml, header.training_state};
 }
 
 }  // namespace
@@ -507,12 +493,16 @@ void save_checkpoint(const std::string& path, const torch::nn::Module& model, co
   atomic_write(path, out);
 }
 
-CheckpointContents read_checkpoint_contents(const std::string& path) { return read_checkpoint_file(path).contents; }
+CheckpointContents read_checkpoint_contents(const std::string& path) {
+  const std::string bytes = read_file(path);
+  return contents_of(read_checkpoint_header(bytes, path));  // the model bytes are never copied
+}
 
 CheckpointContents load_checkpoint(const std::string& path, torch::nn::Module& model) {
-  CheckpointFile file = read_checkpoint_file(path);
-  load_state_dict(model, read_state_dict_bytes(file.model_bytes, path + ":model.pth"), path);
-  return file.contents;
+  const std::string bytes = read_file(path);
+  const CheckpointHeader header = read_checkpoint_header(bytes, path);  // views into `bytes`
+  load_state_dict(model, read_state_dict_bytes(std::string(header.model_bytes), path + ":model.pth"), path);
+  return contents_of(header);
 }
 
 }  // namespace toi::model
