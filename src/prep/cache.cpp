@@ -4,9 +4,6 @@
 #include <filesystem>
 #include <set>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/text.h"
@@ -168,12 +165,7 @@ std::string PreparedCache::verified_bytes(const std::string& rel) const {
 }
 
 cv::Mat PreparedCache::verified_png(const std::string& rel) const {
-  const std::string bytes = verified_bytes(rel);
-  cv::Mat bgr = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
-  if (bgr.empty()) throw Error(dir_ + "/" + rel, 0, "cannot decode image (expected a PNG colour image)");
-  cv::Mat rgb;
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  return rgb;
+  return decode_rgb(verified_bytes(rel), dir_ + "/" + rel);
 }
 
 namespace {

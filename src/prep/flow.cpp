@@ -15,13 +15,19 @@
 
 namespace toi::prep {
 
-cv::Mat read_rgb(const std::string& path) {
-  if (!file_exists(path)) throw Error(path, 0, "image not found");
-  cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
-  if (bgr.empty()) throw Error(path, 0, "cannot decode image (expected a PNG/JPEG colour image)");
+cv::Mat decode_rgb(const std::string& bytes, const std::string& origin) {
+  cv::Mat bgr;  // stays empty for an empty file (imdecode asserts on an empty buffer)
+  if (!bytes.empty())
+    bgr = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())), cv::IMREAD_COLOR);
+  if (bgr.empty()) throw Error(origin, 0, "cannot decode image (expected a PNG/JPEG colour image)");
   cv::Mat rgb;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   return rgb;
+}
+
+cv::Mat read_rgb(const std::string& path) {
+  if (!file_exists(path)) throw Error(path, 0, "image not found");
+  return decode_rgb(read_file(path), path);
 }
 
 std::string encode_png(const cv::Mat& image) {

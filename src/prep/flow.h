@@ -13,6 +13,8 @@ namespace toi::prep {
 
 // Reads an image file as RGB; throws toi::Error naming the file when it cannot be decoded.
 cv::Mat read_rgb(const std::string& path);  // -> [H, W] CV_8UC3 RGB
+// An encoded PNG / JPEG held in `bytes` -> [H, W] CV_8UC3 RGB; toi::Error naming `origin`.
+cv::Mat decode_rgb(const std::string& bytes, const std::string& origin);
 // Writes an RGB image as PNG atomically (temporary + rename).
 void write_rgb_png(const std::string& path, const cv::Mat& rgb);
 // Encodes an image as PNG bytes (RGB in, stored as a normal colour PNG).

@@ -36,15 +36,6 @@ std::string absolute(const std::string& p) {
   return p.empty() ? p : std::filesystem::absolute(p).lexically_normal().string();
 }
 
-cv::Mat decode_rgb(const std::string& bytes, const std::string& origin) {
-  cv::Mat bgr = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())),
-                             cv::IMREAD_COLOR);
-  if (bgr.empty()) throw Error(origin, 0, "cannot decode image (expected a PNG/JPEG colour image)");
-  cv::Mat rgb;
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  return rgb;
-}
-
 // The source spec "kind:PATH" -> PATH (empty when the spec is not of that kind).
 std::string spec_path(const std::string& spec, const std::string& kind) {
   const std::string prefix = kind + ":";
