@@ -2,14 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/text.h"
+#include "data/dataset.h"
 #include "data/parsers.h"
 #include "prep/flow.h"
+#include "prep/manifest.h"
 
 namespace toi::prep {
 
@@ -50,29 +51,6 @@ void add_match(LaneMatch& total, const LaneMatch& frame) {
   total.false_negatives += frame.false_negatives;
 }
 
-namespace {
-
-std::string frame_name(int f, const char* ext) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%010d%s", f, ext);
-  return buf;
-}
-
-// set_dir/raw/<date>/<date>_drive_<id>_sync
-std::string drive_folder(const std::string& set_dir, const std::string& id) {
-  const std::string suffix = "_drive_" + id + "_sync";
-  const fs::path raw = fs::path(set_dir) / "raw";
-  if (fs::is_directory(raw))
-    for (const auto& date : fs::directory_iterator(raw)) {
-      if (!date.is_directory()) continue;
-      const std::string name = date.path().filename().string() + suffix;
-      if (fs::is_directory(date.path() / name)) return (date.path() / name).string();
-    }
-  throw Error("lane evaluation: no drive folder raw/*/*" + suffix + " under " + set_dir);
-}
-
-}  // namespace
-
 LaneEvaluation evaluate_lane_detector(const std::string& set_dir, const LaneConfig& config,
                                       const OpenRoadCriteria& criteria) {
   const fs::path lanes_root = fs::path(set_dir) / "lanes";
@@ -84,14 +62,15 @@ LaneEvaluation evaluate_lane_detector(const std::string& set_dir, const LaneConf
 
   LaneEvaluation out;
   for (const auto& id : drives) {
-    const std::string drive = drive_folder(set_dir, id);
+    const std::string drive = data::find_raw_drive_dir((fs::path(set_dir) / "raw").string(), id);
+    if (drive.empty()) throw Error("lane evaluation: no drive folder raw/*/*_drive_" + id + "_sync under " + set_dir);
     const auto oxts = data::read_oxts_folder(drive);
     LaneDetector detector(config);
     for (int f = 0;; ++f) {
-      const std::string truth_path = (lanes_root / id / frame_name(f, ".lines.txt")).string();
+      const std::string truth_path = (lanes_root / id / (detail::frame_name(f) + ".lines.txt")).string();
       if (!file_exists(truth_path)) break;
       if (size_t(f) >= oxts.size()) throw Error("lane evaluation: no OXTS record of frame " + std::to_string(f) + " in " + drive);
-      const cv::Mat image = read_rgb(drive + "/image_02/data/" + frame_name(f, ".png"));
+      const cv::Mat image = read_rgb(drive + "/image_02/data/" + detail::frame_name(f) + ".png");
       const FrameLanes found = detector.detect(image);
       std::vector<Polyline> truth, predicted;
       for (const auto& lane : data::parse_culane_lines(read_file(truth_path), truth_path)) {
