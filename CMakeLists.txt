@@ -27,6 +27,13 @@ find_package(nlohmann_json REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+# XGBoost's C API (Debian libxgboost-dev): header + library. Its CMake package also checks for
+# the `xgboost` program, which the -dev package does not ship, so it is found by hand.
+find_path(XGBOOST_INCLUDE_DIR xgboost/c_api.h REQUIRED)
+find_library(XGBOOST_LIBRARY NAMES xgboost REQUIRED)
+add_library(toi_xgboost INTERFACE)
+target_include_directories(toi_xgboost SYSTEM INTERFACE ${XGBOOST_INCLUDE_DIR})
+target_link_libraries(toi_xgboost INTERFACE ${XGBOOST_LIBRARY})
 
 # LibTorch's exported flags carry -D_GLIBCXX_USE_CXX11_ABI; keep them on torch targets only.
 add_library(toi_warnings INTERFACE)
@@ -47,12 +54,14 @@ include(cmake/ToiHelpers.cmake)
 # ---- modules: dependencies run one way ---------------------------------------
 #   core  <- eval (std only)
 #   core  <- data <- synth, prep (OpenCV, no LibTorch)
+#   data  <- baselines (box-level baselines: std, nlohmann_json, XGBoost; no LibTorch, no OpenCV)
 #   model (LibTorch, no OpenCV)
 #   config (YAML <-> every module's config struct)
 #   train, infer compose data + prep + model + eval;  apps/ only parse arguments.
 add_subdirectory(src/core)
 add_subdirectory(src/eval)
 add_subdirectory(src/data)
+add_subdirectory(src/baselines)
 add_subdirectory(src/synth)
 add_subdirectory(src/prep)
 add_subdirectory(src/model)

@@ -10,6 +10,7 @@ PACKAGES=(
   libopencv-dev libopencv-contrib-dev  # OpenCV 4.6 + contrib (optflow: TV-L1)
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libxgboost-dev                     # XGBoost 1.7 C API (src/baselines)
   zlib1g-dev
 )
 missing=()

@@ -2,6 +2,7 @@
 add_subdirectory(core)
 add_subdirectory(data)
 add_subdirectory(eval)
+add_subdirectory(baselines)
 add_subdirectory(synth)
 add_subdirectory(prep)
 add_subdirectory(model)

@@ -12,6 +12,7 @@ add_executable(toi
   cmd_train.cpp
   cmd_eval.cpp
   cmd_ablate.cpp
+  cmd_cv.cpp
 )
 target_link_libraries(toi PRIVATE toi_prep toi_prep_torch toi_infer toi_config toi_synth toi_data toi_core CLI11::CLI11 spdlog::spdlog fmt::fmt toi_warnings)
 target_link_libraries(toi PRIVATE toi_model nlohmann_json::nlohmann_json)

@@ -1,8 +1,28 @@
 #include "common.h"
 
+#include <csignal>
+#include <cstdlib>
+
+#include "core/error.h"
 #include "core/fs.h"
 
 namespace toi::app {
+
+// Fault injection for tests (TOI_FAULT_SIGNAL_AFTER_STEP=N:KILL|TERM|INT): the process sends
+// itself the signal right after optimiser step N, as a crash or an operator would.
+void add_fault_injection(train::TrainHooks& hooks) {
+  const char* spec = std::getenv("TOI_FAULT_SIGNAL_AFTER_STEP");
+  if (!spec || !*spec) return;
+  const std::string s(spec);
+  const auto colon = s.find(':');
+  const long step = std::strtol(s.substr(0, colon).c_str(), nullptr, 10);
+  const std::string name = colon == std::string::npos ? "KILL" : s.substr(colon + 1);
+  const int signal = name == "TERM" ? SIGTERM : name == "INT" ? SIGINT : SIGKILL;
+  if (step <= 0) throw Error("TOI_FAULT_SIGNAL_AFTER_STEP: expected STEP[:KILL|TERM|INT], got '" + s + "'");
+  hooks.after_step = [step, signal](int64_t global_step, model::ImportanceNet&) {
+    if (global_step == step) std::raise(signal);
+  };
+}
 
 void ConfigOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--config", config_file, "experiment config YAML (default: built-in defaults)")

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "config/experiment.h"
+#include "train/trainer.h"
 
 namespace toi::app {
 
@@ -27,6 +28,10 @@ struct DataOptions {
   void apply(ExperimentConfig& config) const;  // --format overrides data.format
 };
 
+// Fault injection for tests (TOI_FAULT_SIGNAL_AFTER_STEP=N:KILL|TERM|INT): the process sends
+// itself the signal right after optimiser step N (of each training it runs).
+void add_fault_injection(train::TrainHooks& hooks);
+
 // Writes the resolved config as DIR/config.yaml (atomically).
 void write_resolved_config(const ExperimentConfig& config, const std::string& dir);
 
@@ -41,5 +46,6 @@ void add_model_info_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_ablate_command(CLI::App& app);
+void add_cv_command(CLI::App& app);
 
 }  // namespace toi::app

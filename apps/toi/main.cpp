@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   toi::app::add_train_command(app);
   toi::app::add_eval_command(app);
   toi::app::add_ablate_command(app);
+  toi::app::add_cv_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

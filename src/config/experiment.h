@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "baselines/config.h"
 #include "data/config.h"
 #include "eval/config.h"
 #include "infer/config.h"
@@ -20,6 +21,7 @@ struct ExperimentConfig {
   synth::SynthConfig synth;
   prep::PrepConfig prep;
   model::ModelConfig model;
+  baselines::BaselineConfig baseline;
   train::TrainConfig train;
   eval::EvalConfig eval;
   infer::InferConfig infer;
@@ -31,6 +33,7 @@ struct ExperimentConfig {
     v.section("synth", synth);
     v.section("prep", prep);
     v.section("model", model);
+    v.section("baseline", baseline);
     v.section("train", train);
     v.section("eval", eval);
     v.section("infer", infer);

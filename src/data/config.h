@@ -10,22 +10,37 @@ namespace toi::data {
 struct DataConfig {
   int clip_length = 16;            // T: frames per clip, ending at an annotated frame
   std::string format = "toi";      // annotation format: toi | ohnbar
-  int ohnbar_important_rank = 1;   // Ohn-Bar: important when the median rank <= this
-                                 // (lower median for an even number of votes)
-  std::string degenerate = "clamp";  // boxes with a side < min_box_px (all x2<=x1 or y2<=y1):
-                                   // clamp (grow to min_box_px) | skip (drop, counted)
-  double min_box_px = 1.0;         // smallest box side after clamping, pixels
-  std::string split = "frames";    // frames (paper's seeded random frame split) | drives
-  double train_fraction = 0.824;   // share of frames (or drives) used for training
-  int split_seed = 0;              // seed of the split
+  std::string ohnbar_merge = "pchip";  // Ohn-Bar: how the subjects' ranks merge: pchip | annotated
+                                       // pchip = Ohn-Bar's code: per subject, pchip along the track
+                                       // to every frame of its annotated extent, rounded, clipped
+                                       // 1..3; merged by the median rounded up (towards the less
+                                       // important rank). annotated = the every-10th annotated
+                                       // frames only, lower median.
+  int ohnbar_important_rank = 2;       // Ohn-Bar: important when the merged rank <= this. 2, since
+                                       // the paper's Ohn-Bar Acc 69 with F1 53 needs a base rate pi
+                                       // in 17.5 %..48.5 % (any classifier with F1 = 0.53 has
+                                       // 1 - 1.774 pi <= Acc <= 1 - 0.639 pi): rank <= 2 gives
+                                       // ~21 % important, rank <= 1 only ~4-5 %.
+  std::string degenerate = "clamp";    // boxes with a side < min_box_px (all x2<=x1 or y2<=y1):
+                                       // clamp (grow to min_box_px) | skip (drop, counted)
+  double min_box_px = 1.0;             // smallest box side after clamping, pixels
+  std::string split = "frames";        // frames (paper's seeded random frame split) | drives
+  double train_fraction = 0.824;       // share of frames (or drives) used for training
+  int split_seed = 0;                  // seed of the split
   std::vector<std::string> test_drives;  // drives split: these drive ids test (empty: by seed)
-  std::string split_file;          // read the split from this file instead (empty: compute)
+  std::string split_file;                // read the split from this file instead (empty: compute)
 
   template <class V>
   void visit(V& v) {
     v.field("clip_length", clip_length, "T: frames per clip, ending at an annotated frame");
     v.choice("format", format, {"toi", "ohnbar"}, "annotation format");
-    v.field("ohnbar_important_rank", ohnbar_important_rank, "Ohn-Bar: important when median rank <= this (lower median for even vote counts)");
+    v.choice("ohnbar_merge", ohnbar_merge, {"pchip", "annotated"},
+             "Ohn-Bar merge: pchip (Ohn-Bar's code: per subject pchip along the track to every "
+             "frame of its annotated extent, rounded, clipped 1..3, median rounded up = towards "
+             "the less important rank) | annotated (the every-10th annotated frames only, lower "
+             "median)");
+    v.field("ohnbar_important_rank", ohnbar_important_rank,
+            "Ohn-Bar: important when the merged rank <= this (2: the paper's base rate)");
     v.choice("degenerate", degenerate, {"clamp", "skip"}, "policy for boxes with x2<=x1 or y2<=y1");
     v.field("min_box_px", min_box_px, "smallest box side after clamping (pixels)");
     v.choice("split", split, {"frames", "drives"}, "paper's random frame split, or by drive");

@@ -272,11 +272,12 @@ std::vector<Drive> load_drives(const std::string& annotations_dir, const std::st
       drives.push_back(std::move(d));
     }
   } else if (config.format == "ohnbar") {
+    const OhnBarMerge merge = ohnbar_merge_from_name(config.ohnbar_merge);
     for (const auto& id : list_ohnbar_drives(annotations_dir)) {
       Drive d;
       d.id = id;
       d.annotation_file = annotations_dir + "/S*/2011_09_26_drive_" + id + "_sync*.txt";
-      d.rows = read_ohnbar_drive(annotations_dir, id, config.ohnbar_important_rank);
+      d.rows = read_ohnbar_drive(annotations_dir, id, config.ohnbar_important_rank, nullptr, merge);
       drives.push_back(std::move(d));
     }
     if (drives.empty())

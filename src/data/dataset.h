@@ -13,8 +13,12 @@ namespace toi::data {
 // Loads every drive of an annotation folder, sorted by drive id; rows sorted by (frame, obj_id).
 //   TOI: every file `<digits>.txt` directly in the folder is a drive (id = the digits); other
 //        files are ignored.
-//   Ohn-Bar: subject folders S1..S18, combined per drive by read_ohnbar_drive (median vote,
-//        important when the median rank <= config.ohnbar_important_rank).
+//   Ohn-Bar: subject folders S1..S18, combined per drive by read_ohnbar_drive with
+//        config.ohnbar_merge, important when the merged rank <= config.ohnbar_important_rank.
+//        pchip (default, Ohn-Bar's code): each subject's ranks interpolated along the track to
+//        every frame of its [first, last] annotated frame, merged by the median rounded up;
+//        so every frame of a track is an annotated frame (one clip each, boxes interpolated).
+//        annotated: only the every-10th frames the subjects ranked, lower median.
 // `raw_root` (may be empty) holds <date>/<date>_drive_XXXX_sync (find_raw_drive_dir). Per drive:
 //   num_frames: the frames of raw image_02/data when present (numbered 0..n-1 without gaps;
 //        an annotated frame without an image is an error), else last annotated frame + 1.

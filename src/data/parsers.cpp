@@ -5,12 +5,14 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
 #include <limits>
 #include <regex>
 #include <set>
 
 #include "core/error.h"
 #include "core/text.h"
+#include "data/pchip.h"
 
 namespace toi::data {
 namespace fs = std::filesystem;
@@ -282,21 +284,66 @@ std::vector<OxtsRecord> read_oxts_folder(const std::string& drive_dir) {
   return records;
 }
 
+OhnBarMerge ohnbar_merge_from_name(const std::string& name) {
+  if (name == "annotated") return OhnBarMerge::kAnnotated;
+  if (name == "pchip") return OhnBarMerge::kPchip;
+  throw Error("data.ohnbar_merge: expected pchip or annotated, got '" + name + "'");
+}
+
 int median_rank(std::vector<int> ranks) {
   if (ranks.empty()) throw Error("median_rank: expected at least one rank");
   std::sort(ranks.begin(), ranks.end());
   return ranks[(ranks.size() - 1) / 2];
 }
 
-std::vector<AnnotationRow> read_ohnbar_drive(
-    const std::string& root, const std::string& drive_id, int important_rank,
-    std::map<std::pair<int, int>, std::vector<int>>* votes) {
-  struct Vote {
-    std::vector<int> ranks;  // one per subject, in subject order
-    Box box;                 // from the first subject that ranked the object
-  };
-  std::map<std::pair<int, int>, Vote> objects;
-  int subjects = 0;
+int median_rank_up(std::vector<int> ranks) {
+  if (ranks.empty()) throw Error("median_rank_up: expected at least one rank");
+  std::sort(ranks.begin(), ranks.end());
+  const size_t n = ranks.size();
+  if (n % 2 == 1) return ranks[n / 2];
+  const int sum = ranks[n / 2 - 1] + ranks[n / 2];
+  return sum / 2 + sum % 2;  // ceil(sum / 2) for the positive ranks 1..3
+}
+
+std::vector<int> interpolate_track_ranks(const std::vector<int>& frames,
+                                         const std::vector<int>& ranks, int first, int last) {
+  if (frames.empty() || frames.size() != ranks.size()) {
+    throw Error(
+        "interpolate_track_ranks: expected one rank per frame and at least one frame, got " +
+        std::to_string(frames.size()) + " frames and " + std::to_string(ranks.size()) + " ranks");
+  }
+  if (last < first) {
+    throw Error("interpolate_track_ranks: expected first <= last, got " + std::to_string(first) +
+                " > " + std::to_string(last));
+  }
+  const size_t count = static_cast<size_t>(last - first) + 1;
+  if (frames.size() == 1) return std::vector<int>(count, ranks[0]);  // constant, as Ohn-Bar's
+  std::vector<double> x(frames.begin(), frames.end()), y(ranks.begin(), ranks.end()), xq(count);
+  for (size_t i = 0; i < count; ++i) xq[i] = first + static_cast<double>(i);
+  std::vector<int> out(count);
+  const std::vector<double> values = pchip(x, y, xq);
+  for (size_t i = 0; i < count; ++i) {
+    // MATLAB's round takes a half away from zero. Where the interpolant is exactly a half, the
+    // double can land 1 ulp below it (pchip({0,10,20}, {3,1,3}, 5) = 1.4999999999999998 by
+    // ppval's Horner order): a value within 1e-9 of a half counts as the half.
+    const double v = values[i];
+    const double rounded = std::fabs(v - std::trunc(v)) >= 0.5 - 1e-9
+                               ? std::trunc(v) + (v < 0 ? -1.0 : 1.0)
+                               : std::trunc(v);
+    out[i] = std::clamp(static_cast<int>(rounded), 1, 3);
+  }
+  return out;
+}
+
+namespace {
+
+using FrameObj = std::pair<int, int>;
+
+// Per subject that has a file for the drive (in subject order), its final answer per
+// (frame, obj_id): a subject that ranked an object more than once counts with its last line.
+std::vector<std::map<FrameObj, OhnBarRow>> read_ohnbar_subjects(const std::string& root,
+                                                                const std::string& drive_id) {
+  std::vector<std::map<FrameObj, OhnBarRow>> subjects;
   for (const auto& [number, dir] : subject_dirs(root)) {
     std::string file;
     for (const auto& entry : fs::directory_iterator(dir)) {  // not recursive: old/, new/ ignored
@@ -310,19 +357,35 @@ std::vector<AnnotationRow> read_ohnbar_drive(
       file = entry.path().string();
     }
     if (file.empty()) continue;  // this subject did not rank the drive
-    ++subjects;
-    // A subject that ranked an object more than once: the last line is their final answer.
-    std::map<std::pair<int, int>, OhnBarRow> answers;
+    std::map<FrameObj, OhnBarRow> answers;
     for (const auto& r : parse_ohnbar(read_file(file), file)) answers[{r.frame, r.obj_id}] = r;
+    subjects.push_back(std::move(answers));
+  }
+  if (subjects.empty()) {
+    throw Error(root, 0,
+                "expected files 2011_09_26_drive_" + drive_id +
+                    "_sync*.txt in a subject folder, found none");
+  }
+  return subjects;
+}
+
+Box box_of(const OhnBarRow& r) { return Box{r.x, r.y, r.x + r.w, r.y + r.h}; }
+
+// Every-10th annotated frames only, lower median.
+std::vector<AnnotationRow> merge_annotated(
+    const std::vector<std::map<FrameObj, OhnBarRow>>& subjects, int important_rank,
+    std::map<FrameObj, std::vector<int>>* votes) {
+  struct Vote {
+    std::vector<int> ranks;  // one per subject, in subject order
+    Box box;                 // from the first subject that ranked the object
+  };
+  std::map<FrameObj, Vote> objects;
+  for (const auto& answers : subjects) {
     for (const auto& [key, r] : answers) {
       auto [it, fresh] = objects.try_emplace(key);
-      if (fresh) it->second.box = Box{r.x, r.y, r.x + r.w, r.y + r.h};
+      if (fresh) it->second.box = box_of(r);
       it->second.ranks.push_back(r.rank);
     }
-  }
-  if (subjects == 0) {
-    throw Error(root, 0,
-                "expected files 2011_09_26_drive_" + drive_id + "_sync*.txt in a subject folder, found none");
   }
   std::vector<AnnotationRow> rows;
   rows.reserve(objects.size());
@@ -336,6 +399,82 @@ std::vector<AnnotationRow> read_ohnbar_drive(
     if (votes) (*votes)[key] = vote.ranks;
   }
   return rows;  // sorted by (frame, obj_id): the map's order
+}
+
+// The box of a track at `frame` from its annotated boxes (frame -> first subject's row):
+// exact at an annotated frame, (x, y, w, h) linear between the nearest two, held outside.
+Box track_box_at(const std::map<int, OhnBarRow>& boxes, int frame) {
+  auto next = boxes.lower_bound(frame);
+  if (next != boxes.end() && next->first == frame) return box_of(next->second);
+  if (next == boxes.begin()) return box_of(next->second);
+  auto prev = std::prev(next);
+  if (next == boxes.end()) return box_of(prev->second);
+  const double t = double(frame - prev->first) / double(next->first - prev->first);
+  auto lerp = [t](float a, float b) { return static_cast<float>(a + t * (double(b) - a)); };
+  const OhnBarRow &a = prev->second, &b = next->second;
+  OhnBarRow r;
+  r.x = lerp(a.x, b.x);
+  r.y = lerp(a.y, b.y);
+  r.w = lerp(a.w, b.w);
+  r.h = lerp(a.h, b.h);
+  return box_of(r);
+}
+
+// Ohn-Bar's code: per subject pchip along each track, median rounded up, every frame.
+std::vector<AnnotationRow> merge_pchip(const std::vector<std::map<FrameObj, OhnBarRow>>& subjects,
+                                       int important_rank,
+                                       std::map<FrameObj, std::vector<int>>* votes) {
+  struct SubjectTrack {
+    std::vector<int> frames, ranks;  // this subject's annotations of the track, by frame
+  };
+  struct Track {
+    std::map<size_t, SubjectTrack> by_subject;  // subject index -> its annotations
+    std::map<int, OhnBarRow> boxes;             // annotated frame -> first subject's row
+  };
+  std::map<int, Track> tracks;  // obj_id -> track
+  for (size_t s = 0; s < subjects.size(); ++s) {
+    for (const auto& [key, r] : subjects[s]) {  // by (frame, obj_id): frames increase per track
+      Track& track = tracks[key.second];
+      SubjectTrack& mine = track.by_subject[s];
+      mine.frames.push_back(key.first);
+      mine.ranks.push_back(r.rank);
+      track.boxes.try_emplace(key.first, r);  // subjects come in order: the first one stays
+    }
+  }
+  std::vector<AnnotationRow> rows;
+  for (const auto& [obj_id, track] : tracks) {
+    const int first = track.boxes.begin()->first, last = track.boxes.rbegin()->first;
+    std::vector<std::vector<int>> spread;  // per voting subject, ranks at first..last
+    for (const auto& [s, mine] : track.by_subject)
+      spread.push_back(interpolate_track_ranks(mine.frames, mine.ranks, first, last));
+    for (int f = first; f <= last; ++f) {
+      std::vector<int> ranks;
+      ranks.reserve(spread.size());
+      for (const auto& v : spread) ranks.push_back(v[static_cast<size_t>(f - first)]);
+      AnnotationRow r;
+      r.frame = f;
+      r.obj_id = obj_id;
+      r.box = track_box_at(track.boxes, f);
+      r.label = median_rank_up(ranks) <= important_rank ? 1 : 0;
+      rows.push_back(r);
+      if (votes) (*votes)[{f, obj_id}] = std::move(ranks);
+    }
+  }
+  std::sort(rows.begin(), rows.end(), [](const AnnotationRow& a, const AnnotationRow& b) {
+    return std::make_pair(a.frame, a.obj_id) < std::make_pair(b.frame, b.obj_id);
+  });
+  return rows;
+}
+
+}  // namespace
+
+std::vector<AnnotationRow> read_ohnbar_drive(const std::string& root, const std::string& drive_id,
+                                             int important_rank,
+                                             std::map<std::pair<int, int>, std::vector<int>>* votes,
+                                             OhnBarMerge merge) {
+  const auto subjects = read_ohnbar_subjects(root, drive_id);
+  return merge == OhnBarMerge::kPchip ? merge_pchip(subjects, important_rank, votes)
+                                      : merge_annotated(subjects, important_rank, votes);
 }
 
 std::vector<std::string> list_ohnbar_drives(const std::string& root) {

@@ -40,23 +40,57 @@ std::vector<Lane> parse_culane_lines(std::string_view text, const std::string& o
 // Reads every oxts/data/%010d.txt of a KITTI raw drive folder, in frame order.
 std::vector<OxtsRecord> read_oxts_folder(const std::string& drive_dir);
 
+// How read_ohnbar_drive merges the subjects' ranks (data.ohnbar_merge).
+enum class OhnBarMerge {
+  kAnnotated,  // "annotated": the every-10th annotated frames only, lower median (median_rank)
+  kPchip,      // "pchip": Ohn-Bar's code, every frame of each track's extent (below)
+};
+// "annotated" or "pchip" -> the merge; anything else is a toi::Error naming both.
+OhnBarMerge ohnbar_merge_from_name(const std::string& name);
+
 // The median of an Ohn-Bar vote. For an even count it is the LOWER median (the smaller of
 // the two middle ranks, i.e. the more important one): sorted r[0..n-1] -> r[(n-1)/2]. So an
 // object is important at rank 1 when at least half of the subjects that ranked it gave 1.
 int median_rank(std::vector<int> ranks);
 
-// Ohn-Bar: combines the subjects S1..S18 under `root` for one drive ("0005") by median vote.
+// Ohn-Bar's "conservative vote" (filter_annotations.m: ceil(nanmedian(ranks))): the median
+// rounded UP, towards the less important rank. Odd count: the middle rank; even count:
+// ceil of the mean of the two middle ranks (1 2 -> 2, 1 3 -> 2, 1 1 2 2 -> 2; 1 1 2 -> 1).
+int median_rank_up(std::vector<int> ranks);
+
+// One subject's ranks of one track spread to every frame first..last (append_ranking.m):
+// `frames` strictly increasing (one rank each, 1..3). One annotation: that rank on every frame;
+// two or more: round(pchip(frames, ranks, f)) (MATLAB round: halves away from zero; a value
+// within 1e-9 of a half is taken as the half, which the interpolant is there exactly), clipped
+// to 1..3, with pchip's extrapolation outside [frames.front(), frames.back()].
+// Returns last - first + 1 ranks; toi::Error when frames is empty or last < first.
+std::vector<int> interpolate_track_ranks(const std::vector<int>& frames,
+                                         const std::vector<int>& ranks, int first, int last);
+
+// Ohn-Bar: combines the subjects S1..S18 under `root` for one drive ("0005").
 // File names `YYYY_MM_DD_drive_XXXX_sync*.txt` (any numeric suffix) directly in a subject
 // folder; subfolders (`old/` superseded, `new/` partial copies) are ignored; two files of one
 // subject for the same drive are an error; subjects without a file for the drive are skipped.
-// An object is a (frame, obj_id) ranked by at least one subject; a subject who ranked it on
-// several lines counts once, with its LAST line (its final answer). The box (x, y, w, h ->
-// x1 y1 x2 y2) comes from the first subject (S1 first) that ranked it. Returns TOI-style rows
-// sorted by (frame, obj_id): label 1 when median_rank(ranks) <= important_rank. `votes`
-// (optional) receives, per (frame, obj_id), one rank per subject that ranked it.
+// A subject who ranked a (frame, obj_id) on several lines counts once, with its LAST line
+// (its final answer). Boxes are x, y, w, h -> x1 y1 x2 y2. Returns TOI-style rows sorted by
+// (frame, obj_id), label 1 when the merged rank <= important_rank:
+//   kAnnotated: one row per (frame, obj_id) ranked by at least one subject (the every-10th
+//     frames); merged rank = median_rank (lower median) of the subjects that ranked it; box
+//     from the first subject (S1 first) that ranked it.
+//   kPchip (Ohn-Bar's append_ranking.m + filter_annotations.m): a track (obj_id) spans every
+//     frame from its first to its last annotated frame over all subjects (KITTI's tracklet
+//     extents are not in this data). Per subject that ranked the track at least once,
+//     interpolate_track_ranks over that extent; a subject who never ranked it has no vote.
+//     Merged rank per (frame, obj_id) = median_rank_up of the votes. Box: at an annotated
+//     frame the first subject's box there; between two annotated frames of the track, (x, y,
+//     w, h) linearly interpolated between the nearest ones (held constant outside).
+// `votes` (optional) receives, per (frame, obj_id) returned, one rank per voting subject in
+// subject order (kPchip: the interpolated ranks). The default merge is kAnnotated, the rule
+// this function had before data.ohnbar_merge existed; load_drives passes the config's.
 std::vector<AnnotationRow> read_ohnbar_drive(
     const std::string& root, const std::string& drive_id, int important_rank,
-    std::map<std::pair<int, int>, std::vector<int>>* votes = nullptr);
+    std::map<std::pair<int, int>, std::vector<int>>* votes = nullptr,
+    OhnBarMerge merge = OhnBarMerge::kAnnotated);
 
 // Drive ids that have Ohn-Bar files under `root` (sorted).
 std::vector<std::string> list_ohnbar_drives(const std::string& root);

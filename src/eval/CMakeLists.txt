@@ -4,4 +4,5 @@ toi_library(toi_eval SOURCES
   metrics.cpp
   report.cpp
   paper_tables.cpp
+  bootstrap.cpp
   DEPS toi_core)

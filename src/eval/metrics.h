@@ -60,6 +60,13 @@ struct Metrics {
 Metrics compute_metrics(const std::vector<double>& scores, const std::vector<int>& labels,
                         double threshold);
 
+// A confidence interval (eval/bootstrap.h computes them by resampling drives).
+struct Interval {
+  double lo = 0, hi = 0;  // NaN, NaN when undefined (no drive, or no resample with a positive)
+  int resamples = 0;      // resamples whose statistic was defined (a resample without any
+                          // positive has no AP and is left out)
+};
+
 // 100 * v with `digits` decimals ("60.3"), or "n/a" for NaN.
 std::string format_percent(double v, int digits = 1);
 

@@ -46,6 +46,11 @@ std::vector<std::string> metric_cells(const std::string& name, const Metrics& m)
 
 }  // namespace
 
+std::string format_interval(const Interval& ci, int digits) {
+  if (std::isnan(ci.lo) || std::isnan(ci.hi)) return "n/a";
+  return "[" + format_percent(ci.lo, digits) + ", " + format_percent(ci.hi, digits) + "]";
+}
+
 Evaluation evaluate(const std::vector<ScoredObject>& objects, double threshold) {
   Evaluation e;
   e.threshold = threshold;
@@ -153,7 +158,10 @@ std::string markdown_report(const Evaluation& evaluation, const ReportInfo& info
   for (size_t i = 0; i < info.drives.size(); ++i) md << (i ? ", " : "") << info.drives[i];
   md << "\n";
   md << "- objects: " << m.objects << " (" << m.positives << " important); threshold "
-     << evaluation.threshold << "\n\n";
+     << evaluation.threshold << "\n";
+  md << "- AP " << format_percent(m.ap) << ", 95 % CI " << format_interval(evaluation.ap_ci95)
+     << " (percentile bootstrap over the " << evaluation.per_drive.size() << " drives, "
+     << evaluation.ap_ci95.resamples << " resamples)\n\n";
 
   md << "## Against the paper (Table 2, " << column << " columns)\n\n";
   std::vector<std::vector<std::string>> rows;

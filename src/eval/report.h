@@ -2,6 +2,7 @@
 // Scoring a set of objects per drive and overall, the per-object scores CSV, and the texts that
 // present a result: a terminal table and a Markdown report beside the paper's Table 2.
 // Standard library only.
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -23,8 +24,13 @@ struct ScoredObject {
 struct Evaluation {
   double threshold = 0.5;
   Metrics overall;                                         // every object pooled
+  Interval ap_ci95{std::nan(""), std::nan(""), 0};         // drive-bootstrap 95 % CI of
+                                                           // overall.ap (eval/bootstrap.h)
   std::vector<std::pair<std::string, Metrics>> per_drive;  // sorted by drive id
 };
+
+// "[lo, hi]" in percent, or "n/a".
+std::string format_interval(const Interval& ci, int digits = 1);
 
 // Metrics over all objects pooled, and over each drive's objects.
 Evaluation evaluate(const std::vector<ScoredObject>& objects, double threshold);

@@ -7,6 +7,7 @@ toi_library(toi_infer SOURCES
   draw.cpp
   streaming_estimator.cpp
   predict.cpp
+  box_baseline_frames.cpp
   bench.cpp
   DEPS toi_train toi_model toi_prep toi_prep_torch toi_config toi_data toi_core opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
        nlohmann_json::nlohmann_json spdlog::spdlog

@@ -18,6 +18,7 @@
 #include "core/progress.h"
 #include "core/text.h"
 #include "data/parsers.h"
+#include "infer/box_baseline_frames.h"
 #include "infer/boxes_file.h"
 #include "infer/draw.h"
 #include "infer/drive_folder.h"
@@ -27,6 +28,7 @@
 #include "prep/lanes.h"
 #include "prep/semantic.h"
 #include "prep/torchscript_segmenter.h"
+#include "train/baseline_run.h"
 #include "train/trainer.h"
 
 namespace toi::infer {
@@ -128,6 +130,15 @@ StageTimes divided(StageTimes t, int n) {
   return t;
 }
 
+// A baseline's result of frame f (a frame without boxes has no objects).
+FrameResult baseline_frame(const std::map<int, FrameResult>& results, int f) {
+  auto it = results.find(f);
+  if (it != results.end()) return it->second;
+  FrameResult r;
+  r.frame = f;
+  return r;
+}
+
 }  // namespace
 
 LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& config,
@@ -136,6 +147,9 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
   if (run_dir.empty()) {
     out.config = config;
     for (const auto& o : overrides) apply_override(out.config, o);
+    if (train::is_box_baseline(out.config.model))
+      throw Error("predict: a box-level baseline (model.kind=" + out.config.model.kind +
+                  ") has no untrained form: give --run RUN of a trained baseline");
     torch::manual_seed(out.config.train.seed);
     out.net = model::ImportanceNet(out.config.model);
   } else {
@@ -144,6 +158,14 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
       throw Error(config_file, 0, "not found: expected a run folder made by `toi train` (config.yaml + checkpoint.pt)");
     out.config = load_config(config_file);
     for (const auto& o : overrides) apply_override(out.config, o);
+    out.run_dir = run_dir;
+    if (train::is_box_baseline(out.config.model)) {
+      out.box_baseline = true;
+      out.checkpoint = train::box_model_path(run_dir);
+      if (!file_exists(out.checkpoint))
+        throw Error(out.checkpoint, 0, "not found: the baseline run has not been trained yet");
+      return out;
+    }
     out.checkpoint = train::checkpoint_path(run_dir);
     if (!file_exists(out.checkpoint))
       throw Error(out.checkpoint, 0, "not found: the run has no checkpoint yet (train it first)");
@@ -169,9 +191,14 @@ PredictSummary predict(const PredictRequest& request, LoadedModel& model) {
     throw Error("--png-frame " + std::to_string(request.png_frame) + " is beyond the drive's " +
                 std::to_string(drive.num_frames) + " frames");
 
-  StreamingEstimator estimator(model.net, config.data, config.prep, config.infer);
+  std::unique_ptr<StreamingEstimator> estimator;
+  std::map<int, FrameResult> baseline;  // model.box_baseline: every frame's result, from the boxes
+  if (model.box_baseline)
+    baseline = box_baseline_frames(config, model.run_dir, drive, boxes);
+  else
+    estimator = std::make_unique<StreamingEstimator>(model.net, config.data, config.prep, config.infer);
   std::unique_ptr<SemanticSource> semantic;
-  if (estimator.needs_semantic()) semantic = std::make_unique<SemanticSource>(config.prep, drive);
+  if (estimator && estimator->needs_semantic()) semantic = std::make_unique<SemanticSource>(config.prep, drive);
   std::unique_ptr<VideoSink> video;
   if (!request.video_path.empty()) video = std::make_unique<VideoSink>(request.video_path, config.infer.video_fps);
 
@@ -201,10 +228,10 @@ PredictSummary predict(const PredictRequest& request, LoadedModel& model) {
     in.yaw_rate_deg_s = drive.yaw_rate_deg_s[f];
     in.lanes = culane_lanes(config.prep, drive, f);
     if (semantic && !in.objects.empty()) in.semantic = semantic->image(f, in.rgb);
-    FrameResult r = estimator.push(in);
-    total_ms += estimator.last_times().total_ms;
-    if (!r.objects.empty()) {
-      add_times(sum, estimator.last_times());
+    FrameResult r = estimator ? estimator->push(in) : baseline_frame(baseline, f);
+    if (estimator) total_ms += estimator->last_times().total_ms;
+    if (estimator && !r.objects.empty()) {
+      add_times(sum, estimator->last_times());
       ++scored_frames;
     }
     summary.skipped += static_cast<int64_t>(r.skipped_tracks.size());

@@ -14,9 +14,13 @@ struct LoadedModel {
   ExperimentConfig config;
   model::ImportanceNet net{nullptr};
   std::string checkpoint;  // the loaded file; empty when randomly initialised
+  std::string run_dir;     // the run folder (empty when randomly initialised)
+  bool box_baseline = false;  // config.model.kind is a box-level baseline: no network (net is
+                              // null); RUN/model.json scores the boxes (box_baseline_frames.h)
 };
 
-// run_dir: a `toi train` folder (RUN/config.yaml + RUN/checkpoint.pt): its config with
+// run_dir: a `toi train` folder (RUN/config.yaml + RUN/checkpoint.pt, or RUN/model.json for a
+// box-level baseline): its config with
 // `overrides` ("section.key=value") applied, weights loaded strictly. Empty run_dir: `config`
 // as given, weights randomly initialised from train.seed (for tests and benchmarks).
 // Throws toi::Error naming the missing or mismatched file.

@@ -17,6 +17,7 @@ struct ClipBatch {
   // ---- objects ----
   torch::Tensor boxes;     // [B, N, T, 4] float x1y1x2y2 in input pixels (scaled to S x S)
   torch::Tensor valid;     // [B, N] bool: a real object (true) or padding (false)
+  torch::Tensor box_features;  // [B, N, F] float hand features (model.box_features > 0; 0 at padding)
   // ---- top-down inputs ----
   torch::Tensor lanes;       // L: [B, 4, 10, 2] float lane points (x, y) / S in [0, 1]
   torch::Tensor lane_valid;  // [B, 4] bool: lane present

@@ -8,6 +8,11 @@
 namespace toi::model {
 
 struct ModelConfig {
+  // ---- which model (the harness: train/model_kind.h) ----
+  std::string kind = "importance_net";  // importance_net (the paper's network, gradient steps) |
+                                        // a box-level baseline fitted on hand features
+                                        // (src/baselines): heuristic | logreg | mlp | xgboost | ohnbar
+
   // ---- sizes (paper: W = H = 320, C = 512, C' = 256, W' = H' = 10) ----
   int input_size = 320;        // W = H of V, M, G
   int backbone_width = 64;     // ResNet18 stage-1 channels (64 = torchvision); C = 8 * width
@@ -40,6 +45,12 @@ struct ModelConfig {
   // ---- beyond the paper (off in configs/paper.yaml) ----
   bool use_geometry = false;   // box-geometry stream: box trajectory over T -> 256, added before OIE
   bool image_free = false;     // only geometry, lanes and E (no frames, no backbones)
+  int box_features = 0;        // F: per-object hand features (src/baselines "box" set, filled by
+                               // the batch builder; F must be its column count, 28) fed through
+                               // BoxFeatureEncoder and added before OIE; 0 = none
+  std::string box_norm = "quantile";  // their normalisation, fitted on the training clips:
+                               // quantile (each feature -> its training quantile in [-1, 1]) | zscore
+  double box_dropout = 0.0;    // dropout inside BoxFeatureEncoder (training only)
 
   // ---- execution ----
   bool channels_last = true;   // backbones in channels-last memory format (oneDNN, ~4x faster here)
@@ -50,6 +61,8 @@ struct ModelConfig {
 
   template <class V>
   void visit(V& v) {
+    v.choice("kind", kind, {"importance_net", "heuristic", "logreg", "mlp", "xgboost", "ohnbar"},
+             "the paper's network, or a box-level baseline (configs/baselines/, docs/baselines.md)");
     v.field("input_size", input_size, "W = H of V, M, G (pixels)");
     v.field("backbone_width", backbone_width, "ResNet18 stage-1 channels (64 = torchvision); C = 8 x width");
     v.field("roi_size", roi_size, "W' = H' of ROI pooling");
@@ -75,6 +88,9 @@ struct ModelConfig {
     v.choice("gate", gate, {"hard", "ste", "soft"}, "interaction weighting gate");
     v.field("use_geometry", use_geometry, "box-geometry stream (beyond the paper)");
     v.field("image_free", image_free, "geometry, lanes and E only: no frames");
+    v.field("box_features", box_features, "F: per-object hand features (baselines 'box' set, 28) added before OIE; 0 = none");
+    v.choice("box_norm", box_norm, {"quantile", "zscore"}, "normalisation of the hand features, fitted on the training clips");
+    v.field("box_dropout", box_dropout, "dropout inside the hand-feature encoder");
     v.field("channels_last", channels_last, "backbones in channels-last memory format");
     v.choice("precision", precision, {"fp32", "bf16"}, "precision of the per-frame stages: backbones and the LSTM input projection");
     v.field("pretrained", pretrained, "torchvision resnet18 .pth for every backbone (empty: random)");

@@ -50,6 +50,56 @@ torch::Tensor GeometryEncoderImpl::forward(const torch::Tensor& boxes) {
   return torch::relu(layer_norm_fp32(norm_, pooled_->forward(pooled)));
 }
 
+namespace {
+constexpr int64_t kQuantileKnots = 101;
+}  // namespace
+
+BoxFeatureEncoderImpl::BoxFeatureEncoderImpl(const ModelConfig& config)
+    : features_(config.box_features), quantile_(config.box_norm == "quantile") {
+  // Identity until fit(): knots 0..1 map [0, 1] onto [-1, 1]; mean 0 and std 1.
+  knots_ = register_buffer("knots", torch::linspace(0, 1, kQuantileKnots).repeat({features_, 1}));
+  mean_ = register_buffer("mean", torch::zeros({features_}));
+  inv_std_ = register_buffer("inv_std", torch::ones({features_}));
+  fitted_ = register_buffer("fitted", torch::zeros({}));
+  in_ = register_module("in", torch::nn::Linear(features_, config.hidden));
+  dropout_ = register_module("dropout", torch::nn::Dropout(config.box_dropout));
+  out_ = register_module("out", torch::nn::Linear(config.hidden, config.hidden));
+  norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({config.hidden})));
+}
+
+void BoxFeatureEncoderImpl::fit(const torch::Tensor& x) {
+  TORCH_CHECK(x.dim() == 2 && x.size(1) == features_ && x.size(0) > 0,
+              "BoxFeatureEncoder::fit: expected [M, ", features_, "] features");
+  torch::NoGradGuard no_grad;
+  torch::Tensor xf = x.to(torch::kFloat);
+  torch::Tensor q = torch::linspace(0, 1, kQuantileKnots);
+  knots_.copy_(torch::quantile(xf, q, 0).transpose(0, 1).contiguous());  // [F, Q]
+  mean_.copy_(xf.mean(0));
+  inv_std_.copy_(1.0 / xf.std(0).clamp_min(1e-6));
+  fitted_.fill_(1);
+}
+
+torch::Tensor BoxFeatureEncoderImpl::normalise(const torch::Tensor& x) const {
+  if (!quantile_) return (x - mean_) * inv_std_;
+  // Piecewise-linear empirical CDF per feature: position among the knots, / (Q - 1).
+  torch::Tensor flat = x.reshape({-1, features_}).transpose(0, 1).contiguous();      // [F, M]
+  torch::Tensor idx = torch::searchsorted(knots_, flat).clamp(1, kQuantileKnots - 1);  // [F, M]
+  torch::Tensor lo = knots_.gather(1, idx - 1), hi = knots_.gather(1, idx);
+  torch::Tensor width = hi - lo;
+  torch::Tensor frac = torch::where(width > 0, (flat - lo) / width.clamp_min(1e-12),
+                                    torch::zeros_like(flat))
+                           .clamp(0, 1);
+  torch::Tensor u = ((idx - 1).to(torch::kFloat) + frac) / static_cast<double>(kQuantileKnots - 1);
+  u = torch::where(flat <= knots_.select(1, 0).unsqueeze(1), torch::zeros_like(u), u);
+  u = torch::where(flat >= knots_.select(1, kQuantileKnots - 1).unsqueeze(1), torch::ones_like(u), u);
+  return (u * 2.0 - 1.0).transpose(0, 1).reshape(x.sizes());
+}
+
+torch::Tensor BoxFeatureEncoderImpl::forward(const torch::Tensor& x) {
+  torch::Tensor h = torch::relu(in_->forward(normalise(x.to(torch::kFloat))));
+  return torch::relu(layer_norm_fp32(norm_, out_->forward(dropout_->forward(h))));
+}
+
 EgoEncoderImpl::EgoEncoderImpl(const ModelConfig& config) : beta_(config.beta) {
   linear_ = register_module("linear", torch::nn::Linear(4, config.hidden));
   norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({config.hidden})));

@@ -42,6 +42,30 @@ class GeometryEncoderImpl : public torch::nn::Module {
 };
 TORCH_MODULE(GeometryEncoder);
 
+// Hand-feature stream: per-object features x [B, N, F] (src/baselines "box" set) -> normalised
+// by statistics of the training objects (fit(): quantile -> each feature's empirical CDF at Q =
+// 101 knots, linearly interpolated, mapped to [-1, 1]; zscore -> (x - mean) / std), then
+// Linear(F, H) + ReLU + Dropout + Linear(H, H) + LN + ReLU -> [B, N, H]. Before fit() the
+// normalisation is the identity.
+class BoxFeatureEncoderImpl : public torch::nn::Module {
+ public:
+  explicit BoxFeatureEncoderImpl(const ModelConfig& config);
+  void fit(const torch::Tensor& x);              // x [M, F]
+  torch::Tensor normalise(const torch::Tensor& x) const;  // [..., F] -> [..., F]
+  torch::Tensor forward(const torch::Tensor& x);  // [B, N, F] -> [B, N, H]
+
+ private:
+  int64_t features_;
+  bool quantile_;
+  torch::Tensor knots_;  // [F, Q] buffer: quantiles of each feature (quantile)
+  torch::Tensor mean_, inv_std_;  // [F] buffers (zscore)
+  torch::Tensor fitted_;          // [] buffer: 1 once fit() ran
+  torch::nn::Linear in_{nullptr}, out_{nullptr};
+  torch::nn::Dropout dropout_{nullptr};
+  torch::nn::LayerNorm norm_{nullptr};
+};
+TORCH_MODULE(BoxFeatureEncoder);
+
 // Ego embedding (image-free mode): [one-hot intention (left, straight, right), E / beta] ->
 // Linear(4, H) + LN + ReLU. yaw_rate [B] deg/s -> [B, H].
 class EgoEncoderImpl : public torch::nn::Module {

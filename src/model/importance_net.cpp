@@ -73,6 +73,8 @@ ImportanceNetImpl::ImportanceNetImpl(const ModelConfig& config) : config_(config
   if (config.use_trg) trg_ = register_module("trg", TrafficRuleGuidance(config));
   if (geometry_) geometry_encoder_ = register_module("geometry", GeometryEncoder(config));
   if (image_free) ego_encoder_ = register_module("ego", EgoEncoder(config));
+  require(config.box_features >= 0, "box_features must be >= 0");
+  if (config.box_features > 0) box_encoder_ = register_module("box_features", BoxFeatureEncoder(config));
   oie_ = register_module("oie", ObjectImportanceEstimation(config, spatial_ ? 2 * channels * cells : 0));
 
   for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic}) {
@@ -85,6 +87,10 @@ ImportanceNetImpl::ImportanceNetImpl(const ModelConfig& config) : config_(config
         if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
     }
   }
+}
+
+void ImportanceNetImpl::fit_box_statistics(const torch::Tensor& x) {
+  if (box_encoder_) box_encoder_->fit(x);
 }
 
 ResNet18Backbone ImportanceNetImpl::backbone(BackboneKind kind) const {
@@ -140,6 +146,14 @@ HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {
   HeadInputs in;
   in.boxes = batch.boxes.to(torch::kFloat);
   in.valid = batch.valid.to(torch::kBool);
+  if (box_encoder_) {
+    require(batch.box_features.defined() && batch.box_features.dim() == 3 &&
+                batch.box_features.size(0) == in.boxes.size(0) &&
+                batch.box_features.size(1) == in.boxes.size(1) &&
+                batch.box_features.size(2) == config_.box_features,
+            "batch.box_features must be [B, N, model.box_features]");
+    in.box_features = batch.box_features;
+  }
   in.lanes = batch.lanes;
   in.lane_valid = batch.lane_valid;
   in.yaw_rate = batch.yaw_rate;
@@ -219,6 +233,7 @@ ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
   }
   if (u.defined() && !u.is_same(base)) z = z + u;
   if (g.defined() && !g.is_same(base)) z = z + g;
+  if (box_encoder_) z = z + box_encoder_->forward(in.box_features) * valid_f;
   if (ego_encoder_) z = z + ego_encoder_->forward(in.yaw_rate.to(torch::kFloat)).unsqueeze(1) * valid_f;
 
   out.logits = oie_->forward(z);

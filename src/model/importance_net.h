@@ -30,6 +30,7 @@
 //   use_weighting=false    no gate MLP: p_c = 1.
 //   use_geometry        + box-trajectory embedding g added to the OIE sum.
 //   image_free          no backbones: objects are described by g only; + ego embedding of E.
+//   box_features > 0    + hand-feature embedding h (BoxFeatureEncoder) added to the OIE sum.
 // OIE input z = u (spatial) + f_{o-l} (TRG of the base object feature) + g + ego, each when
 // present; the base object feature is f_{o,t}, else u, else g. docs/model.md has the details.
 #include <torch/torch.h>
@@ -61,6 +62,7 @@ struct HeadInputs {
   torch::Tensor semantic_maps;    // [B, C, h, w] N_G(G); the last frame's N_V map when
                                   //   use_semantics=false                           (use_disg)
   torch::Tensor boxes;            // [B, N, T, 4] x1y1x2y2 input pixels
+  torch::Tensor box_features;     // [B, N, F] hand features                          (box_features > 0)
   torch::Tensor valid;            // [B, N] bool
   torch::Tensor lanes;            // [B, lanes, lane_points, 2] (x, y) / S
   torch::Tensor lane_valid;       // [B, lanes] bool
@@ -90,6 +92,11 @@ class ImportanceNetImpl : public torch::nn::Module {
   // The per-frame stages of forward() applied to a whole batch.
   HeadInputs prepare(const ClipBatch& batch);
 
+  // Fits the hand-feature normalisation (model.box_norm) on the training objects' features
+  // x [M, F]. No-op without box features. The statistics are buffers, saved in checkpoints.
+  void fit_box_statistics(const torch::Tensor& x);
+  bool has_box_features() const { return !box_encoder_.is_empty(); }
+
   // ---- introspection -------------------------------------------------------------------------
   const ModelConfig& config() const { return config_; }
   // The backbone of a kind, or nullptr when the config does not create it.
@@ -105,6 +112,7 @@ class ImportanceNetImpl : public torch::nn::Module {
   DriverIntentionSemanticsGuidance disg_module_{nullptr};
   TrafficRuleGuidance trg_{nullptr};
   GeometryEncoder geometry_encoder_{nullptr};
+  BoxFeatureEncoder box_encoder_{nullptr};
   EgoEncoder ego_encoder_{nullptr};
   ObjectImportanceEstimation oie_{nullptr};
 };

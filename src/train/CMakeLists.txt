@@ -7,8 +7,10 @@ toi_library(toi_train SOURCES
   run_data.cpp
   scoring.cpp
   trainer.cpp
+  baseline_run.cpp
   pr_plot.cpp
   evaluate_run.cpp
   ablate.cpp
-  DEPS toi_model toi_prep toi_data toi_eval toi_config toi_core ${OpenCV_LIBS}
+  cross_validation.cpp
+  DEPS toi_baselines toi_model toi_prep toi_data toi_eval toi_config toi_core ${OpenCV_LIBS}
        nlohmann_json::nlohmann_json spdlog::spdlog TORCH)

@@ -51,7 +51,7 @@ AblateResult run_ablation(const AblateRequest& request) {
     TrainRequest train;
     train.sources = request.sources;
     train.run_dir = run_dir;
-    train.resume = file_exists(checkpoint_path(run_dir));
+    train.resume = has_trained_state(run_dir);
     TrainHooks hooks;
     hooks.progress = request.progress;
     const TrainResult trained = run_training(config, train, hooks);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "baselines/features.h"
 #include "core/error.h"
 #include "prep/cache.h"
 
@@ -45,7 +46,13 @@ BatchBuilder::BatchBuilder(const model::ModelConfig& config,
     : input_size_(config.input_size),
       lanes_(config.lanes),
       lane_points_(config.lane_points),
+      box_features_(config.box_features),
       cache_(cache) {
+  const auto names = baselines::feature_names("box", baselines::BaselineConfig{});
+  if (box_features_ > 0 && box_features_ != static_cast<int>(names.size()))
+    throw Error("config: model.box_features is " + std::to_string(box_features_) +
+                " but the hand-feature set 'box' has " + std::to_string(names.size()) +
+                " columns (set model.box_features=" + std::to_string(names.size()) + ", or 0)");
   for (const auto& d : drives) {
     if (d.image_width <= 0 || d.image_height <= 0)
       throw Error(d.annotation_file, 0, "drive " + d.id + " has no frame size");
@@ -89,6 +96,21 @@ torch::Tensor BatchBuilder::image(const std::string& drive_id, int frame,
                           cache_->path(drive_id, "semantic", frame));
   }
   throw Error(kWhere, 0, "unknown backbone kind");
+}
+
+torch::Tensor BatchBuilder::box_features(const std::vector<const data::Clip*>& clips,
+                                         int64_t n) const {
+  torch::Tensor out = torch::zeros({static_cast<int64_t>(clips.size()), n, box_features_});
+  auto a = out.accessor<float, 3>();
+  for (size_t i = 0; i < clips.size(); ++i) {
+    const FrameSize& size = frame_size(clips[i]->drive_id);
+    baselines::FeatureTable table;
+    baselines::append_clip_features(*clips[i], {size.width, size.height}, "box",
+                                    baselines::BaselineConfig{}, table);
+    for (int64_t j = 0; j < table.rows(); ++j)
+      for (int64_t f = 0; f < box_features_; ++f) a[i][j][f] = table.row(j)[f];
+  }
+  return out;
 }
 
 TrainBatch BatchBuilder::build(const std::vector<const data::Clip*>& clips,
@@ -157,6 +179,7 @@ TrainBatch BatchBuilder::build(const std::vector<const data::Clip*>& clips,
   out.inputs.lane_valid = lane_valid;
   out.inputs.yaw_rate = yaw;
   out.labels = labels;
+  if (box_features_ > 0) out.inputs.box_features = box_features(clips, n);
 
   if (images.frames) {
     std::vector<torch::Tensor> frames, flows;

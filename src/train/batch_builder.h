@@ -5,7 +5,8 @@
 // Boxes are scaled with the frames (x by S / width, y by S / height of the drive's original
 // frames) and objects are padded to the batch's largest N with valid = false. Without a cache
 // (image-free runs) lanes are zeros with lane_valid = false; E is the clip's yaw rate (0 when the
-// drive has no OXTS).
+// drive has no OXTS). With model.box_features = F > 0 every object also gets the F hand features
+// of src/baselines' "box" set (at its default settings).
 #include <torch/torch.h>
 
 #include <map>
@@ -69,8 +70,12 @@ class BatchBuilder {
   };
   const FrameSize& frame_size(const std::string& drive_id) const;
 
+  // [B, N, F] hand features of the clips' objects (baselines "box" set), 0 at padding.
+  torch::Tensor box_features(const std::vector<const data::Clip*>& clips, int64_t n) const;
+
   int input_size_ = 320;
   int lanes_ = 4, lane_points_ = 10;
+  int box_features_ = 0;  // F (model.box_features)
   std::map<std::string, FrameSize> sizes_;
   const prep::PreparedCache* cache_ = nullptr;
 };

@@ -11,6 +11,8 @@
 #include "data/dataset.h"
 #include "model/importance_net.h"
 #include "model/weights.h"
+#include "eval/bootstrap.h"
+#include "train/baseline_run.h"
 #include "train/batch_builder.h"
 #include "train/pr_plot.h"
 #include "train/scoring.h"
@@ -36,6 +38,7 @@ nlohmann::ordered_json metrics_json(const eval::Metrics& m) {
 }
 
 std::string model_summary(const model::ModelConfig& m) {
+  if (m.kind != "importance_net") return "box-level baseline `" + m.kind + "`";
   if (m.image_free) return "image-free (box geometry, lanes, E)";
   std::string s;
   auto add = [&](bool on, const char* name) {
@@ -65,6 +68,8 @@ ExperimentConfig run_config(const std::string& run_dir,
 
 std::string evaluation_json(const eval::Evaluation& e, const std::string& split) {
   nlohmann::ordered_json j = metrics_json(e.overall);
+  j["ap_ci95"] = {e.ap_ci95.lo, e.ap_ci95.hi};  // NaN -> null
+  j["ci_resamples"] = e.ap_ci95.resamples;
   j["threshold"] = e.threshold;
   j["split"] = split;
   nlohmann::ordered_json per;
@@ -73,46 +78,62 @@ std::string evaluation_json(const eval::Evaluation& e, const std::string& split)
   return j.dump(2);
 }
 
-EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& request) {
-  if (request.split != "train" && request.split != "test" && request.split != "all")
-    throw Error("eval: --split must be train, test or all, got '" + request.split + "'");
-  at::set_num_threads(config.train.threads);
+namespace {
+
+// The drives and clips a request scores (and the prepared cache, when one is given).
+struct EvalData {
+  std::vector<data::Drive> drives;
+  std::vector<data::Clip> clips;
+  std::unique_ptr<prep::PreparedCache> cache;
+};
+
+EvalData eval_data(const ExperimentConfig& config, const EvalRequest& request) {
+  EvalData d;
+  if (request.split == "all") {
+    d.drives = data::load_drives(request.sources.annotations_dir, request.sources.raw_dir,
+                                 config.data);
+    for (const auto& drive : d.drives)
+      for (auto& c : data::build_clips(drive, config.data))
+        if (!c.objects.empty()) d.clips.push_back(std::move(c));
+    if (!request.sources.cache_dir.empty())
+      d.cache = std::make_unique<prep::PreparedCache>(
+          prep::PreparedCache::open(request.sources.cache_dir));
+  } else {
+    RunData run = load_run_data(config, request.sources, request.run_dir + "/split.txt");
+    d.drives = std::move(run.drives);
+    d.clips = std::move(request.split == "train" ? run.train_clips : run.test_clips);
+    d.cache = std::move(run.cache);
+  }
+  if (d.clips.empty())
+    throw Error(request.sources.annotations_dir, 0, "no clip with objects to score");
+  return d;
+}
+
+std::vector<std::string> drive_ids(const std::vector<data::Clip>& clips) {
+  std::vector<std::string> ids;
+  for (const auto& c : clips)
+    if (ids.empty() || ids.back() != c.drive_id) ids.push_back(c.drive_id);
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  return ids;
+}
+
+// The paper's network from RUN/checkpoint.pt over `d`'s clips.
+std::vector<eval::ScoredObject> score_network(const ExperimentConfig& config,
+                                              const EvalRequest& request, const EvalData& d) {
   const std::string ckpt = checkpoint_path(request.run_dir);
+  if (file_exists(box_model_path(request.run_dir)))
+    throw Error(box_model_path(request.run_dir), 0,
+                "the run holds a box-level baseline, but the config says model.kind=importance_net");
   if (!file_exists(ckpt))
     throw Error(ckpt, 0, "no checkpoint: train the run first (`toi train --out RUN`)");
-
   model::ImportanceNet net(config.model);
   model::load_checkpoint(ckpt, *net);
   net->eval();
 
-  EvalRunResult result;
-  std::vector<data::Drive> drives;
-  std::vector<data::Clip> clips;
-  std::unique_ptr<prep::PreparedCache> cache;
-  if (request.split == "all") {
-    drives = data::load_drives(request.sources.annotations_dir, request.sources.raw_dir,
-                               config.data);
-    for (const auto& d : drives)
-      for (auto& c : data::build_clips(d, config.data))
-        if (!c.objects.empty()) clips.push_back(std::move(c));
-    if (!request.sources.cache_dir.empty())
-      cache = std::make_unique<prep::PreparedCache>(
-          prep::PreparedCache::open(request.sources.cache_dir));
-  } else {
-    RunData run = load_run_data(config, request.sources, request.run_dir + "/split.txt");
-    drives = std::move(run.drives);
-    clips = std::move(request.split == "train" ? run.train_clips : run.test_clips);
-    cache = std::move(run.cache);
-  }
-  if (clips.empty()) throw Error(request.sources.annotations_dir, 0, "no clip with objects to score");
-  for (const auto& c : clips)
-    if (result.drives.empty() || result.drives.back() != c.drive_id) result.drives.push_back(c.drive_id);
-  std::sort(result.drives.begin(), result.drives.end());
-  result.drives.erase(std::unique(result.drives.begin(), result.drives.end()), result.drives.end());
-
-  BatchBuilder builder(config.model, drives, cache.get());
+  BatchBuilder builder(config.model, d.drives, d.cache.get());
   const InputNeeds needs = input_needs(net);
-  if ((needs.frames || needs.semantic) && !cache)
+  if ((needs.frames || needs.semantic) && !d.cache)
     throw Error("eval: this model reads images; give --cache DIR (made by `toi prepare`)");
   std::unique_ptr<BackboneMapCache> maps;
   if (needs.frames || needs.semantic) {
@@ -126,18 +147,15 @@ EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& re
                              : config.train.feature_cache_dir;
     maps = std::make_unique<BackboneMapCache>(net, builder, options);
   }
-
   ScoringOptions options;
   options.batch_size = config.train.batch_size;
   options.progress = request.progress;
   options.label = "eval " + request.split;
-  const auto start = std::chrono::steady_clock::now();
-  result.objects = score_clips(net, builder, pointers(clips), maps.get(), options);
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  result.clips = static_cast<int64_t>(clips.size());
-  result.evaluation = eval::evaluate(result.objects, config.eval.threshold);
+  return score_clips(net, builder, pointers(d.clips), maps.get(), options);
+}
 
-  if (!request.write_outputs) return result;
+void write_eval_outputs(const ExperimentConfig& config, const EvalRequest& request,
+                        EvalRunResult& result) {
   result.out_dir = !request.out_dir.empty() ? request.out_dir
                    : request.split == "test" ? request.run_dir + "/eval"
                                              : request.run_dir + "/eval-" + request.split;
@@ -170,6 +188,37 @@ EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& re
     info.pr_curve_png = "pr_curve.png";
   }
   atomic_write(result.out_dir + "/report.md", eval::markdown_report(result.evaluation, info));
+}
+
+}  // namespace
+
+eval::Evaluation evaluate_objects(const std::vector<eval::ScoredObject>& objects,
+                                  const eval::EvalConfig& config) {
+  eval::Evaluation e = eval::evaluate(objects, config.threshold);
+  if (config.bootstrap > 0) {
+    eval::BootstrapOptions options;
+    options.resamples = config.bootstrap;
+    options.seed = static_cast<uint64_t>(config.bootstrap_seed);
+    e.ap_ci95 = eval::bootstrap_ap_ci(objects, options);
+  }
+  return e;
+}
+
+EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& request) {
+  if (request.split != "train" && request.split != "test" && request.split != "all")
+    throw Error("eval: --split must be train, test or all, got '" + request.split + "'");
+  at::set_num_threads(config.train.threads);
+  EvalData d = eval_data(config, request);
+  EvalRunResult result;
+  result.drives = drive_ids(d.clips);
+  const auto start = std::chrono::steady_clock::now();
+  result.objects = is_box_baseline(config.model)
+                       ? score_box_baseline(config, request.run_dir, d.drives, pointers(d.clips))
+                       : score_network(config, request, d);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.clips = static_cast<int64_t>(d.clips.size());
+  result.evaluation = evaluate_objects(result.objects, config.eval);
+  if (request.write_outputs) write_eval_outputs(config, request, result);
   return result;
 }
 

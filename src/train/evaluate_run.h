@@ -37,10 +37,17 @@ struct EvalRunResult {
 // only eval.* and train.threads / train.batch_size may change what evaluation does.
 ExperimentConfig run_config(const std::string& run_dir, const std::vector<std::string>& overrides);
 
+// Metrics of scored objects per eval config: overall and per drive, and the drive-bootstrap 95 %
+// CI of the AP (eval.bootstrap resamples; none when 0).
+eval::Evaluation evaluate_objects(const std::vector<eval::ScoredObject>& objects,
+                                  const eval::EvalConfig& config);
+
+// Scores the run (a network's checkpoint, or a box-level baseline's model.json) on the clips of
+// request.split and writes the outputs above.
 EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& request);
 
 // metrics.json text: {"ap", "f1", "acc", "precision", "recall", "objects", "positives",
-// "threshold", "split", "per_drive": {id: {...}}} (NaN as null).
+// "tp", "fp", "tn", "fn", "ap_ci95": [lo, hi], "ci_resamples", "threshold", "split", "per_drive": {id: {...}}} (NaN as null).
 std::string evaluation_json(const eval::Evaluation& evaluation, const std::string& split);
 
 }  // namespace toi::train

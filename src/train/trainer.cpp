@@ -21,6 +21,7 @@
 #include "model/importance_net.h"
 #include "model/weights.h"
 #include "train/backbone_cache.h"
+#include "train/baseline_run.h"
 #include "train/batch_builder.h"
 #include "train/loss.h"
 #include "train/scoring.h"
@@ -262,9 +263,25 @@ void validate(const TrainConfig& c) {
   if (c.feature_cache_mb < 0) bad("feature_cache_mb must be >= 0");
 }
 
+// The hand-feature normalisation of the network (model.box_features) from every training object.
+void fit_box_statistics(model::ImportanceNet& net, const BatchBuilder& builder,
+                        const std::vector<data::Clip>& clips) {
+  if (!net->has_box_features()) return;
+  std::vector<torch::Tensor> rows;
+  for (const auto& c : clips) {
+    TrainBatch one = builder.build({&c}, InputNeeds{});
+    rows.push_back(one.inputs.box_features[0].narrow(0, 0, static_cast<int64_t>(c.objects.size())));
+  }
+  net->fit_box_statistics(torch::cat(rows));
+}
+
 }  // namespace
 
 std::string checkpoint_path(const std::string& run_dir) { return run_dir + "/checkpoint.pt"; }
+
+bool has_trained_state(const std::string& run_dir) {
+  return file_exists(checkpoint_path(run_dir)) || file_exists(box_model_path(run_dir));
+}
 
 double learning_rate(const TrainConfig& config, int64_t step, int64_t total) {
   if (config.schedule == "constant" || total <= 0) return config.lr;
@@ -300,9 +317,14 @@ std::string epoch_json(const EpochRecord& r) {
 
 TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
                          const TrainHooks& hooks) {
+  if (is_box_baseline(config.model)) return fit_box_baseline(config, request, hooks);
   const TrainConfig& tc = config.train;
   validate(tc);
   if (request.run_dir.empty()) throw Error("train: a run folder (--out) is required");
+  if (file_exists(box_model_path(request.run_dir)))
+    throw Error(box_model_path(request.run_dir), 0,
+                "the run folder holds a box-level baseline, but the config says "
+                "model.kind=importance_net");
   at::set_num_threads(tc.threads);
   make_dirs(request.run_dir);
   const std::string config_yaml = to_yaml(config);
@@ -374,6 +396,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   }
 
   BatchBuilder builder(config.model, data.drives, data.cache.get());
+  if (!request.resume) fit_box_statistics(net, builder, data.train_clips);
   const InputNeeds needs = input_needs(net);
   if ((needs.frames || needs.semantic) && !data.cache)
     throw Error("train: this model reads images; give --cache DIR (made by `toi prepare`), or "

@@ -73,5 +73,7 @@ std::string epoch_json(const EpochRecord& record);
 
 // Paths inside a run folder.
 std::string checkpoint_path(const std::string& run_dir);  // RUN/checkpoint.pt
+// RUN holds a checkpoint of a network or a fitted baseline (RUN/model.json): resume it.
+bool has_trained_state(const std::string& run_dir);
 
 }  // namespace toi::train

@@ -90,6 +90,8 @@ TEST(RealDataDataset, LoadsTheOhnBarDrives) {
   TOI_REQUIRE_SHARED_DATA();
   DataConfig c;
   c.format = "ohnbar";
+  c.ohnbar_merge = "annotated";
+  c.ohnbar_important_rank = 1;
   auto drives = load_drives(shared("ohnbar/annontations"), "", c);
   ASSERT_EQ(drives.size(), 8u);
   EXPECT_EQ(drives[6].id, "0084");
@@ -97,6 +99,17 @@ TEST(RealDataDataset, LoadsTheOhnBarDrives) {
   auto clips = build_clips(drives[6], c);
   EXPECT_FALSE(clips.empty());
   EXPECT_EQ(clips[1].end_frame - clips[0].end_frame, 10);  // every 10th frame
+
+  // The default pchip merge: every frame of a track's extent (2,406 rows, 381 frames; see
+  // RealDataOhnBar.DenseCountsOfBothMerges), so consecutive clips end on consecutive frames.
+  DataConfig dense;
+  dense.format = "ohnbar";
+  auto dense_drives = load_drives(shared("ohnbar/annontations"), "", dense);
+  ASSERT_EQ(dense_drives.size(), 8u);
+  EXPECT_EQ(dense_drives[6].rows.size(), 2406u);
+  auto dense_clips = build_clips(dense_drives[6], dense);
+  EXPECT_EQ(dense_clips.size(), 381u);
+  EXPECT_EQ(dense_clips[1].end_frame - dense_clips[0].end_frame, 1);
 }
 
 }  // namespace

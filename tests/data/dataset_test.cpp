@@ -312,6 +312,8 @@ TEST(LoadDrives, ReadsOhnBarSubjects) {
   write(dir / "S2/2011_09_26_drive_0014_sync.txt", "20 3 10 20 30 40 2\n");
   DataConfig c;
   c.format = "ohnbar";
+  c.ohnbar_merge = "annotated";
+  c.ohnbar_important_rank = 1;
   auto drives = load_drives(dir.str(), "", c);
   ASSERT_EQ(drives.size(), 2u);
   EXPECT_EQ(drives[0].id, "0005");
@@ -322,6 +324,39 @@ TEST(LoadDrives, ReadsOhnBarSubjects) {
   EXPECT_EQ(drives[1].rows[0].label, 0);
   c.ohnbar_important_rank = 2;
   EXPECT_EQ(load_drives(dir.str(), "", c)[1].rows[0].label, 1);
+}
+
+// The defaults (pchip, rank <= 2) on the same files. Track 1 of 0005: S1 ranks 1 then 2 at
+// frames 0, 10 (1 + f/10: 1 on f 0..4, 2 on f 5..10, 1.5 rounding up); S2 1 then 3 (1 + f/5:
+// 1 on f 0..2, 2 on 3..7, 3 on 8..10). Median rounded up: f 0..2 -> 1; 3..4 {1,2} -> 2;
+// 5..7 -> 2; 8..10 {2,3} -> 3. Important (<= 2) on frames 0..7.
+TEST(LoadDrives, OhnBarDefaultsArePchipAndRank2) {
+  test::TempDir dir;
+  write(dir / "S1/2011_09_26_drive_0005_sync1.txt", "0 1 10 20 30 40 1\n10 1 12 20 30 40 2\n");
+  write(dir / "S2/2011_09_26_drive_0005_sync.txt", "0 1 10 20 30 40 1\n10 1 12 20 30 40 3\n");
+  write(dir / "S2/2011_09_26_drive_0014_sync.txt", "20 3 10 20 30 40 2\n");
+  DataConfig c;
+  c.format = "ohnbar";
+  EXPECT_EQ(c.ohnbar_merge, "pchip");
+  EXPECT_EQ(c.ohnbar_important_rank, 2);
+  auto drives = load_drives(dir.str(), "", c);
+  ASSERT_EQ(drives.size(), 2u);
+  ASSERT_EQ(drives[0].rows.size(), 11u);
+  for (int f = 0; f <= 10; ++f) {
+    EXPECT_EQ(drives[0].rows[f].frame, f);
+    EXPECT_EQ(drives[0].rows[f].label, f <= 7 ? 1 : 0) << f;
+  }
+  EXPECT_FLOAT_EQ(drives[0].rows[5].box.x1, 11);  // x 10 -> 12 over frames 0..10
+  EXPECT_EQ(drives[0].num_frames, 11);
+  // Every frame of the track is annotated, so there is a clip per frame.
+  auto clips = build_clips(drives[0], c);
+  ASSERT_EQ(clips.size(), 11u);
+  EXPECT_EQ(clips[4].end_frame, 4);
+  ASSERT_EQ(clips[4].objects.size(), 1u);
+  EXPECT_EQ(drives[1].rows.size(), 1u);  // one annotation: one frame
+  EXPECT_EQ(drives[1].rows[0].label, 1);
+  c.ohnbar_merge = "linear";
+  EXPECT_THROW(load_drives(dir.str(), "", c), Error);
 }
 
 }  // namespace

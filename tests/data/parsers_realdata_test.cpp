@@ -132,7 +132,7 @@ TEST(RealDataOhnBar, CombinesThe18SubjectsByMedianVote) {
             (std::vector<std::string>{"0005", "0014", "0032", "0036", "0051", "0059", "0084", "0091"}));
 
   std::map<std::pair<int, int>, std::vector<int>> votes;
-  auto rows = read_ohnbar_drive(root, "0084", 1, &votes);
+  auto rows = read_ohnbar_drive(root, "0084", 1, &votes, OhnBarMerge::kAnnotated);
   auto expected = independent_votes(root, "0084");
   ASSERT_EQ(rows.size(), expected.size());
   EXPECT_EQ(rows.size(), 291u);  // awk: unique (frame, obj_id) over S*/..._0084_sync*.txt
@@ -170,8 +170,77 @@ TEST(RealDataOhnBar, CombinesThe18SubjectsByMedianVote) {
   // S15 ranked (130, 68) of drive 0091 twice (lines 76: rank 1, 79: rank 3): its vote is its
   // last answer, 3. Ranked by S1 and S7..S18 (grep by hand): 3 3 1 3 3 1 3 3 3 3 3 3 3.
   std::map<std::pair<int, int>, std::vector<int>> votes91;
-  read_ohnbar_drive(root, "0091", 1, &votes91);
+  read_ohnbar_drive(root, "0091", 1, &votes91, OhnBarMerge::kAnnotated);
   EXPECT_EQ(votes91.at({130, 68}), (std::vector<int>{3, 3, 1, 3, 3, 1, 3, 3, 3, 3, 3, 3, 3}));
+}
+
+// The 8 drives under both merges, rank <= 1 and <= 2. The pchip figures were counted by an
+// independent Python script (Hermite basis form of pchip with the textbook Fritsch-Carlson
+// slopes, MATLAB round, median ceil), matching the earlier analysis of these files:
+// 3,113 frames, 13,868 (frame, obj_id) rows, 558 important at rank <= 1 (4.0 %), 2,974 at
+// rank <= 2 (21.4 %). The annotated figures are the awk counts of RealDataStats.
+TEST(RealDataOhnBar, DenseCountsOfBothMerges) {
+  TOI_REQUIRE_SHARED_DATA();
+  const std::string root = shared("ohnbar/annontations");
+  struct Counts {
+    size_t frames = 0, rows = 0, important1 = 0, important2 = 0;
+    std::map<int, size_t> votes;  // rank -> how many subject votes gave it, over all rows
+  };
+  auto count = [&](OhnBarMerge merge) {
+    Counts c;
+    for (const auto& id : list_ohnbar_drives(root)) {
+      std::map<std::pair<int, int>, std::vector<int>> votes;
+      auto rank1 = read_ohnbar_drive(root, id, 1, &votes, merge);
+      auto rank2 = read_ohnbar_drive(root, id, 2, nullptr, merge);
+      EXPECT_EQ(rank1.size(), rank2.size()) << id;
+      for (const auto& [key, ranks] : votes)
+        for (int r : ranks) ++c.votes[r];
+      std::set<int> frames;
+      for (const auto& r : rank1) {
+        frames.insert(r.frame);
+        c.important1 += r.label;
+      }
+      for (const auto& r : rank2) c.important2 += r.label;
+      c.frames += frames.size();
+      c.rows += rank1.size();
+    }
+    return c;
+  };
+  const Counts dense = count(OhnBarMerge::kPchip);
+  EXPECT_EQ(dense.frames, 3113u);
+  EXPECT_EQ(dense.rows, 13868u);
+  EXPECT_EQ(dense.important1, 558u);
+  EXPECT_EQ(dense.important2, 2974u);
+  // The interpolated votes themselves (same script): 20,032 ones, 51,874 twos, 177,695 threes.
+  // Sensitive to the extrapolation (78 votes differ if the end ranks were held instead) and to
+  // rounding exact halves (6 votes are 1.5 exactly but 1.4999999999999998 as evaluated; taken
+  // as 1 they would give 20,038 / 51,868 / 177,695, with the same merged labels).
+  EXPECT_EQ(dense.votes, (std::map<int, size_t>{{1, 20032}, {2, 51874}, {3, 177695}}));
+  const Counts sparse = count(OhnBarMerge::kAnnotated);
+  EXPECT_EQ(sparse.frames, 321u);
+  EXPECT_EQ(sparse.rows, 1738u);
+  EXPECT_EQ(sparse.important1, 88u);
+  EXPECT_EQ(sparse.important2, 395u);
+
+  // Drive 0084 (Python, per drive): 381 frames, 2,406 rows, 0 at rank <= 1, 220 at rank <= 2.
+  // Every annotated (frame, obj_id) is a dense row, and each track covers its frames without
+  // gaps.
+  std::map<std::pair<int, int>, std::vector<int>> votes;
+  auto dense84 = read_ohnbar_drive(root, "0084", 2, &votes, OhnBarMerge::kPchip);
+  EXPECT_EQ(dense84.size(), 2406u);
+  size_t important = 0;
+  std::map<int, std::set<int>> track_frames;
+  for (const auto& r : dense84) {
+    important += r.label;
+    track_frames[r.obj_id].insert(r.frame);
+  }
+  EXPECT_EQ(important, 220u);
+  for (const auto& [obj, frames] : track_frames)
+    EXPECT_EQ(static_cast<int>(frames.size()), *frames.rbegin() - *frames.begin() + 1) << obj;
+  for (const auto& [key, ranks] : independent_votes(root, "0084")) {
+    ASSERT_EQ(votes.count(key), 1u) << key.first << " " << key.second;
+    EXPECT_GE(votes.at(key).size(), ranks.size());  // subjects who skipped the frame vote too
+  }
 }
 
 }  // namespace

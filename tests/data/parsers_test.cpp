@@ -111,7 +111,7 @@ TEST(ReadOhnBarDrive, CombinesSubjectsByMedianVote) {
   write(dir / "S4/notes.txt", "not an annotation\n");
 
   std::map<std::pair<int, int>, std::vector<int>> votes;
-  auto rows = read_ohnbar_drive(dir.str(), "0005", 1, &votes);
+  auto rows = read_ohnbar_drive(dir.str(), "0005", 1, &votes, OhnBarMerge::kAnnotated);
   ASSERT_EQ(rows.size(), 3u);  // (0,1) (0,2) (10,1); the old/ object 9 is ignored
   EXPECT_EQ(rows[0].frame, 0);
   EXPECT_EQ(rows[0].obj_id, 1);
@@ -129,11 +129,56 @@ TEST(ReadOhnBarDrive, CombinesSubjectsByMedianVote) {
   EXPECT_EQ(votes.count({0, 9}), 0u);
 
   // important_rank 2: medians 2, 2, 1 are all important.
-  auto lenient = read_ohnbar_drive(dir.str(), "0005", 2);
+  auto lenient = read_ohnbar_drive(dir.str(), "0005", 2, nullptr, OhnBarMerge::kAnnotated);
   for (const auto& r : lenient) EXPECT_EQ(r.label, 1);
 
   EXPECT_EQ(list_ohnbar_drives(dir.str()), (std::vector<std::string>{"0005", "0014"}));
   expect_error([&] { read_ohnbar_drive(dir.str(), "0099", 1); }, dir.str(), 0, "found none");
+}
+
+// pchip merge by hand. Track 1: S1 ranks 1 at frame 0 and 3 at frame 10 (a line, 1 + f / 5);
+// S2 ranks it once, 1 at frame 10 (constant 1 along the track); S3 never ranks it (no vote).
+// Track 2: S3 alone, rank 2 at frame 20 only. Extents: track 1 = 0..10, track 2 = 20..20.
+//   S1 per frame: f 0..2 -> 1 (1.4 at f 2), f 3..7 -> 2 (1.6 .. 2.4), f 8..10 -> 3 (2.6 ..).
+//   Merged with S2's 1: {1,1} -> 1 (f 0..2); {2,1} -> ceil(1.5) = 2 (f 3..7); {3,1} -> 2.
+TEST(ReadOhnBarDrive, PchipSpreadsEachSubjectAlongTheTrack) {
+  test::TempDir dir;
+  write(dir / "S1/2011_09_26_drive_0005_sync.txt", "0 1 10 20 30 40 1\n10 1 20 20 40 40 3\n");
+  write(dir / "S2/2011_09_26_drive_0005_sync.txt", "10 1 99 99 9 9 1\n");
+  write(dir / "S3/2011_09_26_drive_0005_sync.txt", "20 2 5 6 7 8 2\n");
+  std::map<std::pair<int, int>, std::vector<int>> votes;
+  auto rows = read_ohnbar_drive(dir.str(), "0005", 1, &votes, OhnBarMerge::kPchip);
+  ASSERT_EQ(rows.size(), 12u);  // 11 frames of track 1, 1 of track 2
+  for (int f = 0; f <= 10; ++f) {
+    EXPECT_EQ(rows[f].frame, f);
+    EXPECT_EQ(rows[f].obj_id, 1);
+    EXPECT_EQ(rows[f].label, f <= 2 ? 1 : 0) << f;  // merged 1 only on frames 0..2
+  }
+  EXPECT_EQ(votes.at({0, 1}), (std::vector<int>{1, 1}));  // S1, S2 in subject order
+  EXPECT_EQ(votes.at({2, 1}), (std::vector<int>{1, 1}));
+  EXPECT_EQ(votes.at({3, 1}), (std::vector<int>{2, 1}));
+  EXPECT_EQ(votes.at({8, 1}), (std::vector<int>{3, 1}));
+  EXPECT_EQ(votes.at({10, 1}), (std::vector<int>{3, 1}));
+  EXPECT_EQ(rows[11].frame, 20);
+  EXPECT_EQ(rows[11].obj_id, 2);
+  EXPECT_EQ(votes.at({20, 2}), (std::vector<int>{2}));
+  EXPECT_EQ(rows[11].label, 0);
+  EXPECT_EQ(votes.size(), 12u);
+  // Boxes: S1's at frames 0 and 10 (S2's box at 10 loses: S1 comes first); between them
+  // (x, y, w, h) linear: frame 5 -> x 15, y 20, w 35, h 40 -> x1 15, y1 20, x2 50, y2 60.
+  EXPECT_FLOAT_EQ(rows[10].box.x1, 20);
+  EXPECT_FLOAT_EQ(rows[10].box.x2, 60);
+  EXPECT_FLOAT_EQ(rows[5].box.x1, 15);
+  EXPECT_FLOAT_EQ(rows[5].box.y1, 20);
+  EXPECT_FLOAT_EQ(rows[5].box.x2, 50);
+  EXPECT_FLOAT_EQ(rows[5].box.y2, 60);
+  EXPECT_FLOAT_EQ(rows[11].box.x2, 12);
+
+  // important_rank 2: merged 1 or 2 on every frame of track 1; track 2's 2 too.
+  for (const auto& r : read_ohnbar_drive(dir.str(), "0005", 2, nullptr, OhnBarMerge::kPchip))
+    EXPECT_EQ(r.label, 1) << r.frame << " " << r.obj_id;
+  // The same files under the annotated rule: only frames 0, 10, 20.
+  EXPECT_EQ(read_ohnbar_drive(dir.str(), "0005", 1, nullptr, OhnBarMerge::kAnnotated).size(), 3u);
 }
 
 TEST(ReadOhnBarDrive, RefusesAmbiguousAndMissingInput) {

@@ -91,6 +91,8 @@ TEST(RealDataStats, OhnBarCombinedObjects) {
   TOI_REQUIRE_SHARED_DATA();
   DataConfig c;
   c.format = "ohnbar";
+  c.ohnbar_merge = "annotated";
+  c.ohnbar_important_rank = 1;
   auto drives = load_drives(test::shared_data_dir() + "/ohnbar/annontations", "", c);
   DatasetStats s = compute_stats(drives);
   // Computed with awk over S*/ (top level), a subject's last line per object, lower median:

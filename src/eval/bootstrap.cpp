@@ -1,0 +1,145 @@
+#include "eval/bootstrap.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+
+#include "core/error.h"
+
+namespace toi::eval {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+uint64_t splitmix64(uint64_t& state) {
+  uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+// Objects sorted by score (descending), each with the index of its drive.
+struct SortedObjects {
+  std::vector<double> scores;
+  std::vector<int> labels;
+  std::vector<int> drive;         // index into drives
+  std::vector<std::string> drives;  // sorted ids
+};
+
+SortedObjects sort_objects(const std::vector<ScoredObject>& objects) {
+  std::map<std::string, int> index;
+  for (const auto& o : objects) index.emplace(o.drive_id, 0);
+  SortedObjects s;
+  for (auto& [id, i] : index) {
+    i = static_cast<int>(s.drives.size());
+    s.drives.push_back(id);
+  }
+  std::vector<size_t> order(objects.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return objects[a].score > objects[b].score; });
+  for (size_t i : order) {
+    if (!std::isfinite(objects[i].score))
+      throw Error("eval::bootstrap", 0, "a score is not finite (expected a probability)");
+    s.scores.push_back(objects[i].score);
+    s.labels.push_back(objects[i].label);
+    s.drive.push_back(index[objects[i].drive_id]);
+  }
+  return s;
+}
+
+// How many times each of `d` drives is drawn in one resample.
+std::vector<int> draw_counts(int d, uint64_t& state) {
+  std::vector<int> counts(static_cast<size_t>(d), 0);
+  for (int k = 0; k < d; ++k) ++counts[splitmix64(state) % static_cast<uint64_t>(d)];
+  return counts;
+}
+
+double resampled_ap(const SortedObjects& s, const std::vector<int>& counts,
+                    std::vector<int>& weights) {
+  for (size_t i = 0; i < s.drive.size(); ++i) weights[i] = counts[s.drive[i]];
+  return weighted_average_precision(s.scores, s.labels, weights);
+}
+
+Interval interval_of(std::vector<double> stats, double level) {
+  Interval out;
+  stats.erase(std::remove_if(stats.begin(), stats.end(), [](double v) { return std::isnan(v); }),
+              stats.end());
+  out.resamples = static_cast<int>(stats.size());
+  out.lo = percentile(stats, (1.0 - level) / 2.0);
+  out.hi = percentile(stats, 1.0 - (1.0 - level) / 2.0);
+  return out;
+}
+
+void check(const BootstrapOptions& o) {
+  if (o.resamples <= 0) throw Error("eval::bootstrap: resamples must be positive");
+  if (!(o.level > 0 && o.level < 1)) throw Error("eval::bootstrap: level must be in (0, 1)");
+}
+
+}  // namespace
+
+double weighted_average_precision(const std::vector<double>& scores,
+                                  const std::vector<int>& labels, const std::vector<int>& weights) {
+  int64_t positives = 0;
+  for (size_t i = 0; i < labels.size(); ++i) positives += labels[i] == 1 ? weights[i] : 0;
+  if (positives == 0) return kNaN;
+  int64_t tp = 0, fp = 0, tp_before = 0;
+  double ap = 0;
+  for (size_t i = 0; i < scores.size(); ++i) {
+    (labels[i] == 1 ? tp : fp) += weights[i];
+    const bool last_of_tie = i + 1 == scores.size() || scores[i + 1] != scores[i];
+    if (!last_of_tie || tp + fp == 0) continue;
+    ap += static_cast<double>(tp - tp_before) / static_cast<double>(positives) *
+          (static_cast<double>(tp) / static_cast<double>(tp + fp));
+    tp_before = tp;
+  }
+  return ap;
+}
+
+double percentile(std::vector<double> values, double q) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  const double pos = q * static_cast<double>(values.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(values.size() - 1, lo + 1);
+  return values[lo] + (pos - static_cast<double>(lo)) * (values[hi] - values[lo]);
+}
+
+Interval bootstrap_ap_ci(const std::vector<ScoredObject>& objects, const BootstrapOptions& options) {
+  check(options);
+  const SortedObjects s = sort_objects(objects);
+  if (s.drives.empty()) return {kNaN, kNaN, 0};
+  uint64_t state = options.seed ^ 0x626f6f7473747270ULL;
+  std::vector<int> weights(s.scores.size());
+  std::vector<double> stats;
+  stats.reserve(static_cast<size_t>(options.resamples));
+  for (int r = 0; r < options.resamples; ++r) {
+    const auto counts = draw_counts(static_cast<int>(s.drives.size()), state);
+    stats.push_back(resampled_ap(s, counts, weights));
+  }
+  return interval_of(std::move(stats), options.level);
+}
+
+Interval bootstrap_ap_difference_ci(const std::vector<ScoredObject>& a,
+                                    const std::vector<ScoredObject>& b,
+                                    const BootstrapOptions& options) {
+  check(options);
+  const SortedObjects sa = sort_objects(a), sb = sort_objects(b);
+  if (sa.drives != sb.drives)
+    throw Error("eval::bootstrap: a paired interval needs the same drives on both sides (" +
+                std::to_string(sa.drives.size()) + " and " + std::to_string(sb.drives.size()) +
+                " drives)");
+  if (sa.drives.empty()) return {kNaN, kNaN, 0};
+  uint64_t state = options.seed ^ 0x7061697265642d64ULL;
+  std::vector<int> wa(sa.scores.size()), wb(sb.scores.size());
+  std::vector<double> stats;
+  for (int r = 0; r < options.resamples; ++r) {
+    const auto counts = draw_counts(static_cast<int>(sa.drives.size()), state);
+    stats.push_back(resampled_ap(sa, counts, wa) - resampled_ap(sb, counts, wb));
+  }
+  return interval_of(std::move(stats), options.level);
+}
+
+}  // namespace toi::eval

@@ -1,0 +1,21 @@
+#pragma once
+// `toi predict` with a box-level baseline (model.kind != importance_net, train/baseline_run.h):
+// every frame of the drive that has boxes becomes the clip of the T frames ending at it (the
+// same data::build_clip as training, over the boxes file's tracks; a clip only holds boxes of
+// frames up to its end, so no future box is used) and the run's baseline scores its objects.
+#include <map>
+#include <string>
+
+#include "config/experiment.h"
+#include "infer/boxes_file.h"
+#include "infer/prediction.h"
+
+namespace toi::infer {
+
+// frame -> its result (frames without boxes are absent). yaw_rate_deg_s: per frame of the drive
+// (its OXTS), or empty (E = 0).
+std::map<int, FrameResult> box_baseline_frames(const ExperimentConfig& config,
+                                               const std::string& run_dir, const data::Drive& drive,
+                                               const BoxesFile& boxes);
+
+}  // namespace toi::infer

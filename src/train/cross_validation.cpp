@@ -1,0 +1,285 @@
+#include "train/cross_validation.h"
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/fs.h"
+#include "core/text.h"
+#include "data/dataset.h"
+#include "data/split.h"
+#include "train/evaluate_run.h"
+#include "train/trainer.h"
+
+namespace toi::train {
+namespace {
+
+std::string join(const std::vector<std::string>& parts, const std::string& sep) {
+  std::string out;
+  for (size_t i = 0; i < parts.size(); ++i) out += (i ? sep : "") + parts[i];
+  return out;
+}
+
+struct DriveCount {
+  std::string id;
+  int64_t positives = 0, objects = 0;
+};
+
+std::vector<DriveCount> count_drives(const std::vector<data::Drive>& drives) {
+  std::vector<DriveCount> out;
+  for (const auto& d : drives) {
+    DriveCount c{d.id, 0, static_cast<int64_t>(d.rows.size())};
+    for (const auto& r : d.rows) c.positives += r.label;
+    out.push_back(c);
+  }
+  return out;
+}
+
+std::string folds_text(const std::vector<std::vector<std::string>>& folds,
+                       const std::vector<DriveCount>& counts) {
+  std::string out = "# toi cv folds: fold drive positives objects\n";
+  for (size_t k = 0; k < folds.size(); ++k)
+    for (const auto& id : folds[k])
+      for (const auto& c : counts)
+        if (c.id == id)
+          out += std::to_string(k + 1) + " " + id + " " + std::to_string(c.positives) + " " +
+                 std::to_string(c.objects) + "\n";
+  return out;
+}
+
+// The fold's config: a by-drive split testing `test_drives`, training seed `seed`.
+ExperimentConfig fold_config(ExperimentConfig config, const std::vector<std::string>& test_drives,
+                             int seed) {
+  config.data.split = "drives";
+  config.data.test_drives = test_drives;
+  config.data.split_file.clear();
+  config.train.seed = seed;
+  return config;
+}
+
+// Trains (or resumes) one fold's run and returns its test objects as RUN/eval/scores.csv has
+// them (so a restarted cross-validation, which reads finished folds back, gives the same
+// numbers as an uninterrupted one).
+std::vector<eval::ScoredObject> run_fold(const ExperimentConfig& config, const CvRequest& request,
+                                         const std::string& run_dir) {
+  const std::string scores = run_dir + "/eval/scores.csv";
+  if (has_trained_state(run_dir) && file_exists(scores) &&
+      file_exists(run_dir + "/eval/metrics.json") &&
+      read_file(run_dir + "/config.yaml") == to_yaml(config))
+    return eval::parse_scores_csv(read_file(scores), scores);
+  TrainRequest train;
+  train.sources = request.sources;
+  train.run_dir = run_dir;
+  train.resume = has_trained_state(run_dir);
+  const TrainResult trained = run_training(config, train, request.hooks);
+  if (trained.interrupted)
+    throw Error(run_dir, 0, "cross-validation interrupted by signal " +
+                                std::to_string(trained.signal) +
+                                "; run the same command again to continue");
+  EvalRequest eval;
+  eval.run_dir = run_dir;
+  eval.sources = request.sources;
+  eval.split = "test";
+  eval.progress = request.hooks.progress;
+  evaluate_run(config, eval);
+  return eval::parse_scores_csv(read_file(scores), scores);
+}
+
+double mean_of(const std::vector<double>& v) {
+  return v.empty() ? std::nan("") : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+}
+
+double sample_std(const std::vector<double>& v) {
+  if (v.size() < 2) return std::nan("");
+  const double m = mean_of(v);
+  double ss = 0;
+  for (double x : v) ss += (x - m) * (x - m);
+  return std::sqrt(ss / static_cast<double>(v.size() - 1));
+}
+
+nlohmann::ordered_json metrics_json(const eval::Metrics& m) {
+  nlohmann::ordered_json j;
+  j["ap"] = m.ap;
+  j["f1"] = m.f1;
+  j["acc"] = m.accuracy;
+  j["objects"] = m.objects;
+  j["positives"] = m.positives;
+  return j;
+}
+
+std::string cv_json(const CvResult& r, const CvRequest& request, const ExperimentConfig& config) {
+  nlohmann::ordered_json j;
+  j["config"] = request.config_label.empty() ? config.name : request.config_label;
+  j["name"] = config.name;
+  j["model_kind"] = config.model.kind;
+  j["k"] = r.folds.size();
+  j["seeds"] = request.seeds;
+  j["drives"] = r.pooled.per_drive.size();
+  nlohmann::ordered_json pooled = metrics_json(r.pooled.overall);
+  pooled["ap_ci95"] = {r.pooled.ap_ci95.lo, r.pooled.ap_ci95.hi};
+  j["pooled"] = pooled;
+  j["bootstrap_resamples"] = r.resamples;
+  j["mean_ap"] = r.mean_ap;
+  j["std_ap"] = r.std_ap;
+  nlohmann::ordered_json seeds = nlohmann::ordered_json::array();
+  for (size_t s = 0; s < r.per_seed.size(); ++s) {
+    auto m = metrics_json(r.per_seed[s]);
+    m["seed"] = config.train.seed + static_cast<int>(s);
+    seeds.push_back(m);
+  }
+  j["per_seed"] = seeds;
+  nlohmann::ordered_json folds = nlohmann::ordered_json::array();
+  for (const auto& f : r.runs) {
+    nlohmann::ordered_json fj;
+    fj["seed"] = f.seed;
+    fj["fold"] = f.fold;
+    fj["drives"] = f.test_drives;
+    const nlohmann::ordered_json m = metrics_json(f.test);
+    for (const auto& item : m.items()) fj[item.key()] = item.value();
+    fj["run"] = f.run_dir;
+    folds.push_back(fj);
+  }
+  j["folds"] = folds;
+  nlohmann::ordered_json per_drive;
+  for (const auto& [id, m] : r.pooled.per_drive) per_drive[id] = metrics_json(m);
+  j["per_drive"] = per_drive;
+  return j.dump(2) + "\n";
+}
+
+std::string cv_markdown(const CvResult& r, const CvRequest& request, const ExperimentConfig& config) {
+  std::ostringstream md;
+  const auto& p = r.pooled.overall;
+  md << "# Cross-validation of `" << (request.config_label.empty() ? config.name : request.config_label)
+     << "` (model.kind " << config.model.kind << ")\n\n"
+     << "- " << r.folds.size() << "-fold by drive over " << r.pooled.per_drive.size()
+     << " drives, " << request.seeds << " training seed(s); folds in `folds.txt`\n"
+     << "- pooled over every test object of every seed (" << p.objects << " objects, "
+     << p.positives << " important): **AP " << eval::format_percent(p.ap) << "**, 95 % CI "
+     << eval::format_interval(r.pooled.ap_ci95) << " (percentile bootstrap resampling drives, "
+     << r.resamples << " resamples); F1 " << eval::format_percent(p.f1) << ", Acc "
+     << eval::format_percent(p.accuracy) << "\n"
+     << "- fold AP mean " << eval::format_percent(r.mean_ap) << " +- "
+     << eval::format_percent(r.std_ap) << " (sample std over " << r.runs.size()
+     << " fold runs)\n\n";
+  std::vector<std::vector<std::string>> rows{{"seed", "fold", "drives", "objects", "important",
+                                              "AP", "F1", "Acc"}};
+  for (const auto& f : r.runs)
+    rows.push_back({std::to_string(f.seed), std::to_string(f.fold), join(f.test_drives, " "),
+                    std::to_string(f.test.objects), std::to_string(f.test.positives),
+                    eval::format_percent(f.test.ap), eval::format_percent(f.test.f1),
+                    eval::format_percent(f.test.accuracy)});
+  for (size_t s = 0; s < r.per_seed.size(); ++s)
+    rows.push_back({std::to_string(config.train.seed + static_cast<int>(s)), "pooled", "all",
+                    std::to_string(r.per_seed[s].objects), std::to_string(r.per_seed[s].positives),
+                    eval::format_percent(r.per_seed[s].ap), eval::format_percent(r.per_seed[s].f1),
+                    eval::format_percent(r.per_seed[s].accuracy)});
+  md << "## Folds\n\n" << eval::aligned_table(rows) << "\n## Per drive (pooled over seeds)\n\n"
+     << eval::metrics_table(r.pooled) << "\n";
+  return md.str();
+}
+
+void validate(const CvRequest& request) {
+  if (request.out_dir.empty()) throw Error("cv: an output folder (--out) is required");
+  if (request.seeds < 1) throw Error("cv: --seeds must be at least 1");
+}
+
+// Writes OUT/folds.txt, or checks that an existing one (an earlier, interrupted run) agrees.
+void write_folds(const std::string& path, const std::string& text) {
+  if (file_exists(path) && read_file(path) != text)
+    throw Error(path, 0,
+                "the output folder holds folds of another assignment (other drives, --folds or "
+                "data.split_seed); choose another --out");
+  if (!file_exists(path)) atomic_write(path, text);
+}
+
+}  // namespace
+
+std::vector<std::vector<std::string>> make_folds(const std::vector<data::Drive>& drives, int k,
+                                                 int seed) {
+  auto counts = count_drives(drives);
+  const auto with_positive = std::count_if(counts.begin(), counts.end(),
+                                           [](const DriveCount& c) { return c.positives > 0; });
+  if (k < 2) throw Error("cv: --folds must be at least 2, got " + std::to_string(k));
+  if (k > with_positive)
+    throw Error("cv: --folds " + std::to_string(k) + " is more than the " +
+                std::to_string(with_positive) + " drives with an important object (of " +
+                std::to_string(counts.size()) + " drives); a fold without one has no AP");
+  uint64_t prng = static_cast<uint64_t>(static_cast<int64_t>(seed)) ^ 0x63762d666f6c6473ULL;
+  for (size_t i = counts.size(); i > 1; --i)
+    std::swap(counts[i - 1], counts[data::splitmix64_next(prng) % i]);
+  std::stable_sort(counts.begin(), counts.end(), [](const DriveCount& a, const DriveCount& b) {
+    return a.positives > b.positives;
+  });
+  std::vector<std::vector<std::string>> folds(static_cast<size_t>(k));
+  std::vector<int64_t> positives(folds.size(), 0), objects(folds.size(), 0);
+  for (const auto& c : counts) {
+    size_t best = 0;
+    for (size_t f = 1; f < folds.size(); ++f)
+      if (std::make_pair(positives[f], objects[f]) < std::make_pair(positives[best], objects[best]))
+        best = f;
+    folds[best].push_back(c.id);
+    positives[best] += c.positives;
+    objects[best] += c.objects;
+  }
+  for (auto& f : folds) std::sort(f.begin(), f.end());
+  return folds;
+}
+
+CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& request) {
+  validate(request);
+  const auto drives =
+      data::load_drives(request.sources.annotations_dir, request.sources.raw_dir, config.data);
+  CvResult result;
+  result.folds = make_folds(drives, request.folds, config.data.split_seed);
+  make_dirs(request.out_dir);
+  write_folds(request.out_dir + "/folds.txt", folds_text(result.folds, count_drives(drives)));
+
+  std::vector<eval::ScoredObject> all;
+  std::vector<double> fold_aps;
+  const auto start = std::chrono::steady_clock::now();
+  const size_t total = result.folds.size() * static_cast<size_t>(request.seeds);
+  for (int s = 0; s < request.seeds; ++s) {
+    std::vector<eval::ScoredObject> seed_objects;
+    for (size_t k = 0; k < result.folds.size(); ++k) {
+      CvFold fold;
+      fold.seed = config.train.seed + s;
+      fold.fold = static_cast<int>(k + 1);
+      fold.test_drives = result.folds[k];
+      fold.run_dir = request.out_dir + "/seed" + std::to_string(fold.seed) + "/fold" +
+                     std::to_string(fold.fold);
+      spdlog::info("cv: seed {} fold {}/{} (drives {}) -> {}", fold.seed, fold.fold,
+                   result.folds.size(), join(fold.test_drives, " "), fold.run_dir);
+      const auto objects =
+          run_fold(fold_config(config, fold.test_drives, fold.seed), request, fold.run_dir);
+      fold.test = eval::evaluate(objects, config.eval.threshold).overall;
+      fold_aps.push_back(fold.test.ap);
+      seed_objects.insert(seed_objects.end(), objects.begin(), objects.end());
+      result.runs.push_back(fold);
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const size_t done = result.runs.size();
+      spdlog::info("cv: {}/{} runs done, fold AP {}; {:.0f} s elapsed, about {:.0f} s to go",
+                   done, total, eval::format_percent(fold.test.ap), elapsed,
+                   elapsed / static_cast<double>(done) * static_cast<double>(total - done));
+    }
+    result.per_seed.push_back(eval::evaluate(seed_objects, config.eval.threshold).overall);
+    all.insert(all.end(), seed_objects.begin(), seed_objects.end());
+  }
+  result.pooled = evaluate_objects(all, config.eval);
+  result.resamples = config.eval.bootstrap;
+  result.mean_ap = mean_of(fold_aps);
+  result.std_ap = sample_std(fold_aps);
+  result.markdown = cv_markdown(result, request, config);
+  result.json = cv_json(result, request, config);
+  atomic_write(request.out_dir + "/cv.md", result.markdown);
+  atomic_write(request.out_dir + "/cv.json", result.json);
+  return result;
+}
+
+}  // namespace toi::train

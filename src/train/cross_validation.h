@@ -1,0 +1,61 @@
+#pragma once
+// `toi cv`: by-drive K-fold cross-validation with S training seeds (DESIGN.md "Evaluation
+// protocol"). Every drive is tested exactly once per seed; the folds are the same for every seed
+// (so two configs run with the same data.split_seed are paired fold by fold).
+//
+//   OUT/folds.txt            `fold drive positives objects` a line (the fold assignment)
+//   OUT/seed<S>/fold<K>/     an ordinary run folder (data.split=drives, data.test_drives = the
+//                            fold's drives, train.seed = the base seed + S); resumed when it holds
+//                            a checkpoint; RUN/eval/ holds its test scores
+//   OUT/cv.md, OUT/cv.json   per fold and seed AP / F1 / Acc; pooled over every test object of
+//                            every seed; mean and std of the fold APs; the drive-bootstrap 95 % CI
+//                            of the pooled AP (eval.bootstrap resamples)
+//
+// Folds are balanced by important-object count: the drives, shuffled by data.split_seed and then
+// sorted by important objects (descending, stable), go one by one to the fold with the fewest
+// important objects so far (ties: fewest objects, then the lowest fold index).
+#include <string>
+#include <vector>
+
+#include "config/experiment.h"
+#include "eval/report.h"
+#include "train/run_data.h"
+#include "train/trainer.h"
+
+namespace toi::train {
+
+struct CvRequest {
+  DataSources sources;
+  int folds = 7;
+  int seeds = 1;
+  std::string out_dir;
+  std::string config_label;  // how the config is named in the outputs (e.g. its file)
+  TrainHooks hooks;          // of every fold's training (progress bars, fault injection)
+};
+
+struct CvFold {
+  int seed = 0;   // train.seed of the run
+  int fold = 0;   // 1-based
+  std::vector<std::string> test_drives;
+  std::string run_dir;
+  eval::Metrics test;
+};
+
+struct CvResult {
+  std::vector<std::vector<std::string>> folds;  // [K] drive ids of each fold
+  std::vector<CvFold> runs;                     // [S * K], seed-major
+  eval::Evaluation pooled;                      // every test object of every seed (+ ap_ci95)
+  std::vector<eval::Metrics> per_seed;          // [S] pooled over the seed's K folds
+  double mean_ap = 0, std_ap = 0;               // over the S * K fold APs (std: sample, n - 1)
+  int resamples = 0;
+  std::string markdown, json;                   // OUT/cv.md, OUT/cv.json
+};
+
+// The fold assignment (above) of `drives`; throws toi::Error when k < 2 or k exceeds the number
+// of drives with an important object (a fold without one has no AP).
+std::vector<std::vector<std::string>> make_folds(const std::vector<data::Drive>& drives, int k,
+                                                 int seed);
+
+CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& request);
+
+}  // namespace toi::train
