@@ -1,16 +1,29 @@
-# Image-free geometry model (beyond the paper): no frames, no backbones. Objects are described by
-# their box trajectory over T (position, size and their changes), refined by the Traffic Rule
-# Guidance on the lanes, plus an embedding of the ego yaw rate E and its intention class.
-# Trained from scratch, so AdamW instead of the paper's SGD (lr 1e-4 SGD leaves the scores at
-# the base rate; SGD lr >= 1e-2 kills the ReLUs and collapses them to a constant). On the real
-# TOI annotations, drives 0001 0013 0022 0028 held out: docs/training.md has the figures.
+# Image-free model (beyond the paper): no frames, no backbones. Each object is described by the
+# 28 hand features of src/baselines' "box" set (geometry now, motion over the clip, track age,
+# context among the frame's objects, ego yaw rate), z-scored with the training objects'
+# statistics, through a 5-member ensemble of (Linear(28, 64) + ReLU + Dropout 0.5 + Linear(64, 64)
+# + LN + ReLU, OIE 64 -> 32 -> 2) heads, each trained on its own BCE + focal loss; the score is
+# the mean of the members' probabilities. Chosen by 7-fold by-drive cross-validation over the 14
+# shared TOI drives (docs/training.md "Image-free model"): the box-trajectory stream and the TRG
+# attention overfit across drives, as did longer training. Trained from scratch, so AdamW. One
+# thread: the products are tiny, and a second thread only adds synchronisation.
 inherit: paper.yaml
 name: boxes
 model:
   image_free: true
-  use_geometry: true
+  use_geometry: false
+  use_trg: false
+  hidden: 64
+  oie_hidden: 32
+  box_features: 28
+  box_norm: zscore
+  box_dropout: 0.5
+  box_ensemble: 5
 train:
   optimizer: adamw
-  lr: 0.0003
-  weight_decay: 0.05
-  epochs: 40
+  lr: 0.001
+  weight_decay: 0.01
+  epochs: 20
+  batch_size: 32
+  eval_every: 0
+  threads: 1

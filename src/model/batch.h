@@ -26,7 +26,9 @@ struct ClipBatch {
 
 struct ModelOutput {
   torch::Tensor scores;      // [B, N] importance probability A[:, 1] in [0, 1]; 0 at padding
-  torch::Tensor logits;      // [B, N, 2] pre-softmax OIE output
+  torch::Tensor logits;      // [B, N, 2] pre-softmax OIE output (box_ensemble > 1: the log of
+                             //   the members' mean probabilities)
+  torch::Tensor member_logits;  // [K, B, N, 2] each member's OIE output (box_ensemble > 1 only)
   torch::Tensor gate_p;      // [B, N] TRG gate probability p (undefined when unused)
   torch::Tensor gate_pc;     // [B, N] p_c applied (1 or alpha; undefined when unused)
   torch::Tensor intention;   // [B] int64: +1 left (E > beta), -1 right (E < -beta), 0 straight

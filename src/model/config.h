@@ -51,6 +51,9 @@ struct ModelConfig {
   std::string box_norm = "quantile";  // their normalisation, fitted on the training clips:
                                // quantile (each feature -> its training quantile in [-1, 1]) | zscore
   double box_dropout = 0.0;    // dropout inside BoxFeatureEncoder (training only)
+  int box_ensemble = 1;        // K > 1: K independently initialised (hand-feature encoder, OIE)
+                               // members, each trained on its own loss; the score is the mean
+                               // of their probabilities (needs box_features > 0, use_trg=false)
 
   // ---- execution ----
   bool channels_last = true;   // backbones in channels-last memory format (oneDNN, ~4x faster here)
@@ -91,6 +94,7 @@ struct ModelConfig {
     v.field("box_features", box_features, "F: per-object hand features (baselines 'box' set, 28) added before OIE; 0 = none");
     v.choice("box_norm", box_norm, {"quantile", "zscore"}, "normalisation of the hand features, fitted on the training clips");
     v.field("box_dropout", box_dropout, "dropout inside the hand-feature encoder");
+    v.field("box_ensemble", box_ensemble, "members of the hand-feature head (scores averaged; needs use_trg=false)");
     v.field("channels_last", channels_last, "backbones in channels-last memory format");
     v.choice("precision", precision, {"fp32", "bf16"}, "precision of the per-frame stages: backbones and the LSTM input projection");
     v.field("pretrained", pretrained, "torchvision resnet18 .pth for every backbone (empty: random)");

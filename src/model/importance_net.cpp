@@ -52,7 +52,9 @@ ImportanceNetImpl::ImportanceNetImpl(const ModelConfig& config) : config_(config
   spatial_ = config.use_spatial && !image_free;
   temporal_ = config.use_temporal && !image_free;
   disg_ = spatial_ && config.use_disg;
-  geometry_ = config.use_geometry || image_free || (!spatial_ && !temporal_);
+  // Something must describe the objects: the geometry stream unless another stream does (the
+  // hand features may stand alone in image-free mode).
+  geometry_ = config.use_geometry || ((image_free || (!spatial_ && !temporal_)) && config.box_features == 0);
   const int64_t channels = 8 * static_cast<int64_t>(config.backbone_width);
   const int64_t cells = static_cast<int64_t>(config.roi_size) * config.roi_size;
 
@@ -75,7 +77,15 @@ ImportanceNetImpl::ImportanceNetImpl(const ModelConfig& config) : config_(config
   if (image_free) ego_encoder_ = register_module("ego", EgoEncoder(config));
   require(config.box_features >= 0, "box_features must be >= 0");
   if (config.box_features > 0) box_encoder_ = register_module("box_features", BoxFeatureEncoder(config));
+  require(config.box_ensemble >= 1, "box_ensemble must be >= 1");
+  require(config.box_ensemble == 1 || (config.box_features > 0 && !config.use_trg),
+          "box_ensemble > 1 needs box_features > 0 and use_trg=false");
   oie_ = register_module("oie", ObjectImportanceEstimation(config, spatial_ ? 2 * channels * cells : 0));
+  for (int k = 1; k < config.box_ensemble; ++k) {
+    const std::string suffix = "_m" + std::to_string(k + 1);
+    member_encoders_.push_back(register_module("box_features" + suffix, BoxFeatureEncoder(config)));
+    member_oies_.push_back(register_module("oie" + suffix, ObjectImportanceEstimation(config, spatial_ ? 2 * channels * cells : 0)));
+  }
 
   for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic}) {
     ResNet18Backbone bb = backbone(kind);
@@ -89,8 +99,19 @@ ImportanceNetImpl::ImportanceNetImpl(const ModelConfig& config) : config_(config
   }
 }
 
+void ImportanceNetImpl::average_members(ModelOutput& out, const torch::Tensor& z_without_h,
+                                        const torch::Tensor& box_features, const torch::Tensor& valid_f) {
+  std::vector<torch::Tensor> logits{out.logits};  // K x [B, N, 2]
+  for (size_t k = 0; k < member_oies_.size(); ++k)
+    logits.push_back(member_oies_[k]->forward(
+        z_without_h + member_encoders_[k]->forward(box_features) * valid_f));
+  out.member_logits = torch::stack(logits);                               // [K, B, N, 2]
+  out.logits = torch::softmax(out.member_logits, 3).mean(0).clamp_min(1e-12).log();  // [B, N, 2]
+}
+
 void ImportanceNetImpl::fit_box_statistics(const torch::Tensor& x) {
   if (box_encoder_) box_encoder_->fit(x);
+  for (auto& e : member_encoders_) e->fit(x);
 }
 
 ResNet18Backbone ImportanceNetImpl::backbone(BackboneKind kind) const {
@@ -216,7 +237,9 @@ ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
     temporal = ofe_->temporal(pack_valid(in.frame_projection, flat_valid), pack_valid(in.flow_projection, flat_valid), valid);
   }
   if (geometry_) g = geometry_encoder_->forward(in.boxes) * valid_f;
-  const torch::Tensor& base = temporal.defined() ? temporal : (u.defined() ? u : g);
+  torch::Tensor h;  // [B, N, H] hand-feature embedding
+  if (box_encoder_) h = box_encoder_->forward(in.box_features) * valid_f;
+  const torch::Tensor& base = temporal.defined() ? temporal : u.defined() ? u : g.defined() ? g : h;
 
   ModelOutput out;
   torch::Tensor z = base;
@@ -233,10 +256,11 @@ ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
   }
   if (u.defined() && !u.is_same(base)) z = z + u;
   if (g.defined() && !g.is_same(base)) z = z + g;
-  if (box_encoder_) z = z + box_encoder_->forward(in.box_features) * valid_f;
+  if (h.defined() && !h.is_same(base)) z = z + h;
   if (ego_encoder_) z = z + ego_encoder_->forward(in.yaw_rate.to(torch::kFloat)).unsqueeze(1) * valid_f;
 
   out.logits = oie_->forward(z);
+  if (!member_oies_.empty()) average_members(out, z - h, in.box_features, valid_f);
   out.scores = torch::softmax(out.logits, 2).select(2, 1) * valid_f.squeeze(2);
   out.intention = intention_class(in.yaw_rate, config_.beta);
   return out;

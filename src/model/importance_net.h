@@ -30,9 +30,11 @@
 //   use_weighting=false    no gate MLP: p_c = 1.
 //   use_geometry        + box-trajectory embedding g added to the OIE sum.
 //   image_free          no backbones: objects are described by g only; + ego embedding of E.
-//   box_features > 0    + hand-feature embedding h (BoxFeatureEncoder) added to the OIE sum.
+//   box_features > 0    + hand-feature embedding h (BoxFeatureEncoder) added to the OIE sum;
+//                       with image_free and use_geometry=false, h alone describes the objects;
+//                       box_ensemble = K > 1: K (encoder, OIE) members, probabilities averaged.
 // OIE input z = u (spatial) + f_{o-l} (TRG of the base object feature) + g + ego, each when
-// present; the base object feature is f_{o,t}, else u, else g. docs/model.md has the details.
+// present; the base object feature is f_{o,t}, else u, else g, else h. docs/model.md has the details.
 #include <torch/torch.h>
 
 #include <memory>
@@ -105,6 +107,11 @@ class ImportanceNetImpl : public torch::nn::Module {
   std::vector<std::pair<std::string, int64_t>> parameters_by_module() const;
 
  private:
+  // box_ensemble > 1: the members' logits from z without member 1's h; out.logits becomes the
+  // log of their mean probabilities.
+  void average_members(ModelOutput& out, const torch::Tensor& z_without_h,
+                       const torch::Tensor& box_features, const torch::Tensor& valid_f);
+
   ModelConfig config_;
   bool spatial_ = false, temporal_ = false, disg_ = false, geometry_ = false;
   ResNet18Backbone frame_backbone_{nullptr}, flow_backbone_{nullptr}, semantic_backbone_{nullptr};
@@ -113,6 +120,9 @@ class ImportanceNetImpl : public torch::nn::Module {
   TrafficRuleGuidance trg_{nullptr};
   GeometryEncoder geometry_encoder_{nullptr};
   BoxFeatureEncoder box_encoder_{nullptr};
+  // Members 2..K of a box_ensemble (member 1 is box_encoder_ + oie_).
+  std::vector<BoxFeatureEncoder> member_encoders_;
+  std::vector<ObjectImportanceEstimation> member_oies_;
   EgoEncoder ego_encoder_{nullptr};
   ObjectImportanceEstimation oie_{nullptr};
 };

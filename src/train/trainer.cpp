@@ -263,6 +263,29 @@ void validate(const TrainConfig& c) {
   if (c.feature_cache_mb < 0) bad("feature_cache_mb must be >= 0");
 }
 
+// BCE + focal of the batch; with ensemble members, the mean of the members' own losses (each
+// member learns on its own, as an ensemble of separately trained models).
+LossTerms training_loss(const model::ModelOutput& output, const TrainBatch& batch,
+                        const TrainConfig& tc) {
+  if (!output.member_logits.defined())
+    return importance_loss(output.logits, batch.labels, batch.inputs.valid, tc.focal_gamma,
+                           tc.focal_alpha);
+  LossTerms sum;
+  const int64_t k = output.member_logits.size(0);
+  for (int64_t m = 0; m < k; ++m) {
+    LossTerms t = importance_loss(output.member_logits[m], batch.labels, batch.inputs.valid,
+                                  tc.focal_gamma, tc.focal_alpha);
+    sum.total = m == 0 ? t.total : sum.total + t.total;
+    sum.bce = m == 0 ? t.bce : sum.bce + t.bce;
+    sum.focal = m == 0 ? t.focal : sum.focal + t.focal;
+    sum.objects = t.objects;
+  }
+  sum.total = sum.total / k;
+  sum.bce = sum.bce / k;
+  sum.focal = sum.focal / k;
+  return sum;
+}
+
 // The hand-feature normalisation of the network (model.box_features) from every training object.
 void fit_box_statistics(model::ImportanceNet& net, const BatchBuilder& builder,
                         const std::vector<data::Clip>& clips) {
@@ -449,8 +472,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
         if (frozen_maps) frozen_maps->fill(batch, clips, needs);
 
         const model::ModelOutput output = net->forward(batch.inputs);
-        const LossTerms loss = importance_loss(output.logits, batch.labels, batch.inputs.valid,
-                                               tc.focal_gamma, tc.focal_alpha);
+        const LossTerms loss = training_loss(output, batch, tc);
         const double loss_value = loss.total.item<double>();
         if (!std::isfinite(loss_value))
           throw Error(ckpt, 0,

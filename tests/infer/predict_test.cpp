@@ -5,7 +5,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
 
 #include "core/error.h"
 #include "core/fs.h"
@@ -16,6 +18,7 @@
 #include "model/weights.h"
 #include "stream_fixture.h"
 #include "test_util.h"
+#include "train/trainer.h"
 
 namespace toi::infer {
 namespace {
@@ -161,6 +164,54 @@ TEST(PredictBadInputs, SemanticModelWithoutSemanticSource) {
   expect_error_and_no_output(tmp, request(tmp, drive), c, "prep.semantic");
   c.model.use_semantics = false;  // then no G is needed
   EXPECT_NO_THROW(run_predict("", c, {}, request(tmp, drive)));
+}
+
+}  // namespace
+}  // namespace toi::infer
+
+namespace toi::infer {
+namespace {
+
+// A box-level baseline run (model.kind = heuristic, trained by `toi train` on the drive's own
+// boxes) predicts the drive through the same command: one row per box, the area heuristic's
+// order (a larger box of a frame scores higher), and the PNG and tables written.
+TEST(Predict, BoxBaselineRunScoresEveryBox) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = test::write_drive(tmp, kFrames);
+  make_dirs(tmp / "ann");
+  atomic_write(tmp / "ann/0042.txt", read_file(tmp / "0042.txt"));
+  ExperimentConfig c = predict_config(tmp);
+  c.model.kind = "heuristic";
+  c.baseline.heuristic = "area";
+  c.data.split = "frames";
+  train::TrainRequest t;
+  t.sources.annotations_dir = tmp / "ann";
+  t.run_dir = tmp / "run";
+  train::TrainHooks hooks;
+  hooks.progress = false;
+  train::run_training(c, t, hooks);
+
+  const auto s = run_predict(tmp / "run", c, {}, request(tmp, drive));
+  int64_t boxes = 0;
+  for (const auto& [f, list] : test::drive_boxes(kFrames)) boxes += static_cast<int64_t>(list.size());
+  EXPECT_EQ(s.rows, boxes);
+  EXPECT_TRUE(fs::exists(s.png));
+  std::map<int, std::vector<std::pair<double, double>>> by_frame;  // frame -> (area, score)
+  const std::string jsonl = read_file(s.jsonl);
+  for (const auto& line : split_lines(jsonl)) {
+    const auto j = nlohmann::json::parse(line.text);
+    const auto& b = j["box"];
+    const double area = (b[2].get<double>() - b[0].get<double>()) * (b[3].get<double>() - b[1].get<double>());
+    by_frame[j["frame"].get<int>()].push_back({area, j["score"].get<double>()});
+  }
+  for (auto& [f, v] : by_frame) {
+    std::sort(v.begin(), v.end());
+    for (size_t i = 1; i < v.size(); ++i)
+      if (v[i].first > v[i - 1].first) EXPECT_GT(v[i].second, v[i - 1].second) << "frame " << f;
+  }
+  // A baseline of another kind than the run's is refused.
+  ExperimentConfig other = c;
+  EXPECT_THROW(run_predict(tmp / "run", other, {"model.kind=xgboost"}, request(tmp, drive)), Error);
 }
 
 }  // namespace

@@ -405,6 +405,79 @@ TEST(ImageFree, RunsWithoutFramesForAnyClipLength) {
   }
 }
 
+TEST(BoxFeatures, QuantileAndZscoreNormalisationFitTheTrainingObjects) {
+  ModelConfig c = test::config_file("boxes.yaml").model;
+  c.box_features = 3;
+  torch::manual_seed(0);
+  torch::Tensor x = torch::randn({1000, 3}) * torch::tensor({1.0, 5.0, 0.1}) + torch::tensor({0.0, 2.0, -1.0});
+  x.select(1, 2).copy_((x.select(1, 2) > -1.0).to(torch::kFloat));  // a binary feature
+  c.box_norm = "quantile";
+  BoxFeatureEncoder q(c);
+  q->fit(x);
+  torch::Tensor u = q->normalise(x);
+  EXPECT_GE(u.min().item<float>(), -1.0f);
+  EXPECT_LE(u.max().item<float>(), 1.0f);
+  // A continuous feature's quantiles come out uniform: its median maps to ~0, its extremes to +-1.
+  EXPECT_NEAR(u.select(1, 0).median().item<float>(), 0.0f, 0.02f);
+  EXPECT_NEAR(u.select(1, 1).min().item<float>(), -1.0f, 1e-6f);
+  EXPECT_NEAR(u.select(1, 1).max().item<float>(), 1.0f, 1e-6f);
+  // Monotone: the order of a feature is kept.
+  torch::Tensor order_x = x.select(1, 1).argsort(), order_u = u.select(1, 1).argsort();
+  EXPECT_TRUE(torch::equal(x.select(1, 1).index_select(0, order_u).diff() >= 0,
+                           torch::ones({999}, torch::kBool)));
+  EXPECT_EQ(order_x.size(0), 1000);
+  c.box_norm = "zscore";
+  BoxFeatureEncoder z(c);
+  z->fit(x);
+  torch::Tensor v = z->normalise(x);
+  EXPECT_LT(v.mean(0).abs().max().item<float>(), 1e-4f);
+  EXPECT_NEAR(v.std(0)[1].item<float>(), 1.0f, 1e-3f);
+  // The statistics are buffers: a copy through a state dict scores the same.
+  EXPECT_EQ(z->named_buffers().size(), 4u);
+}
+
+TEST(BoxFeatures, ImageFreeNetWithHandFeaturesTrainsTheirEncoder) {
+  ModelConfig c = test::config_file("boxes.yaml").model;
+  c.box_features = 5;
+  ImportanceNet net(c);
+  ASSERT_TRUE(net->has_box_features());
+  ClipBatch batch = random_batch(c, 2, 3, 6, {3, 1}, /*images=*/false);
+  net->fit_box_statistics(batch.box_features.flatten(0, 1));
+  ModelOutput out = net->forward(batch);
+  ASSERT_EQ(out.scores.sizes(), (std::vector<int64_t>{2, 3}));
+  EXPECT_EQ(out.scores[1][2].item<float>(), 0.0f);
+  out.scores.sum().backward();
+  bool encoder_grad = false;
+  for (const auto& p : net->named_parameters())
+    if (p.key().rfind("box_features.", 0) == 0 && p.value().grad().defined())
+      encoder_grad = encoder_grad || p.value().grad().abs().sum().item<float>() > 0;
+  EXPECT_TRUE(encoder_grad);
+  ClipBatch missing = batch;
+  missing.box_features = torch::Tensor();
+  EXPECT_ANY_THROW(net->forward(missing));
+}
+
+TEST(BoxFeatures, EnsembleScoresAreTheMeanOfItsMembersProbabilities) {
+  ModelConfig c = test::config_file("boxes.yaml").model;
+  c.box_features = 4;
+  c.use_geometry = false;
+  c.use_trg = false;
+  c.box_ensemble = 3;
+  ImportanceNet net(c);
+  net->eval();
+  ClipBatch batch = random_batch(c, 2, 3, 5, {3, 2}, /*images=*/false);
+  ModelOutput out = net->forward(batch);
+  ASSERT_EQ(out.member_logits.sizes(), (std::vector<int64_t>{3, 2, 3, 2}));
+  torch::Tensor mean = torch::softmax(out.member_logits, 3).mean(0).select(2, 1);
+  EXPECT_LT((out.scores[0] - mean[0]).abs().max().item<float>(), 1e-6f);
+  EXPECT_EQ(out.scores[1][2].item<float>(), 0.0f);
+  // Members differ (independent initialisation).
+  EXPECT_GT((out.member_logits[0] - out.member_logits[1]).abs().max().item<float>(), 1e-4f);
+  ModelConfig bad = c;
+  bad.use_trg = true;
+  EXPECT_ANY_THROW(ImportanceNet{bad});
+}
+
 TEST(Lstm, MatchesTorchLstmWithTheSameWeights) {
   torch::manual_seed(7);
   Lstm ours(12, 8, 2);

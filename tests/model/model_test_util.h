@@ -38,6 +38,7 @@ inline model::ClipBatch random_batch(const model::ModelConfig& c, int64_t b, int
   batch.lanes = torch::rand({b, c.lanes, c.lane_points, 2});
   batch.lane_valid = torch::rand({b, c.lanes}) > 0.3;
   batch.yaw_rate = torch::randn({b}) * 4.0;
+  if (c.box_features > 0) batch.box_features = torch::rand({b, n, c.box_features});
   return batch;
 }
 

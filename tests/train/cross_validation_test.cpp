@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <filesystem>
 #include <set>
 
 #include "core/error.h"
@@ -233,6 +234,47 @@ TEST_F(CrossValidation, KilledBySigkillAndRestartedEqualsUninterrupted) {
   EXPECT_FALSE(file_exists(tmp_ / "killed/cv.json"));
   ASSERT_EQ(run_toi(args("killed")), 0);
   EXPECT_EQ(comparable(tmp_ / "full/cv.json"), comparable(tmp_ / "killed/cv.json"));
+}
+
+}  // namespace
+}  // namespace toi::train
+
+namespace toi::train {
+namespace {
+
+// Every configs/baselines/*.yaml trains with `toi train` and scores with `toi eval` on a small
+// constructed set (the important object is the large one at the bottom centre).
+TEST(BaselineConfigs, EveryOneTrainsAndEvaluates) {
+  test::TempDir tmp;
+  test::write_toi_annotations(tmp / "ann", 3, 8);
+  int seen = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(TOI_SOURCE_DIR) + "/configs/baselines")) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++seen;
+    ExperimentConfig c = load_config(entry.path().string());
+    c.data.split = "drives";
+    c.data.test_drives = {"0003"};
+    c.data.clip_length = 4;
+    c.baseline.mlp_epochs = 20;
+    c.train.threads = 1;
+    TrainRequest train;
+    train.sources.annotations_dir = tmp / "ann";
+    train.run_dir = tmp / entry.path().stem().string();
+    TrainHooks hooks;
+    hooks.progress = false;
+    const TrainResult r = run_training(c, train, hooks);
+    ASSERT_EQ(r.history.size(), 1u) << entry.path();
+    EXPECT_TRUE(r.history[0].evaluated) << entry.path();
+    EvalRequest eval;
+    eval.run_dir = train.run_dir;
+    eval.sources = train.sources;
+    eval.progress = false;
+    const auto scored = evaluate_run(c, eval);
+    EXPECT_EQ(scored.evaluation.overall.objects, 8 * 3) << entry.path();
+    EXPECT_EQ(scored.evaluation.overall.ap, r.history[0].test.ap) << entry.path();
+    EXPECT_GT(scored.evaluation.overall.ap, 0.99) << entry.path();
+  }
+  EXPECT_EQ(seen, 8);
 }
 
 }  // namespace
