@@ -32,6 +32,10 @@ void add_cv_command(CLI::App& app) {
   cmd->add_option("--out", request->out_dir, "output folder (resumable: run the same command "
                                              "again to continue)")
       ->required();
+  cmd->add_option("--paired-with", request->paired_with,
+                  "another finished `toi cv` output over the same drives: report the paired "
+                  "drive-bootstrap CI of the difference of the pooled APs")
+      ->check(CLI::ExistingDirectory);
   cmd->add_flag("--json", *json, "print OUT/cv.json instead of OUT/cv.md");
   cmd->add_flag("--quiet", *quiet, "no progress bars");
   cmd->callback([opts, data, request, json, quiet] {

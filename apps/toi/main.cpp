@@ -1,5 +1,6 @@
 // toi: on-road object importance estimation (NeurIPS 2024, multi-fold top-down guidance).
 #include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <iostream>
@@ -8,6 +9,8 @@
 #include "core/error.h"
 
 int main(int argc, char** argv) {
+  // Log lines go to stderr, so that what a command prints (tables, --json) is stdout alone.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("toi"));
   CLI::App app{
       "toi: on-road object importance estimation with multi-fold top-down guidance\n"
       "(driver intention, semantic context, traffic rules). Run `toi <command> --help`."};

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <numeric>
 #include <sstream>
@@ -14,6 +15,7 @@
 #include "core/text.h"
 #include "data/dataset.h"
 #include "data/split.h"
+#include "eval/bootstrap.h"
 #include "train/evaluate_run.h"
 #include "train/trainer.h"
 
@@ -149,6 +151,15 @@ std::string cv_json(const CvResult& r, const CvRequest& request, const Experimen
   nlohmann::ordered_json per_drive;
   for (const auto& [id, m] : r.pooled.per_drive) per_drive[id] = metrics_json(m);
   j["per_drive"] = per_drive;
+  if (r.paired) {
+    nlohmann::ordered_json pj;
+    pj["with"] = r.paired->other;
+    pj["ap"] = r.paired->ap;
+    pj["other_ap"] = r.paired->other_ap;
+    pj["ap_difference"] = r.paired->ap - r.paired->other_ap;
+    pj["ap_difference_ci95"] = {r.paired->difference_ci.lo, r.paired->difference_ci.hi};
+    j["paired"] = pj;
+  }
   return j.dump(2) + "\n";
 }
 
@@ -179,6 +190,11 @@ std::string cv_markdown(const CvResult& r, const CvRequest& request, const Exper
                     std::to_string(r.per_seed[s].objects), std::to_string(r.per_seed[s].positives),
                     eval::format_percent(r.per_seed[s].ap), eval::format_percent(r.per_seed[s].f1),
                     eval::format_percent(r.per_seed[s].accuracy)});
+  if (r.paired)
+    md << "- paired with `" << r.paired->other << "` (pooled AP " << eval::format_percent(r.paired->other_ap)
+       << "): AP difference " << eval::format_percent(r.paired->ap - r.paired->other_ap)
+       << ", 95 % CI " << eval::format_interval(r.paired->difference_ci)
+       << " (the same drives resampled on both sides)\n\n";
   md << "## Folds\n\n" << eval::aligned_table(rows) << "\n## Per drive (pooled over seeds)\n\n"
      << eval::metrics_table(r.pooled) << "\n";
   return md.str();
@@ -198,7 +214,40 @@ void write_folds(const std::string& path, const std::string& text) {
   if (!file_exists(path)) atomic_write(path, text);
 }
 
+CvPaired paired_with(const std::vector<eval::ScoredObject>& ours, const std::string& other,
+                     const eval::EvalConfig& config) {
+  const auto theirs = read_cv_scores(other);
+  CvPaired p;
+  p.other = other;
+  p.ap = eval::evaluate(ours, config.threshold).overall.ap;
+  p.other_ap = eval::evaluate(theirs, config.threshold).overall.ap;
+  eval::BootstrapOptions options;
+  options.resamples = std::max(1, config.bootstrap);
+  options.seed = static_cast<uint64_t>(config.bootstrap_seed);
+  p.difference_ci = eval::bootstrap_ap_difference_ci(ours, theirs, options);
+  return p;
+}
+
 }  // namespace
+
+std::vector<eval::ScoredObject> read_cv_scores(const std::string& out_dir) {
+  std::vector<std::string> files;
+  if (std::filesystem::is_directory(out_dir))
+    for (const auto& seed : std::filesystem::directory_iterator(out_dir))
+      if (seed.is_directory() && seed.path().filename().string().rfind("seed", 0) == 0)
+        for (const auto& fold : std::filesystem::directory_iterator(seed.path()))
+          if (file_exists(fold.path().string() + "/eval/scores.csv"))
+            files.push_back(fold.path().string() + "/eval/scores.csv");
+  if (files.empty())
+    throw Error(out_dir, 0, "expected the output folder of a finished `toi cv` (seed*/fold*/eval/scores.csv)");
+  std::sort(files.begin(), files.end());
+  std::vector<eval::ScoredObject> out;
+  for (const auto& f : files) {
+    auto part = eval::parse_scores_csv(read_file(f), f);
+    out.insert(out.end(), part.begin(), part.end());
+  }
+  return out;
+}
 
 std::vector<std::vector<std::string>> make_folds(const std::vector<data::Drive>& drives, int k,
                                                  int seed) {
@@ -275,6 +324,7 @@ CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& r
   result.resamples = config.eval.bootstrap;
   result.mean_ap = mean_of(fold_aps);
   result.std_ap = sample_std(fold_aps);
+  if (!request.paired_with.empty()) result.paired = paired_with(all, request.paired_with, config.eval);
   result.markdown = cv_markdown(result, request, config);
   result.json = cv_json(result, request, config);
   atomic_write(request.out_dir + "/cv.md", result.markdown);

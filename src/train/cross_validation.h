@@ -14,6 +14,7 @@
 // Folds are balanced by important-object count: the drives, shuffled by data.split_seed and then
 // sorted by important objects (descending, stable), go one by one to the fold with the fewest
 // important objects so far (ties: fewest objects, then the lowest fold index).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,8 @@ struct CvRequest {
   int seeds = 1;
   std::string out_dir;
   std::string config_label;  // how the config is named in the outputs (e.g. its file)
+  std::string paired_with;   // another `toi cv` output over the same drives (or empty): the
+                             // paired drive-bootstrap CI of AP(this) - AP(that) is reported
   TrainHooks hooks;          // of every fold's training (progress bars, fault injection)
 };
 
@@ -41,6 +44,14 @@ struct CvFold {
   eval::Metrics test;
 };
 
+// AP(this) - AP(other) of two cross-validations of the same drives, each pooled over its seeds,
+// with the paired drive-bootstrap 95 % CI (eval::bootstrap_ap_difference_ci).
+struct CvPaired {
+  std::string other;             // the other output folder
+  double ap = 0, other_ap = 0;   // pooled APs
+  eval::Interval difference_ci;  // of ap - other_ap
+};
+
 struct CvResult {
   std::vector<std::vector<std::string>> folds;  // [K] drive ids of each fold
   std::vector<CvFold> runs;                     // [S * K], seed-major
@@ -48,6 +59,7 @@ struct CvResult {
   std::vector<eval::Metrics> per_seed;          // [S] pooled over the seed's K folds
   double mean_ap = 0, std_ap = 0;               // over the S * K fold APs (std: sample, n - 1)
   int resamples = 0;
+  std::optional<CvPaired> paired;               // with request.paired_with
   std::string markdown, json;                   // OUT/cv.md, OUT/cv.json
 };
 
@@ -55,6 +67,10 @@ struct CvResult {
 // of drives with an important object (a fold without one has no AP).
 std::vector<std::vector<std::string>> make_folds(const std::vector<data::Drive>& drives, int k,
                                                  int seed);
+
+// Every test object of a `toi cv` output folder: OUT/seed*/fold*/eval/scores.csv, read in
+// order. Throws toi::Error when there is none.
+std::vector<eval::ScoredObject> read_cv_scores(const std::string& out_dir);
 
 CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& request);
 

@@ -147,6 +147,29 @@ TEST_F(CrossValidation, ARestartedRunReadsFinishedFoldsAndGivesTheSameNumbers) {
   EXPECT_THROW(run_cross_validation(other, r), Error);
 }
 
+TEST_F(CrossValidation, PairedWithAnotherRunGivesTheDifferenceAndItsCi) {
+  ExperimentConfig area = config_;
+  area.model.kind = "heuristic";
+  area.baseline.heuristic = "area";
+  run_cross_validation(area, request("area"));
+  ExperimentConfig bottom = area;
+  bottom.baseline.heuristic = "corridor";
+  auto r = request("corridor");
+  r.paired_with = tmp_ / "area";
+  const CvResult c = run_cross_validation(bottom, r);
+  ASSERT_TRUE(c.paired.has_value());
+  EXPECT_NEAR(c.paired->ap - c.paired->other_ap, c.pooled.overall.ap - c.paired->other_ap, 1e-12);
+  EXPECT_LE(c.paired->difference_ci.lo, c.paired->difference_ci.hi);
+  // With itself: exactly zero.
+  r = request("area2");
+  r.paired_with = tmp_ / "area";
+  const CvResult same = run_cross_validation(area, r);
+  EXPECT_EQ(same.paired->difference_ci.lo, 0.0);
+  EXPECT_EQ(same.paired->difference_ci.hi, 0.0);
+  EXPECT_TRUE(nlohmann::json::parse(read_file(tmp_ / "area2/cv.json")).contains("paired"));
+  EXPECT_THROW(read_cv_scores(tmp_ / "nothing"), Error);
+}
+
 TEST_F(CrossValidation, BaselineKindRunsInTheSameHarness) {
   ExperimentConfig c = config_;
   c.model.kind = "heuristic";
@@ -197,7 +220,8 @@ TEST_F(CrossValidation, ARunOfOneKindIsRefusedUnderAnother) {
 }
 
 // Runs the toi binary; returns the wait status.
-int run_toi(const std::vector<std::string>& args, const std::vector<std::string>& env = {}) {
+int run_toi(const std::vector<std::string>& args, const std::vector<std::string>& env = {},
+            const std::string& stdout_path = "/dev/null") {
   std::vector<std::string> argv_s = {TOI_BINARY};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -210,14 +234,27 @@ int run_toi(const std::vector<std::string>& args, const std::vector<std::string>
   envp.push_back(nullptr);
   const pid_t pid = fork();
   if (pid == 0) {
-    const int null = open("/dev/null", O_WRONLY);
-    dup2(null, STDOUT_FILENO);
+    const int out = open(stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, STDOUT_FILENO);
     execve(argv[0], argv.data(), envp.data());
     _exit(127);
   }
   int status = 0;
   waitpid(pid, &status, 0);
   return status;
+}
+
+TEST_F(CrossValidation, JsonOnStdoutIsJsonAlone) {
+  ExperimentConfig c = config_;
+  c.model.kind = "heuristic";
+  atomic_write(tmp_ / "h.yaml", to_yaml(c));
+  ASSERT_EQ(run_toi({"cv", "--config", tmp_ / "h.yaml", "--annotations", tmp_ / "ann", "--folds",
+                     "2", "--out", tmp_ / "h", "--json"},
+                    {}, tmp_ / "stdout.json"),
+            0);
+  const auto j = nlohmann::json::parse(read_file(tmp_ / "stdout.json"));  // log lines: stderr
+  EXPECT_EQ(j, nlohmann::json::parse(read_file(tmp_ / "h/cv.json")));
+  EXPECT_EQ(j["k"], 2);
 }
 
 TEST_F(CrossValidation, KilledBySigkillAndRestartedEqualsUninterrupted) {
