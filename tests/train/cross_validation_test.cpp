@@ -16,6 +16,7 @@
 #include "data/dataset.h"
 #include "data/split.h"
 #include "test_util.h"
+#include "toi_process.h"
 #include "train/baseline_run.h"
 #include "train/cross_validation.h"
 #include "train/evaluate_run.h"
@@ -219,30 +220,7 @@ TEST_F(CrossValidation, ARunOfOneKindIsRefusedUnderAnother) {
   }
 }
 
-// Runs the toi binary; returns the wait status.
-int run_toi(const std::vector<std::string>& args, const std::vector<std::string>& env = {},
-            const std::string& stdout_path = "/dev/null") {
-  std::vector<std::string> argv_s = {TOI_BINARY};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::vector<std::string> env_s = env;
-  for (char** e = environ; *e; ++e) env_s.emplace_back(*e);
-  std::vector<char*> envp;
-  for (auto& e : env_s) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = open(stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, STDOUT_FILENO);
-    execve(argv[0], argv.data(), envp.data());
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return status;
-}
+using test::run_toi;
 
 TEST_F(CrossValidation, JsonOnStdoutIsJsonAlone) {
   ExperimentConfig c = config_;
@@ -264,12 +242,12 @@ TEST_F(CrossValidation, KilledBySigkillAndRestartedEqualsUninterrupted) {
                                     tmp_ / "ann", "--folds", "2", "--seeds", "1", "--out",
                                     tmp_ / out, "--quiet"};
   };
-  ASSERT_EQ(run_toi(args("full")), 0);
+  ASSERT_EQ(run_toi(args("full"), {}, "/dev/null"), 0);
   // 2 training drives x 8 clips / batch 2 = 8 steps an epoch: killed in epoch 2 of fold 1.
-  const int killed = run_toi(args("killed"), {"TOI_FAULT_SIGNAL_AFTER_STEP=11:KILL"});
+  const int killed = run_toi(args("killed"), {"TOI_FAULT_SIGNAL_AFTER_STEP=11:KILL"}, "/dev/null");
   ASSERT_TRUE(WIFSIGNALED(killed)) << "status " << killed;
   EXPECT_FALSE(file_exists(tmp_ / "killed/cv.json"));
-  ASSERT_EQ(run_toi(args("killed")), 0);
+  ASSERT_EQ(run_toi(args("killed"), {}, "/dev/null"), 0);
   EXPECT_EQ(comparable(tmp_ / "full/cv.json"), comparable(tmp_ / "killed/cv.json"));
 }
 

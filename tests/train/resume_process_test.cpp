@@ -13,32 +13,13 @@
 #include "model/importance_net.h"
 #include "model/weights.h"
 #include "test_util.h"
+#include "toi_process.h"
 #include "train_fixtures.h"
 
 namespace toi::train {
 namespace {
 
-// Runs the toi binary with `args` and extra environment entries; returns the wait status.
-int run_toi(const std::vector<std::string>& args, const std::vector<std::string>& env = {}) {
-  std::vector<std::string> argv_s = {TOI_BINARY};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::vector<std::string> env_s = env;
-  for (char** e = environ; *e; ++e) env_s.emplace_back(*e);
-  std::vector<char*> envp;
-  for (auto& e : env_s) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    execve(argv[0], argv.data(), envp.data());
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return status;
-}
+using test::run_toi;
 
 
 class ResumeProcess : public ::testing::Test {
