@@ -32,6 +32,9 @@ add oxts $(ls "$DRIVE"/oxts/data/*.txt | head -n 20)
 add timestamps "$DRIVE"/oxts/timestamps.txt "$DRIVE"/image_02/timestamps.txt
 add kitti_tracking "$DATA"/kitti/tracking/label_02/*.txt
 add culane "$ROOT"/fuzz/seeds/culane/*
+add mot "$ROOT"/fuzz/seeds/mot/*
+add calibration "$DATA"/kitti/raw/2011_09_26/calib_cam_to_cam.txt "$ROOT"/fuzz/seeds/calibration/*
+add yaw_csv "$ROOT"/fuzz/seeds/yaw_csv/*
 add manifest "$ROOT"/fuzz/seeds/manifest/*
 add checkpoint "$ROOT"/fuzz/seeds/checkpoint/*
 add config "$ROOT"/fuzz/seeds/config/* "$ROOT"/configs/*.yaml "$ROOT"/configs/*/*.yaml

@@ -115,6 +115,36 @@ inline void check_kitti_tracking(std::string_view text) {
   });
 }
 
+// MOTChallenge boxes: frames 0-based after the shift, ids >= 0, boxes finite and not flipped.
+inline void check_mot(std::string_view text) {
+  rows_or_error([&] {
+    for (const auto& r : data::parse_mot(text, kOrigin)) {
+      check(r.frame >= 0 && r.track_id >= 0, "MOT: frame and id are non-negative");
+      check(r.conf != 0, "MOT: conf = 0 rows are dropped");
+      check(is_finite(r.box.x1) && is_finite(r.box.y1), "MOT box corner is finite");
+      check(!(r.box.x2 < r.box.x1) && !(r.box.y2 < r.box.y1), "MOT box has x2 >= x1 and y2 >= y1");
+    }
+  });
+}
+
+// KITTI calib_cam_to_cam.txt: positive, finite focal lengths.
+inline void check_calibration(std::string_view text) {
+  rows_or_error([&] {
+    const auto k = data::parse_kitti_calibration(text, kOrigin);
+    check(k.fx > 0 && k.fy > 0 && is_finite(k.fx) && is_finite(k.fy), "calibration: focal lengths positive");
+    check(is_finite(k.cx) && is_finite(k.cy), "calibration: principal point finite");
+  });
+}
+
+// Per-frame yaw rates: at least one, all finite.
+inline void check_yaw_csv(std::string_view text) {
+  rows_or_error([&] {
+    const auto yaw = data::parse_yaw_csv(text, kOrigin);
+    check(!yaw.empty(), "yaw csv: at least one frame");
+    for (double v : yaw) check(is_finite(v), "yaw rates are finite");
+  });
+}
+
 // CULane `.lines.txt`: one lane a line, `x y x y ...`.
 inline void check_culane(std::string_view text) {
   rows_or_error([&] {

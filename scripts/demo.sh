@@ -47,7 +47,7 @@ echo "== 4/5 toi eval: held-out drives =="
 
 echo "== 5/5 toi predict: annotated video of drive $last =="
 "$TOI" predict --run "$OUT/run" --raw "$RAW/2011_09_26/2011_09_26_drive_${last}_sync" \
-  --boxes "$ANN/$last.txt" --out "$OUT/predict" --video "$OUT/predict/drive_$last.mp4" \
+  --boxes "$ANN/$last.txt" --out "$OUT/predict" --video-out "$OUT/predict/drive_$last.mp4" \
   --set "prep.semantic=png:$SYN/semantic" --set "prep.lanes=culane:$SYN/lanes"
 
 echo

@@ -12,6 +12,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libxgboost-dev                     # XGBoost 1.7 C API (src/baselines)
   zlib1g-dev
+  pybind11-dev python3-dev python3-numpy  # the `toi` Python module (python/)
+  python3-sklearn                    # reference metrics in tests/python
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

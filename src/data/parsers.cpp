@@ -1,6 +1,7 @@
 #include "data/parsers.h"
 
 #include <algorithm>
+#include <cctype>
 #include <climits>
 #include <cmath>
 #include <cstdio>
@@ -60,6 +61,26 @@ float parse_float(std::string_view field, const std::string& origin, long line, 
                     std::string(field) + "'");
   }
   return static_cast<float>(v);
+}
+
+// The fields of a line of comma-separated values (spaces around commas trimmed), or of
+// whitespace-separated values when the line has no comma. An empty field is an error.
+std::vector<std::string_view> csv_fields(const TextLine& line, const std::string& origin) {
+  if (line.text.find(',') == std::string_view::npos) return split_fields(line.text);
+  std::vector<std::string_view> out;
+  std::string_view rest = line.text;
+  while (true) {
+    const size_t comma = rest.find(',');
+    std::string_view field = rest.substr(0, comma);
+    while (!field.empty() && std::isspace(static_cast<unsigned char>(field.front()))) field.remove_prefix(1);
+    while (!field.empty() && std::isspace(static_cast<unsigned char>(field.back()))) field.remove_suffix(1);
+    if (field.empty())
+      throw Error(origin, line.number, "empty column " + std::to_string(out.size() + 1) + " (expected a number)");
+    out.push_back(field);
+    if (comma == std::string_view::npos) break;
+    rest.remove_prefix(comma + 1);
+  }
+  return out;
 }
 
 // Subject folders S1..S18 (any S<number>) directly under `root`, in numeric order.
@@ -231,6 +252,72 @@ std::vector<TrackingRow> parse_kitti_tracking(std::string_view text, const std::
   return rows;
 }
 
+std::vector<MotRow> parse_mot(std::string_view text, const std::string& origin) {
+  std::vector<MotRow> rows;
+  for (const auto& line : split_lines(text)) {
+    const auto f = csv_fields(line, origin);
+    const long n = line.number;
+    if (f.size() < 6 || f.size() > 10)
+      throw Error(origin, n,
+                  "expected 6 to 10 columns (frame, id, bb_left, bb_top, bb_width, bb_height, conf, ...), got " +
+                      std::to_string(f.size()));
+    MotRow r;
+    r.frame = parse_in_range(f[0], origin, n, "frame (MOT frames start at 1)", 1, 1000000000) - 1;
+    r.track_id = parse_in_range(f[1], origin, n, "id", -1, INT_MAX);
+    if (r.track_id < 0)
+      throw Error(origin, n, "id -1 is an untracked detection: toi needs track ids (run a tracker first)");
+    const float left = parse_float(f[2], origin, n, "bb_left"), top = parse_float(f[3], origin, n, "bb_top");
+    const float width = parse_float(f[4], origin, n, "bb_width"), height = parse_float(f[5], origin, n, "bb_height");
+    if (width < 0 || height < 0)
+      throw Error(origin, n, "expected bb_width and bb_height >= 0, got " + std::string(f[4]) + ", " + std::string(f[5]));
+    r.box = Box{left, top, left + width, top + height};
+    if (!std::isfinite(r.box.x2) || !std::isfinite(r.box.y2))
+      throw Error(origin, n, "bb_left + bb_width or bb_top + bb_height is beyond float range");
+    if (f.size() > 6) r.conf = parse_double(f[6], origin, n, "conf");
+    for (size_t i = 7; i < f.size(); ++i) parse_double(f[i], origin, n, "column 8-10");
+    if (r.conf != 0) rows.push_back(r);
+  }
+  return rows;
+}
+
+CameraIntrinsics parse_kitti_calibration(std::string_view text, const std::string& origin,
+                                         const std::string& camera) {
+  const std::string key = "P_rect_" + camera + ":";
+  for (const auto& line : split_lines(text)) {
+    auto f = split_fields(line.text);
+    if (f.empty() || f[0] != key) continue;
+    if (f.size() != 13)
+      throw Error(origin, line.number,
+                  "expected " + key + " followed by 12 numbers (a 3x4 projection matrix), got " +
+                      std::to_string(f.size() - 1));
+    std::array<double, 12> p{};
+    for (size_t i = 0; i < 12; ++i) p[i] = parse_double(f[i + 1], origin, line.number, key.c_str());
+    if (!(p[0] > 0) || !(p[5] > 0))
+      throw Error(origin, line.number, "expected positive focal lengths in " + key + ", got " +
+                                           std::string(f[1]) + " and " + std::string(f[6]));
+    return CameraIntrinsics{p[0], p[5], p[2], p[6]};
+  }
+  throw Error(origin, 0, "no " + key + " line (expected KITTI's calib_cam_to_cam.txt)");
+}
+
+std::vector<double> parse_yaw_csv(std::string_view text, const std::string& origin) {
+  std::vector<double> yaw;
+  for (const auto& line : split_lines(text)) {
+    const auto f = csv_fields(line, origin);
+    if (yaw.empty() && !f.empty() && f[0] == "frame") continue;  // header
+    if (f.size() != 2)
+      throw Error(origin, line.number, "expected 2 columns (frame, yaw_rate_deg_s), got " + std::to_string(f.size()));
+    const long frame = parse_int(f[0], origin, line.number, "frame");
+    if (frame != static_cast<long>(yaw.size()))
+      throw Error(origin, line.number,
+                  "expected frame " + std::to_string(yaw.size()) + " (frames 0, 1, 2, ... in order), got " +
+                      std::string(f[0]));
+    yaw.push_back(parse_double(f[1], origin, line.number, "yaw_rate_deg_s"));
+  }
+  if (yaw.empty()) throw Error(origin, 0, "no yaw rates (expected lines `frame,yaw_rate_deg_s`)");
+  return yaw;
+}
+
 std::vector<Lane> parse_culane_lines(std::string_view text, const std::string& origin) {
   std::vector<Lane> lanes;
   for (const auto& line : split_lines(text)) {
@@ -260,6 +347,13 @@ std::vector<OxtsRecord> read_oxts_folder(const std::string& drive_dir) {
   const fs::path dir = fs::path(drive_dir) / "oxts" / "data";
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw Error(dir.string(), 0, "expected an OXTS folder oxts/data");
+  return read_oxts_records(dir.string());
+}
+
+std::vector<OxtsRecord> read_oxts_records(const std::string& data_dir) {
+  const fs::path dir = data_dir;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw Error(dir.string(), 0, "expected a folder of OXTS files %010d.txt");
   static const std::regex kName("([0-9]{10})\\.txt");
   std::vector<int> frames;
   for (const auto& entry : fs::directory_iterator(dir)) {

@@ -31,6 +31,22 @@ std::vector<double> parse_timestamps(std::string_view text, const std::string& o
 // Types must be KITTI's (Car .. Misc, DontCare); truncated 0..2, occluded 0..3, track_id >= 0.
 std::vector<TrackingRow> parse_kitti_tracking(std::string_view text, const std::string& origin);
 
+// MOTChallenge: `frame, id, bb_left, bb_top, bb_width, bb_height[, conf[, x, y, z | class,
+// visibility]]` (6 to 10 comma-separated numbers; spaces around commas allowed). frame >= 1
+// (becomes frame - 1), id >= 0 (-1, an untracked detection, is an error: the boxes need track
+// ids), width and height >= 0. Rows with conf = 0 are dropped: in MOTChallenge ground truth
+// column 7 is the "consider" flag and 0 marks boxes to ignore; a tracker's confidences are kept
+// as they are (no threshold). Columns 8-10 are checked as numbers and otherwise ignored.
+std::vector<MotRow> parse_mot(std::string_view text, const std::string& origin);
+// KITTI `calib_cam_to_cam.txt`: the intrinsics of camera `camera` ("02": the left colour
+// camera of image_02) from its `P_rect_XX:` line (12 numbers: fx 0 cx tx 0 fy cy ty 0 0 1 0).
+// Other lines are ignored. Throws toi::Error naming the file when the line is missing or bad.
+CameraIntrinsics parse_kitti_calibration(std::string_view text, const std::string& origin,
+                                         const std::string& camera = "02");
+// Per-frame yaw rates: `frame,yaw_rate_deg_s` a line (comma or whitespace separated, deg/s,
+// + = turning left), an optional header line whose first field is `frame`. Frames must be
+// 0, 1, 2, ... in order. Returns one yaw rate per frame. Empty input is an error.
+std::vector<double> parse_yaw_csv(std::string_view text, const std::string& origin);
 // CULane `.lines.txt`: one lane a line, `x y x y ...` pixels. A lane with fewer than 2 points
 // is an error (it cannot be resampled).
 std::vector<Lane> parse_culane_lines(std::string_view text, const std::string& origin);
@@ -39,6 +55,8 @@ std::vector<Lane> parse_culane_lines(std::string_view text, const std::string& o
 
 // Reads every oxts/data/%010d.txt of a KITTI raw drive folder, in frame order.
 std::vector<OxtsRecord> read_oxts_folder(const std::string& drive_dir);
+// The same for a folder holding the %010d.txt files itself (a drive's oxts/data).
+std::vector<OxtsRecord> read_oxts_records(const std::string& data_dir);
 
 // How read_ohnbar_drive merges the subjects' ranks (data.ohnbar_merge).
 enum class OhnBarMerge {

@@ -43,6 +43,20 @@ struct OxtsRecord {
   double forward_speed() const { return values[8]; }  // vf, m/s
 };
 
+// MOTChallenge boxes (gt.txt, det.txt, a tracker's output): `frame, id, bb_left, bb_top,
+// bb_width, bb_height, conf, ...`, comma separated, frames 1-based.
+struct MotRow {
+  int frame = 0;     // 0-based: the file's frame - 1 (KITTI and TOI count from 0)
+  int track_id = 0;  // the file's id
+  Box box;           // x1 = bb_left, y1 = bb_top, x2 = bb_left + bb_width, y2 = bb_top + bb_height
+  double conf = 1;   // column 7 (1 when absent)
+};
+
+// Pinhole intrinsics of one camera (pixels).
+struct CameraIntrinsics {
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+};
+
 // KITTI tracking label_02: 17 columns.
 struct TrackingRow {
   int frame = 0;

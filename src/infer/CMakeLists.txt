@@ -3,6 +3,8 @@
 toi_library(toi_infer SOURCES
   boxes_file.cpp
   drive_folder.cpp
+  frame_source.cpp
+  yaw_source.cpp
   writers.cpp
   draw.cpp
   streaming_estimator.cpp

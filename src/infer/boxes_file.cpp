@@ -31,8 +31,10 @@ BoxesFile read_boxes_file(const std::string& path, const std::string& format) {
   } else if (format == "kitti-tracking") {
     for (const auto& row : data::parse_kitti_tracking(text, path))
       add(row.frame, row.track_id, row.box, -1);
+  } else if (format == "mot") {
+    for (const auto& row : data::parse_mot(text, path)) add(row.frame, row.track_id, row.box, -1);
   } else {
-    throw Error(path, 0, "unknown boxes format '" + format + "' (expected toi or kitti-tracking)");
+    throw Error(path, 0, "unknown boxes format '" + format + "' (expected toi, kitti-tracking or mot)");
   }
   for (auto& [frame, list] : out.frames) {
     std::stable_sort(list.begin(), list.end(),

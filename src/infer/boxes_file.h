@@ -1,6 +1,7 @@
 #pragma once
 // The boxes `toi predict` scores: one file of tracked boxes for one drive, in TOI
-// (`frame obj_id x1 y1 x2 y2 label`) or KITTI tracking (label_02, 17 columns) format, read with
+// (`frame obj_id x1 y1 x2 y2 label`), KITTI tracking (label_02, 17 columns) or MOTChallenge
+// (`frame, id, left, top, width, height, conf, ...`, 1-based frames: data::parse_mot) format, read with
 // the data layer's parsers and checked against the drive it is used with.
 #include <map>
 #include <string>
@@ -19,7 +20,7 @@ struct TrackedBox {
 
 struct BoxesFile {
   std::string path;
-  std::string format;                           // toi | kitti-tracking
+  std::string format;                           // toi | kitti-tracking | mot
   std::map<int, std::vector<TrackedBox>> frames;  // frame -> its boxes (sorted by track id)
   int last_frame = -1;                          // largest frame with a box; -1 when empty
 
@@ -27,7 +28,7 @@ struct BoxesFile {
   const std::vector<TrackedBox>& at(int frame) const;
 };
 
-// Reads and validates a boxes file. format: "toi" | "kitti-tracking". Throws toi::Error naming
+// Reads and validates a boxes file. format: "toi" | "kitti-tracking" | "mot". Throws toi::Error naming
 // the file (and the line, for parse errors) on: an unknown format, a parse error, a negative
 // frame, a track id used twice in one frame ("track id 3 appears twice in frame 12").
 BoxesFile read_boxes_file(const std::string& path, const std::string& format);

@@ -22,6 +22,7 @@
 #include "infer/boxes_file.h"
 #include "infer/draw.h"
 #include "infer/drive_folder.h"
+#include "infer/frame_source.h"
 #include "infer/writers.h"
 #include "model/weights.h"
 #include "prep/flow.h"
@@ -176,71 +177,128 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
   return out;
 }
 
-PredictSummary predict(const PredictRequest& request, LoadedModel& model) {
-  const ExperimentConfig& config = model.config;
-  PredictSummary summary;
-  if (request.out_dir.empty()) throw Error("predict: an output folder is required (--out DIR)");
+namespace {
 
-  // ---- inputs, all checked before anything is computed ----
-  data::Drive drive = open_drive_folder(request.drive_dir, &summary.has_oxts);
-  if (!summary.has_oxts)
-    spdlog::warn("{}: no oxts/data: yaw rate E = 0 (straight) at every frame", request.drive_dir);
-  const BoxesFile boxes = read_boxes_file(request.boxes_file, request.boxes_format);
-  check_boxes_match_drive(boxes, drive.num_frames, drive.id);
+// Everything predict() reads, checked before anything is computed.
+struct PredictInputs {
+  FrameSource frames;  // drive.yaw_rate_deg_s: the resolved E of every frame
+  BoxesFile boxes;
+  int png_frame = 0;
+  std::string yaw_source;
+};
+
+PredictInputs open_inputs(const PredictRequest& request, const ExperimentConfig& config) {
+  if (request.drive_dir.empty() == request.video_in.empty())
+    throw Error("predict: give the frames one way: a KITTI drive folder (--raw) or a video file (--video)");
+  PredictInputs in{request.video_in.empty() ? FrameSource::open_folder(request.drive_dir)
+                                            : FrameSource::open_video(request.video_in),
+                   read_boxes_file(request.boxes_file, request.boxes_format)};
+  data::Drive& drive = in.frames.drive;
+  check_boxes_match_drive(in.boxes, drive.num_frames, drive.id);
   if (request.png_frame >= drive.num_frames)
     throw Error("--png-frame " + std::to_string(request.png_frame) + " is beyond the drive's " +
                 std::to_string(drive.num_frames) + " frames");
-
-  std::unique_ptr<StreamingEstimator> estimator;
-  std::map<int, FrameResult> baseline;  // model.box_baseline: every frame's result, from the boxes
-  if (model.box_baseline)
-    baseline = box_baseline_frames(config, model.run_dir, drive, boxes);
-  else
-    estimator = std::make_unique<StreamingEstimator>(model.net, config.data, config.prep, config.infer);
-  std::unique_ptr<SemanticSource> semantic;
-  if (estimator && estimator->needs_semantic()) semantic = std::make_unique<SemanticSource>(config.prep, drive);
-  std::unique_ptr<VideoSink> video;
-  if (!request.video_path.empty()) video = std::make_unique<VideoSink>(request.video_path, config.infer.video_fps);
-
-  int png_frame = request.png_frame;
-  if (png_frame < 0) {
+  YawRates yaw =
+      resolve_yaw_rates(request.yaw, in.frames, in.boxes, config.prep.ego, config.model.beta, request.progress);
+  drive.yaw_rate_deg_s = std::move(yaw.deg_s);
+  in.yaw_source = yaw.source;
+  in.png_frame = request.png_frame;
+  if (in.png_frame < 0) {  // the frame with the most objects
     size_t most = 0;
-    png_frame = 0;
-    for (const auto& [f, list] : boxes.frames)
-      if (list.size() > most) most = list.size(), png_frame = f;
+    in.png_frame = 0;
+    for (const auto& [f, list] : in.boxes.frames)
+      if (list.size() > most) most = list.size(), in.png_frame = f;
+  }
+  return in;
+}
+
+// Scores one frame after another: the streaming estimator, or a box-level baseline's
+// precomputed results.
+class FrameScorer {
+ public:
+  FrameScorer(LoadedModel& model, const data::Drive& drive, const BoxesFile& boxes) : config_(model.config) {
+    if (model.box_baseline) {
+      baseline_ = box_baseline_frames(config_, model.run_dir, drive, boxes);
+      return;
+    }
+    estimator_ = std::make_unique<StreamingEstimator>(model.net, config_.data, config_.prep, config_.infer);
+    if (estimator_->needs_semantic()) semantic_ = std::make_unique<SemanticSource>(config_.prep, drive);
   }
 
+  FrameResult score(int f, const cv::Mat& rgb, const data::Drive& drive, const BoxesFile& boxes) {
+    if (!estimator_) return baseline_frame(baseline_, f);
+    StreamFrame in;
+    in.rgb = rgb;
+    in.objects = boxes.at(f);
+    in.yaw_rate_deg_s = drive.yaw_rate_deg_s[f];
+    in.lanes = culane_lanes(config_.prep, drive, f);
+    if (semantic_ && !in.objects.empty()) in.semantic = semantic_->image(f, in.rgb);
+    FrameResult r = estimator_->push(in);
+    total_ms_ += estimator_->last_times().total_ms;
+    if (!r.objects.empty()) {
+      add_times(sum_, estimator_->last_times());
+      ++scored_frames_;
+    }
+    return r;
+  }
+
+  double total_ms() const { return total_ms_; }
+  StageTimes mean_times() const { return divided(sum_, scored_frames_); }
+
+ private:
+  const ExperimentConfig& config_;
+  std::unique_ptr<StreamingEstimator> estimator_;
+  std::unique_ptr<SemanticSource> semantic_;
+  std::map<int, FrameResult> baseline_;  // box-level baseline: every frame's result
+  StageTimes sum_;
+  int scored_frames_ = 0;
+  double total_ms_ = 0;
+};
+
+void write_png(const std::string& path, const cv::Mat& image) {
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".png", image, bytes)) throw Error(path, 0, "cannot encode the PNG");
+  atomic_write(path, std::string(bytes.begin(), bytes.end()));
+}
+
+void finish_video(VideoSink& video, const std::string& path, int frames, PredictSummary& summary) {
+  video.close();
+  summary.video = path;
+  summary.video_frames = count_video_frames(path);
+  if (summary.video_frames != frames)
+    throw Error(path, 0,
+                "OpenCV reads back " + std::to_string(summary.video_frames) + " frames, " + std::to_string(frames) +
+                    " were written");
+}
+
+}  // namespace
+
+PredictSummary predict(const PredictRequest& request, LoadedModel& model) {
+  const ExperimentConfig& config = model.config;
+  PredictInputs in = open_inputs(request, config);
+  const data::Drive& drive = in.frames.drive;
+  PredictSummary summary;
+  summary.yaw_source = in.yaw_source;
+  summary.has_oxts = in.yaw_source != "none";
+  summary.drive_id = drive.id;
+  FrameScorer scorer(model, drive, in.boxes);
+  std::unique_ptr<VideoSink> video;
+  if (!request.video_out.empty()) video = std::make_unique<VideoSink>(request.video_out, config.infer.video_fps);
+
+  // ---- every frame: score, draw ----
   std::vector<FrameResult> results;
-  StageTimes sum;
-  int scored_frames = 0;
-  double total_ms = 0;
   cv::Mat png_image;
   ProgressBar bar("predict " + drive.id, drive.num_frames, "frames", request.progress);
   for (int f = 0; f < drive.num_frames; ++f) {
-    StreamFrame in;
-    in.rgb = prep::read_rgb(drive.image_path(f));  // toi::Error naming a corrupt PNG
-    if (in.rgb.cols != drive.image_width || in.rgb.rows != drive.image_height)
-      throw Error(drive.image_path(f), 0,
-                  "is " + std::to_string(in.rgb.cols) + "x" + std::to_string(in.rgb.rows) + ", frame 0 is " +
-                      std::to_string(drive.image_width) + "x" + std::to_string(drive.image_height) +
-                      " (expected every frame of a drive to have one size)");
-    in.objects = boxes.at(f);
-    in.yaw_rate_deg_s = drive.yaw_rate_deg_s[f];
-    in.lanes = culane_lanes(config.prep, drive, f);
-    if (semantic && !in.objects.empty()) in.semantic = semantic->image(f, in.rgb);
-    FrameResult r = estimator ? estimator->push(in) : baseline_frame(baseline, f);
-    if (estimator) total_ms += estimator->last_times().total_ms;
-    if (estimator && !r.objects.empty()) {
-      add_times(sum, estimator->last_times());
-      ++scored_frames;
-    }
+    const cv::Mat rgb = in.frames.read(f);
+    FrameResult r = scorer.score(f, rgb, drive, in.boxes);
     summary.skipped += static_cast<int64_t>(r.skipped_tracks.size());
-    if (video || f == png_frame) {
+    if (video || (f == in.png_frame && !request.out_dir.empty())) {
       cv::Mat bgr;
-      cv::cvtColor(in.rgb, bgr, cv::COLOR_RGB2BGR);
+      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
       cv::Mat annotated = draw_frame(bgr, r, r.lanes, config.infer);
       if (video) video->write(annotated);
-      if (f == png_frame) png_image = annotated;
+      if (f == in.png_frame) png_image = annotated;
     }
     for (const auto& o : r.objects) {
       ++summary.rows;
@@ -250,30 +308,23 @@ PredictSummary predict(const PredictRequest& request, LoadedModel& model) {
     bar.advance();
   }
   bar.finish();
+  summary.frames = drive.num_frames;
+  summary.mean = scorer.mean_times();
+  summary.ms_per_frame = drive.num_frames > 0 ? scorer.total_ms() / drive.num_frames : 0;
 
   // ---- outputs ----
-  make_dirs(request.out_dir);
-  summary.frames = drive.num_frames;
-  summary.mean = divided(sum, scored_frames);
-  summary.ms_per_frame = drive.num_frames > 0 ? total_ms / drive.num_frames : 0;
-  summary.jsonl = request.out_dir + "/predictions.jsonl";
-  summary.csv = request.out_dir + "/predictions.csv";
-  write_jsonl(summary.jsonl, results);
-  write_csv(summary.csv, results);
-  summary.png = request.out_dir + "/frame_" + frame_name(png_frame) + ".png";
-  std::vector<uchar> bytes;
-  if (!cv::imencode(".png", png_image, bytes)) throw Error(summary.png, 0, "cannot encode the PNG");
-  atomic_write(summary.png, std::string(bytes.begin(), bytes.end()));
-  atomic_write(request.out_dir + "/config.yaml", to_yaml(config));
-  if (video) {
-    video->close();
-    summary.video = request.video_path;
-    summary.video_frames = count_video_frames(request.video_path);
-    if (summary.video_frames != drive.num_frames)
-      throw Error(request.video_path, 0,
-                  "OpenCV reads back " + std::to_string(summary.video_frames) + " frames, " +
-                      std::to_string(drive.num_frames) + " were written");
+  if (!request.out_dir.empty()) {
+    make_dirs(request.out_dir);
+    summary.jsonl = request.out_dir + "/predictions.jsonl";
+    summary.csv = request.out_dir + "/predictions.csv";
+    write_jsonl(summary.jsonl, results);
+    write_csv(summary.csv, results);
+    summary.png = request.out_dir + "/frame_" + frame_name(in.png_frame) + ".png";
+    write_png(summary.png, png_image);
+    atomic_write(request.out_dir + "/config.yaml", to_yaml(config));
   }
+  if (video) finish_video(*video, request.video_out, drive.num_frames, summary);
+  if (request.keep_results) summary.results = std::move(results);
   return summary;
 }
 

@@ -6,6 +6,9 @@
 //   OUT/frame_XXXXXXXXXX.png one annotated frame (the frame with the most objects, or --png-frame)
 //   OUT/config.yaml         the resolved config used
 //   VIDEO.mp4               (optional) every frame annotated (draw.h), mp4v
+// The frames come from a KITTI raw drive folder or a video file (frame_source.h), the yaw rate
+// from OXTS, a CSV or the video itself (yaw_source.h), the boxes from a TOI, KITTI tracking or
+// MOTChallenge file (boxes_file.h).
 // Bad inputs are toi::Errors raised before anything is written (atomic outputs): a boxes file
 // of another drive (a frame beyond the drive, or a TOI file named after another drive), frames
 // missing in the middle of the drive, a PNG that cannot be decoded (named), a track id used
@@ -17,17 +20,21 @@
 
 #include "config/experiment.h"
 #include "infer/prediction.h"
+#include "infer/yaw_source.h"
 
 namespace toi::infer {
 
 struct PredictRequest {
-  std::string drive_dir;      // KITTI raw drive folder (image_02/data, oxts/data)
+  std::string drive_dir;      // KITTI raw drive folder (image_02/data, oxts/data), or
+  std::string video_in;       // a video file (frame f = its f-th decoded frame, from 0)
   std::string boxes_file;     // tracked boxes of that drive
-  std::string boxes_format = "toi";  // toi | kitti-tracking
-  std::string out_dir;        // tables, PNG, config
-  std::string video_path;     // empty: no video
+  std::string boxes_format = "toi";  // toi | kitti-tracking | mot
+  YawRequest yaw;             // where E comes from (default: the folder's OXTS, else 0)
+  std::string out_dir;        // tables, PNG, config; empty: none written (results only)
+  std::string video_out;      // annotated MP4; empty: no video
   int png_frame = -1;         // frame written as PNG (-1: the frame with the most objects)
   bool progress = true;       // progress bar on stderr
+  bool keep_results = false;  // return every frame's result in PredictSummary::results
 };
 
 struct PredictSummary {
@@ -39,7 +46,10 @@ struct PredictSummary {
   int video_frames = 0;       // frames in the video as OpenCV reads it back
   StageTimes mean;            // mean stage times over frames with objects
   double ms_per_frame = 0;    // mean wall time of push() over all frames
-  bool has_oxts = true;       // false: E = 0 at every frame
+  bool has_oxts = true;       // false: E = 0 at every frame (no yaw source)
+  std::string yaw_source;     // yaw_source.h: YawRates::source
+  std::string drive_id;       // the drive's id (folder or video name)
+  std::vector<FrameResult> results;  // with keep_results: every frame, in order
 };
 
 // Loads the model (run.h: load_model) and runs predict(). Torch-free entry point for the CLI.

@@ -1,6 +1,7 @@
 # prep: optical flow, semantic maps, lanes, the prepared-input cache. OpenCV + data, no LibTorch.
 toi_library(toi_prep SOURCES
   cache.cpp
+  ego_motion.cpp
   flow.cpp
   lane_eval.cpp
   lanes.cpp

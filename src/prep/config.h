@@ -108,6 +108,34 @@ struct LaneConfig {
   }
 };
 
+// Ego yaw rate estimated from the video itself (ego_motion.h), for drives without an IMU.
+struct EgoMotionConfig {
+  int max_corners = 600;          // background corners tracked per frame pair
+  double corner_quality = 0.01;   // goodFeaturesToTrack quality level
+  double min_distance_px = 8;     // ... minimum distance between corners
+  double object_margin_px = 6;    // object boxes grown by this much are masked out (moving things)
+  double forward_backward_px = 1.0;  // a track is kept when LK back-tracks to within this
+  double ransac_px = 0.5;         // findEssentialMat RANSAC threshold (pixels) ...
+  double ransac_per_motion = 0.02;  // ... plus this times the median corner motion (LK errors grow with it)
+  int min_inliers = 30;           // fewer inliers: the frame pair has no estimate (interpolated)
+  double still_px = 0.3;          // median corner motion below this: the ego is still, yaw 0
+  int smooth_frames = 3;          // centred moving average over this many frames (1: none)
+
+  template <class V>
+  void visit(V& v) {
+    v.field("max_corners", max_corners, "background corners tracked per frame pair");
+    v.field("corner_quality", corner_quality, "goodFeaturesToTrack quality level");
+    v.field("min_distance_px", min_distance_px, "minimum distance between corners (px)");
+    v.field("object_margin_px", object_margin_px, "object boxes grown by this are masked out (px)");
+    v.field("forward_backward_px", forward_backward_px, "LK forward-backward error to keep a track (px)");
+    v.field("ransac_px", ransac_px, "essential-matrix RANSAC threshold (px) ...");
+    v.field("ransac_per_motion", ransac_per_motion, "... plus this times the median corner motion");
+    v.field("min_inliers", min_inliers, "fewer RANSAC inliers: no estimate for the frame pair");
+    v.field("still_px", still_px, "median corner motion below this: ego still, yaw rate 0 (px)");
+    v.field("smooth_frames", smooth_frames, "centred moving average of the yaw rate (frames, 1: none)");
+  }
+};
+
 struct PrepConfig {
   int input_size = 320;        // V, M, G resized to input_size x input_size
   FlowConfig flow;
@@ -117,6 +145,7 @@ struct PrepConfig {
   int segmenter_size = 0;          // torchscript input side (0: the frame's own size)
   int threads = 2;                 // worker threads over frames
   LaneConfig lane;
+  EgoMotionConfig ego;
 
   template <class V>
   void visit(V& v) {
@@ -129,6 +158,7 @@ struct PrepConfig {
     v.field("segmenter_size", segmenter_size, "torchscript model input side (0: frame size)");
     v.field("threads", threads, "worker threads over frames");
     v.section("lane", lane);
+    v.section("ego", ego);
   }
 };
 

@@ -325,6 +325,59 @@ TEST(ParseCulaneLines, RefusesMalformedLanes) {
   expect_error(cl("10 590 inf 570\n"), "l.lines.txt", 1, "finite");
 }
 
+// ---- MOTChallenge --------------------------------------------------------------------
+TEST(ParseMot, ConvertsFramesAndBoxesAndDropsIgnoredRows) {
+  // gt.txt (9 columns: flag 0 = ignore), tracker output (10 columns), spaces around commas.
+  auto rows = parse_mot("1,3,10.5,20,30,40,1,1,0.8\n1,4,0,0,5,5,0,7,1\n2, 3, 11, 21, 30, 40, 0.9, -1, -1, -1\n",
+                        "m.txt");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].frame, 0);
+  EXPECT_EQ(rows[0].track_id, 3);
+  EXPECT_FLOAT_EQ(rows[0].box.x1, 10.5f);
+  EXPECT_FLOAT_EQ(rows[0].box.y1, 20.f);
+  EXPECT_FLOAT_EQ(rows[0].box.x2, 40.5f);
+  EXPECT_FLOAT_EQ(rows[0].box.y2, 60.f);
+  EXPECT_EQ(rows[1].frame, 1);
+  EXPECT_DOUBLE_EQ(rows[1].conf, 0.9);
+  EXPECT_EQ(parse_mot("3,1,1,2,3,4\n", "m.txt").at(0).conf, 1.0);  // 6 columns: conf 1
+  EXPECT_TRUE(parse_mot("", "m.txt").empty());
+}
+
+TEST(ParseMot, RefusesMalformedLines) {
+  expect_error([] { parse_mot("1,1,2,3,4\n", "m.txt"); }, "m.txt", 1, "expected 6 to 10 columns");
+  expect_error([] { parse_mot("1,1,2,3,4,5\n0,1,2,3,4,5\n", "m.txt"); }, "m.txt", 2, "MOT frames start at 1");
+  expect_error([] { parse_mot("1,-1,2,3,4,5,0.9\n", "m.txt"); }, "m.txt", 1, "untracked detection");
+  expect_error([] { parse_mot("1,1,2,3,-4,5\n", "m.txt"); }, "m.txt", 1, "bb_width and bb_height >= 0");
+  expect_error([] { parse_mot("1,1,2,,4,5\n", "m.txt"); }, "m.txt", 1, "empty column 4");
+  expect_error([] { parse_mot("1,1,2,x,4,5\n", "m.txt"); }, "m.txt", 1, "bb_top");
+  expect_error([] { parse_mot("1,1,3e38,0,3e38,5\n", "m.txt"); }, "m.txt", 1, "beyond float range");
+}
+
+// ---- KITTI calibration, yaw CSV -------------------------------------------------------
+TEST(ParseKittiCalibration, ReadsPRect02) {
+  const std::string text =
+      "calib_time: 09-Jan-2012 13:57:47\nP_rect_00: 7 0 6 0 0 7 1 0 0 0 1 0\n"
+      "P_rect_02: 7.215377e+02 0 6.095593e+02 4.48e+01 0 7.2e+02 1.728540e+02 0.2 0 0 1 0.003\n";
+  const CameraIntrinsics k = parse_kitti_calibration(text, "c.txt");
+  EXPECT_DOUBLE_EQ(k.fx, 721.5377);
+  EXPECT_DOUBLE_EQ(k.fy, 720.0);
+  EXPECT_DOUBLE_EQ(k.cx, 609.5593);
+  EXPECT_DOUBLE_EQ(k.cy, 172.854);
+  EXPECT_DOUBLE_EQ(parse_kitti_calibration(text, "c.txt", "00").fx, 7.0);
+  expect_error([] { parse_kitti_calibration("S_rect_02: 1 2\n", "c.txt"); }, "c.txt", 0, "no P_rect_02: line");
+  expect_error([] { parse_kitti_calibration("P_rect_02: 1 2 3\n", "c.txt"); }, "c.txt", 1, "12 numbers");
+  expect_error([] { parse_kitti_calibration("P_rect_02: 0 0 1 0 0 0 1 0 0 0 1 0\n", "c.txt"); }, "c.txt", 1,
+               "positive focal lengths");
+}
+
+TEST(ParseYawCsv, ReadsFramesInOrder) {
+  EXPECT_EQ(parse_yaw_csv("frame,yaw_rate_deg_s\n0,1.5\n1,-2\n", "y.csv"), (std::vector<double>{1.5, -2}));
+  EXPECT_EQ(parse_yaw_csv("0 3\n1 4\n", "y.csv"), (std::vector<double>{3, 4}));
+  expect_error([] { parse_yaw_csv("0,1\n2,1\n", "y.csv"); }, "y.csv", 2, "expected frame 1");
+  expect_error([] { parse_yaw_csv("0,1,2\n", "y.csv"); }, "y.csv", 1, "expected 2 columns");
+  expect_error([] { parse_yaw_csv("frame,yaw\n", "y.csv"); }, "y.csv", 0, "no yaw rates");
+}
+
 TEST(ReadFile, MissingFileNamesIt) {
   expect_error([] { read_file("/nonexistent/toi/0001.txt"); }, "/nonexistent/toi/0001.txt", 0, "cannot open");
 }

@@ -45,7 +45,7 @@ TEST(Predict, WritesTablesPngAndVideo) {
   ::toi::test::TempDir tmp;
   const std::string drive = test::write_drive(tmp, kFrames);
   PredictRequest req = request(tmp, drive);
-  req.video_path = tmp / "video/drive.mp4";
+  req.video_out = tmp / "video/drive.mp4";
   const auto s = run_predict("", predict_config(tmp), {}, req);
   EXPECT_EQ(s.frames, kFrames);
   EXPECT_TRUE(s.has_oxts);
@@ -77,7 +77,7 @@ TEST(Predict, WritesTablesPngAndVideo) {
   EXPECT_EQ(png.cols, test::kWidth);
   EXPECT_EQ(png.rows, test::kHeight);
   EXPECT_EQ(s.video_frames, kFrames);
-  EXPECT_EQ(count_video_frames(req.video_path), kFrames);
+  EXPECT_EQ(count_video_frames(req.video_out), kFrames);
   EXPECT_TRUE(file_exists(tmp / "out/config.yaml"));
 }
 
@@ -114,8 +114,8 @@ void expect_error_and_no_output(const ::toi::test::TempDir& tmp, const PredictRe
   }
   EXPECT_FALSE(file_exists(tmp / "out/predictions.jsonl"));
   EXPECT_FALSE(file_exists(tmp / "out/predictions.csv"));
-  if (!req.video_path.empty()) {
-    EXPECT_FALSE(file_exists(req.video_path));
+  if (!req.video_out.empty()) {
+    EXPECT_FALSE(file_exists(req.video_out));
   }
 }
 
@@ -146,7 +146,7 @@ TEST(PredictBadInputs, CorruptPng) {
   const std::string bytes = read_file(bad);
   atomic_write(bad, bytes.substr(0, bytes.size() / 3));  // truncated PNG
   PredictRequest req = request(tmp, drive);
-  req.video_path = tmp / "v.mp4";
+  req.video_out = tmp / "v.mp4";
   expect_error_and_no_output(tmp, req, predict_config(tmp), bad);
 }
 

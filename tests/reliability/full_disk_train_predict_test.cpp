@@ -84,7 +84,7 @@ struct PredictSetup {
     r.drive_dir = drive;
     r.boxes_file = tmp / "0042.txt";
     r.out_dir = out;
-    r.video_path = video;
+    r.video_out = video;
     r.progress = false;
     return r;
   }

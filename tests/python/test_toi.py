@@ -1,0 +1,211 @@
+"""Tests of the `toi` Python module (python/): metrics against scikit-learn, readers, streaming
+against `toi predict`, and bad inputs as toi.Error. Run by ctest with Debian's /usr/bin/python3:
+
+    PYTHONPATH=build/python TOI_BIN=build/apps/toi/toi /usr/bin/python3 tests/python/test_toi.py
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+import toi
+
+TOI_BIN = os.environ.get("TOI_BIN", "build/apps/toi/toi")
+SOURCE_DIR = os.environ.get("TOI_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+TINY = os.path.join(SOURCE_DIR, "configs", "tiny.yaml")
+FRAMES = 16
+
+
+def run_toi(*args):
+    out = subprocess.run([TOI_BIN, *args], capture_output=True, text=True)
+    if out.returncode != 0:
+        raise AssertionError(f"toi {' '.join(args)} failed:\n{out.stdout}\n{out.stderr}")
+    return out.stdout
+
+
+class Metrics(unittest.TestCase):
+    def test_average_precision_equals_sklearn_with_ties(self):
+        from sklearn.metrics import average_precision_score
+
+        rng = np.random.default_rng(0)
+        for trial in range(200):
+            n = int(rng.integers(2, 400))
+            scores = np.round(rng.random(n), int(rng.integers(1, 3)))  # 1-2 decimals: many ties
+            labels = (rng.random(n) < rng.uniform(0.05, 0.6)).astype(np.int64)
+            if labels.sum() == 0:
+                labels[0] = 1
+            ours = toi.average_precision(scores, labels)
+            ref = average_precision_score(labels, scores)
+            self.assertLessEqual(abs(ours - ref), 1e-12, f"trial {trial}: {ours} vs {ref}")
+        # float32 scores and bool labels are accepted as they are
+        self.assertAlmostEqual(
+            toi.average_precision(np.array([0.9, 0.1], np.float32), np.array([True, False])), 1.0)
+        self.assertTrue(np.isnan(toi.average_precision(np.array([0.5, 0.2]), np.array([0, 0]))))
+
+    def test_f1_accuracy_equals_sklearn(self):
+        from sklearn.metrics import accuracy_score, f1_score
+
+        rng = np.random.default_rng(1)
+        scores = rng.random(500)
+        labels = (rng.random(500) < 0.3).astype(np.int32)
+        m = toi.f1_accuracy(scores, labels, 0.5)
+        predicted = (scores >= 0.5).astype(int)
+        self.assertAlmostEqual(m["f1"], f1_score(labels, predicted), places=12)
+        self.assertAlmostEqual(m["accuracy"], accuracy_score(labels, predicted), places=12)
+        self.assertEqual(m["tp"] + m["fp"] + m["tn"] + m["fn"], 500)
+
+    def test_bootstrap_interval_brackets_the_pooled_ap(self):
+        rng = np.random.default_rng(2)
+        drives = np.repeat([f"{d:04d}" for d in range(8)], 50)
+        labels = (rng.random(400) < 0.3).astype(int)
+        scores = np.clip(labels * 0.4 + rng.random(400) * 0.6, 0, 1)
+        lo, hi = toi.bootstrap_ci(scores, labels, list(drives), resamples=300, seed=3)
+        ap = toi.average_precision(scores, labels)
+        self.assertLess(lo, ap)
+        self.assertGreater(hi, ap)
+        self.assertEqual((lo, hi), toi.bootstrap_ci(scores, labels, list(drives), resamples=300, seed=3))
+        dlo, dhi = toi.bootstrap_difference_ci(scores, scores, labels, list(drives), resamples=100)
+        self.assertEqual((dlo, dhi), (0.0, 0.0))
+
+
+class Readers(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def write(self, name, text):
+        path = os.path.join(self.tmp.name, name)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
+    def test_toi_mot_tracking_columns(self):
+        t = toi.read_toi(self.write("0005.txt", "0 1 10 20 30 40 1\n3 2 1.5 2 3 4 0\n"))
+        self.assertEqual(list(t["frame"]), [0, 3])
+        self.assertEqual(list(t["label"]), [1, 0])
+        np.testing.assert_allclose(t["x2"], [30, 3])
+        m = toi.read_mot(self.write("m.txt", "1,7,10,20,30,40,0.9,-1,-1,-1\n2,7,11,20,30,40,0,-1,-1,-1\n"))
+        self.assertEqual(list(m["frame"]), [0])  # 1-based -> 0-based; conf 0 dropped
+        np.testing.assert_allclose([m["x2"][0], m["y2"][0]], [40, 60])
+        k = toi.read_kitti_tracking(self.write(
+            "k.txt", "0 3 Car 0 1 -1.5 10 20 30 40 1.5 1.6 3.9 1 2 3 0.1\n"
+                     "0 -1 DontCare -1 -1 -10 1 1 2 2 -1 -1 -1 -1000 -1000 -1000 -10\n"))
+        self.assertEqual(list(k["type"]), ["Car"])
+        self.assertEqual(list(k["track_id"]), [3])
+
+    def test_oxts_of_a_drive_folder(self):
+        values = " ".join(["0"] * 22 + ["0.1"] + ["0"] * 7)
+        for f in range(3):
+            self.write(f"d/oxts/data/{f:010d}.txt", values + "\n")
+        o = toi.read_oxts(os.path.join(self.tmp.name, "d"))
+        self.assertEqual(len(o["wu"]), 3)
+        np.testing.assert_allclose(o["yaw_rate_deg_s"], np.degrees(0.1))
+
+
+class BadInput(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.model = toi.init_model(TINY, ["model.use_semantics=false", "train.threads=1"])
+
+    def test_errors_are_toi_errors_and_the_interpreter_survives(self):
+        est = toi.StreamingEstimator(self.model)
+        rgb = np.zeros((96, 160, 3), np.uint8)
+        boxes = np.array([[10, 10, 40, 40], [50, 10, 80, 40]], np.float32)
+        cases = [
+            (lambda: est.push(rgb.astype(np.float64), boxes, [1, 2]), "rgb: expected uint8 [H, W, 3]"),
+            (lambda: est.push(rgb[:, :, 0], boxes, np.array([1, 2])), "got uint8 [96, 160]"),
+            (lambda: est.push(rgb, boxes[:, :3], np.array([1, 2])), "boxes: expected float [N, 4]"),
+            (lambda: est.push(rgb, boxes, np.array([1, 2, 3])), "track_ids: expected int [N]"),
+            (lambda: est.push(rgb, boxes, np.array([1.0, 2.0])), "track_ids: expected int"),
+            (lambda: est.push(rgb, boxes, np.array([4, 4])), "track id 4"),
+            (lambda: toi.read_toi("/nonexistent/0001.txt"), "/nonexistent/0001.txt"),
+            (lambda: toi.load_run("/nonexistent/run"), "/nonexistent/run/config.yaml"),
+            (lambda: toi.average_precision(np.array([0.1, 0.2]), np.array([0, 2])), "expected 0 or 1"),
+            (lambda: toi.average_precision([0.1], [1]), "expected a numpy array"),
+        ]
+        for call, needle in cases:
+            with self.assertRaises(toi.Error) as ctx:
+                call()
+            self.assertIn(needle, str(ctx.exception))
+            self.assertIsInstance(ctx.exception, RuntimeError)
+        out = est.push(rgb, boxes, np.array([1, 2]), 3.0)  # still works after the errors
+        self.assertEqual(out["track_id"].tolist(), [1, 2])
+        self.assertEqual(out["intention"], "left")
+
+
+class Streaming(unittest.TestCase):
+    """A synthetic drive streamed through toi.StreamingEstimator scores as `toi predict` does."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        d = cls.tmp.name
+        run_toi("synth", "--out", d, "--drives", "1", "--frames", str(FRAMES), "--seed", "4",
+                "--set", "synth.png_compression=0")
+        cls.drive = os.path.join(d, "raw", "2011_09_26", "2011_09_26_drive_0001_sync")
+        cls.boxes = os.path.join(d, "annotations", "toi", "0001.txt")
+        cls.semantic_dir = os.path.join(d, "semantic")
+        cls.overrides = [f"prep.semantic=png:{cls.semantic_dir}", "train.threads=1"]
+        run_toi("predict", "--config", TINY, "--raw", cls.drive, "--boxes", cls.boxes, "--out",
+                os.path.join(d, "predict"), "--quiet", *sum([["--set", o] for o in cls.overrides], []))
+        with open(os.path.join(d, "predict", "predictions.jsonl")) as f:
+            cls.expected = {(r["frame"], r["obj_id"]): r["score"] for r in map(json.loads, f)}
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def stream(self, model):
+        """Every (frame, track) score of the drive streamed through `model`."""
+        est = toi.StreamingEstimator(model)
+        self.assertTrue(est.needs_semantic)
+        ann = toi.read_toi(self.boxes)
+        yaw = toi.read_oxts(self.drive)["yaw_rate_deg_s"]
+        got = {}
+        for f in range(FRAMES):
+            rgb = toi.read_png(os.path.join(self.drive, "image_02", "data", f"{f:010d}.png"))
+            rows = ann["frame"] == f
+            boxes = np.stack([ann[k][rows] for k in ("x1", "y1", "x2", "y2")], axis=1)
+            ids = ann["obj_id"][rows]
+            semantic = None
+            if rows.any():
+                semantic = toi.read_png(os.path.join(self.semantic_dir, "0001", f"{f:010d}.png"))
+            out = est.push(rgb, boxes, ids, float(yaw[f]), semantic=semantic)
+            self.assertEqual(out["frame"], f)
+            for tid, score in zip(out["track_id"], out["score"]):
+                got[(f, int(tid))] = float(score)
+        est.reset()
+        self.assertEqual(est.frames_pushed, 0)
+        return got
+
+    def test_streaming_equals_toi_predict(self):
+        model = toi.init_model(TINY, self.overrides)
+        self.assertGreater(model.parameters, 0)
+        self.assertEqual(model.config["data"]["clip_length"], 4)
+        got = self.stream(model)
+        self.assertEqual(set(got), set(self.expected))
+        worst = max(abs(got[k] - self.expected[k]) for k in got)
+        self.assertLessEqual(worst, 1e-6)
+        # The comparison can tell: other weights (train.seed) move the scores far beyond 1e-6.
+        other = self.stream(toi.init_model(TINY, self.overrides + ["train.seed=99"]))
+        self.assertGreater(max(abs(other[k] - self.expected[k]) for k in got), 1e-3)
+
+    def test_predict_drive_columns_equal_the_jsonl(self):
+        model = toi.init_model(TINY, self.overrides)
+        cols = toi.predict_drive(model, self.drive, self.boxes)
+        self.assertEqual(len(cols["score"]), len(self.expected))
+        for f, o, s in zip(cols["frame"], cols["obj_id"], cols["score"]):
+            self.assertLessEqual(abs(float(s) - self.expected[(int(f), int(o))]), 1e-6)
+        self.assertTrue(set(cols["intention"]) <= {"left", "straight", "right"})
+        self.assertTrue(((cols["label"] == 0) | (cols["label"] == 1)).all())
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
