@@ -4,7 +4,7 @@ StreamingEstimator.push over the C++ call it wraps (wall time of the Python call
 estimator's own total_ms, measured in the same call). Writes JSON with the commit and CPU.
 
     PYTHONPATH=build/python /usr/bin/python3 bench/python_bench.py [--config configs/tiny.yaml]
-        [--frames 60] [--repetitions 9] [--out python_bench.json]
+        [--frames 60] [--repetitions 9] [--out python_bench.json] [--set model.use_semantics=false]
 """
 import argparse
 import json
@@ -38,7 +38,7 @@ def import_times(repetitions):
     return out
 
 
-def push_overhead(config, frames, toi_bin):
+def push_overhead(config, frames, toi_bin, overrides):
     import numpy as np
     import toi
 
@@ -46,7 +46,7 @@ def push_overhead(config, frames, toi_bin):
         subprocess.run([toi_bin, "synth", "--out", d, "--drives", "1", "--frames", str(frames)], check=True,
                        capture_output=True)
         drive = os.path.join(d, "raw", "2011_09_26", "2011_09_26_drive_0001_sync")
-        model = toi.init_model(config, [f"prep.semantic=png:{d}/semantic", "train.threads=2"])
+        model = toi.init_model(config, [f"prep.semantic=png:{d}/semantic", "train.threads=2", *overrides])
         boxes = toi.read_toi(os.path.join(d, "annotations", "toi", "0001.txt"))
         est = toi.StreamingEstimator(model)
         wall, inner, objects = [], [], []
@@ -54,7 +54,9 @@ def push_overhead(config, frames, toi_bin):
             rgb = toi.read_png(os.path.join(drive, "image_02", "data", f"{f:010d}.png"))
             rows = boxes["frame"] == f
             xyxy = np.stack([boxes[k][rows] for k in ("x1", "y1", "x2", "y2")], axis=1)
-            sem = toi.read_png(os.path.join(d, "semantic", "0001", f"{f:010d}.png")) if rows.any() else None
+            sem = None  # label PNG -> palette image at input size happens inside push (counted as overhead)
+            if rows.any() and est.needs_semantic:
+                sem = toi.read_png(os.path.join(d, "semantic", "0001", f"{f:010d}.png"))
             t = time.perf_counter()
             est.push(rgb, xyxy, boxes["obj_id"][rows], 0.0, semantic=sem)
             wall.append(1000 * (time.perf_counter() - t))
@@ -74,14 +76,16 @@ def main():
     ap.add_argument("--repetitions", type=int, default=9)
     ap.add_argument("--toi", default=os.path.join(ROOT, "build", "apps", "toi", "toi"))
     ap.add_argument("--out", default="python_bench.json")
+    ap.add_argument("--set", action="append", default=[], help="config override section.key=value")
     args = ap.parse_args()
     result = {
         "context": {"commit": command(f"git -C {ROOT} rev-parse --short HEAD"),
                     "cpu": command("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2").strip(),
                     "python": sys.version.split()[0], "config": os.path.relpath(args.config, ROOT),
+                    "overrides": args.set,
                     "date": time.strftime("%Y-%m-%dT%H:%M:%S")},
         "import_s": import_times(args.repetitions),
-        "push": push_overhead(args.config, args.frames, args.toi),
+        "push": push_overhead(args.config, args.frames, args.toi, args.set),
     }
     with open(args.out + ".tmp", "w") as f:
         json.dump(result, f, indent=2)

@@ -197,6 +197,19 @@ class Streaming(unittest.TestCase):
         other = self.stream(toi.init_model(TINY, self.overrides + ["train.seed=99"]))
         self.assertGreater(max(abs(other[k] - self.expected[k]) for k in got), 1e-3)
 
+    def test_predict_cli_refuses_the_old_video_option_clearly(self):
+        base = [TOI_BIN, "predict", "--config", TINY, "--boxes", self.boxes, "--quiet",
+                "--out", os.path.join(self.tmp.name, "cli")]
+        old = subprocess.run(base + ["--raw", self.drive, "--video", "out.mp4"], capture_output=True, text=True)
+        self.assertNotEqual(old.returncode, 0)
+        self.assertIn("--video-out", old.stderr)
+        missing = subprocess.run(base + ["--video", "nothing.mp4"], capture_output=True, text=True)
+        self.assertNotEqual(missing.returncode, 0)
+        self.assertIn("nothing.mp4: input video not found", missing.stderr)
+        both = subprocess.run(base + ["--raw", self.drive, "--oxts", self.drive, "--yaw-csv", self.boxes],
+                              capture_output=True, text=True)
+        self.assertIn("give the yaw rate one way", both.stderr)
+
     def test_predict_drive_columns_equal_the_jsonl(self):
         model = toi.init_model(TINY, self.overrides)
         cols = toi.predict_drive(model, self.drive, self.boxes)
