@@ -120,9 +120,28 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
   const auto start = Clock::now();
   times_ = {};
   const int frame = next_frame_;
-  const int T = data_.clip_length;
-  const int S = prep_.input_size;
+  validate(in, frame);
+  const prep::FrameLanes& lanes = frame_inputs(in);  // V, M: [S, S] RGB; L
+  ring_.push_back(backbone_slot(in, frame));         // N_V(V), N_M(M): [C, h, w]; N_G(G)
+  while (static_cast<int>(ring_.size()) > data_.clip_length) ring_.pop_front();
+  update_history(frame, in.objects, in.yaw_rate_deg_s);
+  ++next_frame_;
 
+  FrameResult result = lane_result(frame, lanes);
+  const std::optional<data::Clip> clip = clip_of(frame, in, result);
+  if (clip) {
+    model::HeadInputs heads_in = head_inputs(*clip, lanes);  // boxes [1, N, T, 4], L, E
+    if (spatial_ || temporal_) {
+      cache_rois(*clip, heads_in.boxes[0]);
+      gather_features(*clip, heads_in);
+    }
+    score_objects(*clip, in, heads_in, result);
+  }
+  times_.total_ms = ms_since(start);
+  return result;
+}
+
+void StreamingEstimator::validate(const StreamFrame& in, int frame) {
   if (in.rgb.empty() || in.rgb.type() != CV_8UC3)
     throw Error("StreamingEstimator::push: frame " + std::to_string(frame) + ": expected an RGB image (CV_8UC3)");
   if (frame == 0) {
@@ -141,10 +160,12 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
   if (needs_semantic_ && in.semantic.empty() && !in.objects.empty())
     throw Error("StreamingEstimator::push: frame " + std::to_string(frame) +
                 ": the model uses semantics (model.use_semantics) but no semantic image G was given");
+}
 
-  // ---- per-frame inputs: V, M, L ----
+const prep::FrameLanes& StreamingEstimator::frame_inputs(const StreamFrame& in) {
+  const int S = prep_.input_size;
   auto t0 = Clock::now();
-  last_v_ = prep::resize_frame(in.rgb, S);
+  last_v_ = prep::resize_frame(in.rgb, S);  // [S, S] RGB
   times_.resize_ms = ms_since(t0);
   t0 = Clock::now();
   if (!in.flow.empty()) {
@@ -158,36 +179,35 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
   times_.flow_ms = ms_since(t0);
   t0 = Clock::now();
   last_lanes_ = in.lanes ? *in.lanes : lanes_->detect(in.rgb);
-  const prep::FrameLanes& lanes = last_lanes_;
-  if (in.lanes) times_.lanes_ms = 0;
-  else times_.lanes_ms = ms_since(t0);
+  times_.lanes_ms = in.lanes ? 0 : ms_since(t0);
+  return last_lanes_;
+}
 
-  // ---- one backbone pass per stream ----
+StreamingEstimator::Slot StreamingEstimator::backbone_slot(const StreamFrame& in, int frame) {
   Slot slot;
   slot.frame = frame;
-  if (backbones_) {
+  if (!backbones_) return slot;
+  const int S = prep_.input_size;
+  auto t0 = Clock::now();
+  auto v = image_tensor(last_v_).unsqueeze(0);  // [1, 3, S, S]
+  times_.resize_ms += ms_since(t0);
+  t0 = Clock::now();
+  slot.frame_map = net_->backbone_maps(model::BackboneKind::kFrame, v)[0];  // [C, h, w]
+  times_.frame_backbone_ms = ms_since(t0);
+  t0 = Clock::now();
+  slot.flow_map = net_->backbone_maps(model::BackboneKind::kFlow, image_tensor(last_m_).unsqueeze(0))[0];
+  times_.flow_backbone_ms = ms_since(t0);
+  if (needs_semantic_ && !in.objects.empty()) {
+    if (in.semantic.rows != S || in.semantic.cols != S || in.semantic.type() != CV_8UC3)
+      throw Error("StreamingEstimator::push: the semantic image must be [S, S] CV_8UC3 RGB");
     t0 = Clock::now();
-    auto v = image_tensor(last_v_).unsqueeze(0);
-    times_.resize_ms += ms_since(t0);
-    t0 = Clock::now();
-    slot.frame_map = net_->backbone_maps(model::BackboneKind::kFrame, v)[0];
-    times_.frame_backbone_ms = ms_since(t0);
-    t0 = Clock::now();
-    slot.flow_map = net_->backbone_maps(model::BackboneKind::kFlow, image_tensor(last_m_).unsqueeze(0))[0];
-    times_.flow_backbone_ms = ms_since(t0);
-    if (needs_semantic_ && !in.objects.empty()) {
-      if (in.semantic.rows != S || in.semantic.cols != S || in.semantic.type() != CV_8UC3)
-        throw Error("StreamingEstimator::push: the semantic image must be [S, S] CV_8UC3 RGB");
-      t0 = Clock::now();
-      semantic_map_ = net_->backbone_maps(model::BackboneKind::kSemantic, image_tensor(in.semantic).unsqueeze(0))[0];
-      times_.semantic_backbone_ms = ms_since(t0);
-    }
+    semantic_map_ = net_->backbone_maps(model::BackboneKind::kSemantic, image_tensor(in.semantic).unsqueeze(0))[0];
+    times_.semantic_backbone_ms = ms_since(t0);
   }
-  ring_.push_back(std::move(slot));
-  while (static_cast<int>(ring_.size()) > T) ring_.pop_front();
-  update_history(frame, in.objects, in.yaw_rate_deg_s);
-  ++next_frame_;
+  return slot;
+}
 
+FrameResult StreamingEstimator::lane_result(int frame, const prep::FrameLanes& lanes) const {
   FrameResult result;
   result.frame = frame;
   for (const auto& poly : lanes.polylines) {
@@ -195,20 +215,22 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
     for (const auto& p : poly) lane.points.emplace_back(p.x * width_, p.y * height_);
     result.lanes.push_back(std::move(lane));
   }
+  return result;
+}
+
+std::optional<data::Clip> StreamingEstimator::clip_of(int frame, const StreamFrame& in, FrameResult& result) {
+  const double beta = net_->config().beta;
   if (in.objects.empty()) {
     // No objects: nothing to score; the intention still follows the clip's E.
-    const int first = std::max(0, frame - T + 1);
-    result.yaw_rate_deg_s = history_.yaw_rate_deg_s[first];
-    result.intention = intention_of(result.yaw_rate_deg_s, net_->config().beta);
-    times_.total_ms = ms_since(start);
-    return result;
+    result.yaw_rate_deg_s = history_.yaw_rate_deg_s[std::max(0, frame - data_.clip_length + 1)];
+    result.intention = intention_of(result.yaw_rate_deg_s, beta);
+    return std::nullopt;
   }
-
-  // ---- the clip of this frame, exactly as data::build_clip makes it ----
-  t0 = Clock::now();
+  const auto t0 = Clock::now();
   history_.image_width = width_;
   history_.image_height = height_;
-  const data::Clip clip = data::build_clip(history_, frame, data_);
+  data::Clip clip = data::build_clip(history_, frame, data_);
+  times_.clip_ms = ms_since(t0);
   result.yaw_rate_deg_s = clip.yaw_rate_deg_s;
   for (const auto& o : in.objects) {
     const bool kept = std::any_of(clip.objects.begin(), clip.objects.end(),
@@ -216,124 +238,140 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
     if (!kept) result.skipped_tracks.push_back(o.track_id);
   }
   if (clip.objects.empty()) {
-    result.intention = intention_of(clip.yaw_rate_deg_s, net_->config().beta);
-    times_.total_ms = ms_since(start);
-    return result;
+    result.intention = intention_of(clip.yaw_rate_deg_s, beta);
+    return std::nullopt;
   }
+  return clip;
+}
+
+model::HeadInputs StreamingEstimator::head_inputs(const data::Clip& clip, const prep::FrameLanes& lanes) {
+  const auto t0 = Clock::now();
   const train::BatchBuilder builder(net_->config(), {history_}, nullptr);
   model::ClipBatch batch = builder.build({&clip}, train::InputNeeds{}).inputs;
   set_batch_lanes(batch, lanes);
-  times_.clip_ms = ms_since(t0);
-  const int64_t n = static_cast<int64_t>(clip.objects.size());
-
+  times_.clip_ms += ms_since(t0);
   model::HeadInputs heads_in;
-  heads_in.boxes = batch.boxes.to(torch::kFloat);
-  heads_in.valid = batch.valid.to(torch::kBool);
-  heads_in.lanes = batch.lanes;
-  heads_in.lane_valid = batch.lane_valid;
-  heads_in.yaw_rate = batch.yaw_rate;
+  heads_in.boxes = batch.boxes.to(torch::kFloat);  // [1, N, T, 4]
+  heads_in.valid = batch.valid.to(torch::kBool);   // [1, N]
+  heads_in.lanes = batch.lanes;                    // [1, 4, 10, 2]
+  heads_in.lane_valid = batch.lane_valid;          // [1, 4]
+  heads_in.yaw_rate = batch.yaw_rate;              // [1]
+  return heads_in;
+}
 
-  if (spatial_ || temporal_) {
-    // Which (ring slot, box) pairs the clip needs, and which of them are not cached yet.
-    auto boxes = heads_in.boxes[0];  // [N, T, 4]
-    auto acc = boxes.accessor<float, 3>();
-    std::vector<std::pair<int, int64_t>> missing;  // (slot, box row n*T+t) to compute
-    const int first_frame = ring_.front().frame;
-    for (int64_t o = 0; o < n; ++o)
-      for (int t = 0; t < T; ++t) {
-        const int s = clip.frames[t] - first_frame;
-        if (s < 0 || s >= static_cast<int>(ring_.size()))
-          throw Error("StreamingEstimator: internal: clip frame outside the ring buffer");
-        const auto key = box_key(acc[o][t]);
-        auto& rois = ring_[s].rois;
-        auto it = std::find_if(rois.begin(), rois.end(), [&](const CachedRoi& c) { return c.box == key; });
-        if (it == rois.end()) {
-          bool queued = false;
-          for (const auto& [ms, row] : missing)
-            if (ms == s && box_key(acc[row / T][row % T]) == key) queued = true;
-          if (!queued) missing.emplace_back(s, o * T + t);
-        }
-      }
-    if (!missing.empty()) {
-      t0 = Clock::now();
-      std::vector<torch::Tensor> frame_maps, flow_maps;
-      for (const auto& s : ring_) {
-        frame_maps.push_back(s.frame_map);
-        flow_maps.push_back(s.flow_map);
-      }
-      const torch::Tensor fmaps = torch::stack(frame_maps), mmaps = torch::stack(flow_maps);
-      std::vector<int64_t> slot_index, rows;
-      for (const auto& [s, row] : missing) {
-        slot_index.push_back(s);
-        rows.push_back(row);
-      }
-      const torch::Tensor map_index = torch::tensor(slot_index, torch::kLong);
-      const torch::Tensor miss_boxes = boxes.view({n * T, 4}).index_select(0, torch::tensor(rows, torch::kLong));
-      const torch::Tensor froi = net_->roi_features(fmaps, miss_boxes, map_index);  // [K, C, R, R]
-      const torch::Tensor mroi = net_->roi_features(mmaps, miss_boxes, map_index);
-      times_.roi_ms = ms_since(t0);
-      torch::Tensor fproj, mproj;
-      if (temporal_) {
-        t0 = Clock::now();
-        fproj = net_->lstm_input_projection(model::Stream::kFrame, froi.flatten(1));  // [K, 4H]
-        mproj = net_->lstm_input_projection(model::Stream::kFlow, mroi.flatten(1));
-        times_.lstm_ms = ms_since(t0);
-      }
-      for (size_t k = 0; k < missing.size(); ++k) {
-        const auto [s, row] = missing[k];
-        CachedRoi c;
-        c.box = box_key(acc[row / T][row % T]);
-        if (spatial_) {
-          c.frame_roi = froi[k];
-          c.flow_roi = mroi[k];
-        }
-        if (temporal_) {
-          c.frame_projection = fproj[k];
-          c.flow_projection = mproj[k];
-        }
-        ring_[s].rois.push_back(std::move(c));
-      }
-      times_.roi_computed = static_cast<int>(missing.size());
+const StreamingEstimator::CachedRoi* StreamingEstimator::cached(int slot, const std::array<float, 4>& box) const {
+  const auto& rois = ring_[slot].rois;
+  auto it = std::find_if(rois.begin(), rois.end(), [&](const CachedRoi& c) { return c.box == box; });
+  return it == rois.end() ? nullptr : &*it;
+}
+
+void StreamingEstimator::cache_rois(const data::Clip& clip, const torch::Tensor& boxes) {
+  // Which (ring slot, box) pairs the clip needs and are not cached yet. boxes: [N, T, 4].
+  const int T = data_.clip_length;
+  const int64_t n = boxes.size(0);
+  auto acc = boxes.accessor<float, 3>();
+  std::vector<std::pair<int, int64_t>> missing;  // (slot, box row n*T+t) to compute
+  const int first_frame = ring_.front().frame;
+  for (int64_t o = 0; o < n; ++o)
+    for (int t = 0; t < T; ++t) {
+      const int s = clip.frames[t] - first_frame;
+      if (s < 0 || s >= static_cast<int>(ring_.size()))
+        throw Error("StreamingEstimator: internal: clip frame outside the ring buffer");
+      const auto key = box_key(acc[o][t]);
+      if (cached(s, key)) continue;
+      const bool queued = std::any_of(missing.begin(), missing.end(), [&](const std::pair<int, int64_t>& m) {
+        return m.first == s && box_key(acc[m.second / T][m.second % T]) == key;
+      });
+      if (!queued) missing.emplace_back(s, o * T + t);
     }
-    // Gather the clip's [N, T, ...] from the cache: the ROI features summed over T in place
-    // (stacking N * T maps of C * R * R first costs ~100 ms at N = 10), the projections stacked.
+  if (missing.empty()) return;
+
+  auto t0 = Clock::now();
+  std::vector<torch::Tensor> frame_maps, flow_maps;
+  for (const auto& s : ring_) {
+    frame_maps.push_back(s.frame_map);
+    flow_maps.push_back(s.flow_map);
+  }
+  const torch::Tensor fmaps = torch::stack(frame_maps), mmaps = torch::stack(flow_maps);  // [slots, C, h, w]
+  std::vector<int64_t> slot_index, rows;
+  for (const auto& [s, row] : missing) {
+    slot_index.push_back(s);
+    rows.push_back(row);
+  }
+  const torch::Tensor map_index = torch::tensor(slot_index, torch::kLong);
+  const torch::Tensor miss_boxes = boxes.view({n * T, 4}).index_select(0, torch::tensor(rows, torch::kLong));
+  const torch::Tensor froi = net_->roi_features(fmaps, miss_boxes, map_index);  // [K, C, R, R]
+  const torch::Tensor mroi = net_->roi_features(mmaps, miss_boxes, map_index);
+  times_.roi_ms = ms_since(t0);
+  torch::Tensor fproj, mproj;
+  if (temporal_) {
     t0 = Clock::now();
-    torch::Tensor froi_sum, mroi_sum;  // [N, C, R, R]
-    std::vector<torch::Tensor> fproj_all, mproj_all;
-    for (int64_t o = 0; o < n; ++o)
-      for (int t = 0; t < T; ++t) {
-        auto& rois = ring_[clip.frames[t] - first_frame].rois;
-        const auto key = box_key(acc[o][t]);
-        const CachedRoi& c = *std::find_if(rois.begin(), rois.end(), [&](const CachedRoi& r) { return r.box == key; });
-        if (spatial_) {
-          if (!froi_sum.defined()) {
-            froi_sum = torch::zeros_like(c.frame_roi).unsqueeze(0).repeat({n, 1, 1, 1});
-            mroi_sum = torch::zeros_like(froi_sum);
-          }
-          froi_sum[o].add_(c.frame_roi);
-          mroi_sum[o].add_(c.flow_roi);
-        }
-        if (temporal_) {
-          fproj_all.push_back(c.frame_projection);
-          mproj_all.push_back(c.flow_projection);
-        }
-      }
+    fproj = net_->lstm_input_projection(model::Stream::kFrame, froi.flatten(1));  // [K, 4H]
+    mproj = net_->lstm_input_projection(model::Stream::kFlow, mroi.flatten(1));
+    times_.lstm_ms = ms_since(t0);
+  }
+  for (size_t k = 0; k < missing.size(); ++k) {
+    const auto [s, row] = missing[k];
+    CachedRoi c;
+    c.box = box_key(acc[row / T][row % T]);
     if (spatial_) {
-      heads_in.frame_roi_mean = (froi_sum / static_cast<double>(T)).unsqueeze(0);  // [1, N, C, R, R]
-      heads_in.flow_roi_mean = (mroi_sum / static_cast<double>(T)).unsqueeze(0);
+      c.frame_roi = froi[k];
+      c.flow_roi = mroi[k];
     }
     if (temporal_) {
-      auto stacked = [&](const std::vector<torch::Tensor>& parts) {
-        return torch::stack(parts).view({1, n, T, parts.front().size(0)});  // [1, N, T, 4H]
-      };
-      heads_in.frame_projection = stacked(fproj_all);  // fp32: lstm_input_projection returns fp32
-      heads_in.flow_projection = stacked(mproj_all);
+      c.frame_projection = fproj[k];
+      c.flow_projection = mproj[k];
     }
-    if (disg_) heads_in.semantic_maps = (needs_semantic_ ? semantic_map_ : ring_.back().frame_map).unsqueeze(0);
-    times_.gather_ms = ms_since(t0);
+    ring_[s].rois.push_back(std::move(c));
   }
+  times_.roi_computed = static_cast<int>(missing.size());
+}
 
-  t0 = Clock::now();
+void StreamingEstimator::gather_features(const data::Clip& clip, model::HeadInputs& heads_in) {
+  // The clip's [N, T, ...] from the cache: the ROI features summed over T in place (stacking
+  // N * T maps of C * R * R first costs ~100 ms at N = 10), the projections stacked.
+  const auto t0 = Clock::now();
+  const int T = data_.clip_length;
+  const torch::Tensor boxes = heads_in.boxes[0];  // [N, T, 4]
+  const int64_t n = boxes.size(0);
+  auto acc = boxes.accessor<float, 3>();
+  const int first_frame = ring_.front().frame;
+  torch::Tensor froi_sum, mroi_sum;  // [N, C, R, R]
+  std::vector<torch::Tensor> fproj_all, mproj_all;
+  for (int64_t o = 0; o < n; ++o)
+    for (int t = 0; t < T; ++t) {
+      const CachedRoi& c = *cached(clip.frames[t] - first_frame, box_key(acc[o][t]));
+      if (spatial_) {
+        if (!froi_sum.defined()) {
+          froi_sum = torch::zeros_like(c.frame_roi).unsqueeze(0).repeat({n, 1, 1, 1});
+          mroi_sum = torch::zeros_like(froi_sum);
+        }
+        froi_sum[o].add_(c.frame_roi);
+        mroi_sum[o].add_(c.flow_roi);
+      }
+      if (temporal_) {
+        fproj_all.push_back(c.frame_projection);
+        mproj_all.push_back(c.flow_projection);
+      }
+    }
+  if (spatial_) {
+    heads_in.frame_roi_mean = (froi_sum / static_cast<double>(T)).unsqueeze(0);  // [1, N, C, R, R]
+    heads_in.flow_roi_mean = (mroi_sum / static_cast<double>(T)).unsqueeze(0);
+  }
+  if (temporal_) {
+    auto stacked = [&](const std::vector<torch::Tensor>& parts) {
+      return torch::stack(parts).view({1, n, T, parts.front().size(0)});  // [1, N, T, 4H]
+    };
+    heads_in.frame_projection = stacked(fproj_all);  // fp32: lstm_input_projection returns fp32
+    heads_in.flow_projection = stacked(mproj_all);
+  }
+  if (disg_) heads_in.semantic_maps = (needs_semantic_ ? semantic_map_ : ring_.back().frame_map).unsqueeze(0);
+  times_.gather_ms = ms_since(t0);
+}
+
+void StreamingEstimator::score_objects(const data::Clip& clip, const StreamFrame& in,
+                                       const model::HeadInputs& heads_in, FrameResult& result) {
+  const auto t0 = Clock::now();
   model::ModelOutput out;
   {
     model::PrecisionScope precision(infer_.heads_precision);
@@ -341,9 +379,10 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
   }
   times_.heads_ms = ms_since(t0);
 
-  const auto scores = out.scores.to(torch::kFloat)[0];
+  const auto scores = out.scores.to(torch::kFloat)[0];  // [N]
   const bool gate = out.gate_p.defined();
   result.intention = static_cast<int>(out.intention[0].item<int64_t>());
+  const int64_t n = static_cast<int64_t>(clip.objects.size());
   for (int64_t o = 0; o < n; ++o) {
     const auto& co = clip.objects[o];
     ObjectScore s;
@@ -360,8 +399,6 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
     result.objects.push_back(s);
   }
   times_.objects = static_cast<int>(n);
-  times_.total_ms = ms_since(start);
-  return result;
 }
 
 }  // namespace toi::infer

@@ -91,7 +91,22 @@ class StreamingEstimator {
     std::vector<CachedRoi> rois;
   };
 
+  // The stages of push(), in order.
+  void validate(const StreamFrame& in, int frame);            // size, track ids, G given
+  const prep::FrameLanes& frame_inputs(const StreamFrame& in);  // V, M [S, S] RGB; L
+  Slot backbone_slot(const StreamFrame& in, int frame);       // N_V, N_M [C, h, w]; N_G
   void update_history(int frame, const std::vector<TrackedBox>& objects, double yaw_rate);
+  FrameResult lane_result(int frame, const prep::FrameLanes& lanes) const;  // lanes in pixels
+  // The clip of `frame` as data::build_clip makes it; nullopt when there is nothing to score
+  // (then result holds E and the intention).
+  std::optional<data::Clip> clip_of(int frame, const StreamFrame& in, FrameResult& result);
+  model::HeadInputs head_inputs(const data::Clip& clip, const prep::FrameLanes& lanes);  // boxes, L, E
+  const CachedRoi* cached(int slot, const std::array<float, 4>& box) const;  // null when absent
+  void cache_rois(const data::Clip& clip, const torch::Tensor& boxes);  // ROI + projections of
+                                                                        // the boxes [N, T, 4] not cached
+  void gather_features(const data::Clip& clip, model::HeadInputs& heads_in);  // T-means, [1, N, T, 4H]
+  void score_objects(const data::Clip& clip, const StreamFrame& in, const model::HeadInputs& heads_in,
+                     FrameResult& result);  // heads -> scores, gate
 
   model::ImportanceNet net_;
   model::ImportanceNet heads_net_{nullptr};  // bf16 copy of net_ for heads() (infer.heads_precision=bf16)
