@@ -223,7 +223,22 @@ class Preparer {
     }
     if (plans_.empty())
       throw Error(request_.raw_dir, 0, "no drive of --annotations has images under --raw (nothing to prepare)");
+    keep_shard();
     for (const auto& p : plans_) summary_.frames += int64_t(p.frames.size());
+  }
+
+  // --shard I/N: the drives at positions I, I + N, ... of the plan.
+  void keep_shard() {
+    const int n = request_.shard_count, i = request_.shard_index;
+    if (n <= 1) return;
+    if (i < 0 || i >= n) throw Error("prepare --shard " + std::to_string(i) + "/" + std::to_string(n) + ": expected 0 <= I < N");
+    std::vector<DrivePlan> mine;
+    for (size_t k = 0; k < plans_.size(); ++k)
+      if (static_cast<int>(k % static_cast<size_t>(n)) == i) mine.push_back(std::move(plans_[k]));
+    if (mine.empty())
+      throw Error("prepare --shard " + std::to_string(i) + "/" + std::to_string(n) + ": only " +
+                  std::to_string(plans_.size()) + " drive(s) have images, this shard has none");
+    plans_ = std::move(mine);
   }
 
   void load_previous() {
@@ -269,6 +284,8 @@ class Preparer {
                  {"complete", false},  {"run", run},
                  {"params", params_},  {"drives", drives},
                  {"files", files}};
+    if (request_.shard_count > 1)
+      manifest_["shard"] = std::to_string(request_.shard_index) + "/" + std::to_string(request_.shard_count);
   }
 
   // A killed run can leave atomic_write's temporaries (never a half-written final file).
@@ -498,6 +515,90 @@ class Preparer {
 PrepareSummary prepare(const PrepareRequest& request, const PrepConfig& prep,
                        const data::DataConfig& data, const PrepareHooks& hooks) {
   return Preparer(request, prep, data, hooks).run();
+}
+
+std::pair<int, int> parse_shard(const std::string& spec) {
+  const auto slash = spec.find('/');
+  int i = -1, n = 0;
+  try {
+    size_t end_i = 0, end_n = 0;
+    if (slash != std::string::npos) {
+      i = std::stoi(spec.substr(0, slash), &end_i);
+      n = std::stoi(spec.substr(slash + 1), &end_n);
+      if (end_i != slash || end_n != spec.size() - slash - 1) n = 0;
+    }
+  } catch (const std::exception&) {
+    n = 0;
+  }
+  if (n < 1 || i < 0 || i >= n)
+    throw Error("prepare --shard '" + spec + "': expected I/N with 0 <= I < N (e.g. 0/2 and 1/2)");
+  return {i, n};
+}
+
+namespace {
+
+// The shards' manifests: one of each index of one N, the same settings, all complete.
+void check_shard_set(const std::vector<json>& manifests, const std::vector<std::string>& dirs) {
+  std::set<int> indices;
+  int count = 0;
+  for (size_t k = 0; k < manifests.size(); ++k) {
+    const std::string origin = dirs[k] + "/manifest.json";
+    const json& m = manifests[k];
+    if (!m.contains("shard"))
+      throw Error(origin, 0, "not a shard (prepared without --shard I/N)");
+    const auto [i, n] = parse_shard(m.at("shard").get<std::string>());
+    if (k == 0) count = n;
+    if (n != count || !indices.insert(i).second)
+      throw Error(origin, 0, "shard " + m.at("shard").get<std::string>() + " does not fit the others (" +
+                                 "each of 0/" + std::to_string(count) + " .. " + std::to_string(count - 1) +
+                                 "/" + std::to_string(count) + " exactly once)");
+    if (!m.value("complete", false))
+      throw Error(origin, 0, "the shard is incomplete (its `toi prepare --shard` did not finish; run it again)");
+    for (const char* key : {"toi_version", "run", "params"})
+      if (m.at(key) != manifests[0].at(key))
+        throw Error(origin, 0, std::string("prepared with another ") + key + " than " + dirs[0] +
+                                   " (every shard needs the same config, inputs and toi)");
+  }
+  if (static_cast<int>(indices.size()) != count)
+    throw Error("prepare --merge: " + std::to_string(indices.size()) + " of the " + std::to_string(count) +
+                " shards given (each --shard I/" + std::to_string(count) + " is needed once)");
+}
+
+}  // namespace
+
+PrepareSummary merge_caches(const std::vector<std::string>& shard_dirs, const std::string& out_dir) {
+  if (shard_dirs.empty()) throw Error("prepare --merge: no shard folder given");
+  if (out_dir.empty()) throw Error("prepare --merge: --out CACHE is required");
+  std::vector<json> manifests;
+  for (const auto& dir : shard_dirs) manifests.push_back(detail::read_manifest(dir));
+  check_shard_set(manifests, shard_dirs);
+  json merged = manifests[0];
+  merged.erase("shard");
+  merged["drives"] = json::object();
+  merged["files"] = json::object();
+  PrepareSummary summary;
+  make_dirs(out_dir);
+  for (size_t k = 0; k < manifests.size(); ++k) {
+    for (const auto& [id, drive] : manifests[k].at("drives").items()) {
+      if (merged["drives"].contains(id))
+        throw Error(shard_dirs[k] + "/manifest.json", 0, "drive " + id + " is in two shards");
+      merged["drives"][id] = drive;
+      summary.frames += static_cast<int64_t>(drive.at("frames").size());
+    }
+    for (const auto& [rel, entry] : manifests[k].at("files").items()) {
+      const std::string from = shard_dirs[k] + "/" + rel;
+      const std::string bytes = read_file(from);
+      if (fnv1a_hex(bytes) != entry.at("hash").get<std::string>())
+        throw Error(from, 0, "content hash differs from its shard's manifest (run `toi prepare --check` on the shard)");
+      atomic_write(out_dir + "/" + rel, bytes);
+      merged["files"][rel] = entry;
+      ++summary.computed;
+    }
+  }
+  if (file_exists(shard_dirs[0] + "/config.yaml"))
+    atomic_write(out_dir + "/config.yaml", read_file(shard_dirs[0] + "/config.yaml"));
+  atomic_write(out_dir + "/manifest.json", merged.dump(1));
+  return summary;
 }
 
 }  // namespace toi::prep

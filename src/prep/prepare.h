@@ -7,6 +7,8 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "data/config.h"
 #include "prep/config.h"
@@ -18,6 +20,11 @@ struct PrepareRequest {
   std::string raw_dir;          // KITTI raw root (2011_09_26/2011_09_26_drive_XXXX_sync)
   std::string annotations_dir;  // annotation folder (data.format)
   std::string out_dir;          // the cache
+  // Sharded preparation (`toi prepare --shard I/N`): only the drives at positions I, I + N, ...
+  // of the drives with images (in id order), into a cache of their own; merge_caches() joins
+  // the N shards into the cache one unsharded run makes.
+  int shard_index = 0;
+  int shard_count = 1;
 };
 
 struct PrepareHooks {
@@ -42,5 +49,15 @@ struct PrepareSummary {
 // toi::Error for bad inputs (missing images, bad label maps or lane files), naming the file.
 PrepareSummary prepare(const PrepareRequest& request, const PrepConfig& prep,
                        const data::DataConfig& data, const PrepareHooks& hooks = {});
+
+// "I/N" -> {I, N}; throws toi::Error unless 0 <= I < N.
+std::pair<int, int> parse_shard(const std::string& spec);
+
+// `toi prepare --merge SHARD... --out CACHE`: copies every file of the N complete shards of one
+// preparation (each `--shard I/N` exactly once, same settings and inputs, disjoint drives) into
+// out_dir, each checked against its shard's content hash, and writes the union manifest last
+// (atomically): the same manifest.json, byte for byte, as one unsharded run. Throws toi::Error
+// naming the shard that is missing, incomplete, or prepared with other settings.
+PrepareSummary merge_caches(const std::vector<std::string>& shard_dirs, const std::string& out_dir);
 
 }  // namespace toi::prep
