@@ -61,6 +61,7 @@ struct ModelConfig {
   std::string pretrained = ""; // torchvision resnet18 .pth loaded into every backbone (empty: random)
   int backbone_batch = 1;      // images per backbone call (measured here: one at a time is fastest)
   std::string gemm = "onednn"; // fp32 matrix products: onednn (AVX-512, ~3x OpenBLAS here) | blas (system BLAS)
+  std::string device = "cpu";  // cpu | cuda (needs a CUDA build of LibTorch; refused otherwise)
 
   template <class V>
   void visit(V& v) {
@@ -100,6 +101,7 @@ struct ModelConfig {
     v.field("pretrained", pretrained, "torchvision resnet18 .pth for every backbone (empty: random)");
     v.field("backbone_batch", backbone_batch, "images per backbone call (1 is fastest on this CPU)");
     v.choice("gemm", gemm, {"onednn", "blas"}, "fp32 matrix products: oneDNN's AVX-512 GEMM or the system BLAS (process-wide)");
+    v.choice("device", device, {"cpu", "cuda"}, "where the network runs (cuda: a CUDA build of LibTorch)");
   }
 };
 

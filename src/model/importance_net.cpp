@@ -268,6 +268,17 @@ ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
 
 ModelOutput ImportanceNetImpl::forward(const ClipBatch& batch) { return heads(prepare(batch)); }
 
+torch::Device device_of(const ModelConfig& config, int local_rank) {
+  if (config.device == "cpu") return torch::kCPU;
+  if (config.device != "cuda")
+    throw Error("model.device: '" + config.device + "' (expected cpu | cuda)");
+  if (!torch::cuda::is_available())
+    throw Error("model.device=cuda: this LibTorch has no CUDA (or sees no GPU); use model.device=cpu, "
+                "or build toi against a CUDA LibTorch (docs/training.md)");
+  const int gpus = static_cast<int>(torch::cuda::device_count());
+  return torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(local_rank % gpus));
+}
+
 ImportanceNet converted_copy(const ImportanceNet& net, torch::ScalarType dtype) {
   ImportanceNet copy(net->config());
   torch::NoGradGuard no_grad;

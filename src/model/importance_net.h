@@ -128,6 +128,10 @@ class ImportanceNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(ImportanceNet);
 
+// model.device as a torch::Device (cuda: the local rank's GPU, `local_rank` modulo the GPUs).
+// Throws toi::Error for cuda when this LibTorch was built without CUDA or sees no GPU.
+torch::Device device_of(const ModelConfig& config, int local_rank = 0);
+
 // A copy of `net` (same config, same parameter and buffer values) with every floating parameter
 // and buffer in `dtype`, in eval mode. For inference in bf16: under bf16 autocast the copy's
 // heads() run the large products on bf16 weights without casting 176 M weights every call
