@@ -35,6 +35,14 @@ add_library(toi_xgboost INTERFACE)
 target_include_directories(toi_xgboost SYSTEM INTERFACE ${XGBOOST_INCLUDE_DIR})
 target_link_libraries(toi_xgboost INTERFACE ${XGBOOST_LIBRARY})
 
+# Gloo (Debian libgloo-dev): c10d's ProcessGroupGloo (inside libtorch_cpu) needs its headers;
+# the library is linked as well, for the symbols the headers reference.
+find_path(GLOO_INCLUDE_DIR gloo/context.h REQUIRED)
+find_library(GLOO_LIBRARY NAMES gloo REQUIRED)
+add_library(toi_gloo INTERFACE)
+target_include_directories(toi_gloo SYSTEM INTERFACE ${GLOO_INCLUDE_DIR})
+target_link_libraries(toi_gloo INTERFACE ${GLOO_LIBRARY})
+
 # LibTorch's exported flags carry -D_GLIBCXX_USE_CXX11_ABI; keep them on torch targets only.
 add_library(toi_warnings INTERFACE)
 target_compile_options(toi_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)

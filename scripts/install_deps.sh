@@ -11,6 +11,7 @@ PACKAGES=(
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libxgboost-dev                     # XGBoost 1.7 C API (src/baselines)
+  libgloo-dev                        # Gloo headers for c10d's ProcessGroupGloo (data-parallel train)
   zlib1g-dev
 )
 missing=()

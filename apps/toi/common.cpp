@@ -9,10 +9,14 @@
 namespace toi::app {
 
 // Fault injection for tests (TOI_FAULT_SIGNAL_AFTER_STEP=N:KILL|TERM|INT): the process sends
-// itself the signal right after optimiser step N, as a crash or an operator would.
+// itself the signal right after optimiser step N, as a crash or an operator would. With
+// TOI_FAULT_RANK=R only data-parallel rank R (environment RANK) does.
 void add_fault_injection(train::TrainHooks& hooks) {
   const char* spec = std::getenv("TOI_FAULT_SIGNAL_AFTER_STEP");
   if (!spec || !*spec) return;
+  const char* only_rank = std::getenv("TOI_FAULT_RANK");
+  const char* rank = std::getenv("RANK");
+  if (only_rank && *only_rank && std::string(only_rank) != (rank && *rank ? rank : "0")) return;
   const std::string s(spec);
   const auto colon = s.find(':');
   const long step = std::strtol(s.substr(0, colon).c_str(), nullptr, 10);

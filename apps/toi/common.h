@@ -29,7 +29,8 @@ struct DataOptions {
 };
 
 // Fault injection for tests (TOI_FAULT_SIGNAL_AFTER_STEP=N:KILL|TERM|INT): the process sends
-// itself the signal right after optimiser step N (of each training it runs).
+// itself the signal right after optimiser step N (of each training it runs); TOI_FAULT_RANK=R
+// restricts it to data-parallel rank R.
 void add_fault_injection(train::TrainHooks& hooks);
 
 // Writes the resolved config as DIR/config.yaml (atomically).

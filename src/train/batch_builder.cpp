@@ -27,6 +27,17 @@ torch::Tensor to_chw_float(const cv::Mat& rgb, int size, const std::string& what
 
 }  // namespace
 
+void TrainBatch::to(torch::Device device) {
+  auto move = [&](torch::Tensor& t) {
+    if (t.defined()) t = t.to(device);
+  };
+  auto& in = inputs;
+  for (torch::Tensor* t : {&in.frames, &in.flows, &in.semantic, &in.frame_maps, &in.flow_maps,
+                           &in.semantic_maps, &in.boxes, &in.valid, &in.box_features, &in.lanes,
+                           &in.lane_valid, &in.yaw_rate, &labels})
+    move(*t);
+}
+
 int64_t TrainBatch::num_objects() const {
   int64_t n = 0;
   for (const auto& o : objects) n += static_cast<int64_t>(o.size());

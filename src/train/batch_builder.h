@@ -37,6 +37,7 @@ struct TrainBatch {
   torch::Tensor labels;                         // [B, N] float 0/1, 0 at padding
   std::vector<std::vector<ObjectRef>> objects;  // [B][n_b]: the real objects in slot order
   int64_t num_objects() const;                  // real objects in the batch
+  void to(torch::Device device);                // moves every tensor (a no-op where it already is)
 };
 
 // Which inputs a model reads (its backbones decide): images of V and M, G, lanes.

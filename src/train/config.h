@@ -6,6 +6,19 @@
 
 namespace toi::train {
 
+// Data-parallel training (train/distributed.h): only read when WORLD_SIZE > 1 or --nproc N > 1.
+struct DistributedConfig {
+  int timeout_s = 1800;  // seconds a rank waits for the others (rendezvous, each all-reduce, and
+                         // rank 0's evaluation between epochs) before it stops with an error
+  int bucket_mb = 25;    // gradient all-reduce bucket size (MiB), as PyTorch DDP's default
+
+  template <class V>
+  void visit(V& v) {
+    v.field("timeout_s", timeout_s, "seconds a rank waits for the others before it stops with an error");
+    v.field("bucket_mb", bucket_mb, "gradient all-reduce bucket size (MiB)");
+  }
+};
+
 struct TrainConfig {
   int epochs = 10;                 // passes over the training clips
   int batch_size = 8;              // clips per step (objects padded to the batch's largest N)
@@ -24,7 +37,8 @@ struct TrainConfig {
   int checkpoint_every = 50;       // also checkpoint every this many steps within an epoch (0: off)
   int eval_every = 1;              // evaluate the test split every this many epochs (0: only last)
   int seed = 0;                    // seeds weights and clip order
-  int threads = 2;                 // intra-op threads of LibTorch
+  int threads = 2;                 // intra-op threads of LibTorch (of each rank)
+  DistributedConfig distributed;   // data-parallel ranks (WORLD_SIZE / --nproc)
 
   template <class V>
   void visit(V& v) {
@@ -44,7 +58,8 @@ struct TrainConfig {
     v.field("checkpoint_every", checkpoint_every, "checkpoint every this many steps within an epoch (0 = only per epoch)");
     v.field("eval_every", eval_every, "evaluate the test split every this many epochs (0 = only after the last)");
     v.field("seed", seed, "seed of weights and clip order");
-    v.field("threads", threads, "LibTorch intra-op threads");
+    v.field("threads", threads, "LibTorch intra-op threads (of each rank)");
+    v.section("distributed", distributed);
   }
 };
 

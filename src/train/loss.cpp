@@ -35,14 +35,15 @@ torch::Tensor focal_terms(const torch::Tensor& logits, const torch::Tensor& labe
 }
 
 LossTerms importance_loss(const torch::Tensor& logits, const torch::Tensor& labels,
-                          const torch::Tensor& valid, double focal_gamma, double focal_alpha) {
+                          const torch::Tensor& valid, double focal_gamma, double focal_alpha,
+                          int64_t normaliser) {
   if (valid.sizes() != labels.sizes())
     throw Error("train::loss", 0, "valid must be [B, N] matching the labels");
   const auto mask = valid.to(torch::kBool);
   const auto zero = torch::zeros({}, logits.options());
   LossTerms out;
   out.objects = mask.sum().item<int64_t>();
-  const auto denom = std::max<int64_t>(out.objects, 1);
+  const auto denom = normaliser > 0 ? normaliser : std::max<int64_t>(out.objects, 1);
   // Padded logits are replaced by zeros before any arithmetic, and padded terms selected away:
   // padding contributes exactly 0 and gets a zero gradient, even when the model leaves garbage
   // (inf, NaN) there.

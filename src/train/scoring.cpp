@@ -26,6 +26,8 @@ std::vector<eval::ScoredObject> score_clips(model::ImportanceNet& net, const Bat
   net->eval();
   torch::NoGradGuard no_grad;
   const InputNeeds needs = input_needs(net);
+  const torch::Device device = net->parameters().empty() ? torch::Device(torch::kCPU)
+                                                         : net->parameters().front().device();
   std::unique_ptr<BackboneMapCache> own;
   if (!maps && (needs.frames || needs.semantic)) {
     own = std::make_unique<BackboneMapCache>(net, builder, BackboneCacheOptions{});
@@ -38,6 +40,7 @@ std::vector<eval::ScoredObject> score_clips(model::ImportanceNet& net, const Bat
     const std::vector<const data::Clip*> part(clips.begin() + start, clips.begin() + end);
     TrainBatch batch = builder.build(part, InputNeeds{});
     if (maps) maps->fill(batch, part, needs);
+    batch.to(device);
     const model::ModelOutput output = net->forward(batch.inputs);
     append_scores(batch, output.scores, out);
     bar.advance(static_cast<int64_t>(part.size()));

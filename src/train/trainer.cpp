@@ -23,6 +23,7 @@
 #include "train/backbone_cache.h"
 #include "train/baseline_run.h"
 #include "train/batch_builder.h"
+#include "train/distributed.h"
 #include "train/loss.h"
 #include "train/scoring.h"
 
@@ -70,6 +71,7 @@ struct LoopState {
   double loss_sum = 0, bce_sum = 0, focal_sum = 0;  // over the current epoch's steps
   double epoch_seconds = 0;    // wall time spent in the current epoch so far
   int64_t train_clips = 0, steps_per_epoch = 0;     // to refuse a resume on other data
+  int world_size = 1;          // data-parallel ranks of the run (a resume must use as many)
   std::vector<std::string> history;                 // metrics.jsonl lines
 };
 
@@ -94,6 +96,7 @@ std::string encode_state(const LoopState& s, const torch::optim::Optimizer& opti
   archive.write("epoch_seconds", f64(s.epoch_seconds));
   archive.write("train_clips", i64(s.train_clips));
   archive.write("steps_per_epoch", i64(s.steps_per_epoch));
+  archive.write("world_size", i64(s.world_size));
   std::string history;
   for (const auto& line : s.history) history += line + "\n";
   archive.write("history", c10::IValue(history));
@@ -146,6 +149,8 @@ LoopState decode_state(const std::string& bytes, torch::optim::Optimizer& optimi
     s.epoch_seconds = get_f64("epoch_seconds");
     s.train_clips = get_i64("train_clips");
     s.steps_per_epoch = get_i64("steps_per_epoch");
+    torch::Tensor world_size;  // absent in checkpoints of single-process runs before it existed
+    if (archive.try_read("world_size", world_size)) s.world_size = static_cast<int>(world_size.item<int64_t>());
     c10::IValue history;
     archive.read("history", history);
     for (const auto& line : split_lines(history.toStringRef()))
@@ -265,16 +270,17 @@ void validate(const TrainConfig& c) {
 
 // BCE + focal of the batch; with ensemble members, the mean of the members' own losses (each
 // member learns on its own, as an ensemble of separately trained models).
+// `normaliser` > 0: objects of the global batch (data-parallel), see importance_loss.
 LossTerms training_loss(const model::ModelOutput& output, const TrainBatch& batch,
-                        const TrainConfig& tc) {
+                        const TrainConfig& tc, int64_t normaliser) {
   if (!output.member_logits.defined())
     return importance_loss(output.logits, batch.labels, batch.inputs.valid, tc.focal_gamma,
-                           tc.focal_alpha);
+                           tc.focal_alpha, normaliser);
   LossTerms sum;
   const int64_t k = output.member_logits.size(0);
   for (int64_t m = 0; m < k; ++m) {
     LossTerms t = importance_loss(output.member_logits[m], batch.labels, batch.inputs.valid,
-                                  tc.focal_gamma, tc.focal_alpha);
+                                  tc.focal_gamma, tc.focal_alpha, normaliser);
     sum.total = m == 0 ? t.total : sum.total + t.total;
     sum.bce = m == 0 ? t.bce : sum.bce + t.bce;
     sum.focal = m == 0 ? t.focal : sum.focal + t.focal;
@@ -296,6 +302,75 @@ void fit_box_statistics(model::ImportanceNet& net, const BatchBuilder& builder,
     rows.push_back(one.inputs.box_features[0].narrow(0, 0, static_cast<int64_t>(c.objects.size())));
   }
   net->fit_box_statistics(torch::cat(rows));
+}
+
+// ---- one optimiser step's gradients, alone or data-parallel ------------------------------
+struct StepContext {
+  model::ImportanceNet& net;
+  torch::optim::Optimizer& optimizer;
+  const BatchBuilder& builder;
+  BackboneMapCache* frozen_maps;  // frozen mode: backbone maps instead of images
+  InputNeeds needs;
+  const TrainConfig& tc;
+  torch::Device device;
+  const WorldInfo& world;
+  GradientReducer* reducer;       // data-parallel; null alone
+};
+
+struct StepLoss {
+  double total = 0, bce = 0, focal = 0;  // of the whole global batch
+  int stop_signal = 0;                   // a rank was asked to stop (SIGINT/SIGTERM)
+};
+
+// Rank `world.rank`'s contiguous share [first, last) of a global batch of n clips.
+std::pair<size_t, size_t> shard_of(size_t n, const WorldInfo& world) {
+  const size_t w = static_cast<size_t>(world.size), r = static_cast<size_t>(world.rank);
+  const size_t base = n / w, extra = n % w;
+  const size_t first = r * base + std::min(r, extra);
+  return {first, first + base + (r < extra ? 1 : 0)};
+}
+
+// Forward and backward of this rank's share of the global batch `clips`; data-parallel, the
+// gradients and loss terms are then summed over the ranks. Afterwards every parameter's grad is
+// the global batch's gradient, on every rank.
+StepLoss batch_gradients(const StepContext& ctx, const std::vector<const data::Clip*>& clips,
+                         int64_t global_step, const std::string& step_name) {
+  const bool parallel = ctx.reducer != nullptr;
+  // Each rank draws its own random numbers (dropout), a function of the step: resumable exactly.
+  if (parallel)
+    torch::manual_seed(static_cast<uint64_t>(ctx.tc.seed) * 0x9E3779B97F4A7C15ULL +
+                       static_cast<uint64_t>(global_step) * 1000003ULL +
+                       static_cast<uint64_t>(ctx.world.rank));
+  const auto [first, last] = parallel ? shard_of(clips.size(), ctx.world)
+                                      : std::pair<size_t, size_t>{0, clips.size()};
+  const std::vector<const data::Clip*> mine(clips.begin() + first, clips.begin() + last);
+  int64_t objects = 0;  // of the global batch: every rank knows every clip
+  for (const auto* c : clips) objects += static_cast<int64_t>(c->objects.size());
+
+  std::vector<double> stats = {0, 0, 0, static_cast<double>(g_stop_signal)};
+  ctx.optimizer.zero_grad();
+  if (!mine.empty()) {
+    TrainBatch batch = ctx.builder.build(mine, ctx.frozen_maps ? InputNeeds{} : ctx.needs);
+    if (ctx.frozen_maps) ctx.frozen_maps->fill(batch, mine, ctx.needs);
+    batch.to(ctx.device);
+    const model::ModelOutput output = ctx.net->forward(batch.inputs);
+    const LossTerms loss = training_loss(output, batch, ctx.tc, parallel ? objects : 0);
+    loss.total.backward();
+    stats[0] = loss.total.item<double>();
+    stats[1] = loss.bce.item<double>();
+    stats[2] = loss.focal.item<double>();
+  }
+  if (parallel) ctx.reducer->reduce(stats, step_name);
+  StepLoss out{stats[0], stats[1], stats[2], 0};
+  if (stats[3] > 0) out.stop_signal = g_stop_signal != 0 ? int(g_stop_signal) : SIGTERM;
+  return out;
+}
+
+// Training-data identity, compared between ranks (they must shard the same clip list).
+std::string data_fingerprint(const RunData& data) {
+  std::string text = std::to_string(data.train_clips.size()) + " " + std::to_string(data.test_clips.size());
+  for (const auto& c : data.train_clips) text += "," + c.drive_id + ":" + std::to_string(c.end_frame);
+  return fnv1a_hex(text);
 }
 
 }  // namespace
@@ -338,22 +413,11 @@ std::string epoch_json(const EpochRecord& r) {
   return j.dump();
 }
 
-TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
-                         const TrainHooks& hooks) {
-  if (is_box_baseline(config.model)) return fit_box_baseline(config, request, hooks);
-  const TrainConfig& tc = config.train;
-  validate(tc);
-  if (request.run_dir.empty()) throw Error("train: a run folder (--out) is required");
-  if (file_exists(box_model_path(request.run_dir)))
-    throw Error(box_model_path(request.run_dir), 0,
-                "the run folder holds a box-level baseline, but the config says "
-                "model.kind=importance_net");
-  at::set_num_threads(tc.threads);
-  make_dirs(request.run_dir);
-  const std::string config_yaml = to_yaml(config);
-  const std::string ckpt = checkpoint_path(request.run_dir);
-  const std::string split_path = request.run_dir + "/split.txt";
+namespace {
 
+// --resume needs a checkpoint of the same config; a fresh run must not overwrite one.
+void check_run_folder(const TrainRequest& request, const std::string& config_yaml,
+                      const std::string& ckpt) {
   if (request.resume) {
     if (!file_exists(ckpt))
       throw Error(ckpt, 0, "--resume: the run folder has no checkpoint to continue");
@@ -368,17 +432,90 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
                 "the run folder already holds a checkpoint: pass --resume to continue it, or "
                 "choose another --out");
   }
+}
+
+std::unique_ptr<torch::optim::Optimizer> make_optimizer(const TrainConfig& tc,
+                                                        const std::vector<torch::Tensor>& params) {
+  if (tc.optimizer == "adamw")
+    return std::make_unique<torch::optim::AdamW>(
+        params, torch::optim::AdamWOptions(tc.lr).weight_decay(tc.weight_decay));
+  return std::make_unique<torch::optim::SGD>(
+      params, torch::optim::SGDOptions(tc.lr).momentum(tc.momentum).weight_decay(tc.weight_decay));
+}
+
+// Test metrics of the epoch (rank 0 only), when this epoch evaluates.
+void evaluate_epoch(EpochRecord& record, model::ImportanceNet& net, const BatchBuilder& builder,
+                    const std::vector<const data::Clip*>& test_clips, BackboneMapCache* maps,
+                    const ExperimentConfig& config, bool progress) {
+  const TrainConfig& tc = config.train;
+  const bool last = record.epoch == tc.epochs;
+  if (test_clips.empty() || !(last || (tc.eval_every > 0 && record.epoch % tc.eval_every == 0)))
+    return;
+  ScoringOptions options;
+  options.batch_size = tc.batch_size;
+  options.progress = progress;
+  options.label = "test " + std::to_string(record.epoch) + "/" + std::to_string(tc.epochs);
+  const auto scored = score_clips(net, builder, test_clips, maps, options);
+  std::vector<double> scores;
+  std::vector<int> labels;
+  for (const auto& o : scored) {
+    scores.push_back(o.score);
+    labels.push_back(o.label);
+  }
+  record.evaluated = true;
+  record.test = eval::compute_metrics(scores, labels, config.eval.threshold);
+}
+
+void log_all_reduce(const TrainResult& r) {
+  if (r.world_size <= 1 || r.steps_run == 0) return;
+  const double n = static_cast<double>(r.steps_run);
+  spdlog::info("train: {} ranks; all-reduce of {} bucket(s), {:.3f} MB a step: {:.2f} ms a step "
+               "of {:.1f} ms ({:.1f} %)",
+               r.world_size, r.buckets, r.allreduce_bytes / 1e6, 1e3 * r.allreduce_seconds / n,
+               1e3 * r.step_seconds / n, 100.0 * r.allreduce_seconds / std::max(1e-9, r.step_seconds));
+}
+
+}  // namespace
+
+TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
+                         const TrainHooks& hooks) {
+  if (is_box_baseline(config.model)) return fit_box_baseline(config, request, hooks);
+  const TrainConfig& tc = config.train;
+  validate(tc);
+  if (request.run_dir.empty()) throw Error("train: a run folder (--out) is required");
+  if (file_exists(box_model_path(request.run_dir)))
+    throw Error(box_model_path(request.run_dir), 0,
+                "the run folder holds a box-level baseline, but the config says "
+                "model.kind=importance_net");
+  const WorldInfo& world = request.world;
+  const bool lead = world.rank == 0;  // writes the run folder and evaluates
+  const torch::Device device = model::device_of(config.model, world.local_rank);
+  at::set_num_threads(tc.threads);
+  make_dirs(request.run_dir);
+  const std::string config_yaml = to_yaml(config);
+  const std::string ckpt = checkpoint_path(request.run_dir);
+  const std::string split_path = request.run_dir + "/split.txt";
+  check_run_folder(request, config_yaml, ckpt);
+  // Local checks first: a rank that fails them stops before the others wait for it.
+  std::unique_ptr<ProcessGroup> group;
+  if (world.distributed()) {
+    group = std::make_unique<ProcessGroup>(world, tc.distributed);
+    group->require_same("config", config_yaml);
+    group->require_same("--resume flag", request.resume ? "resume" : "fresh");
+  }
 
   RunData data = load_run_data(config, request.sources, request.resume ? split_path : "");
-  if (!request.resume) {
+  if (!request.resume && lead) {
     atomic_write(request.run_dir + "/config.yaml", config_yaml);
     data::write_split(data.split, split_path,
                       "split of run " + config.name + " (data.split=" + config.data.split + ")");
   }
   if (data.train_clips.empty()) throw Error(request.sources.annotations_dir, 0, "no training clip has an object");
+  if (group) group->require_same("training data (clip list)", data_fingerprint(data));
 
   torch::manual_seed(static_cast<uint64_t>(tc.seed));
   model::ImportanceNet net(config.model);
+  net->to(device);
   const bool frozen = tc.backbone_mode == "frozen";
   std::vector<torch::Tensor> params;
   for (auto& p : net->named_parameters()) {
@@ -388,14 +525,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
     }
     params.push_back(p.value());
   }
-  std::unique_ptr<torch::optim::Optimizer> optimizer_owner;
-  if (tc.optimizer == "adamw") {
-    optimizer_owner = std::make_unique<torch::optim::AdamW>(
-        params, torch::optim::AdamWOptions(tc.lr).weight_decay(tc.weight_decay));
-  } else {
-    optimizer_owner = std::make_unique<torch::optim::SGD>(
-        params, torch::optim::SGDOptions(tc.lr).momentum(tc.momentum).weight_decay(tc.weight_decay));
-  }
+  const auto optimizer_owner = make_optimizer(tc, params);
   torch::optim::Optimizer& optimizer = *optimizer_owner;
 
   const int64_t n_train = static_cast<int64_t>(data.train_clips.size());
@@ -406,6 +536,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   state.prng = static_cast<uint64_t>(static_cast<int64_t>(tc.seed)) ^ 0x746f692d74726169ULL;
   state.train_clips = n_train;
   state.steps_per_epoch = steps_per_epoch;
+  state.world_size = world.size;
   if (request.resume) {
     const auto contents = model::load_checkpoint(ckpt, *net);
     state = decode_state(contents.training_state, optimizer, ckpt);
@@ -413,9 +544,19 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
       throw Error(ckpt, 0,
                   "--resume: the run had " + std::to_string(state.train_clips) +
                       " training clips, the data now give " + std::to_string(n_train));
+    if (state.world_size != world.size)
+      throw Error(ckpt, 0,
+                  "--resume: the run was trained by " + std::to_string(state.world_size) +
+                      " rank(s), this command has " + std::to_string(world.size) +
+                      " (WORLD_SIZE / --nproc); resume with " + std::to_string(state.world_size) +
+                      " so that it continues exactly");
+    if (group)
+      group->require_same("checkpoint (" + ckpt + ")",
+                          std::to_string(state.global_step) + " " +
+                              fnv1a_hex(contents.config_yaml + contents.training_state));
     spdlog::info("resuming {} at epoch {} step {} (global step {})", request.run_dir,
                  state.epoch + 1, state.step_in_epoch, state.global_step);
-    write_metrics_file(request.run_dir, state);  // agrees with the checkpoint again
+    if (lead) write_metrics_file(request.run_dir, state);  // agrees with the checkpoint again
   }
 
   BatchBuilder builder(config.model, data.drives, data.cache.get());
@@ -428,12 +569,18 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   if (frozen && (needs.frames || needs.semantic)) {
     BackboneCacheOptions options;
     options.memory_mb = tc.feature_cache_mb;
-    if (tc.feature_cache == "disk")
+    if (tc.feature_cache == "disk") {
       options.disk_dir = tc.feature_cache_dir.empty() ? request.run_dir + "/backbone_maps"
                                                       : tc.feature_cache_dir;
+      if (world.distributed()) options.disk_dir += "/rank" + std::to_string(world.rank);
+    }
     set_training(net, true);
     frozen_maps = std::make_unique<BackboneMapCache>(net, builder, options);
   }
+  std::unique_ptr<GradientReducer> reducer;
+  if (group)
+    reducer = std::make_unique<GradientReducer>(*group, params,
+                                                int64_t(tc.distributed.bucket_mb) << 20);
 
   spdlog::info("train: {} training clips, {} test clips ({} drives, {} clips without objects "
                "skipped), {} steps/epoch, {} epochs, backbone {}",
@@ -443,7 +590,20 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   SignalGuard signals(hooks.handle_signals);
   TrainResult result;
   result.checkpoint = ckpt;
+  result.world_size = world.size;
+  auto finish = [&](TrainResult& r) {
+    r.steps = state.global_step;
+    for (const auto& line : state.history) r.history.push_back(parse_epoch_json(line));
+    if (reducer) {
+      r.buckets = reducer->buckets();
+      r.allreduce_bytes = reducer->bytes_per_step();
+      r.allreduce_seconds = reducer->seconds();
+    }
+    log_all_reduce(r);
+    return r;
+  };
   auto save = [&]() {
+    if (!lead) return;
     if (!all_finite(net))
       throw Error(ckpt, 0,
                   "weights became NaN/Inf at global step " + std::to_string(state.global_step) +
@@ -452,6 +612,8 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   };
   const auto train_clips = pointers(data.train_clips);
   const auto test_clips = pointers(data.test_clips);
+  const StepContext ctx{net, optimizer, builder, frozen_maps.get(), needs, tc, device, world,
+                        reducer.get()};
 
   while (state.epoch < tc.epochs) {
     const int epoch = state.epoch + 1;
@@ -464,37 +626,32 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
                       n_train - std::min(n_train, state.step_in_epoch * tc.batch_size), "clips",
                       hooks.progress);
       while (state.step_in_epoch < steps_per_epoch) {
+        const auto step_start = std::chrono::steady_clock::now();
         const int64_t begin = state.step_in_epoch * tc.batch_size;
         const int64_t end = std::min(n_train, begin + tc.batch_size);
         std::vector<const data::Clip*> clips;
         for (int64_t i = begin; i < end; ++i) clips.push_back(train_clips[state.order[i]]);
-        TrainBatch batch = builder.build(clips, frozen_maps ? InputNeeds{} : needs);
-        if (frozen_maps) frozen_maps->fill(batch, clips, needs);
-
-        const model::ModelOutput output = net->forward(batch.inputs);
-        const LossTerms loss = training_loss(output, batch, tc);
-        const double loss_value = loss.total.item<double>();
-        if (!std::isfinite(loss_value))
+        const std::string step_name = "epoch " + std::to_string(epoch) + " step " +
+                                      std::to_string(state.step_in_epoch + 1) + " (global step " +
+                                      std::to_string(state.global_step + 1) + ")";
+        const StepLoss loss = batch_gradients(ctx, clips, state.global_step, step_name);
+        if (!std::isfinite(loss.total))
           throw Error(ckpt, 0,
-                      "loss is " + std::string(std::isnan(loss_value) ? "NaN" : "Inf") +
-                          " at epoch " + std::to_string(epoch) + " step " +
-                          std::to_string(state.step_in_epoch + 1) + " (global step " +
-                          std::to_string(state.global_step + 1) +
-                          "); stopping. The last good checkpoint is kept (try a smaller train.lr)");
-        optimizer.zero_grad();
-        loss.total.backward();
+                      "loss is " + std::string(std::isnan(loss.total) ? "NaN" : "Inf") + " at " +
+                          step_name + "; stopping. The last good checkpoint is kept (try a smaller train.lr)");
         const double lr = learning_rate(tc, state.global_step, total_steps);
-        for (auto& group : optimizer.param_groups()) group.options().set_lr(lr);
+        for (auto& group_options : optimizer.param_groups()) group_options.options().set_lr(lr);
         optimizer.step();
 
-        state.loss_sum += loss_value;
-        state.bce_sum += loss.bce.item<double>();
-        state.focal_sum += loss.focal.item<double>();
+        state.loss_sum += loss.total;
+        state.bce_sum += loss.bce;
+        state.focal_sum += loss.focal;
         ++state.step_in_epoch;
         ++state.global_step;
-        state.epoch_seconds =
-            seconds_before +
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
+        const auto now = std::chrono::steady_clock::now();
+        result.step_seconds += std::chrono::duration<double>(now - step_start).count();
+        ++result.steps_run;
+        state.epoch_seconds = seconds_before + std::chrono::duration<double>(now - epoch_start).count();
         char postfix[96];
         std::snprintf(postfix, sizeof postfix, "loss %.4f  lr %.2e",
                       state.loss_sum / static_cast<double>(state.step_in_epoch), lr);
@@ -502,17 +659,17 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
         bar.advance(end - begin);
         if (hooks.after_step) hooks.after_step(state.global_step, net);
 
-        if (g_stop_signal != 0) {
+        // Alone: a signal stops at once; data-parallel: at the step all ranks agreed on it.
+        const int stop_signal = reducer ? loss.stop_signal : int(g_stop_signal);
+        if (stop_signal != 0) {
           save();
           bar.finish();
           result.interrupted = true;
-          result.signal = g_stop_signal;
-          result.steps = state.global_step;
-          for (const auto& line : state.history) result.history.push_back(parse_epoch_json(line));
+          result.signal = stop_signal;
           spdlog::warn("train: stopped by signal {} at epoch {} step {}; checkpoint {} written, "
                        "continue with --resume",
                        result.signal, epoch, state.step_in_epoch, ckpt);
-          return result;
+          return finish(result);
         }
         if (tc.checkpoint_every > 0 && state.global_step % tc.checkpoint_every == 0 &&
             state.step_in_epoch < steps_per_epoch)
@@ -528,22 +685,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
     record.train_bce = state.bce_sum / static_cast<double>(steps_per_epoch);
     record.train_focal = state.focal_sum / static_cast<double>(steps_per_epoch);
     record.lr = learning_rate(tc, state.global_step - 1, total_steps);
-    const bool last = epoch == tc.epochs;
-    if (!test_clips.empty() && (last || (tc.eval_every > 0 && epoch % tc.eval_every == 0))) {
-      ScoringOptions options;
-      options.batch_size = tc.batch_size;
-      options.progress = hooks.progress;
-      options.label = "test " + std::to_string(epoch) + "/" + std::to_string(tc.epochs);
-      const auto scored = score_clips(net, builder, test_clips, frozen_maps.get(), options);
-      std::vector<double> scores;
-      std::vector<int> labels;
-      for (const auto& o : scored) {
-        scores.push_back(o.score);
-        labels.push_back(o.label);
-      }
-      record.evaluated = true;
-      record.test = eval::compute_metrics(scores, labels, config.eval.threshold);
-    }
+    if (lead) evaluate_epoch(record, net, builder, test_clips, frozen_maps.get(), config, hooks.progress);
     record.seconds =
         seconds_before +
         std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
@@ -562,12 +704,10 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
     state.loss_sum = state.bce_sum = state.focal_sum = 0;
     state.epoch_seconds = 0;
     save();
-    write_metrics_file(request.run_dir, state);
+    if (lead) write_metrics_file(request.run_dir, state);
   }
-  write_metrics_file(request.run_dir, state);
-  result.steps = state.global_step;
-  for (const auto& line : state.history) result.history.push_back(parse_epoch_json(line));
-  return result;
+  if (lead) write_metrics_file(request.run_dir, state);
+  return finish(result);
 }
 
 }  // namespace toi::train

@@ -10,7 +10,15 @@
 //                        of each epoch, every train.checkpoint_every steps, and on SIGINT/SIGTERM
 //   RUN/metrics.jsonl    one JSON object per finished epoch (rewritten atomically from the
 //                        checkpoint's history, so it always agrees with the checkpoint)
-//   RUN/backbone_maps/   frozen mode with feature_cache=disk: fp16 backbone maps
+//   RUN/backbone_maps/   frozen mode with feature_cache=disk: fp16 backbone maps (rankR/ each
+//                        rank's own, in a data-parallel run)
+//
+// Data-parallel (request.world.size = W > 1, train/distributed.h): every rank runs this loop on
+// its contiguous share of each global batch of train.batch_size clips; each rank's loss is
+// averaged over the global batch's objects and the gradients are summed over the ranks, so every
+// rank takes the step one process would take on the whole batch. Rank 0 alone writes the run
+// folder (config, split, checkpoints, metrics.jsonl) and evaluates; every rank resumes from the
+// same checkpoint, with the same W (the checkpoint records it).
 //
 // Determinism: for a given config, data and thread count a run is reproducible, and a resumed
 // run continues bit-identically: the checkpoint holds the weights, the optimiser's momentum
@@ -24,6 +32,7 @@
 #include "config/experiment.h"
 #include "eval/metrics.h"
 #include "model/importance_net.h"
+#include "train/distributed.h"
 #include "train/run_data.h"
 
 namespace toi::train {
@@ -32,6 +41,7 @@ struct TrainRequest {
   DataSources sources;
   std::string run_dir;
   bool resume = false;  // continue RUN/checkpoint.pt (the config must equal the run's)
+  WorldInfo world{};    // this process's rank among the data-parallel ranks (default: alone)
 };
 
 struct TrainHooks {
@@ -58,6 +68,13 @@ struct TrainResult {
   bool interrupted = false;  // stopped by a signal (checkpoint written; resume with --resume)
   int signal = 0;            // which signal
   std::string checkpoint;    // RUN/checkpoint.pt
+  // Data-parallel runs: the gradient all-reduce of this process (zeros when alone).
+  int world_size = 1;
+  int buckets = 0;                  // flat gradient buckets
+  int64_t allreduce_bytes = 0;      // bytes each rank all-reduces per step (gradients + statistics)
+  double allreduce_seconds = 0;     // wall time inside the all-reduce, this run's steps
+  double step_seconds = 0;          // wall time of this run's training steps (batch to update)
+  int64_t steps_run = 0;            // training steps this process ran (this command)
 };
 
 // Trains. Throws toi::Error on bad inputs, and when the loss becomes NaN/Inf (the last good

@@ -2,7 +2,9 @@
 toi_test(train
   SOURCES loss_test.cpp batch_builder_test.cpp overfit_test.cpp trainer_test.cpp
           frozen_test.cpp resume_process_test.cpp cross_validation_test.cpp
+          distributed_test.cpp distributed_process_test.cpp
   DEPS toi_train toi_synth toi_prep nlohmann_json::nlohmann_json TORCH)
-# The resume test runs the real `toi train` binary (killed with SIGKILL mid-epoch).
+# The resume and data-parallel tests run the real `toi train` binary (killed with SIGKILL
+# mid-epoch, several ranks over loopback).
 target_compile_definitions(test_train PRIVATE TOI_BINARY="$<TARGET_FILE:toi>")
 add_dependencies(test_train toi)

@@ -1,6 +1,7 @@
 // Frozen backbones on a real pipeline (toi synth -> toi prepare at 64 x 64): the cached maps give
 // the same scores as recomputing them from the images (1e-5), each frame's map is computed once,
-// the fp16 disk cache round-trips, and training in both backbone modes runs end to end.
+// the fp16 disk cache round-trips, training in both backbone modes runs end to end, and two
+// data-parallel ranks keep a disk cache each and end where one process ends.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -22,6 +23,7 @@
 #include "train/run_data.h"
 #include "train/scoring.h"
 #include "train/trainer.h"
+#include "toi_process.h"
 #include "train_fixtures.h"
 
 namespace toi::train {
@@ -181,6 +183,32 @@ TEST_F(Frozen, TrainsAndEvaluatesInBothBackboneModes) {
     // Frozen: the trainer's and the evaluation's scores agree (same maps from disk).
     EXPECT_NEAR(scored.evaluation.overall.accuracy, result.history[0].test.accuracy, 1e-12);
   }
+}
+
+TEST_F(Frozen, TwoRanksKeepADiskCacheEachAndEndWithTheWeightsOfOneRank) {
+  ExperimentConfig config = *config_;
+  config.train.backbone_mode = "frozen";
+  config.train.feature_cache = "disk";
+  config.train.epochs = 1;
+  config.train.batch_size = 4;
+  config.train.threads = 1;
+  config.train.distributed.timeout_s = 60;
+  const std::string file = *dir_ / "frozen_dp.yaml";
+  atomic_write(file, to_yaml(config));
+  auto args = [&](const std::string& run) {
+    return std::vector<std::string>{"train", "--config", file, "--annotations", *dir_ / "synth/annotations/toi",
+                                    "--raw", *dir_ / "synth/raw", "--cache", *dir_ / "cache",
+                                    "--out", *dir_ / run, "--quiet"};
+  };
+  ASSERT_EQ(test::run_toi(args("dp1")), 0);
+  auto two = args("dp2");
+  two.insert(two.end(), {"--nproc", "2"});
+  ASSERT_EQ(test::run_toi(two), 0);
+  for (const char* rank : {"rank0", "rank1"})
+    EXPECT_TRUE(std::filesystem::is_directory(*dir_ / "dp2/backbone_maps/" + rank)) << rank;
+  EXPECT_LE(test::checkpoint_max_abs_diff(*dir_ / "dp1/checkpoint.pt", *dir_ / "dp2/checkpoint.pt",
+                                          config.model),
+            1e-5);
 }
 
 }  // namespace
