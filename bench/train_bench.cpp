@@ -8,8 +8,17 @@
 //                          one-off cost frozen mode pays per frame of the data set
 //   BM_EvalClips           steady-state evaluation of consecutive clips: each new clip brings one
 //                          new frame (V and M maps) and one semantic map, then the heads
+//   BM_DataParallelStep    one data-parallel SGD step of a global batch of B clips split over
+//                          W ranks (this process is rank 0; the others are this program re-run
+//                          as helpers), gradients summed through c10d Gloo over loopback:
+//                          clips/s, all-reduce ms and bytes a step
+//   BM_GradientAllReduce   the all-reduce alone (no compute, so no rank waits for another), of
+//                          the gradient volume of a model's trained parameters: tiny finetune
+//                          (every parameter), paper size frozen (everything but the backbones)
 // Paper size: configs/paper.yaml (320 x 320, T = 16, C = 512), N = 5 objects a clip.
 //
+//   build-x/bench/train_bench --benchmark_filter='DataParallel|AllReduce' --benchmark_repetitions=5
+//       --benchmark_out=train_dp.json --benchmark_out_format=json      (data-parallel, ~2 min)
 //   build-x/bench/train_bench --benchmark_filter=Tiny --benchmark_repetitions=3
 //       --benchmark_out=train.json --benchmark_out_format=json        (quick)
 //   build-x/bench/train_bench --benchmark_filter=Paper --benchmark_out=train_paper.json
@@ -18,15 +27,22 @@
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "bench_context.h"
 #include "config/experiment.h"
 #include "model/importance_net.h"
 #include "model/model_info.h"
+#include "train/distributed.h"
 #include "train/loss.h"
 
 namespace {
@@ -201,9 +217,166 @@ BENCHMARK(BM_EvalClipsPaper)->ArgNames({"clips"})->Arg(8)->Unit(benchmark::kMill
 void BM_EvalClipsTiny(benchmark::State& state) { eval_clips(state, "tiny.yaml"); }
 BENCHMARK(BM_EvalClipsTiny)->ArgNames({"clips"})->Arg(8)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// ---- data parallel: rank 0 here, helpers are this program re-run with --toi-rank=R -----------
+constexpr int kDpSteps = 10;  // timed steps a repetition (the helpers run warm-up + these)
+constexpr int kDpWarmup = 2;
+
+// What every rank of one measurement runs (passed to helpers on their command line).
+struct RankJob {
+  std::string kind;    // step (forward, backward, all-reduce, SGD) | allreduce (gradients only,
+                       // every parameter) | allreduce_frozen (gradients of all but the backbones)
+  std::string config;  // configs/ file
+  int world = 1, rank = 0, port = 0, threads = 1;
+  int64_t clips = 8;   // global batch
+};
+
+// One rank's model (or gradient buffers), batch share, optimiser and reducer.
+class DataParallelRig {
+ public:
+  explicit DataParallelRig(const RankJob& job) : job_(job), config_(config_of(job.config.c_str())) {
+    at::set_num_threads(job.threads);
+    torch::manual_seed(0);
+    net_ = ImportanceNet(config_.model);
+    net_->train();
+    const bool frozen = job.kind == "allreduce_frozen";  // train.backbone_mode=frozen: heads only
+    for (auto& p : net_->named_parameters())
+      if (!frozen || !is_backbone(p.key())) params_.push_back(p.value());
+    sgd_ = std::make_unique<torch::optim::SGD>(params_, torch::optim::SGDOptions(config_.train.lr).momentum(0.9));
+    const int64_t t = config_.data.clip_length;
+    local_ = job.clips / job.world + (job.rank < job.clips % job.world ? 1 : 0);
+    if (job.kind == "step") {
+      batch_ = random_batch(config_.model, local_, t, kObjects, false);
+      labels_ = (torch::rand({local_, kObjects}) < 0.3).to(torch::kFloat);
+    } else {
+      for (auto& p : params_) p.mutable_grad() = torch::randn_like(p);
+    }
+    if (job.world > 1) {
+      toi::train::WorldInfo w;
+      w.size = job.world;
+      w.rank = w.local_rank = job.rank;
+      w.master_port = job.port;
+      group_ = std::make_unique<toi::train::ProcessGroup>(w, toi::train::DistributedConfig{});
+      reducer_ = std::make_unique<toi::train::GradientReducer>(*group_, params_, int64_t(25) << 20);
+    }
+  }
+  void step() {
+    if (job_.kind == "step") {
+      sgd_->zero_grad();
+      const auto out = net_->forward(batch_);
+      const auto loss = toi::train::importance_loss(out.logits, labels_, batch_.valid, config_.train.focal_gamma,
+                                                    config_.train.focal_alpha, job_.clips * kObjects);
+      loss.total.backward();
+    }
+    std::vector<double> stats = {0, 0, 0, 0};
+    if (reducer_) reducer_->reduce(stats, "benchmark step");
+    if (job_.kind == "step") sgd_->step();
+  }
+  const toi::train::GradientReducer* reducer() const { return reducer_.get(); }
+  int64_t gradient_bytes() const {
+    int64_t b = 0;
+    for (const auto& p : params_) b += static_cast<int64_t>(p.nbytes());
+    return b;
+  }
+
+ private:
+  RankJob job_;
+  toi::ExperimentConfig config_;
+  ImportanceNet net_{nullptr};
+  std::vector<torch::Tensor> params_;
+  std::unique_ptr<torch::optim::SGD> sgd_;
+  int64_t local_ = 0;
+  ClipBatch batch_;
+  torch::Tensor labels_;
+  std::unique_ptr<toi::train::ProcessGroup> group_;
+  std::unique_ptr<toi::train::GradientReducer> reducer_;
+};
+
+std::vector<std::string> job_args(const RankJob& j) {
+  return {"--toi-rank=" + std::to_string(j.rank), j.kind, j.config, std::to_string(j.world),
+          std::to_string(j.port), std::to_string(j.threads), std::to_string(j.clips)};
+}
+
+RankJob job_from_args(char** argv) {
+  RankJob j;
+  j.rank = std::atoi(argv[1] + std::strlen("--toi-rank="));
+  j.kind = argv[2];
+  j.config = argv[3];
+  j.world = std::atoi(argv[4]);
+  j.port = std::atoi(argv[5]);
+  j.threads = std::atoi(argv[6]);
+  j.clips = std::atoll(argv[7]);
+  return j;
+}
+
+// Ranks 1 .. W-1 of `job`, as child processes of this program; joined by the destructor.
+class Helpers {
+ public:
+  explicit Helpers(RankJob job) {
+    for (int r = 1; r < job.world; ++r) {
+      job.rank = r;
+      std::vector<std::string> args = job_args(job);
+      args.insert(args.begin(), "/proc/self/exe");
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      const pid_t pid = fork();
+      if (pid == 0) {
+        execv(argv[0], argv.data());
+        _exit(127);
+      }
+      pids_.push_back(pid);
+    }
+  }
+  ~Helpers() {
+    for (pid_t p : pids_) waitpid(p, nullptr, 0);
+  }
+
+ private:
+  std::vector<pid_t> pids_;
+};
+
+// args: ranks W, threads per rank; the global batch is `clips`.
+void data_parallel(benchmark::State& state, const char* kind, const char* file, int64_t clips) {
+  RankJob job;
+  job.kind = kind;
+  job.config = file;
+  job.world = static_cast<int>(state.range(0));
+  job.threads = static_cast<int>(state.range(1));
+  job.clips = clips;
+  job.port = toi::train::free_loopback_port();
+  Helpers helpers(job);
+  DataParallelRig rig(job);
+  for (int i = 0; i < kDpWarmup; ++i) rig.step();
+  const double before = rig.reducer() ? rig.reducer()->seconds() : 0.0;
+  for (auto _ : state) rig.step();
+  const double allreduce = rig.reducer() ? rig.reducer()->seconds() - before : 0.0;
+  const double steps = static_cast<double>(state.iterations());
+  state.counters["clips_per_s"] = benchmark::Counter(static_cast<double>(clips), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["allreduce_ms"] = 1e3 * allreduce / steps;
+  state.counters["allreduce_MB"] = rig.reducer() ? rig.reducer()->bytes_per_step() / 1e6 : 0.0;
+  state.counters["buckets"] = rig.reducer() ? rig.reducer()->buckets() : 0;
+  state.counters["gradient_MB"] = rig.gradient_bytes() / 1e6;
+  state.counters["ranks"] = job.world;
+}
+
+void BM_DataParallelStepTiny(benchmark::State& state) { data_parallel(state, "step", "tiny.yaml", 8); }
+BENCHMARK(BM_DataParallelStepTiny)->ArgNames({"ranks", "threads"})->Args({1, 1})->Args({1, 2})->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(kDpSteps);
+void BM_GradientAllReduceTiny(benchmark::State& state) { data_parallel(state, "allreduce", "tiny.yaml", 8); }
+BENCHMARK(BM_GradientAllReduceTiny)->ArgNames({"ranks", "threads"})->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(kDpSteps);
+void BM_GradientAllReducePaperFrozen(benchmark::State& state) { data_parallel(state, "allreduce_frozen", "paper.yaml", 8); }
+BENCHMARK(BM_GradientAllReducePaperFrozen)->ArgNames({"ranks", "threads"})->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(kDpSteps);
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc >= 8 && std::strncmp(argv[1], "--toi-rank=", 11) == 0) {  // a helper rank
+    DataParallelRig rig(job_from_args(argv));
+    for (int i = 0; i < kDpWarmup + kDpSteps; ++i) rig.step();
+    return 0;
+  }
   at::set_num_threads(2);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
