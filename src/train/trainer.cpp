@@ -666,9 +666,10 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
           bar.finish();
           result.interrupted = true;
           result.signal = stop_signal;
-          spdlog::warn("train: stopped by signal {} at epoch {} step {}; checkpoint {} written, "
-                       "continue with --resume",
-                       result.signal, epoch, state.step_in_epoch, ckpt);
+          if (lead)  // the other ranks stop at the same step; rank 0 reports for all
+            spdlog::warn("train: stopped by signal {} at epoch {} step {}; checkpoint {} written, "
+                         "continue with --resume",
+                         result.signal, epoch, state.step_in_epoch, ckpt);
           return finish(result);
         }
         if (tc.checkpoint_every > 0 && state.global_step % tc.checkpoint_every == 0 &&

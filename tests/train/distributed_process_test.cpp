@@ -1,7 +1,7 @@
 // Data-parallel `toi train` over loopback (Gloo): 2 ranks with a global batch of 8 end where 1
 // rank with a batch of 8 ends; a rank killed with SIGKILL stops the other with a clear error in
-// bounded time and --resume continues; a resume with another world size or config, and ranks
-// started with different configs, are clear errors.
+// bounded time and --resume continues; SIGTERM on one rank stops both at the same step; a resume
+// with another world size or config, and ranks started with different configs, are clear errors.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
@@ -124,6 +124,20 @@ TEST_F(DistributedProcess, KilledRankStopsTheOtherThenResumeContinues) {
                                           config_.model),
             1e-6);
   EXPECT_EQ(test::metrics_without_time(tmp_ / "full"), test::metrics_without_time(tmp_ / "killed"));
+}
+
+TEST_F(DistributedProcess, SigtermOnOneRankStopsEveryRankAtTheSameStep) {
+  ASSERT_TRUE(exited_ok(run_toi(train_args("full", 2))));
+  // Rank 1 alone gets SIGTERM after step 7; the ranks agree on it in step 8's all-reduce, rank 0
+  // checkpoints step 8, and both exit with 128 + 15.
+  const int term = run_toi(train_args("term", 2), {"TOI_FAULT_SIGNAL_AFTER_STEP=7:TERM", "TOI_FAULT_RANK=1"});
+  ASSERT_TRUE(WIFEXITED(term)) << "status " << term;
+  EXPECT_EQ(WEXITSTATUS(term), 128 + SIGTERM);
+  ASSERT_TRUE(exited_ok(run_toi(resume_args("term", 2))));
+  EXPECT_LE(test::checkpoint_max_abs_diff(tmp_ / "full/checkpoint.pt", tmp_ / "term/checkpoint.pt",
+                                          config_.model),
+            1e-6);
+  EXPECT_EQ(test::metrics_without_time(tmp_ / "full"), test::metrics_without_time(tmp_ / "term"));
 }
 
 TEST_F(DistributedProcess, RanksWithDifferentConfigsRefuseToTrain) {
