@@ -149,33 +149,29 @@ struct Track {
   double support = 0;     // rows with marking points
 };
 
-}  // namespace
+// The work image's geometry: its size, the region of interest's top row and the perspective.
+struct WorkView {
+  int W = 0, H = 0, top = 0;
+  Perspective view;
+  // The work row of track row r (0 = bottom row, kTrackRows - 1 = the ROI's top).
+  float track_y(int r) const { return float(H - 1 - (H - 1 - top) * double(r) / (kTrackRows - 1)); }
+};
 
-LaneDetector::LaneDetector(const LaneConfig& config) : config_(config) {}
-
-void LaneDetector::reset() { previous_.clear(); }
-
-FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
-  const auto& dc = config_.detector;
-  const int W = dc.work_width, H = dc.work_height;
-  cv::Mat frame;
-  cv::resize(frame_rgb, frame, cv::Size(W, H), 0, 0, cv::INTER_AREA);
-  const int top = std::clamp(int(dc.roi_top * H), int(dc.horizon * H) + 2, H - 2);
-  const Perspective view{double(W), double(H), dc.horizon, dc.metre_at_bottom};
-
+// Marking cue, row by row: a pixel brighter than the road ridge_offset_m to its left AND to
+// its right (a curb, brighter than the road but not than the sidewalk, fails; so do wide
+// bright areas), white or yellow; each run of such pixels no wider than max_marking_m gives
+// one centre point. Stop lines and zebra bars across the road have no bright-dark-bright
+// profile along a row, and are not found. `centres`: [H, W] CV_8UC1, 255 at each centre.
+std::vector<MarkPoint> marking_points(const cv::Mat& frame, const WorkView& wv, const LaneDetectorConfig& dc,
+                                      cv::Mat& centres) {
   cv::Mat hsv, gray;
   cv::cvtColor(frame, hsv, cv::COLOR_RGB2HSV);
   cv::cvtColor(frame, gray, cv::COLOR_RGB2GRAY);
-
-  // Marking cue, row by row: a pixel brighter than the road ridge_offset_m to its left AND to
-  // its right (a curb, brighter than the road but not than the sidewalk, fails; so do wide
-  // bright areas), white or yellow; each run of such pixels no wider than max_marking_m gives
-  // one centre point. Stop lines and zebra bars across the road have no bright-dark-bright
-  // profile along a row, and are not found.
-  cv::Mat centres = cv::Mat::zeros(H, W, CV_8UC1);
+  const int W = wv.W, H = wv.H;
+  centres = cv::Mat::zeros(H, W, CV_8UC1);
   std::vector<MarkPoint> points;
-  for (int y = top; y < H; ++y) {
-    const double ppm = view.px_per_m(y);
+  for (int y = wv.top; y < H; ++y) {
+    const double ppm = wv.view.px_per_m(y);
     const int d = std::max(2, int(std::lround(dc.ridge_offset_m * ppm)));
     const double max_run = dc.max_marking_m * ppm + 2;
     const uint8_t* g = gray.ptr<uint8_t>(y);
@@ -207,7 +203,11 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
       }
     }
   }
+  return points;
+}
 
+// Steep enough Hough segments of the centre points, longest first.
+std::vector<Segment> hough_segments(const cv::Mat& centres, const LaneDetectorConfig& dc) {
   std::vector<cv::Vec4i> lines;
   cv::HoughLinesP(centres, lines, 1, CV_PI / 180, dc.hough_threshold, dc.hough_min_length, dc.hough_max_gap);
   std::vector<Segment> segments;
@@ -219,9 +219,13 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
     segments.push_back({a, b});
   }
   std::sort(segments.begin(), segments.end(), [](auto& s, auto& t) { return s.length() > t.length(); });
+  return segments;
+}
 
-  // Grouping: a segment joins the group whose line passes nearest its midpoint, within
-  // group_distance_m (perspective-scaled), with a similar direction.
+// Grouping: a segment joins the group whose line passes nearest its midpoint, within
+// group_distance_m (perspective-scaled), with a similar direction. Returns the linear fits of
+// the groups with enough support.
+std::vector<Fit> group_segments(const std::vector<Segment>& segments, const WorkView& wv, const LaneDetectorConfig& dc) {
   struct Group {
     Fit line;  // linear, from the member segments
     double support = 0;
@@ -230,7 +234,7 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
   std::vector<Group> groups;
   for (const auto& s : segments) {
     const cv::Point2f mid = (s.a + s.b) * 0.5f;
-    const double tol = dc.group_distance_m * view.px_per_m(mid.y);
+    const double tol = dc.group_distance_m * wv.view.px_per_m(mid.y);
     int best = -1;
     double best_d = tol;
     for (size_t k = 0; k < groups.size(); ++k) {
@@ -245,23 +249,28 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
     g.ends.push_back({s.a.x, s.a.y, s.length()});
     g.ends.push_back({s.b.x, s.b.y, s.length()});
     g.support += s.length();
-    g.line = fit_points(g.ends, 1e9, H);
+    g.line = fit_points(g.ends, 1e9, wv.H);
   }
-
-  // All groups at once: every marking point goes to the group whose line passes nearest it
-  // (within group_distance_m; dashes Hough missed included, and near the vanishing point a point
-  // is not shared by two converging lanes); each group then fits x(y) (quadratic when long
-  // enough), three times with a tightening tolerance.
   std::vector<Fit> fits;
   for (const auto& g : groups)
     if (g.support >= dc.min_group_support) fits.push_back(g.line);
+  return fits;
+}
+
+// All groups at once: every marking point goes to the group whose line passes nearest it
+// (within group_distance_m; dashes Hough missed included, and near the vanishing point a point
+// is not shared by two converging lanes); each group then fits x(y) (quadratic when long
+// enough), three times with a tightening tolerance. Returns each fit's member points.
+std::vector<std::vector<MarkPoint>> refit_groups(std::vector<Fit>& fits, const std::vector<MarkPoint>& points,
+                                                 const WorkView& wv, const LaneDetectorConfig& dc) {
+  const int H = wv.H;
   std::vector<std::vector<MarkPoint>> members(fits.size());
   for (int pass = 0; pass < 3; ++pass) {
     const double scale = pass == 0 ? 1.0 : 0.6;
     for (auto& m : members) m.clear();
     for (const auto& p : points) {
       int best = -1;
-      double best_d = scale * dc.group_distance_m * view.px_per_m(p.y);
+      double best_d = scale * dc.group_distance_m * wv.view.px_per_m(p.y);
       for (size_t k = 0; k < fits.size(); ++k) {
         const double dist = std::abs(fits[k].x(p.y) - p.x);
         if (dist < best_d) { best_d = dist; best = int(k); }
@@ -271,7 +280,7 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
     for (size_t k = 0; k < fits.size(); ++k) {
       const auto& near = members[k];
       if (near.size() < 3) continue;
-      Fit fit = fit_points(near, 0.4 * (H - top), H);
+      Fit fit = fit_points(near, 0.4 * (H - wv.top), H);
       // Gentle curves only: a quadratic whose direction turns over the lane's extent (a hook
       // at one end) has picked up something else; keep the straight line instead.
       if (fit.c[2] != 0) {
@@ -283,10 +292,13 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
       fits[k] = fit;
     }
   }
+  return members;
+}
 
-  // Keep the fits with enough rows and extent, sampled at fixed rows.
+// The fits with enough rows and extent, sampled at the fixed track rows.
+std::vector<Track> lane_tracks(const std::vector<Fit>& fits, const std::vector<std::vector<MarkPoint>>& members,
+                               const WorkView& wv, const LaneDetectorConfig& dc) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  auto track_y = [&](int r) { return float(H - 1 - (H - 1 - top) * double(r) / (kTrackRows - 1)); };
   std::vector<Track> tracks;
   for (size_t k = 0; k < fits.size(); ++k) {
     const auto& near = members[k];
@@ -298,28 +310,31 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
     rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
     if (int(rows.size()) < dc.min_rows) continue;
     const float ymin = float(rows.front()), ymax = float(rows.back());
-    if (ymax - ymin < dc.min_span * (H - top)) continue;  // short blobs: zebra stripes, arrows
+    if (ymax - ymin < dc.min_span * (wv.H - wv.top)) continue;  // short blobs: zebra stripes, arrows
     Track t{std::vector<float>(kTrackRows, nan), double(rows.size())};
     int n = 0;
     for (int r = 0; r < kTrackRows; ++r) {
-      const float y = track_y(r);
+      const float y = wv.track_y(r);
       if (y < ymin - 1) break;
       const float x = float(fit.x(y));
-      if (x < 0 || x > W - 1) continue;  // lanes leave the image at its sides
+      if (x < 0 || x > wv.W - 1) continue;  // lanes leave the image at its sides
       t.xs[r] = x;
       ++n;
     }
     if (n >= 3) tracks.push_back(t);
   }
+  return tracks;
+}
 
-  // Merge tracks that describe one marking (double lines, both edges, split dashes): mean gap
-  // over their common rows below merge_distance_m.
+// Merges tracks that describe one marking (double lines, both edges, split dashes): mean gap
+// over their common rows below merge_distance_m. Sorts by support, strongest first.
+void merge_tracks(std::vector<Track>& tracks, const WorkView& wv, const LaneDetectorConfig& dc) {
   auto mean_gap_m = [&](const Track& p, const Track& q) {
     double sum = 0;
     int n = 0;
     for (int r = 0; r < kTrackRows; ++r)
       if (!std::isnan(p.xs[r]) && !std::isnan(q.xs[r])) {
-        sum += std::abs(p.xs[r] - q.xs[r]) / view.px_per_m(track_y(r));
+        sum += std::abs(p.xs[r] - q.xs[r]) / wv.view.px_per_m(wv.track_y(r));
         ++n;
       }
     return n >= 2 ? sum / n : 1e9;
@@ -341,8 +356,11 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
         ++j;
       }
     }
+}
 
-  // Up to two lanes each side of the ego (the image centre), nearest first, as CULane.
+// Up to two lanes each side of the ego (the image centre), nearest first, as CULane: left
+// ones, then right ones.
+std::vector<Track> nearest_each_side(const std::vector<Track>& tracks, const WorkView& wv) {
   auto bottom_x = [&](const Track& t) {
     for (int r = 0; r < kTrackRows; ++r)
       if (!std::isnan(t.xs[r])) {
@@ -350,30 +368,37 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
         int r2 = r + 1;
         while (r2 < kTrackRows && std::isnan(t.xs[r2])) ++r2;
         if (r2 >= kTrackRows) return double(t.xs[r]);
-        const double slope = (t.xs[r2] - t.xs[r]) / (track_y(r2) - track_y(r));
-        return t.xs[r] + slope * (track_y(0) - track_y(r));
+        const double slope = (t.xs[r2] - t.xs[r]) / (wv.track_y(r2) - wv.track_y(r));
+        return t.xs[r] + slope * (wv.track_y(0) - wv.track_y(r));
       }
     return 0.0;
   };
   std::vector<std::pair<double, Track>> left, right;
-  for (auto& t : tracks) {
-    const double bx = bottom_x(t) - 0.5 * W;
+  for (const auto& t : tracks) {
+    const double bx = bottom_x(t) - 0.5 * wv.W;
     (bx < 0 ? left : right).push_back({std::abs(bx), t});
   }
-  auto nearest = [](auto& v) { std::sort(v.begin(), v.end(), [](auto& a, auto& b) { return a.first < b.first; }); if (v.size() > 2) v.resize(2); };
+  auto nearest = [](auto& v) {
+    std::sort(v.begin(), v.end(), [](auto& a, auto& b) { return a.first < b.first; });
+    if (v.size() > 2) v.resize(2);
+  };
   nearest(left);
   nearest(right);
-  tracks.clear();
-  for (auto& [d, t] : left) tracks.push_back(t);
-  for (auto& [d, t] : right) tracks.push_back(t);
+  std::vector<Track> out;
+  for (auto& [d, t] : left) out.push_back(t);
+  for (auto& [d, t] : right) out.push_back(t);
+  return out;
+}
 
-  // Temporal smoothing: each lane is matched to the nearest lane of the previous frame.
+// Temporal smoothing: each lane (normalised polyline) is matched to the nearest lane of the
+// previous frame and blended with it.
+std::vector<Polyline> smoothed_lanes(const std::vector<Track>& tracks, std::vector<Polyline> prev, const WorkView& wv,
+                                     const LaneDetectorConfig& dc) {
   std::vector<Polyline> lanes;
-  std::vector<Polyline> prev = previous_;
   for (const auto& t : tracks) {
     Polyline lane;
     for (int r = 0; r < kTrackRows; ++r)
-      if (!std::isnan(t.xs[r])) lane.emplace_back(t.xs[r] / W, track_y(r) / H);
+      if (!std::isnan(t.xs[r])) lane.emplace_back(t.xs[r] / wv.W, wv.track_y(r) / wv.H);
     if (dc.smoothing > 0) {
       int best = -1;
       double best_d = 0.5 * dc.metre_at_bottom;  // half a metre at the bottom row
@@ -395,6 +420,31 @@ FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
     }
     lanes.push_back(lane);
   }
+  return lanes;
+}
+
+}  // namespace
+
+LaneDetector::LaneDetector(const LaneConfig& config) : config_(config) {}
+
+void LaneDetector::reset() { previous_.clear(); }
+
+FrameLanes LaneDetector::detect(const cv::Mat& frame_rgb) {
+  const auto& dc = config_.detector;
+  WorkView wv;
+  wv.W = dc.work_width;
+  wv.H = dc.work_height;
+  wv.top = std::clamp(int(dc.roi_top * wv.H), int(dc.horizon * wv.H) + 2, wv.H - 2);
+  wv.view = Perspective{double(wv.W), double(wv.H), dc.horizon, dc.metre_at_bottom};
+  cv::Mat frame, centres;
+  cv::resize(frame_rgb, frame, cv::Size(wv.W, wv.H), 0, 0, cv::INTER_AREA);  // [H, W] RGB work image
+
+  const std::vector<MarkPoint> points = marking_points(frame, wv, dc, centres);
+  std::vector<Fit> fits = group_segments(hough_segments(centres, dc), wv, dc);
+  const auto members = refit_groups(fits, points, wv, dc);
+  std::vector<Track> tracks = lane_tracks(fits, members, wv, dc);
+  merge_tracks(tracks, wv, dc);
+  const std::vector<Polyline> lanes = smoothed_lanes(nearest_each_side(tracks, wv), previous_, wv, dc);
   FrameLanes out = resample_lanes(lanes, config_);
   previous_ = out.polylines;
   return out;

@@ -148,31 +148,36 @@ cv::Vec3d Camera::to_camera(double wx, double wy, double wz) const {
   return {rx * sh - ry * ch, mount_height - wz, rx * ch + ry * sh};
 }
 
-Frame render_frame(const City& city, const Camera& cam, const std::vector<Agent>& agents, bool with_faces) {
-  const int W = cam.width, H = cam.height;
-  Frame fr;
-  fr.camera = cam;
-  fr.colour.create(H, W, CV_8UC3);
-  fr.semantic.create(H, W, CV_8UC1);
-  fr.ids = cv::Mat::zeros(H, W, CV_16UC1);
-  fr.depth.create(H, W, CV_32FC1);
-  if (with_faces) fr.faces = cv::Mat::zeros(H, W, CV_32SC1);
-  const double ch = std::cos(cam.heading), sh = std::sin(cam.heading);
-  const uint64_t salt = city.seed() * 31 + 5;
+namespace {
 
-  // ---- static scene: one wall ray per column, ground / wall / sky per pixel ----
-  std::vector<double> dxs(W), dys(W), wall_top(W, 1e9), azimuth(W);
-  std::vector<float> wall_haze(W);
-  std::vector<WallHit> walls(W);
+// One wall ray per image column: its direction on the ground and what it hits.
+struct ColumnRays {
+  std::vector<double> dxs, dys, wall_top, azimuth;  // [W]
+  std::vector<float> wall_haze;                      // [W]
+  std::vector<WallHit> walls;                        // [W]
+};
+
+ColumnRays cast_columns(const City& city, const Camera& cam) {
+  const int W = cam.width;
+  const double ch = std::cos(cam.heading), sh = std::sin(cam.heading);
+  ColumnRays r{std::vector<double>(W), std::vector<double>(W), std::vector<double>(W, 1e9), std::vector<double>(W),
+               std::vector<float>(W), std::vector<WallHit>(W)};
   for (int u = 0; u < W; ++u) {
-    azimuth[u] = cam.heading - std::atan((u - cam.cx) / cam.f);
+    r.azimuth[u] = cam.heading - std::atan((u - cam.cx) / cam.f);
     const double k = (u - cam.cx) / cam.f;
-    dxs[u] = ch + k * sh;  // forward + k * right; right = (sin h, -cos h)
-    dys[u] = sh - k * ch;
-    walls[u] = city.cast(cam.x, cam.y, dxs[u], dys[u], kFarWall);
-    if (walls[u].hit) wall_top[u] = cam.cy - cam.f * (walls[u].height - cam.mount_height) / walls[u].t;
-    wall_haze[u] = walls[u].hit ? haze_amount(walls[u].t) : 0.0f;
+    r.dxs[u] = ch + k * sh;  // forward + k * right; right = (sin h, -cos h)
+    r.dys[u] = sh - k * ch;
+    r.walls[u] = city.cast(cam.x, cam.y, r.dxs[u], r.dys[u], kFarWall);
+    if (r.walls[u].hit) r.wall_top[u] = cam.cy - cam.f * (r.walls[u].height - cam.mount_height) / r.walls[u].t;
+    r.wall_haze[u] = r.walls[u].hit ? haze_amount(r.walls[u].t) : 0.0f;
   }
+  return r;
+}
+
+// The static scene: ground, wall or sky per pixel (colour [H, W] BGR, semantic, depth).
+void draw_static_scene(const City& city, const Camera& cam, const ColumnRays& rays, Frame& fr) {
+  const int W = cam.width, H = cam.height;
+  const uint64_t salt = city.seed() * 31 + 5;
   const float inf = std::numeric_limits<float>::infinity();
   for (int v = 0; v < H; ++v) {
     auto* col = fr.colour.ptr<cv::Vec3b>(v);
@@ -184,29 +189,31 @@ Frame render_frame(const City& city, const Camera& cam, const std::vector<Agent>
     const double fp = zg > 0 ? zg / cam.f * std::sqrt(1 + zg * zg / (cam.mount_height * cam.mount_height)) * 0.5 : 0;
     const float ground_haze = zg > 0 ? haze_amount(zg) : 0.0f;
     for (int u = 0; u < W; ++u) {
-      const WallHit& w = walls[u];
+      const WallHit& w = rays.walls[u];
       cv::Vec3f c;
       if (zg > 0 && (!w.hit || zg < w.t)) {
-        const double gx = cam.x + zg * dxs[u], gy = cam.y + zg * dys[u];
+        const double gx = cam.x + zg * rays.dxs[u], gy = cam.y + zg * rays.dys[u];
         const GroundInfo g = city.ground(gx, gy, std::min(fp, 2.0));
         c = haze(ground_colour(g, gx, gy, fp, salt), ground_haze);
         sem[u] = g.semantic;
         dep[u] = static_cast<float>(zg);
-      } else if (w.hit && v >= wall_top[u]) {
+      } else if (w.hit && v >= rays.wall_top[u]) {
         const double h = cam.mount_height - below * w.t / cam.f;
-        c = haze(wall_colour(w, w.s, h), wall_haze[u]);
+        c = haze(wall_colour(w, w.s, h), rays.wall_haze[u]);
         sem[u] = w.vegetation ? 8 : 2;
         dep[u] = static_cast<float>(w.t);
       } else {
-        c = sky_colour(azimuth[u], elevation);
+        c = sky_colour(rays.azimuth[u], elevation);
         sem[u] = 10;
         dep[u] = inf;
       }
       col[u] = cv::Vec3b(to_u8(c[0]), to_u8(c[1]), to_u8(c[2]));
     }
   }
+}
 
-  // ---- objects: shadows, then boxes far to near ----
+// The agents that may be in view, far to near (painter's order); fills fr.agent_poses.
+std::vector<int> agents_in_view(const Camera& cam, const std::vector<Agent>& agents, Frame& fr) {
   std::vector<int> order;
   std::vector<double> zc(agents.size());
   fr.agent_poses.resize(agents.size());
@@ -221,7 +228,12 @@ Frame render_frame(const City& city, const Camera& cam, const std::vector<Agent>
     order.push_back(static_cast<int>(i));
   }
   std::sort(order.begin(), order.end(), [&](int a, int b) { return zc[a] > zc[b]; });
+  return order;
+}
 
+// Soft contact shadows under the agents, darkening road, sidewalk and terrain only.
+void draw_shadows(const Camera& cam, const std::vector<Agent>& agents, const std::vector<int>& order, Frame& fr) {
+  const int W = cam.width, H = cam.height;
   cv::Mat shadow = cv::Mat::zeros(H, W, CV_8UC1);
   std::vector<cv::Point> poly;
   for (int i : order) {
@@ -244,88 +256,98 @@ Frame render_frame(const City& city, const Camera& cam, const std::vector<Agent>
         col[u] = cv::Vec3b((col[u][0] * k) >> 8, (col[u][1] * k) >> 8, (col[u][2] * k) >> 8);
       }
   }
-  const cv::Mat static_colour = fr.colour.clone(), static_semantic = fr.semantic.clone();
+}
 
-  std::vector<double> min_z(agents.size(), 1e9);
-  std::vector<std::vector<cv::Point2f>> hull_points(agents.size());
+// Windows, windscreen and lights painted on face f (0 front, 1 back, 2 left, 3 right) of a part.
+template <class Decal>
+void draw_decals(const Part& p, int f, double light, Decal&& decal) {
+  const cv::Scalar glass(78 * light, 64 * light, 52 * light);
+  if (p.decal == 1) decal(0.07, 0.93, 0.1, 0.9, glass);
+  if (p.decal == 3 && f == 0) decal(0.07, 0.93, 0.55, 0.9, glass);
+  if (p.decal == 3 && (f == 2 || f == 3)) decal(f == 2 ? 0.78 : 0.04, f == 2 ? 0.96 : 0.22, 0.55, 0.88, glass);
+  if ((p.decal == 2 || p.decal == 3) && f == 1) {
+    const double v0 = p.decal == 2 ? 0.45 : 0.1, v1 = p.decal == 2 ? 0.75 : 0.22;
+    decal(0.04, 0.2, v0, v1, cv::Scalar(35, 35, 185));
+    decal(0.8, 0.96, v0, v1, cv::Scalar(35, 35, 185));
+  }
+  if ((p.decal == 2 || p.decal == 3) && f == 0) {
+    const double v0 = p.decal == 2 ? 0.5 : 0.12, v1 = p.decal == 2 ? 0.75 : 0.25;
+    decal(0.04, 0.2, v0, v1, cv::Scalar(205, 228, 238));
+    decal(0.8, 0.96, v0, v1, cv::Scalar(205, 228, 238));
+  }
+}
+
+// Agent i as flat-shaded boxes of parts, far to near: colour, semantic, ids (and faces).
+// Updates min_z[i] (nearest camera z of its corners) and hull[i] (its projected corners).
+void draw_agent(const Camera& cam, const Agent& a, int i, bool with_faces, Frame& fr, double& min_z,
+                std::vector<cv::Point2f>& hull) {
+  const double c = std::cos(a.heading), s = std::sin(a.heading);
+  const uint16_t id = static_cast<uint16_t>(i + 1);
   const cv::Vec3d cam_pos(cam.x, cam.y, cam.mount_height);
-  for (int i : order) {
-    const Agent& a = agents[i];
-    const double c = std::cos(a.heading), s = std::sin(a.heading);
-    const uint16_t id = static_cast<uint16_t>(i + 1);
-    auto world = [&](double lx, double ly, double lz) {
-      return cv::Vec3d(a.x + lx * c - ly * s, a.y + lx * s + ly * c, lz);
-    };
-    // parts far to near
-    std::vector<std::pair<double, const Part*>> parts;
-    for (const Part& p : a.parts) {
-      const cv::Vec3d mid = world(0.5 * (p.x0 + p.x1), 0.5 * (p.y0 + p.y1), 0.5 * (p.z0 + p.z1));
-      parts.push_back({cv::norm(mid - cam_pos), &p});
-    }
-    std::sort(parts.begin(), parts.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
-    for (const auto& [dist, part] : parts) {
-      const Part& p = *part;
-      const double X[2] = {p.x0, p.x1}, Y[2] = {p.y0, p.y1}, Z[2] = {p.z0, p.z1};
-      for (int xi = 0; xi < 2; ++xi)
-        for (int yi = 0; yi < 2; ++yi)
-          for (int zi = 0; zi < 2; ++zi) {
-            const cv::Vec3d w = world(X[xi], Y[yi], Z[zi]);
-            min_z[i] = std::min(min_z[i], std::max(kNearZ, cam.to_camera(w[0], w[1], w[2])[2]));
-          }
-      // faces: front, back, left, right, top; (u, v) = (along, up) or (x, y) on top
-      const double L[5][4][3] = {
-          {{p.x1, p.y0, p.z0}, {p.x1, p.y1, p.z0}, {p.x1, p.y1, p.z1}, {p.x1, p.y0, p.z1}},
-          {{p.x0, p.y1, p.z0}, {p.x0, p.y0, p.z0}, {p.x0, p.y0, p.z1}, {p.x0, p.y1, p.z1}},
-          {{p.x0, p.y1, p.z0}, {p.x1, p.y1, p.z0}, {p.x1, p.y1, p.z1}, {p.x0, p.y1, p.z1}},
-          {{p.x1, p.y0, p.z0}, {p.x0, p.y0, p.z0}, {p.x0, p.y0, p.z1}, {p.x1, p.y0, p.z1}},
-          {{p.x0, p.y0, p.z1}, {p.x1, p.y0, p.z1}, {p.x1, p.y1, p.z1}, {p.x0, p.y1, p.z1}}};
-      const cv::Vec3d normals[5] = {{c, s, 0}, {-c, -s, 0}, {-s, c, 0}, {s, -c, 0}, {0, 0, 1}};
-      for (int f = 0; f < 5; ++f) {
-        Quad quad;
-        for (int k = 0; k < 4; ++k) quad.p[k] = world(L[f][k][0], L[f][k][1], L[f][k][2]);
-        const cv::Vec3d centre = 0.25 * (quad.p[0] + quad.p[1] + quad.p[2] + quad.p[3]);
-        if (normals[f].dot(cam_pos - centre) <= 0) continue;
-        cv::Vec3d camq[4];
-        for (int k = 0; k < 4; ++k) camq[k] = cam.to_camera(quad.p[k][0], quad.p[k][1], quad.p[k][2]);
-        if (!project_polygon(cam, camq, 4, poly, &hull_points[i])) continue;
-        const double light = f == 4 ? 1.0 : 0.62 + 0.38 * std::max(0.0, normals[f].dot(kSun)) / 0.8;
-        const double top_gain = f == 4 ? 1.05 : 1.0;
-        cv::Scalar colour(p.bgr[0] * light * top_gain, p.bgr[1] * light * top_gain, p.bgr[2] * light * top_gain);
-        cv::fillConvexPoly(fr.colour, poly, colour, cv::LINE_AA, kShift);
-        cv::fillConvexPoly(fr.semantic, poly, cv::Scalar(p.semantic), cv::LINE_8, kShift);
-        cv::fillConvexPoly(fr.ids, poly, cv::Scalar(id), cv::LINE_8, kShift);
-        if (with_faces) {
-          fr.drawn_faces.push_back({static_cast<int>(i), normals[f], normals[f].dot(quad.p[0])});
-          cv::fillConvexPoly(fr.faces, poly, cv::Scalar(double(fr.drawn_faces.size())), cv::LINE_8, kShift);
+  std::vector<cv::Point> poly;
+  auto world = [&](double lx, double ly, double lz) {
+    return cv::Vec3d(a.x + lx * c - ly * s, a.y + lx * s + ly * c, lz);
+  };
+  // parts far to near
+  std::vector<std::pair<double, const Part*>> parts;
+  for (const Part& p : a.parts) {
+    const cv::Vec3d mid = world(0.5 * (p.x0 + p.x1), 0.5 * (p.y0 + p.y1), 0.5 * (p.z0 + p.z1));
+    parts.push_back({cv::norm(mid - cam_pos), &p});
+  }
+  std::sort(parts.begin(), parts.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
+  for (const auto& [dist, part] : parts) {
+    const Part& p = *part;
+    const double X[2] = {p.x0, p.x1}, Y[2] = {p.y0, p.y1}, Z[2] = {p.z0, p.z1};
+    for (int xi = 0; xi < 2; ++xi)
+      for (int yi = 0; yi < 2; ++yi)
+        for (int zi = 0; zi < 2; ++zi) {
+          const cv::Vec3d w = world(X[xi], Y[yi], Z[zi]);
+          min_z = std::min(min_z, std::max(kNearZ, cam.to_camera(w[0], w[1], w[2])[2]));
         }
-        // decals: windows, windscreen, lights
-        auto decal = [&](double u0, double u1, double v0, double v1, cv::Scalar col) {
-          cv::Vec3d d[4] = {quad.at(u0, v0), quad.at(u1, v0), quad.at(u1, v1), quad.at(u0, v1)};
-          for (auto& e : d) e = cam.to_camera(e[0], e[1], e[2]);
-          if (project_polygon(cam, d, 4, poly)) cv::fillConvexPoly(fr.colour, poly, col, cv::LINE_AA, kShift);
-        };
-        const cv::Scalar glass(78 * light, 64 * light, 52 * light);
-        if (f == 4) continue;
-        if (p.decal == 1) decal(0.07, 0.93, 0.1, 0.9, glass);
-        if (p.decal == 3 && f == 0) decal(0.07, 0.93, 0.55, 0.9, glass);
-        if (p.decal == 3 && (f == 2 || f == 3)) decal(f == 2 ? 0.78 : 0.04, f == 2 ? 0.96 : 0.22, 0.55, 0.88, glass);
-        if ((p.decal == 2 || p.decal == 3) && f == 1) {
-          const double v0 = p.decal == 2 ? 0.45 : 0.1, v1 = p.decal == 2 ? 0.75 : 0.22;
-          decal(0.04, 0.2, v0, v1, cv::Scalar(35, 35, 185));
-          decal(0.8, 0.96, v0, v1, cv::Scalar(35, 35, 185));
-        }
-        if ((p.decal == 2 || p.decal == 3) && f == 0) {
-          const double v0 = p.decal == 2 ? 0.5 : 0.12, v1 = p.decal == 2 ? 0.75 : 0.25;
-          decal(0.04, 0.2, v0, v1, cv::Scalar(205, 228, 238));
-          decal(0.8, 0.96, v0, v1, cv::Scalar(205, 228, 238));
-        }
+    // faces: front, back, left, right, top; (u, v) = (along, up) or (x, y) on top
+    const double L[5][4][3] = {
+        {{p.x1, p.y0, p.z0}, {p.x1, p.y1, p.z0}, {p.x1, p.y1, p.z1}, {p.x1, p.y0, p.z1}},
+        {{p.x0, p.y1, p.z0}, {p.x0, p.y0, p.z0}, {p.x0, p.y0, p.z1}, {p.x0, p.y1, p.z1}},
+        {{p.x0, p.y1, p.z0}, {p.x1, p.y1, p.z0}, {p.x1, p.y1, p.z1}, {p.x0, p.y1, p.z1}},
+        {{p.x1, p.y0, p.z0}, {p.x0, p.y0, p.z0}, {p.x0, p.y0, p.z1}, {p.x1, p.y0, p.z1}},
+        {{p.x0, p.y0, p.z1}, {p.x1, p.y0, p.z1}, {p.x1, p.y1, p.z1}, {p.x0, p.y1, p.z1}}};
+    const cv::Vec3d normals[5] = {{c, s, 0}, {-c, -s, 0}, {-s, c, 0}, {s, -c, 0}, {0, 0, 1}};
+    for (int f = 0; f < 5; ++f) {
+      Quad quad;
+      for (int k = 0; k < 4; ++k) quad.p[k] = world(L[f][k][0], L[f][k][1], L[f][k][2]);
+      const cv::Vec3d centre = 0.25 * (quad.p[0] + quad.p[1] + quad.p[2] + quad.p[3]);
+      if (normals[f].dot(cam_pos - centre) <= 0) continue;
+      cv::Vec3d camq[4];
+      for (int k = 0; k < 4; ++k) camq[k] = cam.to_camera(quad.p[k][0], quad.p[k][1], quad.p[k][2]);
+      if (!project_polygon(cam, camq, 4, poly, &hull)) continue;
+      const double light = f == 4 ? 1.0 : 0.62 + 0.38 * std::max(0.0, normals[f].dot(kSun)) / 0.8;
+      const double top_gain = f == 4 ? 1.05 : 1.0;
+      cv::Scalar colour(p.bgr[0] * light * top_gain, p.bgr[1] * light * top_gain, p.bgr[2] * light * top_gain);
+      cv::fillConvexPoly(fr.colour, poly, colour, cv::LINE_AA, kShift);
+      cv::fillConvexPoly(fr.semantic, poly, cv::Scalar(p.semantic), cv::LINE_8, kShift);
+      cv::fillConvexPoly(fr.ids, poly, cv::Scalar(id), cv::LINE_8, kShift);
+      if (with_faces) {
+        fr.drawn_faces.push_back({i, normals[f], normals[f].dot(quad.p[0])});
+        cv::fillConvexPoly(fr.faces, poly, cv::Scalar(double(fr.drawn_faces.size())), cv::LINE_8, kShift);
       }
+      if (f == 4) continue;
+      draw_decals(p, f, light, [&](double u0, double u1, double v0, double v1, cv::Scalar col) {
+        cv::Vec3d d[4] = {quad.at(u0, v0), quad.at(u1, v0), quad.at(u1, v1), quad.at(u0, v1)};
+        for (auto& e : d) e = cam.to_camera(e[0], e[1], e[2]);
+        if (project_polygon(cam, d, 4, poly)) cv::fillConvexPoly(fr.colour, poly, col, cv::LINE_AA, kShift);
+      });
     }
   }
+}
 
-  // ---- occlusion by walls (a car behind a building corner), and the visible extents ----
-  std::vector<DrawnObject> drawn(agents.size());
-  for (size_t i = 0; i < agents.size(); ++i) {
+// Occlusion by walls (a car behind a building corner: the static pixels come back), and each
+// agent's visible extent and pixel count.
+std::vector<DrawnObject> occlude_and_measure(const Camera& cam, const ColumnRays& rays, const std::vector<double>& min_z,
+                                             const cv::Mat& static_colour, const cv::Mat& static_semantic,
+                                             bool with_faces, Frame& fr) {
+  const int W = cam.width, H = cam.height;
+  std::vector<DrawnObject> drawn(min_z.size());
+  for (size_t i = 0; i < drawn.size(); ++i) {
     drawn[i].agent = static_cast<int>(i);
     drawn[i].x1 = W;
     drawn[i].y1 = H;
@@ -336,7 +358,7 @@ Frame render_frame(const City& city, const Camera& cam, const std::vector<Agent>
     for (int u = 0; u < W; ++u) {
       if (!idr[u]) continue;
       const int i = idr[u] - 1;
-      if (walls[u].hit && v >= wall_top[u] && walls[u].t < min_z[i]) {
+      if (rays.walls[u].hit && v >= rays.wall_top[u] && rays.walls[u].t < min_z[i]) {
         fr.colour.at<cv::Vec3b>(v, u) = static_colour.at<cv::Vec3b>(v, u);
         fr.semantic.at<uint8_t>(v, u) = static_semantic.at<uint8_t>(v, u);
         idr[u] = 0;
@@ -351,6 +373,33 @@ Frame render_frame(const City& city, const Camera& cam, const std::vector<Agent>
       d.y2 = std::max(d.y2, v + 1);
     }
   }
+  return drawn;
+}
+
+}  // namespace
+
+Frame render_frame(const City& city, const Camera& cam, const std::vector<Agent>& agents, bool with_faces) {
+  const int W = cam.width, H = cam.height;
+  Frame fr;
+  fr.camera = cam;
+  fr.colour.create(H, W, CV_8UC3);     // [H, W] BGR
+  fr.semantic.create(H, W, CV_8UC1);   // [H, W] train ids
+  fr.ids = cv::Mat::zeros(H, W, CV_16UC1);
+  fr.depth.create(H, W, CV_32FC1);
+  if (with_faces) fr.faces = cv::Mat::zeros(H, W, CV_32SC1);
+
+  const ColumnRays rays = cast_columns(city, cam);
+  draw_static_scene(city, cam, rays, fr);
+  const std::vector<int> order = agents_in_view(cam, agents, fr);
+  draw_shadows(cam, agents, order, fr);
+  const cv::Mat static_colour = fr.colour.clone(), static_semantic = fr.semantic.clone();
+  std::vector<double> min_z(agents.size(), 1e9);
+  std::vector<std::vector<cv::Point2f>> hull_points(agents.size());
+  for (int i : order) draw_agent(cam, agents[i], i, with_faces, fr, min_z[i], hull_points[i]);
+  std::vector<DrawnObject> drawn =
+      occlude_and_measure(cam, rays, min_z, static_colour, static_semantic, with_faces, fr);
+
+  // Each visible agent's full projected area within the image (for the occlusion fraction).
   const std::vector<cv::Point2f> image_rect = {{0, 0}, {float(W), 0}, {float(W), float(H)}, {0, float(H)}};
   for (auto& d : drawn) {
     if (d.visible_px == 0) continue;
