@@ -156,8 +156,6 @@ class Estimator {
       gate_pc.push_back(o.gate_pc < 0 ? NAN : o.gate_pc);
       *bp++ = o.box.x1, *bp++ = o.box.y1, *bp++ = o.box.x2, *bp++ = o.box.y2;
     }
-    py::array_t<bool> imp(static_cast<py::ssize_t>(important.size()));
-    for (size_t i = 0; i < important.size(); ++i) imp.mutable_data()[i] = important[i];
     py::dict d;
     d["frame"] = r.frame;
     d["yaw_rate_deg_s"] = r.yaw_rate_deg_s;
@@ -165,7 +163,7 @@ class Estimator {
     d["track_id"] = column(ids);
     d["box"] = box;
     d["score"] = column(score);
-    d["important"] = imp;
+    d["important"] = bool_column(important);
     d["gate_p"] = column(gate_p);
     d["gate_pc"] = column(gate_pc);
     d["skipped_tracks"] = column(std::vector<int64_t>(r.skipped_tracks.begin(), r.skipped_tracks.end()));
@@ -183,7 +181,7 @@ py::dict prediction_columns(const std::vector<infer::FrameResult>& frames) {
   std::vector<float> x1, y1, x2, y2, score, gate_p, gate_pc;
   std::vector<double> yaw;
   std::vector<std::string> intention;
-  std::vector<int64_t> important;
+  std::vector<bool> important;
   for (const auto& f : frames)
     for (const auto& o : f.objects) {
       frame.push_back(f.frame), obj_id.push_back(o.track_id), label.push_back(o.label);
@@ -196,7 +194,7 @@ py::dict prediction_columns(const std::vector<infer::FrameResult>& frames) {
   d["frame"] = column(frame), d["obj_id"] = column(obj_id);
   d["x1"] = column(x1), d["y1"] = column(y1), d["x2"] = column(x2), d["y2"] = column(y2);
   d["score"] = column(score);
-  d["important"] = py::module_::import("numpy").attr("asarray")(column(important), "bool");
+  d["important"] = bool_column(important);
   d["gate_p"] = column(gate_p), d["gate_pc"] = column(gate_pc);
   d["intention"] = string_column(intention);
   d["yaw_rate_deg_s"] = column(yaw);

@@ -112,6 +112,12 @@ py::array_t<uint8_t> to_array(const cv::Mat& image) {
   return out;
 }
 
+py::array_t<bool> bool_column(const std::vector<bool>& values) {
+  py::array_t<bool> out(static_cast<py::ssize_t>(values.size()));
+  for (size_t i = 0; i < values.size(); ++i) out.mutable_data()[i] = values[i];
+  return out;
+}
+
 py::object string_column(const std::vector<std::string>& values) {
   py::list l;
   for (const auto& v : values) l.append(py::str(v));

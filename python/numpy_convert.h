@@ -39,6 +39,8 @@ py::array_t<T> column(const std::vector<T>& values) {
   std::copy(values.begin(), values.end(), out.mutable_data());
   return out;
 }
+// A numpy bool column (std::vector<bool> has no data() to copy from).
+py::array_t<bool> bool_column(const std::vector<bool>& values);
 // A numpy array of Python strings (dtype object would be awkward; this is numpy's str dtype).
 py::object string_column(const std::vector<std::string>& values);
 
