@@ -17,6 +17,7 @@
 #include "bench_context.h"
 #include "config/experiment.h"
 #include "model/importance_net.h"
+#include "model/machine.h"
 #include "model/model_info.h"
 #include "model/onednn_gemm.h"
 
@@ -40,37 +41,11 @@ ConvInputs conv_inputs() {
           torch::randn({kConvChannels, kConvChannels, 3, 3}).contiguous(at::MemoryFormat::ChannelsLast)};
 }
 
-// Best-of-5 GFLOP/s of `f` (after a warm-up), for the ratio counters of the clip benchmark.
-template <class F>
-double measure_gflops(F f, double flops) {
-  f();
-  double best = 1e30;
-  for (int i = 0; i < 5; ++i) {
-    auto t0 = std::chrono::steady_clock::now();
-    f();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return flops / best / 1e9;
-}
-
 using toi::model::GemmBackend;
 
-// The best of the three (SGEMM in BLAS, SGEMM in oneDNN, convolution): the machine's fp32 limit.
+// The machine's fp32 limit, measured once in this process (model/machine.h).
 double peak_gflops() {
-  static const double peak = [] {
-    torch::NoGradGuard no_grad;
-    const GemmBackend before = toi::model::gemm_backend();
-    torch::Tensor a = torch::randn({kGemm, kGemm}), b = torch::randn({kGemm, kGemm});
-    double best = 0.0;
-    for (GemmBackend backend : {GemmBackend::kBlas, GemmBackend::kOneDnn}) {
-      toi::model::set_gemm_backend(backend);
-      best = std::max(best, measure_gflops([&] { benchmark::DoNotOptimize(torch::mm(a, b)); }, sgemm_flops()));
-    }
-    toi::model::set_gemm_backend(before);
-    ConvInputs c = conv_inputs();
-    const double conv = measure_gflops([&] { benchmark::DoNotOptimize(torch::conv2d(c.x, c.w, {}, 1, 1)); }, conv_flops());
-    return std::max(best, conv);
-  }();
+  static const double peak = toi::model::measure_machine_rate(false).peak();
   return peak;
 }
 

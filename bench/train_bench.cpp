@@ -41,6 +41,7 @@
 #include "bench_context.h"
 #include "config/experiment.h"
 #include "model/importance_net.h"
+#include "model/machine.h"
 #include "model/model_info.h"
 #include "train/distributed.h"
 #include "train/loss.h"
@@ -55,18 +56,7 @@ constexpr int64_t kObjects = 5;
 constexpr int64_t kGemm = 2048;
 
 double peak_sgemm_gflops() {
-  static const double peak = [] {
-    torch::NoGradGuard no_grad;
-    auto a = torch::randn({kGemm, kGemm}), b = torch::randn({kGemm, kGemm});
-    torch::mm(a, b);
-    double best = 1e30;
-    for (int i = 0; i < 5; ++i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      benchmark::DoNotOptimize(torch::mm(a, b));
-      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    }
-    return 2.0 * kGemm * kGemm * kGemm / best / 1e9;
-  }();
+  static const double peak = toi::model::measure_machine_rate(false).sgemm_gflops;
   return peak;
 }
 

@@ -5,6 +5,9 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "model/machine.h"
+
+#include <spdlog/spdlog.h>
 
 namespace toi::app {
 
@@ -38,6 +41,12 @@ void ConfigOptions::add_to(CLI::App& cmd) {
 ExperimentConfig ConfigOptions::resolve() const {
   ExperimentConfig config = config_file.empty() ? ExperimentConfig{} : load_config(config_file);
   for (const auto& o : overrides) apply_override(config, o);
+  const bool bf16 = config.model.precision == "bf16" || config.infer.heads_precision == "bf16";
+  if (bf16 && !model::cpu_has_bf16_kernels())
+    spdlog::warn("bf16 requested (model.precision={}, infer.heads_precision={}) on a CPU without AVX-512 ({}): "
+                 "LibTorch 1.13 has no fast bf16 kernels here and falls back to reference code tens of times "
+                 "slower than fp32; use fp32 (configs/paper.yaml) on this machine",
+                 config.model.precision, config.infer.heads_precision, model::cpu_description());
   return config;
 }
 

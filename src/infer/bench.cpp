@@ -14,6 +14,8 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "data/dataset.h"
+#include "model/machine.h"
+#include "model/model_info.h"
 #include "prep/semantic.h"
 #include "train/batch_builder.h"
 
@@ -101,6 +103,118 @@ Spread spread_of(std::vector<double> v) {
   return s;
 }
 
+namespace {
+
+// The last T frames' inputs of a streamed drive, kept to rebuild its last clip from scratch.
+struct StreamedDrive {
+  data::Drive drive;
+  std::deque<torch::Tensor> v_images, m_images;  // [3, S, S] each
+  cv::Mat semantic;
+  FrameResult last;
+  std::vector<double> total_ms;
+  std::vector<StageTimes> stages;  // of the measured pushes
+};
+
+// Pushes T + warm-up + measured frames of N objects; times the measured ones.
+StreamedDrive stream_frames(StreamingEstimator& estimator, const SyntheticStream& stream, const BenchOptions& options,
+                            int clip_length, ProgressBar& bar) {
+  StreamedDrive d;
+  d.drive.id = d.drive.annotation_file = "bench";
+  d.drive.image_width = options.width;
+  d.drive.image_height = options.height;
+  const int total = clip_length + options.warmup + options.frames;
+  for (int f = 0; f < total; ++f) {
+    StreamFrame in;
+    in.rgb = stream.rgb(f);
+    in.objects = stream.boxes(f);
+    d.semantic = in.semantic = stream.semantic(f);
+    d.last = estimator.push(in);
+    for (const auto& b : in.objects) d.drive.rows.push_back({f, b.track_id, b.box, 0});
+    d.drive.yaw_rate_deg_s.push_back(0.0);
+    d.drive.num_frames = f + 1;
+    d.v_images.push_back(image_tensor(estimator.last_frame_image()));
+    d.m_images.push_back(image_tensor(estimator.last_flow_image()));
+    while (static_cast<int>(d.v_images.size()) > clip_length) d.v_images.pop_front(), d.m_images.pop_front();
+    if (f >= clip_length + options.warmup) {
+      d.total_ms.push_back(estimator.last_times().total_ms);
+      d.stages.push_back(estimator.last_times());
+    }
+    bar.advance();
+  }
+  return d;
+}
+
+// Per-stage medians of the measured pushes.
+StageTimes median_stages(const std::vector<StageTimes>& all, int objects) {
+  auto med = [&](double StageTimes::*field) {
+    std::vector<double> v;
+    for (const auto& t : all) v.push_back(t.*field);
+    return spread_of(v).median;
+  };
+  StageTimes s;
+  for (auto field : {&StageTimes::resize_ms, &StageTimes::flow_ms, &StageTimes::lanes_ms, &StageTimes::frame_backbone_ms,
+                     &StageTimes::flow_backbone_ms, &StageTimes::semantic_backbone_ms, &StageTimes::clip_ms,
+                     &StageTimes::roi_ms, &StageTimes::lstm_ms, &StageTimes::gather_ms, &StageTimes::heads_ms,
+                     &StageTimes::total_ms})
+    s.*field = med(field);
+  std::vector<double> computed;
+  for (const auto& t : all) computed.push_back(t.roi_computed);
+  s.roi_computed = static_cast<int>(spread_of(computed).median);
+  s.objects = objects;
+  return s;
+}
+
+// The streamed drive's last clip through ImportanceNet::forward: warm-up, then timed repetitions.
+model::ModelOutput clip_from_scratch(model::ImportanceNet& net, const StreamedDrive& d, const StreamingEstimator& estimator,
+                                     const ExperimentConfig& config, const BenchOptions& options,
+                                     std::vector<double>& clip_ms, ProgressBar& bar) {
+  const data::Clip clip = data::build_clip(d.drive, d.drive.num_frames - 1, config.data);
+  const train::BatchBuilder builder(config.model, {d.drive}, nullptr);
+  model::ClipBatch batch = builder.build({&clip}, train::InputNeeds{}).inputs;
+  set_batch_lanes(batch, estimator.last_lanes());
+  batch.frames = torch::stack(std::vector<torch::Tensor>(d.v_images.begin(), d.v_images.end())).unsqueeze(0);
+  batch.flows = torch::stack(std::vector<torch::Tensor>(d.m_images.begin(), d.m_images.end())).unsqueeze(0);
+  if (estimator.needs_semantic()) batch.semantic = image_tensor(d.semantic).unsqueeze(0);
+  torch::NoGradGuard no_grad;
+  model::ModelOutput out;
+  for (int i = 0; i < options.warmup + options.clip_repetitions; ++i) {
+    const auto start = Clock::now();
+    out = net->forward(batch);
+    if (i >= options.warmup) clip_ms.push_back(elapsed_ms(start));
+    bar.advance();
+  }
+  return out;
+}
+
+// FLOPs of each streaming stage for one new frame with N new boxes, and of the whole clip.
+StageFlops stage_flops(const model::ModelConfig& c, int clip_length, int objects) {
+  StageFlops f;
+  for (const auto& [part, flops] : model::flops_per_clip(c, clip_length, objects)) {
+    f.clip += flops;
+    if (part == "lstm_projection") f.lstm = flops / clip_length;  // the new frame's N boxes
+    else if (part != "backbones") f.heads += flops;
+  }
+  if (!c.image_free) {
+    f.frame_backbone = f.flow_backbone = 2.0 * model::resnet18_macs(c.backbone_width, c.input_size);
+    if (c.use_spatial && c.use_disg && c.use_semantics) f.semantic_backbone = f.frame_backbone;
+  }
+  return f;
+}
+
+// "git describe" of the source tree this binary was built from ("" when it is not a checkout).
+std::string source_commit() {
+  std::string out;
+  if (FILE* p = popen("git -C '" TOI_SOURCE_DIR "' describe --always --dirty --abbrev=7 2>/dev/null", "r")) {
+    char buf[128];
+    while (fgets(buf, sizeof buf, p)) out += buf;
+    pclose(p);
+  }
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
+}  // namespace
+
 BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& options, bool progress) {
   if (options.frames < 1 || options.clip_repetitions < 1 || options.warmup < 0)
     throw Error("bench: expected frames >= 1, clip repetitions >= 1, warm-up >= 0");
@@ -114,6 +228,10 @@ BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& option
   report.heads_precision = config.infer.heads_precision;
   report.flow_method = config.prep.flow.method;
   report.lanes_source = "detect";
+  report.cpu = model::cpu_description();
+  report.commit = source_commit();
+  const bool bf16 = config.model.precision == "bf16" || config.infer.heads_precision == "bf16";
+  report.machine = model::measure_machine_rate(bf16);
 
   torch::manual_seed(config.train.seed);
   model::ImportanceNet net(config.model);
@@ -125,96 +243,56 @@ BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& option
 
   for (int n : options.objects) {
     if (n < 1) throw Error("bench: expected at least one object, got " + std::to_string(n));
-    SyntheticStream stream(options.width, options.height, n, S);
+    const SyntheticStream stream(options.width, options.height, n, S);
     StreamingEstimator estimator(net, config.data, prep, config.infer);
-    const int total = T + options.warmup + options.frames;
-    ProgressBar bar("bench N=" + std::to_string(n), total + options.warmup + options.clip_repetitions, "steps",
-                    progress);
-
-    data::Drive drive;
-    drive.id = "bench";
-    drive.annotation_file = "bench";
-    drive.image_width = options.width;
-    drive.image_height = options.height;
-    std::deque<torch::Tensor> v_images, m_images;  // the last T frames' V and M, [3, S, S]
-    std::vector<std::vector<double>> stage(13);
-    std::vector<double> stream_ms;
-    FrameResult last;
-    cv::Mat semantic;
-    for (int f = 0; f < total; ++f) {
-      StreamFrame in;
-      in.rgb = stream.rgb(f);
-      in.objects = stream.boxes(f);
-      semantic = in.semantic = stream.semantic(f);
-      last = estimator.push(in);
-      for (const auto& b : in.objects) drive.rows.push_back({f, b.track_id, b.box, 0});
-      drive.yaw_rate_deg_s.push_back(0.0);
-      drive.num_frames = f + 1;
-      v_images.push_back(image_tensor(estimator.last_frame_image()));
-      m_images.push_back(image_tensor(estimator.last_flow_image()));
-      while (static_cast<int>(v_images.size()) > T) v_images.pop_front(), m_images.pop_front();
-      if (f >= T + options.warmup) {
-        const StageTimes& t = estimator.last_times();
-        stream_ms.push_back(t.total_ms);
-        const double values[13] = {t.resize_ms, t.flow_ms, t.lanes_ms, t.frame_backbone_ms, t.flow_backbone_ms,
-                                   t.semantic_backbone_ms, t.clip_ms, t.roi_ms, t.lstm_ms, t.heads_ms,
-                                   t.total_ms, static_cast<double>(t.roi_computed), t.gather_ms};
-        for (int k = 0; k < 13; ++k) stage[k].push_back(values[k]);
-      }
-      bar.advance();
-    }
-
+    ProgressBar bar("bench N=" + std::to_string(n),
+                    T + 2 * options.warmup + options.frames + options.clip_repetitions, "steps", progress);
+    const StreamedDrive d = stream_frames(estimator, stream, options, T, bar);
     BenchResult r;
     r.objects = n;
-    r.stream_ms = spread_of(stream_ms);
-    auto med = [&](int k) { return spread_of(stage[k]).median; };
-    r.stages.resize_ms = med(0);
-    r.stages.flow_ms = med(1);
-    r.stages.lanes_ms = med(2);
-    r.stages.frame_backbone_ms = med(3);
-    r.stages.flow_backbone_ms = med(4);
-    r.stages.semantic_backbone_ms = med(5);
-    r.stages.clip_ms = med(6);
-    r.stages.roi_ms = med(7);
-    r.stages.lstm_ms = med(8);
-    r.stages.heads_ms = med(9);
-    r.stages.total_ms = med(10);
-    r.stages.roi_computed = static_cast<int>(med(11));
-    r.stages.gather_ms = med(12);
-    r.stages.objects = n;
-
-    // ---- from scratch: the clip of the last frame through ImportanceNet::forward ----
-    const int end = total - 1;
-    const data::Clip clip = data::build_clip(drive, end, config.data);
-    const train::BatchBuilder builder(config.model, {drive}, nullptr);
-    model::ClipBatch batch = builder.build({&clip}, train::InputNeeds{}).inputs;
-    set_batch_lanes(batch, estimator.last_lanes());
-    batch.frames = torch::stack(std::vector<torch::Tensor>(v_images.begin(), v_images.end())).unsqueeze(0);
-    batch.flows = torch::stack(std::vector<torch::Tensor>(m_images.begin(), m_images.end())).unsqueeze(0);
-    if (estimator.needs_semantic()) batch.semantic = image_tensor(semantic).unsqueeze(0);
+    r.stream_ms = spread_of(d.total_ms);
+    r.stages = median_stages(d.stages, n);
+    r.flops = stage_flops(config.model, T, n);
     std::vector<double> clip_ms;
-    model::ModelOutput out;
-    {
-      torch::NoGradGuard no_grad;
-      for (int i = 0; i < options.warmup + options.clip_repetitions; ++i) {
-        const auto start = Clock::now();
-        out = net->forward(batch);
-        if (i >= options.warmup) clip_ms.push_back(elapsed_ms(start));
-        bar.advance();
-      }
-    }
+    const model::ModelOutput out = clip_from_scratch(net, d, estimator, config, options, clip_ms, bar);
     bar.finish();
     r.clip_ms = spread_of(clip_ms);
     r.clip_e2e_ms = r.clip_ms.median + r.stages.flow_ms + r.stages.lanes_ms + r.stages.resize_ms;
     r.speedup = r.stream_ms.median > 0 ? r.clip_e2e_ms / r.stream_ms.median : 0;
     const auto scores = out.scores[0];
-    for (size_t o = 0; o < last.objects.size(); ++o)
+    for (size_t o = 0; o < d.last.objects.size(); ++o)
       r.max_abs_diff = std::max(r.max_abs_diff,
-                                std::abs(static_cast<double>(last.objects[o].score) - scores[o].item<double>()));
+                                std::abs(static_cast<double>(d.last.objects[o].score) - scores[o].item<double>()));
     report.results.push_back(r);
   }
   return report;
 }
+
+namespace {
+
+// GFLOP and GFLOP/s of the stages that do arithmetic, one row per N.
+std::string stage_rate_table(const BenchReport& rep) {
+  std::string out = "\nstreaming, GFLOP per new frame and GFLOP/s achieved (machine peak above):\n";
+  out += "   N | V backbone    | M backbone    | G backbone    | LSTM proj     | heads         | clip from scratch\n";
+  char line[512];
+  auto cell = [](double flops, double ms) {
+    char c[64];
+    std::snprintf(c, sizeof c, "%5.2f @ %5.1f", flops / 1e9, ms > 0 ? flops / 1e6 / ms : 0.0);
+    return std::string(c);
+  };
+  for (const auto& r : rep.results) {
+    const auto& s = r.stages;
+    const auto& f = r.flops;
+    std::snprintf(line, sizeof line, "%4d | %s | %s | %s | %s | %s | %s\n", r.objects,
+                  cell(f.frame_backbone, s.frame_backbone_ms).c_str(), cell(f.flow_backbone, s.flow_backbone_ms).c_str(),
+                  cell(f.semantic_backbone, s.semantic_backbone_ms).c_str(), cell(f.lstm, s.lstm_ms).c_str(),
+                  cell(f.heads, s.heads_ms).c_str(), cell(f.clip, r.clip_ms.median).c_str());
+    out += line;
+  }
+  return out;
+}
+
+}  // namespace
 
 std::string bench_table(const BenchReport& rep) {
   std::string out;
@@ -224,6 +302,11 @@ std::string bench_table(const BenchReport& rep) {
                 "flow %s, lanes %s\n\n",
                 rep.input_size, rep.clip_length, rep.backbone_width, rep.parameters / 1e6, rep.threads,
                 rep.precision.c_str(), rep.heads_precision.c_str(), rep.flow_method.c_str(), rep.lanes_source.c_str());
+  out += line;
+  std::snprintf(line, sizeof line, "CPU %s, commit %s; measured here: SGEMM %.0f GFLOP/s, 3x3 convolution %.0f GFLOP/s, bf16 GEMM %s\n\n",
+                rep.cpu.c_str(), rep.commit.c_str(), rep.machine.sgemm_gflops, rep.machine.conv3x3_gflops,
+                rep.machine.bf16_gemm_gflops > 0 ? (std::to_string(static_cast<int>(rep.machine.bf16_gemm_gflops)) + " GFLOP/s").c_str()
+                                                 : "not measured (fp32 run, or no bf16 kernels on this CPU)");
   out += line;
   out += "   N | clip ms (median [min, max]) | clip+new inputs ms | stream ms/frame (median [p25, p75]) |   FPS | speed-up | max |diff|\n";
   out += "-----|-----------------------------|--------------------|-------------------------------------|-------|----------|----------\n";
@@ -242,6 +325,7 @@ std::string bench_table(const BenchReport& rep) {
                   s.semantic_backbone_ms, s.clip_ms, s.roi_ms, s.lstm_ms, s.gather_ms, s.heads_ms, s.roi_computed);
     out += line;
   }
+  out += stage_rate_table(rep);
   return out;
 }
 
@@ -275,9 +359,20 @@ std::string bench_json(const BenchReport& rep) {
                          {"lstm", s.lstm_ms},
                          {"gather", s.gather_ms},
                          {"heads", s.heads_ms}}},
-                       {"roi_computed_per_frame", s.roi_computed}});
+                       {"roi_computed_per_frame", s.roi_computed},
+                       {"stages_gflop",
+                        {{"frame_backbone", r.flops.frame_backbone / 1e9},
+                         {"flow_backbone", r.flops.flow_backbone / 1e9},
+                         {"semantic_backbone", r.flops.semantic_backbone / 1e9},
+                         {"lstm", r.flops.lstm / 1e9},
+                         {"heads", r.flops.heads / 1e9},
+                         {"clip", r.flops.clip / 1e9}}}});
   }
-  json doc{{"results", results},
+  const auto& m = rep.machine;
+  json doc{{"commit", rep.commit},
+           {"cpu", rep.cpu},
+           {"machine_gflops", {{"sgemm", m.sgemm_gflops}, {"conv3x3", m.conv3x3_gflops}, {"bf16_gemm", m.bf16_gemm_gflops}}},
+           {"results", results},
            {"config",
             {{"input_size", rep.input_size},
              {"clip_length", rep.clip_length},

@@ -12,6 +12,7 @@
 
 #include "config/experiment.h"
 #include "infer/prediction.h"
+#include "model/machine.h"
 
 namespace toi::infer {
 
@@ -30,6 +31,14 @@ struct Spread {
 };
 Spread spread_of(std::vector<double> values);
 
+// FLOPs (2 x multiply-adds) of the streaming stages for one new frame, and of the whole clip.
+struct StageFlops {
+  double frame_backbone = 0, flow_backbone = 0, semantic_backbone = 0;
+  double lstm = 0;   // layer-1 input projections of the new frame's N boxes, both streams
+  double heads = 0;  // everything after the per-frame stages (attentions, DISG, LSTM recurrence, TRG, OIE)
+  double clip = 0;   // ImportanceNet::forward on the whole clip
+};
+
 struct BenchResult {
   int objects = 0;
   Spread clip_ms;              // forward on a prepared clip (the paper's ms/clip)
@@ -38,6 +47,7 @@ struct BenchResult {
   StageTimes stages;           // per-stage medians of the measured pushes
   double speedup = 0;          // clip_e2e_ms / stream_ms.median
   double max_abs_diff = 0;     // |streaming - clip| scores at the last frame
+  StageFlops flops;            // of the stages, to hold their times against the machine's rate
 };
 
 struct BenchReport {
@@ -45,6 +55,8 @@ struct BenchReport {
   int input_size = 0, clip_length = 0, backbone_width = 0, threads = 0;
   std::string precision, heads_precision, flow_method, lanes_source;
   int64_t parameters = 0;
+  std::string cpu, commit;     // model::cpu_description(); `git describe` of the source tree
+  model::MachineRate machine;  // measured in this process before the runs
 };
 
 // Runs the benchmark with `config` (model, data.clip_length, prep, infer); random weights.

@@ -20,6 +20,7 @@ toi_library(toi_model TORCH
     weights.cpp
     model_info.cpp
     onednn_gemm.cpp
+    machine.cpp
   DEPS toi_model_format toi_core
 )
 target_include_directories(toi_model PRIVATE ${TOI_DNNL_INCLUDE_DIR})

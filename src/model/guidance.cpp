@@ -1,6 +1,8 @@
 #include "model/guidance.h"
 #include "model/fp32_ops.h"
 
+#include <cmath>
+
 #include "core/error.h"
 #include "model/object_features.h"
 
@@ -23,6 +25,35 @@ torch::Tensor intention_mask(const torch::Tensor& intention, int64_t h, int64_t 
   return masks.index_select(0, which).unsqueeze(1).expand({intention.size(0), h, w}).contiguous();
 }
 
+namespace {
+
+// torch::nn::MultiheadAttention (LibTorch 1.13's multi_head_attention_forward, same operations
+// in the same order, so the same autocast casts) for queries whose keys and values are shared by
+// the objects of one clip: the scene is projected once per clip, not once per object (at paper
+// size 100 x 1024 x 2048 MACs an object, a quarter of the heads' work).
+// q: [Lq, V, E]; kv: [Lk, B, E]; clip_index: [V] int64 in [0, B) -> [Lq, V, E].
+torch::Tensor shared_scene_attention(torch::nn::MultiheadAttention attention, const torch::Tensor& q,
+                                     const torch::Tensor& kv, const torch::Tensor& clip_index) {
+  namespace F = torch::nn::functional;
+  const int64_t e = q.size(2), heads = attention->options.num_heads(), head_dim = e / heads;
+  const int64_t lq = q.size(0), v = q.size(1), lk = kv.size(0);
+  const torch::Tensor& w = attention->in_proj_weight;
+  const torch::Tensor& b = attention->in_proj_bias;
+  torch::Tensor query = F::linear(q, w.slice(0, 0, e), b.slice(0, 0, e)) * (1.0 / std::sqrt(head_dim));
+  auto key_value = F::linear(kv, w.slice(0, e), b.slice(0, e))  // [Lk, B, 2E], once per clip
+                       .index_select(1, clip_index).chunk(2, -1);  // 2 x [Lk, V, E]
+  auto heads_first = [&](const torch::Tensor& x, int64_t len) {   // [L, V, E] -> [V*heads, L, hd]
+    return x.contiguous().view({len, v * heads, head_dim}).transpose(0, 1);
+  };
+  torch::Tensor weights = F::softmax(torch::bmm(heads_first(query, lq), heads_first(key_value[0], lk).transpose(1, 2)), -1);
+  weights = F::dropout(weights, F::DropoutFuncOptions().p(attention->options.dropout()).training(attention->is_training()));
+  torch::Tensor out = torch::bmm(weights, heads_first(key_value[1], lk));  // [V*heads, Lq, hd]
+  out = out.transpose(0, 1).contiguous().view({lq, v, e});
+  return F::linear(out, attention->out_proj->weight, attention->out_proj->bias);
+}
+
+}  // namespace
+
 DriverIntentionSemanticsGuidanceImpl::DriverIntentionSemanticsGuidanceImpl(const ModelConfig& config,
                                                                            int64_t channels)
     : config_(config) {
@@ -40,10 +71,9 @@ torch::Tensor DriverIntentionSemanticsGuidanceImpl::forward(const torch::Tensor&
                                      config_.mask_a, config_.mask_b);
     fs = fs * m.to(fs.device(), fs.scalar_type()).unsqueeze(1);  // f_{i-s}
   }
-  torch::Tensor kv = fs.flatten(2).permute({2, 0, 1}).index_select(1, clip_index);  // [h*w, V, 2C]
-  torch::Tensor q = f_os.transpose(0, 1);                                           // [R*R, V, 2C]
-  torch::Tensor y = std::get<0>(attention_->forward(q, kv, kv, {}, /*need_weights=*/false));
-  return y.transpose(0, 1) + f_os;
+  torch::Tensor kv = fs.flatten(2).permute({2, 0, 1});  // [h*w, B, 2C]
+  torch::Tensor q = f_os.transpose(0, 1);                 // [R*R, V, 2C]
+  return shared_scene_attention(attention_, q, kv, clip_index).transpose(0, 1) + f_os;
 }
 
 torch::Tensor lanes_relative_to_objects(const torch::Tensor& lanes, const torch::Tensor& lane_valid,

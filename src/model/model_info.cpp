@@ -39,7 +39,9 @@ std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& c,
   add("backbones", images * resnet18_macs(c.backbone_width, c.input_size));
   if (spatial) add("spatial_attention", n * attention_macs(cells, cells, 2 * ch));
   if (disg) {
-    add("disg", ch * 2 * ch * map_cells + n * attention_macs(cells, map_cells, 2 * ch));
+    // 1x1 conv and the key / value projections once per clip; queries, scores and output per object.
+    const double e = 2 * ch;
+    add("disg", ch * e * map_cells + 2 * map_cells * e * e + n * (2 * cells * e * e + 2 * cells * map_cells * e));
   }
   if (spatial) add("oie_spatial_linear", n * 2 * ch * cells * h);
   if (temporal) {

@@ -5,5 +5,6 @@ toi_test(infer SOURCES
   streaming_test.cpp
   predict_test.cpp
   video_input_test.cpp
+  bench_test.cpp
   DEPS toi_infer toi_train toi_model toi_prep toi_data toi_core
   TORCH)

@@ -268,6 +268,33 @@ TEST(Intention, DisgOutputFollowsTheSelectedMask) {
   EXPECT_FALSE(torch::allclose(run(-c.beta - eps), run(0.0)));  // right vs straight
 }
 
+
+// DISG projects each clip's scene once and shares it among the clip's objects: the result and
+// the gradients must be those of LibTorch's MultiheadAttention on the per-object copies.
+TEST(Intention, DisgSharedSceneEqualsTorchAttentionPerObject) {
+  torch::manual_seed(4);
+  ModelConfig c = tiny_config();
+  c.use_intention = false;  // the attention alone: scene projection, then MHCA
+  DriverIntentionSemanticsGuidance disg(c, 16);
+  auto* project = disg->named_children()["project"]->as<torch::nn::Conv2d>();
+  auto attention = disg->named_children()["attention"]->as<torch::nn::MultiheadAttention>();
+  ASSERT_NE(project, nullptr);
+  ASSERT_NE(attention, nullptr);
+  torch::Tensor f_os = torch::randn({5, 9, 32}), scene = torch::rand({3, 16, 4, 5});  // V=5, B=3
+  torch::Tensor clip_index = torch::tensor({0, 0, 1, 2, 2}, torch::kLong);
+  torch::Tensor got = disg->forward(f_os, scene, torch::zeros({3}), clip_index);
+  torch::Tensor kv = project->forward(scene).flatten(2).permute({2, 0, 1}).index_select(1, clip_index);
+  torch::Tensor q = f_os.transpose(0, 1);
+  torch::Tensor want = std::get<0>(attention->forward(q, kv, kv, {}, false)).transpose(0, 1) + f_os;
+  EXPECT_TRUE(torch::allclose(got, want, 1e-5, 1e-6)) << (got - want).abs().max().item<float>();
+
+  got.sum().backward();
+  torch::Tensor grad_got = attention->in_proj_weight.grad().clone();
+  disg->zero_grad();
+  want.sum().backward();
+  torch::Tensor grad_want = attention->in_proj_weight.grad();
+  EXPECT_TRUE(torch::allclose(grad_got, grad_want, 1e-4, 1e-5));
+}
 // ---- invariances and the staged API --------------------------------------------------------
 TEST(Invariance, PermutingObjectsPermutesScores) {
   torch::manual_seed(4);

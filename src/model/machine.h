@@ -1,0 +1,27 @@
+#pragma once
+// What this CPU can do, measured in process: the rates a benchmark's stages are held against
+// (`toi bench`, bench/model_bench, bench/train_bench), and whether bf16 has fast kernels here.
+#include <string>
+
+namespace toi::model {
+
+struct MachineRate {
+  double sgemm_gflops = 0;      // best of a 2048^3 fp32 matrix product through BLAS and oneDNN
+  double conv3x3_gflops = 0;    // a 3x3 convolution, 128 -> 128 channels, 4 x 80 x 80, channels-last
+  double bf16_gemm_gflops = 0;  // a 2048^3 bf16 product in oneDNN; 0 where the CPU has no bf16 kernels
+  double peak() const;          // the largest of the three
+};
+
+// Best of 5 timed calls after a warm-up, at the current number of threads; restores the GEMM
+// backend. About 1 s (fp32 only) to 2 s.
+MachineRate measure_machine_rate(bool with_bf16);
+
+// LibTorch 1.13 runs bf16 convolutions and matrix products in oneDNN only on CPUs with AVX-512
+// (BW, VL, DQ; native bf16 arithmetic needs AVX512-BF16 or AMX); elsewhere they fall back to
+// reference kernels tens of times slower than fp32 (a paper-size frame: minutes).
+bool cpu_has_bf16_kernels();
+// "AMD EPYC (avx2, fma, avx512f, avx512_bf16)": the model name and the vector extensions
+// present among those that decide LibTorch's speed (Linux /proc/cpuinfo; "" elsewhere).
+std::string cpu_description();
+
+}  // namespace toi::model

@@ -1,0 +1,51 @@
+// `toi bench` (src/infer/bench.h): its report carries what a reader needs to judge a figure
+// (commit, CPU, the machine's measured rate, the FLOPs of each stage), and its streaming scores
+// equal the clip model's.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "infer/bench.h"
+#include "model/model_info.h"
+#include "stream_fixture.h"
+
+namespace toi::infer {
+namespace {
+
+TEST(Bench, ReportsMachineRateStageFlopsAndStreamingEqualsTheClip) {
+  ExperimentConfig config = test::tiny_config();
+  BenchOptions options;
+  options.objects = {3};
+  options.frames = 2;
+  options.warmup = 0;
+  options.clip_repetitions = 1;
+  options.width = 320;
+  options.height = 120;
+  const BenchReport report = run_bench(config, options, /*progress=*/false);
+  ASSERT_EQ(report.results.size(), 1u);
+  const BenchResult& r = report.results[0];
+  EXPECT_LT(r.max_abs_diff, 1e-4);
+  EXPECT_EQ(r.stream_ms.count, 2);
+  EXPECT_GT(report.machine.sgemm_gflops, 1.0);
+  EXPECT_GT(report.machine.conv3x3_gflops, 1.0);
+
+  // Stage FLOPs: one backbone image each, the new frame's share of the LSTM projection, and the
+  // rest of the clip's FLOPs in the heads.
+  const double image = 2.0 * model::resnet18_macs(config.model.backbone_width, config.model.input_size);
+  EXPECT_DOUBLE_EQ(r.flops.frame_backbone, image);
+  EXPECT_DOUBLE_EQ(r.flops.flow_backbone, image);
+  const int t = config.data.clip_length;
+  const double images = 2.0 * t + (r.flops.semantic_backbone > 0 ? 1.0 : 0.0);
+  EXPECT_NEAR(r.flops.clip, images * image + t * r.flops.lstm + r.flops.heads, 1e-6 * r.flops.clip);
+  EXPECT_GT(r.flops.heads, 0);
+
+  const auto doc = nlohmann::json::parse(bench_json(report));
+  EXPECT_TRUE(doc.contains("commit"));
+  EXPECT_FALSE(doc.at("cpu").get<std::string>().empty());
+  EXPECT_GT(doc.at("machine_gflops").at("sgemm").get<double>(), 1.0);
+  EXPECT_GT(doc.at("results")[0].at("stages_gflop").at("heads").get<double>(), 0.0);
+  const std::string table = bench_table(report);
+  EXPECT_NE(table.find("GFLOP/s achieved"), std::string::npos) << table;
+}
+
+}  // namespace
+}  // namespace toi::infer
