@@ -35,6 +35,7 @@ add culane "$ROOT"/fuzz/seeds/culane/*
 add mot "$ROOT"/fuzz/seeds/mot/*
 add calibration "$DATA"/kitti/raw/2011_09_26/calib_cam_to_cam.txt "$ROOT"/fuzz/seeds/calibration/*
 add yaw_csv "$ROOT"/fuzz/seeds/yaw_csv/*
+add rule_labels "$ROOT"/fuzz/seeds/rule_labels/*
 add manifest "$ROOT"/fuzz/seeds/manifest/*
 add checkpoint "$ROOT"/fuzz/seeds/checkpoint/*
 add config "$ROOT"/fuzz/seeds/config/* "$ROOT"/configs/*.yaml "$ROOT"/configs/*/*.yaml

@@ -5,6 +5,7 @@
 // that breaks an invariant, an error that does not name the file) is a finding: it is thrown as
 // toi::fuzz::Finding, which a fuzz target turns into an abort (libFuzzer keeps the input) and a
 // test into a failure.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -19,6 +20,7 @@
 #include "config/experiment.h"
 #include "core/error.h"
 #include "data/parsers.h"
+#include "data/rule_labels.h"
 
 namespace toi::fuzz {
 
@@ -142,6 +144,25 @@ inline void check_yaw_csv(std::string_view text) {
     const auto yaw = data::parse_yaw_csv(text, kOrigin);
     check(!yaw.empty(), "yaw csv: at least one frame");
     for (double v : yaw) check(is_finite(v), "yaw rates are finite");
+  });
+}
+
+// The rule side file: known rules, 0/1 labels, rows strictly sorted; writes back to what parses
+// to the same rows.
+inline void check_rule_labels(std::string_view text) {
+  rows_or_error([&] {
+    const auto rows = data::parse_rule_labels(text, kOrigin);
+    const auto& names = data::rule_label_names();
+    for (size_t i = 0; i < rows.size(); ++i) {
+      const auto& r = rows[i];
+      check(std::find(names.begin(), names.end(), r.rule) != names.end(), "rule side file: known rule");
+      check((r.label | r.straight | r.no_solid | r.sidewalk) <= 1 && r.frame >= 0 && r.obj_id >= 0,
+            "rule side file: 0/1 labels, non-negative ids");
+      check(i == 0 || std::make_pair(rows[i - 1].frame, rows[i - 1].obj_id) < std::make_pair(r.frame, r.obj_id),
+            "rule side file: rows strictly sorted");
+    }
+    const auto again = data::parse_rule_labels(data::format_rule_labels(rows), kOrigin);
+    check(again.size() == rows.size(), "rule side file: writes back to the same rows");
   });
 }
 

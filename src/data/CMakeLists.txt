@@ -2,6 +2,7 @@
 toi_library(toi_data SOURCES
   types.cpp
   parsers.cpp
+  rule_labels.cpp
   pchip.cpp
   dataset.cpp
   split.cpp

@@ -14,10 +14,12 @@
 #include <functional>
 #include <mutex>
 #include <thread>
+#include <tuple>
 
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/progress.h"
+#include "data/rule_labels.h"
 #include "synth/oxts.h"
 #include "synth/render.h"
 #include "synth/sim.h"
@@ -27,6 +29,19 @@ namespace {
 
 constexpr int kPreviewTiles = 16;
 constexpr double kDriveStartHour = 13.0;
+
+// The side file's rows of a drive's labels, sorted by (frame, obj_id) as the TOI file.
+std::vector<data::RuleLabel> rule_labels(std::vector<LabelRecord> labels) {
+  std::sort(labels.begin(), labels.end(),
+            [](const LabelRecord& a, const LabelRecord& b) { return std::tie(a.frame, a.obj_id) < std::tie(b.frame, b.obj_id); });
+  std::vector<data::RuleLabel> rows;
+  for (const auto& l : labels) {
+    const auto& c = l.counterfactual;
+    rows.push_back({l.frame, l.obj_id, l.label, l.matched ? rule_name(l.rule) : "none", l.flipped, c.straight,
+                    c.no_solid, c.sidewalk});
+  }
+  return rows;
+}
 
 std::string frame_name(int frame, const char* ext) {
   char buf[40];
@@ -124,8 +139,10 @@ DriveOutput run_drive(const SynthConfig& config, const std::string& out, int ind
       const Agent& a = agents[d.agent];
       if (d.visible_px < config.min_visible_px || d.y2 - d.y1 < config.min_box_height_px || d.x2 - d.x1 < 3) continue;
       if (d.visible_px < config.min_visible_fraction * d.full_area) continue;
-      const LabelDecision dec = decide_label(sim.facts(a), ego, config.rules);
-      LabelRecord rec{f, a.id, dec.label, dec.rule, a.kind, false};
+      const ObjectFacts facts = sim.facts(a);
+      const LabelDecision dec = decide_label(facts, ego, config.rules);
+      LabelRecord rec{f, a.id, dec.label, dec.rule, a.kind, false, dec.matched,
+                      counterfactual_labels(facts, ego, config.rules)};
       if (config.label_noise > 0 &&
           unit(hash3(static_cast<uint64_t>(config.seed) ^ 0x7015e, uint64_t(index) * 1000003 + uint64_t(f), uint64_t(a.id))) <
               config.label_noise) {
@@ -192,6 +209,7 @@ DriveOutput run_drive(const SynthConfig& config, const std::string& out, int ind
     on_frame();
   }
   atomic_write(out + "/annotations/toi/" + sum.id + ".txt", annotations);
+  atomic_write(out + "/annotations/rules/" + sum.id + ".txt", data::format_rule_labels(rule_labels(sum.labels)));
   atomic_write(raw + "/image_02/timestamps.txt", image_times);
   atomic_write(raw + "/oxts/timestamps.txt", oxts_times);
   return result;
@@ -320,6 +338,7 @@ SynthStats generate(const SynthConfig& config, const std::string& out_dir, const
   Scenarios::from_names(config.scenarios);  // validates the names
   const auto t0 = std::chrono::steady_clock::now();
   make_dirs(out_dir + "/annotations/toi");
+  make_dirs(out_dir + "/annotations/rules");
   write_calibration(out_dir);
 
   // preview frames: up to 16 tiles spread over the first drives

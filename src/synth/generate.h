@@ -8,6 +8,8 @@
 //   DIR/raw/2011_09_26/2011_09_26_drive_XXXX_sync/oxts/timestamps.txt
 //   DIR/raw/2011_09_26/calib_cam_to_cam.txt
 //   DIR/annotations/toi/XXXX.txt          frame obj_id x1 y1 x2 y2 label
+//   DIR/annotations/rules/XXXX.txt        per label: the deciding rule, counterfactual labels
+//                                         (data/rule_labels.h)
 //   DIR/lanes/XXXX/%010d.lines.txt        CULane lanes (pixels, bottom to top)
 //   DIR/semantic/XXXX/%010d.png           8-bit Cityscapes train ids
 //   DIR/flow/XXXX/%010d.flo               true flow frame t-1 -> t (with config.flow; t >= 1)
@@ -31,6 +33,8 @@ struct LabelRecord {
   Rule rule = Rule::kBottomUp;
   ObjectKind kind = ObjectKind::kCar;
   bool flipped = false;  // label noise flipped the rule's decision
+  bool matched = true;   // LabelDecision::matched (false: rule `none` in the side file)
+  Counterfactuals counterfactual;
 };
 
 struct DriveSummary {

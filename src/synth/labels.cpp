@@ -79,7 +79,22 @@ LabelDecision decide_label(const ObjectFacts& o, const EgoFacts& ego, const Rule
   if (o.place == Place::kSameDirectionLane && ahead && o.entering_ego_path) {
     return {o.ahead_m < r.cut_in_near_m ? 1 : 0, Rule::kBottomUp};
   }
-  return {0, Rule::kBottomUp};
+  return {0, Rule::kBottomUp, /*matched=*/false};
+}
+
+Counterfactuals counterfactual_labels(const ObjectFacts& o, const EgoFacts& ego, const RuleConfig& r) {
+  Counterfactuals c;
+  EgoFacts straight = ego;
+  straight.yaw_rate_deg_s = 0;
+  c.straight = decide_label(o, straight, r).label;
+  ObjectFacts dashed = o;
+  if (dashed.separating_marking == Marking::kSolid || dashed.separating_marking == Marking::kDoubleSolid)
+    dashed.separating_marking = Marking::kDashed;
+  c.no_solid = decide_label(dashed, ego, r).label;
+  ObjectFacts kerb = o;
+  if (!is_vehicle(kerb.kind)) kerb.on_carriageway = kerb.entering_ego_path = false;
+  c.sidewalk = decide_label(kerb, ego, r).label;
+  return c;
 }
 
 }  // namespace toi::synth

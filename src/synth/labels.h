@@ -56,6 +56,14 @@ struct EgoFacts {
 struct LabelDecision {
   int label = 0;  // 1 important
   Rule rule = Rule::kBottomUp;
+  bool matched = true;  // false: no rule made a case of the object (the bottom-up default, 0)
+};
+
+// The labels the rules give in three changed worlds (what the guidance modules exist for):
+struct Counterfactuals {
+  int straight = 0;  // the ego going straight (yaw rate 0): the intention rule's vehicles
+  int no_solid = 0;  // a dashed marking where a solid one separates an oncoming vehicle
+  int sidewalk = 0;  // a person or cyclist on the sidewalk instead of on / stepping onto the road
 };
 
 // The rules, first match wins (docs/synth.md):
@@ -67,5 +75,7 @@ struct LabelDecision {
 //                   important when near with a dashed or no marking
 //  bottom-up        the rest: important in the ego lane when near or closing, or cutting in
 LabelDecision decide_label(const ObjectFacts& object, const EgoFacts& ego, const RuleConfig& rules);
+// decide_label on the three changed worlds above (each the same object and ego otherwise).
+Counterfactuals counterfactual_labels(const ObjectFacts& object, const EgoFacts& ego, const RuleConfig& rules);
 
 }  // namespace toi::synth

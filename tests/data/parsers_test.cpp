@@ -1,5 +1,6 @@
 // Parsers on hand-written text: the good cases and every malformed case of each format.
 #include "data/parsers.h"
+#include "data/rule_labels.h"
 
 #include <gtest/gtest.h>
 
@@ -376,6 +377,27 @@ TEST(ParseYawCsv, ReadsFramesInOrder) {
   expect_error([] { parse_yaw_csv("0,1\n2,1\n", "y.csv"); }, "y.csv", 2, "expected frame 1");
   expect_error([] { parse_yaw_csv("0,1,2\n", "y.csv"); }, "y.csv", 1, "expected 2 columns");
   expect_error([] { parse_yaw_csv("frame,yaw\n", "y.csv"); }, "y.csv", 0, "no yaw rates");
+}
+
+TEST(ParseRuleLabels, RoundTripsAndRefusesBadRows) {
+  const std::vector<RuleLabel> rows{{0, 3, 1, "traffic_rule", false, 1, 1, 1},
+                                    {0, 7, 0, "none", true, 0, 0, 0},
+                                    {2, 1, 0, "intention", false, 1, 0, 0}};
+  const std::string text = format_rule_labels(rows);
+  EXPECT_EQ(text.rfind("# frame obj_id label rule", 0), 0u) << text;
+  const auto back = parse_rule_labels(text, "r.txt");
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_EQ(back[1].rule, "none");
+  EXPECT_TRUE(back[1].noise_flipped);
+  EXPECT_EQ(back[2].straight, 1);
+  EXPECT_EQ(format_rule_labels(back), text);
+  auto parse = [](const char* t) { return [t] { parse_rule_labels(t, "r.txt"); }; };
+  expect_error(parse("0 3 1 traffic_rule 0 1 1\n"), "r.txt", 1, "expected 8 columns");
+  expect_error(parse("0 3 2 traffic_rule 0 1 1 1\n"), "r.txt", 1, "label 0 or 1");
+  expect_error(parse("0 3 1 solid_line 0 1 1 1\n"), "r.txt", 1, "unknown rule 'solid_line'");
+  expect_error(parse("0 3 1 none 0 1 1 1\n0 3 1 none 0 1 1 1\n"), "r.txt", 2, "sorted by (frame, obj_id)");
+  expect_error(parse("-1 3 1 none 0 1 1 1\n"), "r.txt", 1, "non-negative frame");
+  expect_error(parse("0 3 1 none 0 1 7 1\n"), "r.txt", 1, "no_solid 0 or 1");
 }
 
 TEST(ReadFile, MissingFileNamesIt) {

@@ -109,6 +109,47 @@ TEST(SynthLabels, CrossingVehicleMattersOnlyWhileTurningAwayFromIt) {
   EXPECT_EQ(decide_label(x, kRight, kRules).label, 0);
 }
 
+// The counterfactual labels of the side file: each changes only the fact its rule is about.
+TEST(SynthLabels, CounterfactualsFlipOnlyTheirOwnRule) {
+  const Counterfactuals solid = counterfactual_labels(oncoming(Marking::kSolid, 15), kStraight, kRules);
+  EXPECT_EQ(solid.no_solid, 1);  // the solid line removed: the near oncoming car matters
+  EXPECT_EQ(solid.straight, 0);
+  EXPECT_EQ(solid.sidewalk, 0);
+  EXPECT_EQ(counterfactual_labels(oncoming(Marking::kSolid, 70), kStraight, kRules).no_solid, 0);  // far
+
+  ObjectFacts x;  // a crossing car on the ego's right while it turns left
+  x.kind = ObjectKind::kCar;
+  x.place = Place::kOtherRoad;
+  x.ahead_m = 18;
+  x.crosses_ego_path = true;
+  x.to_conflict_m = 12;
+  x.side = Side::kRight;
+  ASSERT_EQ(decide_label(x, kLeft, kRules).label, 1);
+  const Counterfactuals turning = counterfactual_labels(x, kLeft, kRules);
+  EXPECT_EQ(turning.straight, 0);  // going straight, it no longer matters
+  EXPECT_EQ(turning.no_solid, 1);
+  EXPECT_EQ(turning.sidewalk, 1);
+
+  ObjectFacts p;  // a pedestrian on the road near ahead
+  p.kind = ObjectKind::kPedestrian;
+  p.ahead_m = 14;
+  p.lateral_m = -2;
+  p.on_carriageway = true;
+  ASSERT_EQ(decide_label(p, kStraight, kRules).label, 1);
+  const Counterfactuals person = counterfactual_labels(p, kStraight, kRules);
+  EXPECT_EQ(person.sidewalk, 0);
+  EXPECT_EQ(person.straight, 1);
+  EXPECT_EQ(person.no_solid, 1);
+
+  ObjectFacts behind;  // a car behind the ego in another lane: no rule makes a case of it
+  behind.place = Place::kSameDirectionLane;
+  behind.ahead_m = -10;
+  const LabelDecision d = decide_label(behind, kStraight, kRules);
+  EXPECT_FALSE(d.matched);
+  EXPECT_EQ(d.label, 0);
+  EXPECT_TRUE(decide_label(oncoming(Marking::kSolid, 15), kStraight, kRules).matched);
+}
+
 TEST(SynthLabels, IntentionFollowsTheYawRateAgainstBeta) {
   EXPECT_EQ((EgoFacts{2.0, 5}).intention(kRules), Intention::kStraight);
   EXPECT_EQ((EgoFacts{2.5, 5}).intention(kRules), Intention::kLeft);

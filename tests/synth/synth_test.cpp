@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "core/text.h"
 #include "data/dataset.h"
 #include "data/parsers.h"
+#include "data/rule_labels.h"
 #include "prep/flow.h"
 #include "synth/generate.h"
 #include "synth/sim.h"
@@ -217,6 +219,56 @@ TEST_F(SynthSet, LabelProvenanceMatchesTheAnnotations) {
   }
   EXPECT_EQ(rows, stats_->labels);
   EXPECT_EQ(j["stats"]["labels"].get<int64_t>(), stats_->labels);
+}
+
+// The side file (annotations/rules/XXXX.txt) has one row per TOI row, the same label, a rule
+// that agrees with synth_labels.json (`none` where the bottom-up default decided), and its
+// counterfactual labels differ from the label only where the changed fact is the deciding one.
+TEST_F(SynthSet, RuleSideFileMatchesTheAnnotationsAndProvenance) {
+  const auto j = nlohmann::json::parse(read_file(dir_->str() + "/synth_labels.json"));
+  int64_t none = 0, flips = 0;
+  for (const auto& [id, labels] : j["drives"].items()) {
+    const std::string toi_path = dir_->str() + "/annotations/toi/" + id + ".txt";
+    const std::string rules_path = dir_->str() + "/annotations/rules/" + id + ".txt";
+    const auto ann = data::parse_toi(read_file(toi_path), toi_path);
+    const auto rules = data::parse_rule_labels(read_file(rules_path), rules_path);
+    ASSERT_EQ(rules.size(), ann.size()) << rules_path;
+    std::map<std::pair<int, int>, std::string> provenance;
+    for (const auto& l : labels) provenance[{l[0].get<int>(), l[1].get<int>()}] = l[3].get<std::string>();
+    for (size_t i = 0; i < ann.size(); ++i) {
+      const auto& r = rules[i];
+      ASSERT_EQ(r.frame, ann[i].frame);
+      ASSERT_EQ(r.obj_id, ann[i].obj_id);
+      EXPECT_EQ(r.label, ann[i].label);
+      const std::string& decided = provenance.at({r.frame, r.obj_id});
+      if (r.rule == "none") {
+        ++none;
+        EXPECT_EQ(decided, "bottom_up");
+        EXPECT_EQ(r.label ^ static_cast<int>(r.noise_flipped), 0);
+      } else {
+        EXPECT_EQ(r.rule, decided);
+      }
+      const int rule_label = r.label ^ static_cast<int>(r.noise_flipped);
+      if (r.straight != rule_label) {
+        ++flips;
+        EXPECT_EQ(r.rule, "intention") << "straight";
+      }
+      if (r.no_solid != rule_label) {
+        ++flips;
+        EXPECT_EQ(r.rule, "traffic_rule") << "no_solid";
+      }
+      if (r.sidewalk != rule_label) {
+        ++flips;
+        EXPECT_EQ(r.rule, "semantic_context") << "sidewalk";
+      }
+    }
+  }
+  EXPECT_GT(none, 0);
+  EXPECT_GT(flips, 0);
+  // Round trip: the text the writer makes parses back to the same rows.
+  const std::string path = dir_->str() + "/annotations/rules/0001.txt";
+  const auto rows = data::parse_rule_labels(read_file(path), path);
+  EXPECT_EQ(data::format_rule_labels(rows), read_file(path));
 }
 
 TEST(SynthDeterminism, SameSeedSameBytesOtherSeedDiffers) {
