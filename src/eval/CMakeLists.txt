@@ -5,4 +5,5 @@ toi_library(toi_eval SOURCES
   report.cpp
   paper_tables.cpp
   bootstrap.cpp
+  per_rule.cpp
   DEPS toi_core)

@@ -142,6 +142,7 @@ std::string metrics_table(const Evaluation& evaluation) {
   rows.push_back({"drive", "objects", "important", "AP", "F1", "Acc", "P", "R"});
   for (const auto& [drive, m] : evaluation.per_drive) rows.push_back(metric_cells(drive, m));
   rows.push_back(metric_cells("overall", evaluation.overall));
+  for (const auto& r : evaluation.per_rule) rows.push_back(metric_cells("rule:" + r.rule, r.metrics));
   return aligned_table(rows);
 }
 
@@ -187,6 +188,17 @@ std::string markdown_report(const Evaluation& evaluation, const ReportInfo& info
         "Figures are comparable only for the same data and split.\n\n";
 
   md << "## Per drive\n\n" << metrics_table(evaluation) << "\n";
+  if (!evaluation.per_rule.empty()) {
+    md << "## Per rule of the synthetic world\n\n"
+          "Each row: the important objects whose label that rule decided, against every unimportant "
+          "object scored (so a rule's AP says how well its cases rank above all negatives); 95 % CI by "
+          "drive bootstrap.\n\n";
+    std::vector<std::vector<std::string>> rule_rows{{"rule", "important", "AP", "95 % CI", "F1", "Acc"}};
+    for (const auto& r : evaluation.per_rule)
+      rule_rows.push_back({r.rule, std::to_string(r.metrics.positives), format_percent(r.metrics.ap),
+                           format_interval(r.ap_ci95), format_percent(r.metrics.f1), format_percent(r.metrics.accuracy)});
+    md << aligned_table(rule_rows) << "\n";
+  }
   md << "Confusion at " << evaluation.threshold << ": TP " << m.confusion.tp << ", FP "
      << m.confusion.fp << ", TN " << m.confusion.tn << ", FN " << m.confusion.fn << ".\n\n";
   if (!info.pr_curve_png.empty())

@@ -21,12 +21,21 @@ struct ScoredObject {
   double score = 0;    // predicted probability in [0, 1]
 };
 
+// The metrics of one rule group of a synthetic set (eval/per_rule.h): the important objects whose
+// label that rule decided, against every unimportant object scored.
+struct RuleMetrics {
+  std::string rule;
+  Metrics metrics;
+  Interval ap_ci95{std::nan(""), std::nan(""), 0};  // drive bootstrap, as Evaluation::ap_ci95
+};
+
 struct Evaluation {
   double threshold = 0.5;
   Metrics overall;                                         // every object pooled
   Interval ap_ci95{std::nan(""), std::nan(""), 0};         // drive-bootstrap 95 % CI of
                                                            // overall.ap (eval/bootstrap.h)
   std::vector<std::pair<std::string, Metrics>> per_drive;  // sorted by drive id
+  std::vector<RuleMetrics> per_rule;                       // synthetic sets with rule side files
 };
 
 // "[lo, hi]" in percent, or "n/a".
@@ -43,7 +52,8 @@ std::vector<ScoredObject> parse_scores_csv(const std::string& text, const std::s
 // A Markdown table with aligned columns; rows[0] is the header.
 std::string aligned_table(const std::vector<std::vector<std::string>>& rows);
 
-// A fixed-width table: one line per drive, then `overall` (AP, F1, Acc, P, R in percent).
+// A fixed-width table: one line per drive, then `overall` (AP, F1, Acc, P, R in percent), then
+// one `rule:NAME` line per rule group when there are any.
 std::string metrics_table(const Evaluation& evaluation);
 
 // What the Markdown report says about where the result came from.

@@ -5,10 +5,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
+#include <map>
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/text.h"
 #include "data/dataset.h"
+#include "data/rule_labels.h"
+#include "eval/per_rule.h"
 #include "model/importance_net.h"
 #include "model/weights.h"
 #include "eval/bootstrap.h"
@@ -19,6 +24,7 @@
 #include "train/trainer.h"
 
 namespace toi::train {
+namespace fs = std::filesystem;
 namespace {
 
 nlohmann::ordered_json metrics_json(const eval::Metrics& m) {
@@ -75,7 +81,45 @@ std::string evaluation_json(const eval::Evaluation& e, const std::string& split)
   nlohmann::ordered_json per;
   for (const auto& [drive, m] : e.per_drive) per[drive] = metrics_json(m);
   j["per_drive"] = per;
+  if (!e.per_rule.empty()) {
+    nlohmann::ordered_json rules;
+    for (const auto& r : e.per_rule) {
+      rules[r.rule] = metrics_json(r.metrics);
+      rules[r.rule]["ap_ci95"] = {r.ap_ci95.lo, r.ap_ci95.hi};
+    }
+    j["per_rule"] = rules;
+  }
   return j.dump(2);
+}
+
+std::string rules_dir_of(const std::string& annotations_dir) {
+  fs::path dir = fs::path(annotations_dir).lexically_normal();
+  if (dir.filename().empty()) dir = dir.parent_path();
+  return (dir.parent_path() / "rules").string();
+}
+
+std::vector<std::string> object_rules(const std::vector<eval::ScoredObject>& objects, const std::string& annotations_dir) {
+  const std::string dir = rules_dir_of(annotations_dir);
+  if (!fs::is_directory(dir)) return {};
+  std::map<std::string, std::map<std::pair<int, int>, std::string>> by_drive;  // drive -> (frame, obj) -> rule
+  for (const auto& o : objects) {
+    if (by_drive.count(o.drive_id)) continue;
+    const std::string path = dir + "/" + o.drive_id + ".txt";
+    auto& rows = by_drive[o.drive_id];
+    for (const auto& r : data::parse_rule_labels(read_file(path), path))
+      rows[std::make_pair(r.frame, r.obj_id)] = r.rule;
+  }
+  std::vector<std::string> rules;
+  for (const auto& o : objects) {
+    const auto& rows = by_drive.at(o.drive_id);
+    const auto it = rows.find(std::make_pair(o.frame, o.obj_id));
+    if (it == rows.end())
+      throw Error(dir + "/" + o.drive_id + ".txt", 0,
+                  "no row for frame " + std::to_string(o.frame) + ", object " + std::to_string(o.obj_id) +
+                      " of the annotations (expected the side file toi synth wrote with them)");
+    rules.push_back(it->second);
+  }
+  return rules;
 }
 
 namespace {
@@ -218,6 +262,9 @@ EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& re
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.clips = static_cast<int64_t>(d.clips.size());
   result.evaluation = evaluate_objects(result.objects, config.eval);
+  const auto rules = object_rules(result.objects, request.sources.annotations_dir);
+  if (!rules.empty())
+    result.evaluation.per_rule = eval::evaluate_per_rule(result.objects, rules, config.eval, data::rule_label_names());
   if (request.write_outputs) write_eval_outputs(config, request, result);
   return result;
 }

@@ -46,8 +46,14 @@ eval::Evaluation evaluate_objects(const std::vector<eval::ScoredObject>& objects
 // request.split and writes the outputs above.
 EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& request);
 
+// The rule that decided each object's label, from the rule side files of a synthetic set
+// (`toi synth`: ANNOTATIONS/../rules/DRIVE.txt beside ANNOTATIONS = .../annotations/toi); empty
+// when there is no such folder. Throws toi::Error naming the file when a drive's file is missing
+// or lacks a scored (frame, object).
+std::vector<std::string> object_rules(const std::vector<eval::ScoredObject>& objects, const std::string& annotations_dir);
+
 // metrics.json text: {"ap", "f1", "acc", "precision", "recall", "objects", "positives",
-// "tp", "fp", "tn", "fn", "ap_ci95": [lo, hi], "ci_resamples", "threshold", "split", "per_drive": {id: {...}}} (NaN as null).
+// "tp", "fp", "tn", "fn", "ap_ci95": [lo, hi], "ci_resamples", "threshold", "split", "per_drive": {id: {...}}, and on synthetic sets "per_rule": {rule: {..., "ap_ci95"}}} (NaN as null).
 std::string evaluation_json(const eval::Evaluation& evaluation, const std::string& split);
 
 }  // namespace toi::train

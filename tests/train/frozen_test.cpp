@@ -182,6 +182,18 @@ TEST_F(Frozen, TrainsAndEvaluatesInBothBackboneModes) {
     EXPECT_EQ(scored.evaluation.overall.objects, result.history[0].test.objects) << mode;
     // Frozen: the trainer's and the evaluation's scores agree (same maps from disk).
     EXPECT_NEAR(scored.evaluation.overall.accuracy, result.history[0].test.accuracy, 1e-12);
+    // A synthetic set: the metrics per rule group of its side files, in metrics.json too.
+    ASSERT_FALSE(scored.evaluation.per_rule.empty()) << mode;
+    int64_t positives = 0;
+    for (const auto& r : scored.evaluation.per_rule) {
+      positives += r.metrics.positives;
+      EXPECT_EQ(r.metrics.objects - r.metrics.positives,
+                scored.evaluation.overall.objects - scored.evaluation.overall.positives) << r.rule;
+    }
+    EXPECT_EQ(positives, scored.evaluation.overall.positives) << "every important label has its rule";
+    const std::string json = read_file(scored.out_dir + "/metrics.json");
+    EXPECT_NE(json.find("\"per_rule\""), std::string::npos);
+    EXPECT_NE(read_file(scored.out_dir + "/report.md").find("## Per rule"), std::string::npos);
   }
 }
 
