@@ -40,6 +40,31 @@ void draw_intention(cv::Mat& img, int intention, double yaw_rate) {
   put_label(img, buf, {cx + len, cy + 5}, {255, 255, 255}, 0.5);
 }
 
+// A filled triangle in the box's top-left corner, coloured by the ground truth.
+void draw_truth_tag(cv::Mat& img, const cv::Rect& r, int label) {
+  const int side = std::clamp(std::min(r.width, r.height) / 3, 6, 16);
+  const std::vector<cv::Point> tag{{r.x, r.y}, {r.x + side, r.y}, {r.x, r.y + side}};
+  cv::fillConvexPoly(img, tag, label == 1 ? kImportantColour : kUnimportantColour, cv::LINE_AA);
+}
+
+// `text` after a colour swatch at x; returns the x after it.
+int legend_item(cv::Mat& img, int x, int y, const cv::Scalar& colour, const std::string& text) {
+  cv::rectangle(img, cv::Rect(x, y - 9, 10, 10), colour, cv::FILLED);
+  put_label(img, text, {x + 14, y}, {255, 255, 255}, 0.42);
+  int baseline = 0;
+  return x + 14 + cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, 0.42, 1, &baseline).width + 12;
+}
+
+// Under the frame number: what the box colours and corner tags mean.
+void draw_legend(cv::Mat& img, bool with_truth) {
+  int x = 8 + legend_item(img, 8, 40, kImportantColour, "predicted important") - 8;
+  legend_item(img, x, 40, kUnimportantColour, "predicted not (box colour)");
+  if (!with_truth) return;
+  x = legend_item(img, 8, 58, kImportantColour, "truth important");
+  x = legend_item(img, x, 58, kUnimportantColour, "truth not (corner tag)");
+  put_label(img, "FN missed, FP false alarm", {x, 58}, {255, 255, 255}, 0.42);
+}
+
 }  // namespace
 
 cv::Mat draw_frame(const cv::Mat& bgr, const FrameResult& result, const std::vector<data::Lane>& lanes,
@@ -62,18 +87,24 @@ cv::Mat draw_frame(const cv::Mat& bgr, const FrameResult& result, const std::vec
       for (const auto& [x, y] : lane.points) pts.emplace_back(cvRound(x), cvRound(y));
       if (pts.size() >= 2) cv::polylines(img, pts, false, kLaneColour, 2, cv::LINE_AA);
     }
+  bool with_truth = false;
   for (const auto& o : result.objects) {
     const cv::Scalar colour = o.important ? kImportantColour : kUnimportantColour;
     const cv::Rect r = to_rect(o.box, img.size());
     cv::rectangle(img, r, colour, 2, cv::LINE_AA);
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%d: %.2f", o.track_id, o.score);
+    const bool known = o.label == 0 || o.label == 1;
+    if (known) draw_truth_tag(img, r, o.label);
+    with_truth |= known;
+    const char* miss = !known || o.label == static_cast<int>(o.important) ? "" : o.label == 1 ? " FN" : " FP";
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%d: %.2f%s", o.track_id, o.score, miss);
     put_label(img, buf, {r.x, std::max(12, r.y - 4)}, colour, 0.45);
   }
   draw_intention(img, result.intention, result.yaw_rate_deg_s);
   char buf[32];
   std::snprintf(buf, sizeof buf, "frame %d", result.frame);
   put_label(img, buf, {8, 20}, {255, 255, 255}, 0.5);
+  draw_legend(img, with_truth);
   return img;
 }
 

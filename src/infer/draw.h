@@ -1,6 +1,8 @@
 #pragma once
 // Pictures of what the model thinks, like the paper's figures: boxes red (important) / green
-// (unimportant) with their scores, the lanes, the driver intention (left / straight / right)
+// (unimportant) with their scores, the ground truth where the boxes came with labels (a corner
+// tag in the same colours, and FN / FP after the score of a miss / false alarm), a legend under
+// the frame number, the lanes, the driver intention (left / straight / right)
 // and, optionally, the TRG interaction gate as translucent masks over the objects: blue where
 // the object-lane interaction is penalised (p_c = alpha), yellow where it is kept (p_c = 1).
 #include <opencv2/core.hpp>

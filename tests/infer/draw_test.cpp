@@ -43,6 +43,25 @@ TEST(Draw, BoxesRedGreenAndGateBlueYellow) {
   EXPECT_EQ(no_gate.at<cv::Vec3b>(140, 60), cv::Vec3b(128, 128, 128));
 }
 
+// Prediction = box colour, ground truth = corner tag: a miss shows as a green box with a red tag.
+TEST(Draw, GroundTruthCornerTagAndLegend) {
+  const cv::Mat grey(240, 320, CV_8UC3, cv::Scalar(128, 128, 128));
+  InferConfig config;
+  config.draw_gate = false;
+  FrameResult f = two_objects();
+  EXPECT_EQ(draw_frame(grey, f, {}, config).at<cv::Vec3b>(58 - 4, 12), cv::Vec3b(128, 128, 128));  // no truth line
+  f.objects[0].label = 1;  // hit: red box, red tag
+  f.objects[1].label = 1;  // miss: green box, red tag
+  const cv::Mat out = draw_frame(grey, f, {}, config);
+  EXPECT_EQ(out.at<cv::Vec3b>(103, 23), cv::Vec3b(0, 0, 255));   // tag inside object 1's corner
+  EXPECT_EQ(out.at<cv::Vec3b>(103, 203), cv::Vec3b(0, 0, 255));  // tag of the missed object 2
+  EXPECT_EQ(out.at<cv::Vec3b>(130, 200), cv::Vec3b(0, 160, 0));  // its box stays the prediction's colour
+  EXPECT_EQ(out.at<cv::Vec3b>(140, 240), cv::Vec3b(128, 128, 128));  // inside: untouched
+  // Legend swatches: predicted important (red) on the first line, truth on the second.
+  EXPECT_EQ(out.at<cv::Vec3b>(36, 12), cv::Vec3b(0, 0, 255));
+  EXPECT_EQ(out.at<cv::Vec3b>(54, 12), cv::Vec3b(0, 0, 255));
+}
+
 TEST(Draw, LanesAreDrawn) {
   const cv::Mat black(240, 320, CV_8UC3, cv::Scalar(0, 0, 0));
   data::Lane lane;
