@@ -142,4 +142,72 @@ Interval bootstrap_ap_difference_ci(const std::vector<ScoredObject>& a,
   return interval_of(std::move(stats), options.level);
 }
 
+namespace {
+
+// The seeds of a row, sorted, all on one drive set (that of `drives` when given).
+std::vector<SortedObjects> sort_seeds(const std::vector<std::vector<ScoredObject>>& seeds,
+                                      const std::vector<std::string>* drives) {
+  if (seeds.empty()) throw Error("eval::bootstrap: a row needs at least one seed");
+  std::vector<SortedObjects> out;
+  for (const auto& objects : seeds) {
+    out.push_back(sort_objects(objects));
+    const auto& want = drives ? *drives : out.front().drives;
+    if (out.back().drives != want)
+      throw Error("eval::bootstrap: every seed and row must score the same drives (" +
+                  std::to_string(out.back().drives.size()) + " and " + std::to_string(want.size()) + " drives)");
+  }
+  return out;
+}
+
+// Mean over K seed indices drawn with replacement of stat(seed index).
+template <class Stat>
+double mean_over_drawn_seeds(size_t k, uint64_t& state, Stat stat) {
+  double sum = 0;
+  for (size_t i = 0; i < k; ++i) sum += stat(k == 1 ? 0 : splitmix64(state) % k);
+  return sum / static_cast<double>(k);
+}
+
+}  // namespace
+
+Interval bootstrap_seeds_ap_ci(const std::vector<std::vector<ScoredObject>>& a, const BootstrapOptions& options) {
+  check(options);
+  const auto sa = sort_seeds(a, nullptr);
+  const int d = static_cast<int>(sa.front().drives.size());
+  if (d == 0) return {kNaN, kNaN, 0};
+  uint64_t state = options.seed ^ 0x7365656473617021ULL;
+  std::vector<std::vector<int>> w;
+  for (const auto& s : sa) w.emplace_back(s.scores.size());
+  std::vector<double> stats;
+  for (int r = 0; r < options.resamples; ++r) {
+    const auto counts = draw_counts(d, state);
+    stats.push_back(mean_over_drawn_seeds(sa.size(), state, [&](size_t s) { return resampled_ap(sa[s], counts, w[s]); }));
+  }
+  return interval_of(std::move(stats), options.level);
+}
+
+Interval bootstrap_seeds_ap_difference_ci(const std::vector<std::vector<ScoredObject>>& a,
+                                          const std::vector<std::vector<ScoredObject>>& b,
+                                          const BootstrapOptions& options) {
+  check(options);
+  if (a.size() != b.size())
+    throw Error("eval::bootstrap: paired rows need the same number of seeds (" + std::to_string(a.size()) + " and " +
+                std::to_string(b.size()) + ")");
+  const auto sa = sort_seeds(a, nullptr);
+  const auto sb = sort_seeds(b, &sa.front().drives);
+  const int d = static_cast<int>(sa.front().drives.size());
+  if (d == 0) return {kNaN, kNaN, 0};
+  uint64_t state = options.seed ^ 0x7365656470616972ULL;
+  std::vector<std::vector<int>> wa, wb;
+  for (const auto& s : sa) wa.emplace_back(s.scores.size());
+  for (const auto& s : sb) wb.emplace_back(s.scores.size());
+  std::vector<double> stats;
+  for (int r = 0; r < options.resamples; ++r) {
+    const auto counts = draw_counts(d, state);
+    stats.push_back(mean_over_drawn_seeds(sa.size(), state, [&](size_t s) {
+      return resampled_ap(sa[s], counts, wa[s]) - resampled_ap(sb[s], counts, wb[s]);
+    }));
+  }
+  return interval_of(std::move(stats), options.level);
+}
+
 }  // namespace toi::eval

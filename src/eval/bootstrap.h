@@ -29,6 +29,18 @@ Interval bootstrap_ap_difference_ci(const std::vector<ScoredObject>& a,
                                     const std::vector<ScoredObject>& b,
                                     const BootstrapOptions& options);
 
+// Rows trained with K seeds (ablations): `a[s]` are the objects seed s of a row scored, every
+// seed on the same drives. Each resample draws the drives with replacement (one draw shared by
+// all seeds and both rows) and K seed indices with replacement (the same indices for both rows,
+// whose seed s was trained with the same train.seed), and takes the mean over the drawn seeds of
+// the pooled AP of the drawn drives; so the interval holds both the drive and the seed variance.
+// The statistic of bootstrap_seeds_ap_ci is that mean AP; of the paired difference, the mean of
+// AP(a_s) - AP(b_s). K = 1 reduces to the intervals above. Throws toi::Error on no seed, a
+// different seed count or drive set between rows or seeds.
+Interval bootstrap_seeds_ap_ci(const std::vector<std::vector<ScoredObject>>& a, const BootstrapOptions& options);
+Interval bootstrap_seeds_ap_difference_ci(const std::vector<std::vector<ScoredObject>>& a,
+                                          const std::vector<std::vector<ScoredObject>>& b,
+                                          const BootstrapOptions& options);
 // AP of objects with integer weights (a weight-k object counts k times); the weighted form of
 // average_precision (identical for unit weights). scores must be sorted descending.
 double weighted_average_precision(const std::vector<double>& sorted_scores,

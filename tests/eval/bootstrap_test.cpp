@@ -121,6 +121,38 @@ TEST(BootstrapCi, PairedDifferenceOfAModelWithItselfIsZero) {
   EXPECT_THROW(bootstrap_ap_difference_ci(objects, other, options), Error);
 }
 
+// Rows with K seeds: one seed is the drive bootstrap; seeds that disagree widen the interval
+// (the seed variance is in it); a row paired with itself differs by 0; a row better on every
+// seed and drive is ahead on every resample.
+TEST(BootstrapSeeds, HoldDriveAndSeedVarianceAndPairBySeed) {
+  BootstrapOptions options;
+  options.resamples = 400;
+  const auto one = synthetic_drives(10, 60, 5);
+  const Interval k1 = bootstrap_seeds_ap_ci({one}, options);
+  EXPECT_GT(k1.resamples, 300);
+  EXPECT_LT(k1.lo, k1.hi);
+  // Three identical seeds: the same spread as one (drive variance only).
+  const Interval same = bootstrap_seeds_ap_ci({one, one, one}, options);
+  EXPECT_NEAR(same.hi - same.lo, k1.hi - k1.lo, 0.35 * (k1.hi - k1.lo));
+  // Seeds of very different quality: a wider interval than any one seed's.
+  auto noisy = one, perfect = one;
+  for (auto& o : noisy) o.score = 0.5;  // no information: AP = the positive rate
+  for (auto& o : perfect) o.score = o.label;
+  const Interval mixed = bootstrap_seeds_ap_ci({noisy, one, perfect}, options);
+  EXPECT_GT(mixed.hi - mixed.lo, 1.5 * (k1.hi - k1.lo));
+
+  const Interval self = bootstrap_seeds_ap_difference_ci({one, noisy}, {one, noisy}, options);
+  EXPECT_DOUBLE_EQ(self.lo, 0.0);
+  EXPECT_DOUBLE_EQ(self.hi, 0.0);
+  const Interval ahead = bootstrap_seeds_ap_difference_ci({perfect, perfect}, {one, noisy}, options);
+  EXPECT_GT(ahead.lo, 0.0);
+  EXPECT_THROW(bootstrap_seeds_ap_difference_ci({one}, {one, one}, options), Error);
+  auto other = one;
+  other.back().drive_id = "elsewhere";
+  EXPECT_THROW(bootstrap_seeds_ap_ci({one, other}, options), Error);
+  EXPECT_THROW(bootstrap_seeds_ap_ci({}, options), Error);
+}
+
 TEST(BootstrapCi, UndefinedWithoutDrivesOrPositives) {
   BootstrapOptions options;
   EXPECT_TRUE(std::isnan(bootstrap_ap_ci({}, options).lo));
