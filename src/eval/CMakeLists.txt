@@ -6,4 +6,5 @@ toi_library(toi_eval SOURCES
   paper_tables.cpp
   bootstrap.cpp
   per_rule.cpp
+  seed_table.cpp
   DEPS toi_core)
