@@ -20,7 +20,7 @@ endif()
 
 # ---- dependencies (all from Debian bookworm) --------------------------------
 find_package(Torch REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video videoio optflow calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video videoio optflow calib3d saliency)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)

@@ -7,6 +7,7 @@ toi_library(toi_prep SOURCES
   lanes.cpp
   prepare.cpp
   semantic.cpp
+  saliency.cpp
   DEPS toi_data toi_core ${OpenCV_LIBS} nlohmann_json::nlohmann_json spdlog::spdlog)
 target_compile_definitions(toi_prep PRIVATE TOI_VERSION="${PROJECT_VERSION}")
 
