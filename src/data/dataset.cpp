@@ -84,7 +84,11 @@ void attach_raw(Drive& drive, const std::string& raw_root) {
                       "), found " + std::to_string(records.size()));
     }
     drive.yaw_rate_deg_s.clear();
-    for (const auto& rec : records) drive.yaw_rate_deg_s.push_back(rec.yaw_rate_deg_s());
+    drive.forward_speed_m_s.clear();
+    for (const auto& rec : records) {
+      drive.yaw_rate_deg_s.push_back(rec.yaw_rate_deg_s());
+      drive.forward_speed_m_s.push_back(rec.forward_speed());
+    }
   }
 }
 

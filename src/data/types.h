@@ -84,6 +84,7 @@ struct Drive {
   std::string annotation_file; // where the rows came from
   std::vector<AnnotationRow> rows;       // sorted by (frame, obj_id)
   std::vector<double> yaw_rate_deg_s;    // per frame (from OXTS); empty when no OXTS
+  std::vector<double> forward_speed_m_s; // per frame (OXTS vf); empty when no OXTS folder
   int num_frames = 0;          // frames of the drive (images, else last annotated frame + 1)
   int image_width = 1242;      // pixels of the original frames
   int image_height = 375;

@@ -20,6 +20,12 @@ toi_library(toi_model TORCH
     weights.cpp
     model_info.cpp
     onednn_gemm.cpp
+    baselines/baseline_head.cpp
+    baselines/goal.cpp
+    baselines/zhang.cpp
+    baselines/li.cpp
+    baselines/ohnbar_visual.cpp
+    baselines/yolo_prior.cpp
   DEPS toi_model_format toi_core
 )
 target_include_directories(toi_model PRIVATE ${TOI_DNNL_INCLUDE_DIR})

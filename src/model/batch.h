@@ -22,6 +22,10 @@ struct ClipBatch {
   torch::Tensor lanes;       // L: [B, 4, 10, 2] float lane points (x, y) / S in [0, 1]
   torch::Tensor lane_valid;  // [B, 4] bool: lane present
   torch::Tensor yaw_rate;    // E: [B] float deg/s (+ = turning left)
+  // ---- ego motion for the Table 2 baselines (model/baselines; may stay undefined) ----
+  torch::Tensor speed;            // [B] float m/s OXTS forward speed at the clip's last frame (0 without OXTS)
+  torch::Tensor future_yaw_rate;  // [B, K] float deg/s at the K = model.future_frames frames after the clip
+  torch::Tensor future_speed;     // [B, K] float m/s likewise (the drive's last record repeats past its end)
 };
 
 struct ModelOutput {
@@ -32,6 +36,8 @@ struct ModelOutput {
   torch::Tensor gate_p;      // [B, N] TRG gate probability p (undefined when unused)
   torch::Tensor gate_pc;     // [B, N] p_c applied (1 or alpha; undefined when unused)
   torch::Tensor intention;   // [B] int64: +1 left (E > beta), -1 right (E < -beta), 0 straight
+  torch::Tensor aux_loss;    // [] auxiliary loss of a baseline, weighted, added to the training loss
+                             //   (Li, in training with the batch's future targets; else undefined)
 };
 
 }  // namespace toi::model

@@ -11,7 +11,10 @@ struct ModelConfig {
   // ---- which model (the harness: train/model_kind.h) ----
   std::string kind = "importance_net";  // importance_net (the paper's network, gradient steps) |
                                         // a box-level baseline fitted on hand features
-                                        // (src/baselines): heuristic | logreg | mlp | xgboost | ohnbar
+                                        // (src/baselines): heuristic | logreg | mlp | xgboost | ohnbar |
+                                        // a Table 2 network baseline trained like importance_net
+                                        // (src/model/baselines): goal | zhang | li | ohnbar_visual | yolo |
+                                        // saliency (training-free, OpenCV, scored from the frames)
 
   // ---- sizes (paper: W = H = 320, C = 512, C' = 256, W' = H' = 10) ----
   int input_size = 320;        // W = H of V, M, G
@@ -55,6 +58,13 @@ struct ModelConfig {
                                // members, each trained on its own loss; the score is the mean
                                // of their probabilities (needs box_features > 0, use_trg=false)
 
+  // ---- Table 2 baselines (src/model/baselines, docs/baselines.md "Table 2") ----
+  int future_frames = 10;      // K: OXTS frames after the clip for Goal's goal and Li's auxiliary targets (1 s at 10 Hz)
+  int goal_hidden = 64;        // G: width of Goal's goal encoder
+  int graph_layers = 2;        // graph convolutions (Zhang) / graph-attention layers (Li)
+  double aux_weight = 0.5;     // Li: weight of the auxiliary ego action + trajectory loss
+  std::string saliency_method = "spectral";  // saliency row: spectral (residual) | fine_grained
+
   // ---- execution ----
   bool channels_last = true;   // backbones in channels-last memory format (oneDNN, ~4x faster here)
   std::string precision = "fp32";  // fp32 | bf16: autocast of the per-frame stages (backbones, LSTM input projection)
@@ -65,8 +75,10 @@ struct ModelConfig {
 
   template <class V>
   void visit(V& v) {
-    v.choice("kind", kind, {"importance_net", "heuristic", "logreg", "mlp", "xgboost", "ohnbar"},
-             "the paper's network, or a box-level baseline (configs/baselines/, docs/baselines.md)");
+    v.choice("kind", kind, {"importance_net", "heuristic", "logreg", "mlp", "xgboost", "ohnbar", "goal", "zhang",
+                            "li", "ohnbar_visual", "yolo", "saliency"},
+             "the paper's network, a box-level baseline (configs/baselines/) or a Table 2 baseline "
+             "(configs/ablation/table2_row*.yaml; docs/baselines.md)");
     v.field("input_size", input_size, "W = H of V, M, G (pixels)");
     v.field("backbone_width", backbone_width, "ResNet18 stage-1 channels (64 = torchvision); C = 8 x width");
     v.field("roi_size", roi_size, "W' = H' of ROI pooling");
@@ -96,6 +108,11 @@ struct ModelConfig {
     v.choice("box_norm", box_norm, {"quantile", "zscore"}, "normalisation of the hand features, fitted on the training clips");
     v.field("box_dropout", box_dropout, "dropout inside the hand-feature encoder");
     v.field("box_ensemble", box_ensemble, "members of the hand-feature head (scores averaged; needs use_trg=false)");
+    v.field("future_frames", future_frames, "K: OXTS frames after the clip (Goal's goal, Li's auxiliary targets)");
+    v.field("goal_hidden", goal_hidden, "width of Goal's goal encoder");
+    v.field("graph_layers", graph_layers, "graph convolutions (Zhang) / graph-attention layers (Li)");
+    v.field("aux_weight", aux_weight, "Li: weight of the auxiliary ego action + trajectory loss");
+    v.choice("saliency_method", saliency_method, {"spectral", "fine_grained"}, "saliency row: OpenCV static saliency method");
     v.field("channels_last", channels_last, "backbones in channels-last memory format");
     v.choice("precision", precision, {"fp32", "bf16"}, "precision of the per-frame stages: backbones and the LSTM input projection");
     v.field("pretrained", pretrained, "torchvision resnet18 .pth for every backbone (empty: random)");

@@ -3,6 +3,7 @@
 #include <ATen/autocast_mode.h>
 
 #include "core/error.h"
+#include "model/baselines/baseline_head.h"
 #include "model/onednn_gemm.h"
 #include "model/roi_pool.h"
 #include "model/weights.h"
@@ -48,6 +49,38 @@ ImportanceNetImpl::ImportanceNetImpl(const ModelConfig& config) : config_(config
   require(config.hidden % config.heads == 0, "hidden must be divisible by heads");
   require(config.backbone_batch > 0, "backbone_batch must be positive");
   set_gemm_backend(parse_gemm_backend(config.gemm));  // process-wide: the last net built decides
+  if (is_table2_kind(config.kind)) {
+    build_baseline(config);
+  } else {
+    build_network(config);
+  }
+  for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic}) {
+    ResNet18Backbone bb = backbone(kind);
+    if (!bb) continue;
+    if (!config.pretrained.empty()) load_torchvision_resnet18(config.pretrained, *bb);
+    if (config.channels_last) {
+      torch::NoGradGuard no_grad;
+      for (auto& p : bb->parameters())
+        if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
+    }
+  }
+}
+
+void ImportanceNetImpl::build_baseline(const ModelConfig& config) {
+  const BaselineNeeds needs = baseline_needs(config);
+  spatial_ = needs.roi_mean;
+  temporal_ = needs.projection;
+  flow_ = needs.flow;
+  disg_ = scene_from_frame_ = needs.scene;
+  const int64_t channels = 8 * static_cast<int64_t>(config.backbone_width);
+  if (needs.images()) frame_backbone_ = register_module("frame_backbone", ResNet18Backbone(config.backbone_width));
+  if (flow_) flow_backbone_ = register_module("flow_backbone", ResNet18Backbone(config.backbone_width));
+  require(config.box_features >= 0, "box_features must be >= 0");
+  if (config.box_features > 0) box_encoder_ = register_module("box_features", BoxFeatureEncoder(config));
+  baseline_ = register_module("baseline", make_baseline_head(config, channels));
+}
+
+void ImportanceNetImpl::build_network(const ModelConfig& config) {
   const bool image_free = config.image_free;
   spatial_ = config.use_spatial && !image_free;
   temporal_ = config.use_temporal && !image_free;
@@ -58,6 +91,7 @@ ImportanceNetImpl::ImportanceNetImpl(const ModelConfig& config) : config_(config
   const int64_t channels = 8 * static_cast<int64_t>(config.backbone_width);
   const int64_t cells = static_cast<int64_t>(config.roi_size) * config.roi_size;
 
+  flow_ = spatial_ || temporal_;
   if (spatial_ || temporal_) {
     frame_backbone_ = register_module("frame_backbone", ResNet18Backbone(config.backbone_width));
     flow_backbone_ = register_module("flow_backbone", ResNet18Backbone(config.backbone_width));
@@ -85,17 +119,6 @@ ImportanceNetImpl::ImportanceNetImpl(const ModelConfig& config) : config_(config
     const std::string suffix = "_m" + std::to_string(k + 1);
     member_encoders_.push_back(register_module("box_features" + suffix, BoxFeatureEncoder(config)));
     member_oies_.push_back(register_module("oie" + suffix, ObjectImportanceEstimation(config, spatial_ ? 2 * channels * cells : 0)));
-  }
-
-  for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic}) {
-    ResNet18Backbone bb = backbone(kind);
-    if (!bb) continue;
-    if (!config.pretrained.empty()) load_torchvision_resnet18(config.pretrained, *bb);
-    if (config.channels_last) {
-      torch::NoGradGuard no_grad;
-      for (auto& p : bb->parameters())
-        if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
-    }
   }
 }
 
@@ -154,7 +177,9 @@ torch::Tensor ImportanceNetImpl::roi_features(const torch::Tensor& maps, const t
 
 torch::Tensor ImportanceNetImpl::lstm_input_projection(Stream stream, const torch::Tensor& roi) {
   require(temporal_, "lstm_input_projection: this config has no temporal path");
-  Lstm lstm = stream == Stream::kFrame ? ofe_->frame_lstm() : ofe_->flow_lstm();
+  Lstm lstm = baseline_ ? baseline_->lstm(stream == Stream::kFrame ? 0 : 1)
+                        : stream == Stream::kFrame ? ofe_->frame_lstm() : ofe_->flow_lstm();
+  require(!lstm.is_empty(), "lstm_input_projection: this config has no LSTM of that stream");
   PrecisionScope precision(config_.precision);
   return lstm->input_projection(roi).to(torch::kFloat);
 }
@@ -178,7 +203,10 @@ HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {
   in.lanes = batch.lanes;
   in.lane_valid = batch.lane_valid;
   in.yaw_rate = batch.yaw_rate;
-  if (!spatial_ && !temporal_) return in;
+  in.speed = batch.speed;
+  in.future_yaw_rate = batch.future_yaw_rate;
+  in.future_speed = batch.future_speed;
+  if (!spatial_ && !temporal_ && !disg_) return in;
 
   const int64_t b = in.boxes.size(0), n = in.boxes.size(1), t = in.boxes.size(2);
   auto maps_of = [&](BackboneKind kind, const torch::Tensor& images, const torch::Tensor& maps, const char* what) {
@@ -187,7 +215,7 @@ HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {
     return maps.to(torch::kFloat).flatten(0, 1);
   };
   torch::Tensor frame_maps = maps_of(BackboneKind::kFrame, batch.frames, batch.frame_maps, "frames");
-  torch::Tensor flow_maps = maps_of(BackboneKind::kFlow, batch.flows, batch.flow_maps, "flows");
+  torch::Tensor flow_maps = flow_ ? maps_of(BackboneKind::kFlow, batch.flows, batch.flow_maps, "flows") : frame_maps;
   require(frame_maps.size(0) == b * t && flow_maps.size(0) == b * t, "frames / flows must be [B, T, ...] with T of boxes");
 
   torch::Tensor flat_valid = in.valid.flatten().nonzero().squeeze(1);  // [V]
@@ -196,6 +224,7 @@ HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {
   torch::Tensor boxes_v = pack_valid(in.boxes, flat_valid).flatten(0, 1);  // [V*T, 4]
   torch::Tensor map_index = (clip_index.unsqueeze(1) * t + torch::arange(t, torch::kLong).unsqueeze(0)).flatten();
   for (auto stream : {Stream::kFrame, Stream::kFlow}) {
+    if (stream == Stream::kFlow && !flow_) continue;
     const torch::Tensor& maps = stream == Stream::kFrame ? frame_maps : flow_maps;
     torch::Tensor roi = roi_features(maps, boxes_v, map_index);  // [V*T, C, R, R]
     torch::Tensor per_object = roi.view({v, t, roi.size(1), roi.size(2), roi.size(3)});
@@ -208,7 +237,7 @@ HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {
     }
   }
   if (disg_) {
-    if (!config_.use_semantics) {
+    if (scene_from_frame_ || !config_.use_semantics) {
       in.semantic_maps = frame_maps.view({b, t, frame_maps.size(1), frame_maps.size(2), frame_maps.size(3)}).select(1, t - 1);
     } else if (batch.semantic.defined()) {
       in.semantic_maps = backbone_maps(BackboneKind::kSemantic, batch.semantic);
@@ -221,6 +250,13 @@ HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {
 }
 
 ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
+  if (baseline_) {
+    torch::Tensor h;  // [B, N, H] hand-feature embedding (Ohn-Bar's attributes)
+    if (box_encoder_) h = box_encoder_->forward(in.box_features) * in.valid.unsqueeze(2).to(torch::kFloat);
+    ModelOutput out = baseline_->forward(in, h);
+    out.intention = intention_class(in.yaw_rate, config_.beta);
+    return out;
+  }
   const torch::Tensor& valid = in.valid;
   const int64_t t = in.boxes.size(2);
   torch::Tensor flat_valid = valid.flatten().nonzero().squeeze(1);
@@ -294,6 +330,17 @@ ImportanceNet converted_copy(const ImportanceNet& net, torch::ScalarType dtype) 
 std::vector<std::pair<std::string, int64_t>> ImportanceNetImpl::parameters_by_module() const {
   std::vector<std::pair<std::string, int64_t>> out;
   for (const auto& child : named_children()) {
+    if (child.value().get() == baseline_.get()) {  // a baseline head: its own parts
+      for (const auto& part : baseline_->named_children()) {
+        int64_t count = 0;
+        for (const auto& p : part.value()->parameters()) count += p.numel();
+        out.emplace_back("baseline." + part.key(), count);
+      }
+      int64_t own = 0;  // parameters registered on the head itself (Zhang's global token)
+      for (const auto& p : baseline_->named_parameters(false)) own += p.value().numel();
+      if (own > 0) out.emplace_back("baseline", own);
+      continue;
+    }
     int64_t count = 0;
     for (const auto& p : child.value()->parameters()) count += p.numel();
     out.emplace_back(child.key(), count);

@@ -45,6 +45,7 @@
 #include "model/batch.h"
 #include "model/config.h"
 #include "model/guidance.h"
+#include "model/head_inputs.h"
 #include "model/lstm.h"
 #include "model/object_features.h"
 #include "model/estimation.h"
@@ -54,22 +55,7 @@ namespace toi::model {
 enum class BackboneKind { kFrame, kFlow, kSemantic };  // N_V on V, N_M on M, N_G on G
 enum class Stream { kFrame, kFlow };                   // the two temporal LSTM streams
 
-// Everything heads() needs: the per-object results of the per-frame stages + the clip inputs.
-// Fields of a path that the config switches off may stay undefined.
-struct HeadInputs {
-  torch::Tensor frame_roi_mean;   // [B, N, C, R, R] mean over T of ROI features of V   (use_spatial)
-  torch::Tensor flow_roi_mean;    // [B, N, C, R, R] mean over T of ROI features of M   (use_spatial)
-  torch::Tensor frame_projection; // [B, N, T, 4H] layer-1 input projection, V stream  (use_temporal)
-  torch::Tensor flow_projection;  // [B, N, T, 4H] layer-1 input projection, M stream  (use_temporal)
-  torch::Tensor semantic_maps;    // [B, C, h, w] N_G(G); the last frame's N_V map when
-                                  //   use_semantics=false                           (use_disg)
-  torch::Tensor boxes;            // [B, N, T, 4] x1y1x2y2 input pixels
-  torch::Tensor box_features;     // [B, N, F] hand features                          (box_features > 0)
-  torch::Tensor valid;            // [B, N] bool
-  torch::Tensor lanes;            // [B, lanes, lane_points, 2] (x, y) / S
-  torch::Tensor lane_valid;       // [B, lanes] bool
-  torch::Tensor yaw_rate;         // [B] deg/s
-};
+class BaselineHeadImpl;  // model/baselines/baseline_head.h
 
 class ImportanceNetImpl : public torch::nn::Module {
  public:
@@ -98,6 +84,15 @@ class ImportanceNetImpl : public torch::nn::Module {
   // x [M, F]. No-op without box features. The statistics are buffers, saved in checkpoints.
   void fit_box_statistics(const torch::Tensor& x);
   bool has_box_features() const { return !box_encoder_.is_empty(); }
+  // A Table 2 baseline (model.kind goal | zhang | li | ohnbar_visual | yolo): its head replaces
+  // the paper's heads; the shared stages compute what it reads (baseline_needs).
+  bool is_baseline() const { return baseline_ != nullptr; }
+  // What prepare() computes, for the streaming estimator to mirror: ROI means over T, LSTM
+  // layer-1 projections, the M stream besides V, semantic_maps (from G, or the last V map).
+  bool computes_roi_mean() const { return spatial_; }
+  bool computes_projection() const { return temporal_; }
+  bool computes_flow() const { return flow_; }
+  bool computes_scene() const { return disg_; }
 
   // ---- introspection -------------------------------------------------------------------------
   const ModelConfig& config() const { return config_; }
@@ -112,8 +107,14 @@ class ImportanceNetImpl : public torch::nn::Module {
   void average_members(ModelOutput& out, const torch::Tensor& z_without_h,
                        const torch::Tensor& box_features, const torch::Tensor& valid_f);
 
+  void build_network(const ModelConfig& config);   // the paper's parts, per switch
+  void build_baseline(const ModelConfig& config);  // backbones a baseline reads + its head
+
   ModelConfig config_;
   bool spatial_ = false, temporal_ = false, disg_ = false, geometry_ = false;
+  bool flow_ = false;              // the M stream (flow backbone) is computed
+  bool scene_from_frame_ = false;  // semantic_maps := the last frame's V map (baselines)
+  std::shared_ptr<BaselineHeadImpl> baseline_;
   ResNet18Backbone frame_backbone_{nullptr}, flow_backbone_{nullptr}, semantic_backbone_{nullptr};
   ObjectFeatureExtractor ofe_{nullptr};
   DriverIntentionSemanticsGuidance disg_module_{nullptr};

@@ -1,5 +1,6 @@
 #include "model/model_info.h"
 
+#include "model/baselines/baseline_head.h"
 #include "model/importance_net.h"
 
 namespace toi::model {
@@ -28,6 +29,14 @@ double resnet18_macs(int64_t w, int64_t s) {
 }
 
 std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& c, int64_t t, int64_t n) {
+  if (is_table2_kind(c.kind)) {
+    const BaselineNeeds needs = baseline_needs(c);
+    const double images = needs.images() ? (needs.flow ? 2.0 : 1.0) * t : 0.0;
+    std::vector<std::pair<std::string, double>> parts = {
+        {"backbones", 2.0 * images * resnet18_macs(c.backbone_width, c.input_size)}};
+    for (const auto& p : baseline_head_flops(c, t, n)) parts.push_back(p);
+    return parts;
+  }
   const bool spatial = c.use_spatial && !c.image_free, temporal = c.use_temporal && !c.image_free;
   const bool disg = spatial && c.use_disg;
   const bool geometry = c.use_geometry || c.image_free || (!spatial && !temporal);

@@ -522,12 +522,15 @@ TEST(AblationConfigs, EveryRowLoadsAndRuns) {
     c.mask_a = e.model.mask_a;
     c.mask_b = e.model.mask_b;
     c.alpha = e.model.alpha;
+    if (e.model.kind == "saliency") continue;  // training-free, no network (tests/prep/saliency_test.cpp)
+    c.kind = e.model.kind;                     // Table 2: the baselines (tests/model/baselines_test.cpp)
+    c.box_features = e.model.box_features;
     ImportanceNet net(c);
     torch::NoGradGuard no_grad;
     ModelOutput out = net->forward(random_batch(c, 1, 2, test::tiny_clip_length(), {2}));
     EXPECT_TRUE(out.scores.isfinite().all().item<bool>()) << entry.path();
   }
-  EXPECT_EQ(files, 4 + 4 + 3 + 3 + 7);
+  EXPECT_EQ(files, 8 + 4 + 4 + 3 + 3 + 7);
   EXPECT_FALSE(load_config(std::string(TOI_SOURCE_DIR) + "/configs/ablation/table3_row1.yaml").model.use_trg);
   EXPECT_EQ(load_config(std::string(TOI_SOURCE_DIR) + "/configs/ablation/table7_row1.yaml").model.mask_b, 2.5);
 }
