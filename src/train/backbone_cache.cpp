@@ -208,7 +208,7 @@ void BackboneMapCache::fill(TrainBatch& batch, const std::vector<const data::Cli
     if (needs.frames)
       for (int f : c->frames) {
         keys.emplace_back(c->drive_id, f, static_cast<int>(model::BackboneKind::kFrame));
-        keys.emplace_back(c->drive_id, f, static_cast<int>(model::BackboneKind::kFlow));
+        if (needs.flows) keys.emplace_back(c->drive_id, f, static_cast<int>(model::BackboneKind::kFlow));
       }
     if (needs.semantic)
       keys.emplace_back(c->drive_id, c->end_frame, static_cast<int>(model::BackboneKind::kSemantic));
@@ -222,7 +222,7 @@ void BackboneMapCache::fill(TrainBatch& batch, const std::vector<const data::Cli
     for (const auto* c : clips)
       for (int f : c->frames) {
         frame_maps.push_back(get(c->drive_id, f, model::BackboneKind::kFrame));
-        flow_maps.push_back(get(c->drive_id, f, model::BackboneKind::kFlow));
+        if (needs.flows) flow_maps.push_back(get(c->drive_id, f, model::BackboneKind::kFlow));
       }
     const int64_t t = static_cast<int64_t>(clips[0]->frames.size());
     auto stack = [&](const std::vector<torch::Tensor>& maps) {
@@ -230,7 +230,7 @@ void BackboneMapCache::fill(TrainBatch& batch, const std::vector<const data::Cli
       return s.view({b, t, s.size(1), s.size(2), s.size(3)});
     };
     batch.inputs.frame_maps = stack(frame_maps);
-    batch.inputs.flow_maps = stack(flow_maps);
+    if (needs.flows) batch.inputs.flow_maps = stack(flow_maps);
   }
   if (needs.semantic) {
     std::vector<torch::Tensor> sem;

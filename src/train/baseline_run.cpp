@@ -12,6 +12,7 @@
 #include "core/fs.h"
 #include "core/text.h"
 #include "data/split.h"
+#include "prep/saliency.h"
 #include "train/run_data.h"
 
 namespace toi::train {
@@ -67,12 +68,33 @@ nlohmann::json read_box_model(const std::string& path, const model::ModelConfig&
   return j;
 }
 
-std::vector<double> score_with(const baselines::BoxModel& model, const ExperimentConfig& config,
+// The saliency row: the mean model.saliency_method saliency inside each object's box at the
+// clip's last frame, on the drive's original frame (needs the frames: --raw).
+std::vector<double> saliency_scores(const ExperimentConfig& config, const std::vector<data::Drive>& drives,
+                                    const std::vector<const data::Clip*>& clips) {
+  std::map<std::string, const data::Drive*> by_id;
+  for (const auto& d : drives) by_id[d.id] = &d;
+  std::vector<double> out;
+  for (const data::Clip* c : clips) {
+    const data::Drive* d = by_id.at(c->drive_id);
+    if (d->raw_dir.empty())
+      throw Error("model.kind=saliency scores the frames: give the drives' images (--raw), drive " + d->id +
+                  " has none");
+    std::vector<data::Box> boxes;
+    for (const auto& o : c->objects) boxes.push_back(o.boxes.back());
+    for (double s : prep::box_saliency(d->image_path(c->end_frame), boxes, config.model.saliency_method))
+      out.push_back(s);
+  }
+  return out;
+}
+
+std::vector<double> score_with(const baselines::BoxModel* model, const ExperimentConfig& config,
                                const std::vector<data::Drive>& drives,
                                const std::vector<const data::Clip*>& clips) {
-  const auto table = baselines::feature_table(clips, frame_sizes(drives), model.feature_set(),
+  if (!model) return saliency_scores(config, drives, clips);
+  const auto table = baselines::feature_table(clips, frame_sizes(drives), model->feature_set(),
                                               learner_config(config));
-  return model.score(table);
+  return model->score(table);
 }
 
 EpochRecord test_record(const std::vector<eval::ScoredObject>& test, double threshold,
@@ -101,7 +123,22 @@ void check_run_folder(const std::string& run_dir, const std::string& config_yaml
 
 }  // namespace
 
-bool is_box_baseline(const model::ModelConfig& config) { return config.kind != "importance_net"; }
+bool is_box_baseline(const model::ModelConfig& config) {
+  const std::string& k = config.kind;
+  return k == "heuristic" || k == "logreg" || k == "mlp" || k == "xgboost" || k == "ohnbar" || k == "saliency";
+}
+
+namespace {
+// The learner of a box-level kind; nullptr for the training-free saliency row (scored from the
+// frames, train/baseline_run.cpp saliency_scores).
+std::unique_ptr<baselines::BoxModel> make_learner(const ExperimentConfig& config) {
+  if (config.model.kind == "saliency") return nullptr;
+  return baselines::make_box_model(config.model.kind, learner_config(config));
+}
+std::string feature_set_of(const baselines::BoxModel* model, const ExperimentConfig& config) {
+  return model ? model->feature_set() : "saliency:" + config.model.saliency_method;
+}
+}  // namespace
 
 std::string box_model_path(const std::string& run_dir) { return run_dir + "/model.json"; }
 
@@ -116,15 +153,16 @@ TrainResult fit_box_baseline(const ExperimentConfig& config, const TrainRequest&
   make_dirs(request.run_dir);
 
   RunData data = load_run_data(config, request.sources, reuse ? split_path : "");
-  auto model = baselines::make_box_model(config.model.kind, learner_config(config));
+  auto model = make_learner(config);
   const auto train_clips = pointers(data.train_clips);
   if (reuse) {
-    model->load(read_box_model(path, config.model).at("state"));
+    const nlohmann::json state = read_box_model(path, config.model).at("state");
+    if (model) model->load(state);
   } else {
     atomic_write(request.run_dir + "/config.yaml", config_yaml);
     data::write_split(data.split, split_path,
                       "split of run " + config.name + " (data.split=" + config.data.split + ")");
-    if (model->needs_fit()) {
+    if (model && model->needs_fit()) {
       if (train_clips.empty())
         throw Error(request.sources.annotations_dir, 0, "no training clip has an object");
       model->fit(baselines::feature_table(train_clips, frame_sizes(data.drives),
@@ -134,16 +172,16 @@ TrainResult fit_box_baseline(const ExperimentConfig& config, const TrainRequest&
     j["format"] = kFormat;
     j["version"] = kVersion;
     j["kind"] = config.model.kind;
-    j["feature_set"] = model->feature_set();
+    j["feature_set"] = feature_set_of(model.get(), config);
     j["config"] = config_yaml;
-    j["state"] = model->save();
+    j["state"] = model ? model->save() : nlohmann::json{{"method", config.model.saliency_method}};
     atomic_write(path, j.dump() + "\n");
   }
   spdlog::info("train: baseline {} ({}) fitted on {} training clips of {} drives", config.model.kind,
-               model->feature_set(), train_clips.size(), data.drives.size());
+               feature_set_of(model.get(), config), train_clips.size(), data.drives.size());
 
   const auto test_clips = pointers(data.test_clips);
-  const auto test = scored(test_clips, score_with(*model, config, data.drives, test_clips));
+  const auto test = scored(test_clips, score_with(model.get(), config, data.drives, test_clips));
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   TrainResult result;
@@ -159,9 +197,9 @@ std::vector<eval::ScoredObject> score_box_baseline(const ExperimentConfig& confi
                                                    const std::vector<data::Drive>& drives,
                                                    const std::vector<const data::Clip*>& clips) {
   const nlohmann::json j = read_box_model(box_model_path(run_dir), config.model);
-  auto model = baselines::make_box_model(config.model.kind, learner_config(config));
-  model->load(j.at("state"));
-  return scored(clips, score_with(*model, config, drives, clips));
+  auto model = make_learner(config);
+  if (model) model->load(j.at("state"));
+  return scored(clips, score_with(model.get(), config, drives, clips));
 }
 
 }  // namespace toi::train

@@ -34,7 +34,8 @@ void TrainBatch::to(torch::Device device) {
   auto& in = inputs;
   for (torch::Tensor* t : {&in.frames, &in.flows, &in.semantic, &in.frame_maps, &in.flow_maps,
                            &in.semantic_maps, &in.boxes, &in.valid, &in.box_features, &in.lanes,
-                           &in.lane_valid, &in.yaw_rate, &labels})
+                           &in.lane_valid, &in.yaw_rate, &in.speed, &in.future_yaw_rate,
+                           &in.future_speed, &labels})
     move(*t);
 }
 
@@ -47,6 +48,7 @@ int64_t TrainBatch::num_objects() const {
 InputNeeds input_needs(const model::ImportanceNet& net) {
   InputNeeds needs;
   needs.frames = !net->backbone(model::BackboneKind::kFrame).is_empty();
+  needs.flows = !net->backbone(model::BackboneKind::kFlow).is_empty();
   needs.semantic = !net->backbone(model::BackboneKind::kSemantic).is_empty();
   return needs;
 }
@@ -58,6 +60,7 @@ BatchBuilder::BatchBuilder(const model::ModelConfig& config,
       lanes_(config.lanes),
       lane_points_(config.lane_points),
       box_features_(config.box_features),
+      future_frames_(config.future_frames),
       cache_(cache) {
   const auto names = baselines::feature_names("box", baselines::BaselineConfig{});
   if (box_features_ > 0 && box_features_ != static_cast<int>(names.size()))
@@ -68,6 +71,7 @@ BatchBuilder::BatchBuilder(const model::ModelConfig& config,
     if (d.image_width <= 0 || d.image_height <= 0)
       throw Error(d.annotation_file, 0, "drive " + d.id + " has no frame size");
     sizes_[d.id] = {d.image_width, d.image_height};
+    ego_[d.id] = {d.yaw_rate_deg_s, d.forward_speed_m_s};
   }
   if (cache_) {
     if (cache_->info().input_size != input_size_)
@@ -149,6 +153,11 @@ TrainBatch BatchBuilder::build(const std::vector<const data::Clip*>& clips,
   auto lanes_a = lanes.accessor<float, 4>();
   auto lane_valid_a = lane_valid.accessor<bool, 2>();
   auto yaw_a = yaw.accessor<float, 1>();
+  const int64_t k_future = future_frames_;
+  auto speed = torch::zeros({b});
+  auto future_yaw = torch::zeros({b, k_future}), future_speed = torch::zeros({b, k_future});
+  auto speed_a = speed.accessor<float, 1>();
+  auto future_yaw_a = future_yaw.accessor<float, 2>(), future_speed_a = future_speed.accessor<float, 2>();
 
   TrainBatch out;
   out.objects.resize(clips.size());
@@ -175,6 +184,19 @@ TrainBatch BatchBuilder::build(const std::vector<const data::Clip*>& clips,
       out.objects[i].push_back({clip.drive_id, clip.end_frame, o.obj_id, o.label});
     }
     yaw_a[i] = static_cast<float>(clip.yaw_rate_deg_s);
+    // Ego motion now and over the next K frames (the last record repeats past the drive's end).
+    auto ego = ego_.find(clip.drive_id);
+    if (ego != ego_.end()) {
+      auto at = [](const std::vector<double>& v, int64_t f) {
+        return v.empty() ? 0.0f : static_cast<float>(v[static_cast<size_t>(std::clamp<int64_t>(f, 0, int64_t(v.size()) - 1))]);
+      };
+      const auto& [yaws, speeds] = ego->second;
+      speed_a[i] = at(speeds, clip.end_frame);
+      for (int64_t k = 0; k < k_future; ++k) {
+        future_yaw_a[i][k] = at(yaws, clip.end_frame + 1 + k);
+        future_speed_a[i][k] = at(speeds, clip.end_frame + 1 + k);
+      }
+    }
     if (cache_) {
       const prep::FrameLanes& fl = cache_->lanes(clip.drive_id, clip.end_frame);
       for (int l = 0; l < lanes_; ++l) {
@@ -189,6 +211,9 @@ TrainBatch BatchBuilder::build(const std::vector<const data::Clip*>& clips,
   out.inputs.lanes = lanes;
   out.inputs.lane_valid = lane_valid;
   out.inputs.yaw_rate = yaw;
+  out.inputs.speed = speed;
+  out.inputs.future_yaw_rate = future_yaw;
+  out.inputs.future_speed = future_speed;
   out.labels = labels;
   if (box_features_ > 0) out.inputs.box_features = box_features(clips, n);
 
@@ -197,10 +222,10 @@ TrainBatch BatchBuilder::build(const std::vector<const data::Clip*>& clips,
     for (const auto* c : clips)
       for (int f : c->frames) {
         frames.push_back(image(c->drive_id, f, model::BackboneKind::kFrame));
-        flows.push_back(image(c->drive_id, f, model::BackboneKind::kFlow));
+        if (images.flows) flows.push_back(image(c->drive_id, f, model::BackboneKind::kFlow));
       }
     out.inputs.frames = torch::stack(frames).view({b, t, 3, input_size_, input_size_});
-    out.inputs.flows = torch::stack(flows).view({b, t, 3, input_size_, input_size_});
+    if (images.flows) out.inputs.flows = torch::stack(flows).view({b, t, 3, input_size_, input_size_});
   }
   if (images.semantic) {
     std::vector<torch::Tensor> sem;

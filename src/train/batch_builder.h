@@ -42,7 +42,8 @@ struct TrainBatch {
 
 // Which inputs a model reads (its backbones decide): images of V and M, G, lanes.
 struct InputNeeds {
-  bool frames = false;    // V and M (frame and flow backbones)
+  bool frames = false;    // V (frame backbone), and M with `flows`
+  bool flows = true;      // M as well as V (false: a model without a flow backbone)
   bool semantic = false;  // G (semantic backbone)
 };
 InputNeeds input_needs(const model::ImportanceNet& net);
@@ -77,6 +78,9 @@ class BatchBuilder {
   int input_size_ = 320;
   int lanes_ = 4, lane_points_ = 10;
   int box_features_ = 0;  // F (model.box_features)
+  int future_frames_ = 10;  // K (model.future_frames)
+  // Per drive, per frame OXTS yaw rate (deg/s) and forward speed (m/s); empty without OXTS.
+  std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> ego_;
   std::map<std::string, FrameSize> sizes_;
   const prep::PreparedCache* cache_ = nullptr;
 };

@@ -38,7 +38,8 @@ nlohmann::ordered_json metrics_json(const eval::Metrics& m) {
 }
 
 std::string model_summary(const model::ModelConfig& m) {
-  if (m.kind != "importance_net") return "box-level baseline `" + m.kind + "`";
+  if (is_box_baseline(m)) return "box-level baseline `" + m.kind + "`";
+  if (m.kind != "importance_net") return "Table 2 baseline `" + m.kind + "`" + (m.image_free ? " (image-free)" : "");
   if (m.image_free) return "image-free (box geometry, lanes, E)";
   std::string s;
   auto add = [&](bool on, const char* name) {
@@ -124,7 +125,7 @@ std::vector<eval::ScoredObject> score_network(const ExperimentConfig& config,
   const std::string ckpt = checkpoint_path(request.run_dir);
   if (file_exists(box_model_path(request.run_dir)))
     throw Error(box_model_path(request.run_dir), 0,
-                "the run holds a box-level baseline, but the config says model.kind=importance_net");
+                "the run holds a box-level baseline, but the config says model.kind=" + config.model.kind);
   if (!file_exists(ckpt))
     throw Error(ckpt, 0, "no checkpoint: train the run first (`toi train --out RUN`)");
   model::ImportanceNet net(config.model);

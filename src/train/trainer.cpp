@@ -354,7 +354,11 @@ StepLoss batch_gradients(const StepContext& ctx, const std::vector<const data::C
     if (ctx.frozen_maps) ctx.frozen_maps->fill(batch, mine, ctx.needs);
     batch.to(ctx.device);
     const model::ModelOutput output = ctx.net->forward(batch.inputs);
-    const LossTerms loss = training_loss(output, batch, ctx.tc, parallel ? objects : 0);
+    LossTerms loss = training_loss(output, batch, ctx.tc, parallel ? objects : 0);
+    // Auxiliary supervision of a baseline (Li: ego action and trajectory), already weighted;
+    // data-parallel, each rank's share counts by its part of the global batch.
+    if (output.aux_loss.defined())
+      loss.total = loss.total + output.aux_loss * (parallel ? double(last - first) / double(clips.size()) : 1.0);
     loss.total.backward();
     stats[0] = loss.total.item<double>();
     stats[1] = loss.bce.item<double>();
@@ -486,7 +490,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   if (file_exists(box_model_path(request.run_dir)))
     throw Error(box_model_path(request.run_dir), 0,
                 "the run folder holds a box-level baseline, but the config says "
-                "model.kind=importance_net");
+                "model.kind=" + config.model.kind);
   const WorldInfo& world = request.world;
   const bool lead = world.rank == 0;  // writes the run folder and evaluates
   const torch::Device device = model::device_of(config.model, world.local_rank);
