@@ -58,11 +58,13 @@ StreamingEstimator::StreamingEstimator(model::ImportanceNet net, const data::Dat
   if (mc.lanes != prep::kMaxLanes || mc.lane_points != prep::kLaneRows)
     throw Error("model.lanes x model.lane_points must be " + std::to_string(prep::kMaxLanes) + " x " +
                 std::to_string(prep::kLaneRows) + " (prep's lane tensor)");
-  backbones_ = !mc.image_free;
-  spatial_ = backbones_ && mc.use_spatial;
-  temporal_ = backbones_ && mc.use_temporal;
-  disg_ = spatial_ && mc.use_disg;
-  needs_semantic_ = disg_ && mc.use_semantics;
+  // What the net's prepare() computes (also for the Table 2 baselines, model/baselines).
+  backbones_ = !net_->backbone(model::BackboneKind::kFrame).is_empty();
+  spatial_ = net_->computes_roi_mean();
+  temporal_ = net_->computes_projection();
+  disg_ = net_->computes_scene();
+  flow_stream_ = net_->computes_flow();
+  needs_semantic_ = !net_->backbone(model::BackboneKind::kSemantic).is_empty();
   net_->eval();
   if (infer_.heads_precision == "bf16") heads_net_ = model::converted_copy(net_, torch::kBFloat16);
   flow_ = std::make_unique<prep::FlowEstimator>(prep_.flow, prep_.input_size);
@@ -194,9 +196,11 @@ StreamingEstimator::Slot StreamingEstimator::backbone_slot(const StreamFrame& in
   t0 = Clock::now();
   slot.frame_map = net_->backbone_maps(model::BackboneKind::kFrame, v)[0];  // [C, h, w]
   times_.frame_backbone_ms = ms_since(t0);
-  t0 = Clock::now();
-  slot.flow_map = net_->backbone_maps(model::BackboneKind::kFlow, image_tensor(last_m_).unsqueeze(0))[0];
-  times_.flow_backbone_ms = ms_since(t0);
+  if (flow_stream_) {
+    t0 = Clock::now();
+    slot.flow_map = net_->backbone_maps(model::BackboneKind::kFlow, image_tensor(last_m_).unsqueeze(0))[0];
+    times_.flow_backbone_ms = ms_since(t0);
+  }
   if (needs_semantic_ && !in.objects.empty()) {
     if (in.semantic.rows != S || in.semantic.cols != S || in.semantic.type() != CV_8UC3)
       throw Error("StreamingEstimator::push: the semantic image must be [S, S] CV_8UC3 RGB");
@@ -256,6 +260,9 @@ model::HeadInputs StreamingEstimator::head_inputs(const data::Clip& clip, const 
   heads_in.lanes = batch.lanes;                    // [1, 4, 10, 2]
   heads_in.lane_valid = batch.lane_valid;          // [1, 4]
   heads_in.yaw_rate = batch.yaw_rate;              // [1]
+  heads_in.speed = batch.speed;                    // [1] (0: the stream carries no speed)
+  heads_in.future_yaw_rate = batch.future_yaw_rate;  // [1, K] (what the stream knows: the last E held)
+  heads_in.future_speed = batch.future_speed;        // [1, K]
   return heads_in;
 }
 
@@ -290,9 +297,10 @@ void StreamingEstimator::cache_rois(const data::Clip& clip, const torch::Tensor&
   std::vector<torch::Tensor> frame_maps, flow_maps;
   for (const auto& s : ring_) {
     frame_maps.push_back(s.frame_map);
-    flow_maps.push_back(s.flow_map);
+    if (flow_stream_) flow_maps.push_back(s.flow_map);
   }
-  const torch::Tensor fmaps = torch::stack(frame_maps), mmaps = torch::stack(flow_maps);  // [slots, C, h, w]
+  const torch::Tensor fmaps = torch::stack(frame_maps);  // [slots, C, h, w]
+  const torch::Tensor mmaps = flow_stream_ ? torch::stack(flow_maps) : torch::Tensor();
   std::vector<int64_t> slot_index, rows;
   for (const auto& [s, row] : missing) {
     slot_index.push_back(s);
@@ -301,13 +309,13 @@ void StreamingEstimator::cache_rois(const data::Clip& clip, const torch::Tensor&
   const torch::Tensor map_index = torch::tensor(slot_index, torch::kLong);
   const torch::Tensor miss_boxes = boxes.view({n * T, 4}).index_select(0, torch::tensor(rows, torch::kLong));
   const torch::Tensor froi = net_->roi_features(fmaps, miss_boxes, map_index);  // [K, C, R, R]
-  const torch::Tensor mroi = net_->roi_features(mmaps, miss_boxes, map_index);
+  const torch::Tensor mroi = flow_stream_ ? net_->roi_features(mmaps, miss_boxes, map_index) : torch::Tensor();
   times_.roi_ms = ms_since(t0);
   torch::Tensor fproj, mproj;
   if (temporal_) {
     t0 = Clock::now();
     fproj = net_->lstm_input_projection(model::Stream::kFrame, froi.flatten(1));  // [K, 4H]
-    mproj = net_->lstm_input_projection(model::Stream::kFlow, mroi.flatten(1));
+    if (flow_stream_) mproj = net_->lstm_input_projection(model::Stream::kFlow, mroi.flatten(1));
     times_.lstm_ms = ms_since(t0);
   }
   for (size_t k = 0; k < missing.size(); ++k) {
@@ -316,11 +324,11 @@ void StreamingEstimator::cache_rois(const data::Clip& clip, const torch::Tensor&
     c.box = box_key(acc[row / T][row % T]);
     if (spatial_) {
       c.frame_roi = froi[k];
-      c.flow_roi = mroi[k];
+      if (flow_stream_) c.flow_roi = mroi[k];
     }
     if (temporal_) {
       c.frame_projection = fproj[k];
-      c.flow_projection = mproj[k];
+      if (flow_stream_) c.flow_projection = mproj[k];
     }
     ring_[s].rois.push_back(std::move(c));
   }
@@ -344,26 +352,26 @@ void StreamingEstimator::gather_features(const data::Clip& clip, model::HeadInpu
       if (spatial_) {
         if (!froi_sum.defined()) {
           froi_sum = torch::zeros_like(c.frame_roi).unsqueeze(0).repeat({n, 1, 1, 1});
-          mroi_sum = torch::zeros_like(froi_sum);
+          if (flow_stream_) mroi_sum = torch::zeros_like(froi_sum);
         }
         froi_sum[o].add_(c.frame_roi);
-        mroi_sum[o].add_(c.flow_roi);
+        if (flow_stream_) mroi_sum[o].add_(c.flow_roi);
       }
       if (temporal_) {
         fproj_all.push_back(c.frame_projection);
-        mproj_all.push_back(c.flow_projection);
+        if (flow_stream_) mproj_all.push_back(c.flow_projection);
       }
     }
   if (spatial_) {
     heads_in.frame_roi_mean = (froi_sum / static_cast<double>(T)).unsqueeze(0);  // [1, N, C, R, R]
-    heads_in.flow_roi_mean = (mroi_sum / static_cast<double>(T)).unsqueeze(0);
+    if (flow_stream_) heads_in.flow_roi_mean = (mroi_sum / static_cast<double>(T)).unsqueeze(0);
   }
   if (temporal_) {
     auto stacked = [&](const std::vector<torch::Tensor>& parts) {
       return torch::stack(parts).view({1, n, T, parts.front().size(0)});  // [1, N, T, 4H]
     };
     heads_in.frame_projection = stacked(fproj_all);  // fp32: lstm_input_projection returns fp32
-    heads_in.flow_projection = stacked(mproj_all);
+    if (flow_stream_) heads_in.flow_projection = stacked(mproj_all);
   }
   if (disg_) heads_in.semantic_maps = (needs_semantic_ ? semantic_map_ : ring_.back().frame_map).unsqueeze(0);
   times_.gather_ms = ms_since(t0);

@@ -114,6 +114,7 @@ class StreamingEstimator {
   prep::PrepConfig prep_;
   InferConfig infer_;
   bool spatial_ = false, temporal_ = false, disg_ = false, needs_semantic_ = false, backbones_ = false;
+  bool flow_stream_ = false;  // the net reads M (N_M maps); false for the RGB-only baselines
   std::unique_ptr<prep::FlowEstimator> flow_;
   std::unique_ptr<prep::LaneDetector> lanes_;
 
