@@ -143,6 +143,35 @@ BENCHMARK(BM_ForwardPaperClip)->ArgNames({"objects", "bf16", "blas"})
 void BM_ForwardTinyClip(benchmark::State& state) { forward_clip(state, "tiny.yaml"); }
 BENCHMARK(BM_ForwardTinyClip)->ArgNames({"objects", "bf16", "blas"})->Args({5, 0, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Table 2 (docs/baselines.md "Table 2"): the forward time per clip of each network row at paper
+// size (configs/ablation/table2_row<K>.yaml over configs/paper.yaml: T = 16, 320 x 320), random
+// weights and inputs, fp32, after one warm-up; the paper's "Speed (ms/clip)" column. Args: row K
+// (1-5 the baselines, 8 the paper's model), objects N. The saliency rows 6-7 are timed by
+// prep_bench (BM_SaliencyFrame).
+void BM_ForwardTable2Row(benchmark::State& state) {
+  const std::string file = "ablation/table2_row" + std::to_string(state.range(0)) + ".yaml";
+  toi::ExperimentConfig config = toi::load_config(std::string(TOI_SOURCE_DIR) + "/configs/" + file);
+  const ModelConfig& c = config.model;
+  const int64_t t = config.data.clip_length, n = state.range(1);
+  ImportanceNet net(c);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  ClipBatch batch = random_clip(c, t, n);
+  batch.speed = torch::tensor({8.0f});
+  batch.future_yaw_rate = torch::ones({1, c.future_frames});
+  batch.future_speed = torch::full({1, c.future_frames}, 8.0f);
+  if (c.box_features > 0) batch.box_features = torch::rand({1, n, c.box_features});
+  const auto info = toi::model::describe_model(c, t, n);
+  net->forward(batch);  // warm-up (packing, folding, primitives)
+  for (auto _ : state) benchmark::DoNotOptimize(net->forward(batch).scores);
+  state.SetLabel(c.kind);
+  state.counters["GFLOP_per_clip"] = info.flops_per_clip / 1e9;
+  state.counters["params_M"] = static_cast<double>(info.params_total) / 1e6;
+}
+BENCHMARK(BM_ForwardTable2Row)->ArgNames({"row", "objects"})
+    ->Args({1, 5})->Args({2, 5})->Args({3, 5})->Args({4, 5})->Args({5, 5})->Args({8, 5})
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
 }  // namespace
 
 int main(int argc, char** argv) {

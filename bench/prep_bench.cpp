@@ -24,6 +24,7 @@
 #include "prep/flow.h"
 #include "prep/lane_eval.h"
 #include "prep/lanes.h"
+#include "prep/saliency.h"
 
 namespace fs = std::filesystem;
 using namespace toi;
@@ -99,6 +100,21 @@ void BM_LaneDetector(benchmark::State& state) {
   }
   size_t i = 0;
   for (auto _ : state) benchmark::DoNotOptimize(detector.detect(frames[i++ % frames.size()]));
+  state.SetItemsProcessed(state.iterations());
+}
+
+// Table 2's saliency rows (docs/baselines.md): one saliency map of an original-size frame
+// (1242 x 375: the synthetic set's frame 10, else the texture) and the mean inside 5 boxes.
+void BM_SaliencyFrame(benchmark::State& state, const std::string& method) {
+  const auto drives = synth_drives();
+  cv::Mat frame;
+  if (!drives.empty()) {
+    frame = prep::read_rgb(image_path(drives[0], 10));
+  } else {
+    cv::resize(frame_pair().first, frame, cv::Size(1242, 375));
+  }
+  const std::vector<data::Box> boxes(5, data::Box{500, 150, 620, 260});
+  for (auto _ : state) benchmark::DoNotOptimize(prep::mean_in_boxes(prep::saliency_map(frame, method), boxes));
   state.SetItemsProcessed(state.iterations());
 }
 
@@ -181,6 +197,9 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("BM_Flow/tvl1", BM_Flow, std::string("tvl1"))->Unit(benchmark::kMillisecond)->Iterations(5);
   benchmark::RegisterBenchmark("BM_FlowImage/dis", BM_FlowImage)->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_LaneDetector", BM_LaneDetector)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_SaliencyFrame/spectral", BM_SaliencyFrame, std::string("spectral"))->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_SaliencyFrame/fine_grained", BM_SaliencyFrame, std::string("fine_grained"))
+      ->Unit(benchmark::kMillisecond)->Iterations(5);
   benchmark::Initialize(&n, args.data());
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -9,14 +9,26 @@ namespace toi::app {
 void add_ablate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "ablate",
-      "Train and evaluate every row of the paper's Table 3-7 (configs/ablation/"
+      "Train and evaluate every row of the paper's Table 2-7 (configs/ablation/"
       "table<N>_row<K>.yaml) and print the table with our numbers beside the paper's");
   auto request = std::make_shared<train::AblateRequest>();
   auto data = std::make_shared<DataOptions>();
   auto quiet = std::make_shared<bool>(false);
-  cmd->add_option("--table", request->table, "paper table: 3, 4, 5, 6 or 7")
+  cmd->add_option("--table", request->table, "paper table: 2 (baselines), 3, 4, 5, 6 or 7")
       ->required()
-      ->check(CLI::Range(3, 7));
+      ->check(CLI::Range(2, 7));
+  cmd->add_option("--seeds", request->seeds,
+                  "K > 1: train every row with K seeds (train.seed + 0..K-1) into ROW/seed<S>/; mean (± std)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--speed-config", request->speed_config,
+                  "Table 2: time each row's forward pass at this config's sizes (the row's keys over it), "
+                  "e.g. configs/paper.yaml; default: the row's training config")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--speed-set", request->speed_overrides, "override for the timed configs (repeatable)")
+      ->type_name("KEY=VALUE");
+  cmd->add_option("--speed-objects", request->speed_objects, "N of the timed clip")->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--ablation-dir", request->ablation_dir, "folder of the row configs")
       ->check(CLI::ExistingDirectory)
       ->capture_default_str();

@@ -25,6 +25,7 @@ void add_model_info_command(CLI::App& app) {
     const model::ModelInfo info = model::describe_model(config.model, config.data.clip_length, *objects);
     if (*json) {
       nlohmann::ordered_json out;
+      out["kind"] = config.model.kind;
       out["params_total"] = info.params_total;
       out["params_by_module"] = nlohmann::ordered_json::object();
       for (const auto& [name, n] : info.params_by_module) out["params_by_module"][name] = n;
@@ -38,6 +39,7 @@ void add_model_info_command(CLI::App& app) {
       std::cout << out.dump(2) << "\n";
       return;
     }
+    std::cout << "model.kind: " << config.model.kind << (config.model.image_free ? " (image-free)" : "") << "\n";
     std::cout << fmt::format("{:<22}{:>16}\n", "module", "parameters");
     for (const auto& [name, n] : info.params_by_module) std::cout << fmt::format("{:<22}{:>16}\n", name, n);
     std::cout << fmt::format("{:<22}{:>16}  ({:.2f} M)\n\n", "total", info.params_total, info.params_total / 1e6);
