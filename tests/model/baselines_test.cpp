@@ -66,18 +66,16 @@ TEST_P(PaperSize, ImageFreeRunsOnBoxesAndEgoAlone) {
   EXPECT_TRUE(torch::isfinite(out.scores).all().item<bool>());
 }
 
-// 16 clips whose labels depend on the box (its position) and on the clip: each learned head
-// fits them with the trainer's loss.
+// 16 constructed clips (3 objects each) labelled by the box's position: each head fits them
+// (cross-entropy of the two-way logits, plus Li's auxiliary loss).
 TEST_P(PaperSize, OverfitsSixteenConstructedClips) {
   at::set_num_threads(2);
   torch::manual_seed(1);
   const ModelConfig c = with_kind(test::tiny_config(), GetParam());
   const int64_t t = test::tiny_clip_length();
   ImportanceNet net(c);
-  ClipBatch batch = test::random_batch(c, 16, 3, t, std::vector<int64_t>(16, 3));
-  batch.speed = torch::rand({16}) * 10;
-  batch.future_yaw_rate = torch::randn({16, c.future_frames}) * 4;
-  batch.future_speed = torch::rand({16, c.future_frames}) * 10;
+  // Backbone maps given (frozen mode): the heads learn, the test stays fast on 2 shared cores.
+  ClipBatch batch = maps_batch(c, 16, 3, t, std::vector<int64_t>(16, 3));
   // label: the box's centre lies left of the middle (a function of the box every kind sees)
   torch::Tensor last = batch.boxes.select(2, t - 1);
   torch::Tensor labels = ((last.select(2, 0) + last.select(2, 2)) < c.input_size).to(torch::kFloat);  // [16, 3]
@@ -109,14 +107,14 @@ TEST(Baselines, LiHasAnAuxiliaryLossOnlyInTrainingWithTargets) {
   const ModelConfig c = with_kind(test::tiny_config(), "li");
   ImportanceNet net(c);
   ClipBatch batch = maps_batch(c, 2, 3, 3, {3, 1});
-  batch.frame_maps = batch.flow_maps = batch.semantic_maps = {};
+  batch.frame_maps = batch.flow_maps = batch.semantic_maps = torch::Tensor();
   batch.frames = torch::rand({2, 3, 3, c.input_size, c.input_size});
   net->train();
   EXPECT_TRUE(net->forward(batch).aux_loss.defined());
   net->eval();
   EXPECT_FALSE(net->forward(batch).aux_loss.defined());
   net->train();
-  batch.future_yaw_rate = {};
+  batch.future_yaw_rate = torch::Tensor();
   EXPECT_FALSE(net->forward(batch).aux_loss.defined());
 }
 
