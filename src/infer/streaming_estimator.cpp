@@ -263,6 +263,7 @@ model::HeadInputs StreamingEstimator::head_inputs(const data::Clip& clip, const 
   heads_in.speed = batch.speed;                    // [1] (0: the stream carries no speed)
   heads_in.future_yaw_rate = batch.future_yaw_rate;  // [1, K] (what the stream knows: the last E held)
   heads_in.future_speed = batch.future_speed;        // [1, K]
+  heads_in.box_features = batch.box_features;        // [1, N, F] (model.box_features > 0, e.g. Ohn-Bar's attributes)
   return heads_in;
 }
 
