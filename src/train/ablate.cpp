@@ -20,6 +20,7 @@
 #include "prep/saliency.h"
 #include "train/baseline_run.h"
 #include "train/evaluate_run.h"
+#include "eval/seed_table.h"
 #include "train/trainer.h"
 
 namespace toi::train {
@@ -71,7 +72,7 @@ int seeds_of(const ExperimentConfig& config, int seeds) {
   return k == "saliency" || k == "heuristic" || k == "logreg" || k == "ohnbar" ? 1 : seeds;
 }
 
-eval::Metrics train_and_score(const ExperimentConfig& config, const AblateRequest& request,
+EvalRunResult train_and_score(const ExperimentConfig& config, const AblateRequest& request,
                               const std::string& run_dir) {
   TrainRequest train;
   train.sources = request.sources;
@@ -89,7 +90,33 @@ eval::Metrics train_and_score(const ExperimentConfig& config, const AblateReques
   eval.sources = request.sources;
   eval.split = "test";
   eval.progress = request.progress;
-  return evaluate_run(config, eval).evaluation.overall;
+  return evaluate_run(config, eval);
+}
+
+// Below the paper's layout: every row's seed-mean AP with its drive-and-seed CI, its paired
+// difference to row 1, and the AP per rule group on synthetic sets (eval/seed_table.h).
+std::string seed_statistics(const std::vector<eval::SeededRow>& rows, const ExperimentConfig& config,
+                            const std::string& out_dir, const std::string& table) {
+  if (config.eval.bootstrap <= 0) return "";
+  eval::BootstrapOptions options;
+  options.resamples = config.eval.bootstrap;
+  options.seed = static_cast<uint64_t>(config.eval.bootstrap_seed);
+  const auto stats = eval::seeded_row_stats(rows, options);
+  nlohmann::ordered_json j = nlohmann::ordered_json::array();
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const auto& st = stats[k];
+    nlohmann::ordered_json row{{"row", rows[k].label}, {"seeds", rows[k].seeds.size()}, {"ap_mean", st.ap_mean},
+                               {"ap_std", st.ap_std}, {"ap_ci95", {st.ap_ci95.lo, st.ap_ci95.hi}},
+                               {"ap_minus_row1", st.diff_mean}, {"ap_minus_row1_ci95", {st.diff_ci95.lo, st.diff_ci95.hi}}};
+    for (const auto& [rule, ap] : st.rule_ap) row["rule_ap"][rule] = ap;
+    j.push_back(row);
+  }
+  atomic_write(out_dir + "/" + table + "_seeds.json", j.dump(2) + "\n");
+  return "\n\nEvery row over its seeds on the same test drives: mean ± std of the AP, its 95 % CI by a "
+         "bootstrap over drives and seeds (" + std::to_string(options.resamples) + " resamples), the paired "
+         "difference to row 1 with its CI (drives and seed indices drawn once for both rows), and on synthetic "
+         "sets the seed-mean AP of each rule group (eval/per_rule.h).\n\n" +
+         eval::seeded_table(rows, stats);
 }
 
 double median_of(std::vector<double> v) {
@@ -264,19 +291,25 @@ AblateResult run_ablation(const AblateRequest& request) {
   const auto files = ablation_row_files(request.table, request.ablation_dir);
   make_dirs(request.out_dir);
   AblateResult result;
+  std::vector<eval::SeededRow> seeded_rows;
   const std::string table = "table" + std::to_string(request.table);
   for (size_t k = 0; k < files.size(); ++k) {
     const ExperimentConfig config = row_config(request.base_config, files[k], request.overrides);
     const std::string row_dir = request.out_dir + "/" + table + "_row" + std::to_string(k + 1);
     const int seeds = seeds_of(config, request.seeds);
     AblationRow row{files[k], row_dir, {}, {}, kNaN};
+    eval::SeededRow& seeded_row = seeded_rows.emplace_back();
+    seeded_row.label = "#" + std::to_string(k + 1);
     for (int s = 0; s < seeds; ++s) {
       ExperimentConfig seeded = config;
       seeded.train.seed = config.train.seed + s;
       const std::string run_dir = request.seeds > 1 ? row_dir + "/seed" + std::to_string(s) : row_dir;
       spdlog::info("ablate: Table {} row {} ({}), seed {}: {} -> {}", request.table, k + 1,
                    row_label(request.table, k), seeded.train.seed, files[k], run_dir);
-      row.seeds.push_back(train_and_score(seeded, request, run_dir));
+      EvalRunResult scored = train_and_score(seeded, request, run_dir);
+      row.seeds.push_back(scored.evaluation.overall);
+      seeded_row.seeds.push_back(std::move(scored.objects));
+      seeded_row.per_rule.push_back(std::move(scored.evaluation.per_rule));
     }
     row.test = row.seeds.front();  // tables 3-7: the mean over seeds of AP, F1 and accuracy
     row.test.ap = mean_std([&] { std::vector<double> v; for (auto& m : row.seeds) v.push_back(m.ap); return v; }()).mean;
@@ -298,6 +331,8 @@ AblateResult run_ablation(const AblateRequest& request) {
     for (const auto& r : result.rows) ours.emplace_back(r.test);
     result.table = eval::format_ablation_table(eval::paper_ablation_table(request.table), ours);
   }
+  result.table += seed_statistics(seeded_rows, row_config(request.base_config, files[0], request.overrides),
+                                  request.out_dir, table);
   atomic_write(request.out_dir + "/" + table + ".md", result.table);
   return result;
 }

@@ -1,0 +1,72 @@
+// `toi ablate` end to end on a small synthetic set: Table 6 (3 rows) with the tiny config and two
+// seeds, then the same command again, which resumes every finished row instead of retraining it.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "config/experiment.h"
+#include "core/fs.h"
+#include "core/text.h"
+#include "prep/prepare.h"
+#include "synth/generate.h"
+#include "test_util.h"
+#include "train/ablate.h"
+#include "train_fixtures.h"
+
+namespace toi::train {
+namespace {
+
+TEST(Ablate, SeedsGiveMeansCisPairedDifferencesAndRuleColumnsAndResume) {
+  at::set_num_threads(2);
+  test::TempDir dir;
+  ExperimentConfig config = test::tiny_image_config();
+  config.data.test_drives = {"0002"};
+  config.train.epochs = 1;
+  config.eval.bootstrap = 50;
+  config.eval.pr_curve = false;
+  synth::SynthConfig synth = config.synth;
+  synth.drives = 2;
+  synth.frames = 10;
+  synth.seed = 3;
+  synth.threads = 1;
+  synth::GenerateOptions quiet;
+  quiet.progress = false;
+  synth::generate(synth, dir / "synth", quiet);
+  prep::PrepConfig prep = config.prep;
+  prep.input_size = config.model.input_size;
+  prep.lanes = "culane:" + (dir / "synth/lanes");
+  prep.semantic = "png:" + (dir / "synth/semantic");
+  prep.threads = 1;
+  prep::PrepareHooks hooks;
+  hooks.progress = false;
+  prep::prepare({dir / "synth/raw", dir / "synth/annotations/toi", dir / "cache"}, prep, config.data, hooks);
+  atomic_write(dir / "base.yaml", to_yaml(config));
+
+  AblateRequest request;
+  request.table = 6;
+  request.ablation_dir = std::string(TOI_SOURCE_DIR) + "/configs/ablation";
+  request.base_config = dir / "base.yaml";
+  request.sources = {dir / "synth/annotations/toi", dir / "synth/raw", dir / "cache"};
+  request.out_dir = dir / "out";
+  request.seeds = 2;
+  request.progress = false;
+  const AblateResult first = run_ablation(request);
+  ASSERT_EQ(first.rows.size(), 3u);
+  for (const auto& r : first.rows) EXPECT_EQ(r.seeds.size(), 2u);
+  EXPECT_TRUE(file_exists(dir / "out/table6_row2/seed1/checkpoint.pt"));
+  EXPECT_NE(first.table.find("AP - #1 [paired 95 % CI]"), std::string::npos) << first.table;
+  EXPECT_NE(first.table.find("AP "), std::string::npos);
+  const auto stats = nlohmann::json::parse(read_file(dir / "out/table6_seeds.json"));
+  ASSERT_EQ(stats.size(), 3u);
+  EXPECT_EQ(stats[1]["seeds"].get<int>(), 2);
+  EXPECT_TRUE(stats[0]["ap_minus_row1_ci95"][0].is_null());  // row 1 against itself
+  EXPECT_TRUE(stats[1].contains("rule_ap"));                  // the synthetic set's rule groups
+  EXPECT_NEAR(stats[2]["ap_mean"].get<double>(), first.rows[2].test.ap, 1e-9);
+
+  // Again: every row is found finished and only re-scored, with the same figures.
+  const AblateResult again = run_ablation(request);
+  for (size_t k = 0; k < 3; ++k) EXPECT_NEAR(again.rows[k].test.ap, first.rows[k].test.ap, 1e-9) << k;
+}
+
+}  // namespace
+}  // namespace toi::train
