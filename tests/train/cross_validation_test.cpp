@@ -258,7 +258,9 @@ namespace toi::train {
 namespace {
 
 // Every configs/baselines/*.yaml trains with `toi train` and scores with `toi eval` on a small
-// constructed set (the important object is the large one at the bottom centre).
+// constructed set (the important object is the large one at the bottom centre). The box-level
+// kinds fit once (one history line) and find it; the image-free Table 2 networks
+// (*_boxes.yaml) train 3 epochs, and `toi eval` reproduces their last epoch's test AP.
 TEST(BaselineConfigs, EveryOneTrainsAndEvaluates) {
   test::TempDir tmp;
   test::write_toi_annotations(tmp / "ann", 3, 8);
@@ -272,24 +274,26 @@ TEST(BaselineConfigs, EveryOneTrainsAndEvaluates) {
     c.data.clip_length = 4;
     c.baseline.mlp_epochs = 20;
     c.train.threads = 1;
+    const bool network = !is_box_baseline(c.model);
+    if (network) c.train.epochs = 3;
     TrainRequest train;
     train.sources.annotations_dir = tmp / "ann";
     train.run_dir = tmp / entry.path().stem().string();
     TrainHooks hooks;
     hooks.progress = false;
     const TrainResult r = run_training(c, train, hooks);
-    ASSERT_EQ(r.history.size(), 1u) << entry.path();
-    EXPECT_TRUE(r.history[0].evaluated) << entry.path();
+    ASSERT_EQ(r.history.size(), network ? 3u : 1u) << entry.path();
+    EXPECT_TRUE(r.history.back().evaluated) << entry.path();
     EvalRequest eval;
     eval.run_dir = train.run_dir;
     eval.sources = train.sources;
     eval.progress = false;
     const auto scored = evaluate_run(c, eval);
     EXPECT_EQ(scored.evaluation.overall.objects, 8 * 3) << entry.path();
-    EXPECT_EQ(scored.evaluation.overall.ap, r.history[0].test.ap) << entry.path();
-    EXPECT_GT(scored.evaluation.overall.ap, 0.99) << entry.path();
+    EXPECT_NEAR(scored.evaluation.overall.ap, r.history.back().test.ap, 1e-9) << entry.path();
+    if (!network) EXPECT_GT(scored.evaluation.overall.ap, 0.99) << entry.path();
   }
-  EXPECT_EQ(seen, 8);
+  EXPECT_EQ(seen, 8 + 5);
 }
 
 }  // namespace
