@@ -7,8 +7,6 @@
 #include "config/experiment.h"
 #include "core/fs.h"
 #include "core/text.h"
-#include "prep/prepare.h"
-#include "synth/generate.h"
 #include "test_util.h"
 #include "train/ablate.h"
 #include "train_fixtures.h"
@@ -24,29 +22,14 @@ TEST(Ablate, SeedsGiveMeansCisPairedDifferencesAndRuleColumnsAndResume) {
   config.train.epochs = 1;
   config.eval.bootstrap = 50;
   config.eval.pr_curve = false;
-  synth::SynthConfig synth = config.synth;
-  synth.drives = 2;
-  synth.frames = 10;
-  synth.seed = 3;
-  synth.threads = 1;
-  synth::GenerateOptions quiet;
-  quiet.progress = false;
-  synth::generate(synth, dir / "synth", quiet);
-  prep::PrepConfig prep = config.prep;
-  prep.input_size = config.model.input_size;
-  prep.lanes = "culane:" + (dir / "synth/lanes");
-  prep.semantic = "png:" + (dir / "synth/semantic");
-  prep.threads = 1;
-  prep::PrepareHooks hooks;
-  hooks.progress = false;
-  prep::prepare({dir / "synth/raw", dir / "synth/annotations/toi", dir / "cache"}, prep, config.data, hooks);
+  const DataSources sources = test::prepared_synth_set(dir.str(), config);
   atomic_write(dir / "base.yaml", to_yaml(config));
 
   AblateRequest request;
   request.table = 6;
   request.ablation_dir = std::string(TOI_SOURCE_DIR) + "/configs/ablation";
   request.base_config = dir / "base.yaml";
-  request.sources = {dir / "synth/annotations/toi", dir / "synth/raw", dir / "cache"};
+  request.sources = sources;
   request.out_dir = dir / "out";
   request.seeds = 2;
   request.progress = false;

@@ -36,23 +36,7 @@ class Frozen : public ::testing::Test {
     dir_ = new test::TempDir();
     config_ = new ExperimentConfig(test::tiny_image_config());
     config_->data.test_drives = {"0002"};
-    synth::SynthConfig synth = config_->synth;
-    synth.drives = 2;
-    synth.frames = 10;
-    synth.seed = 3;
-    synth.threads = 1;
-    synth::GenerateOptions quiet_synth;
-    quiet_synth.progress = false;
-    synth::generate(synth, *dir_ / "synth", quiet_synth);
-    prep::PrepConfig prep = config_->prep;
-    prep.input_size = config_->model.input_size;
-    prep.lanes = "culane:" + (*dir_ / "synth/lanes");
-    prep.semantic = "png:" + (*dir_ / "synth/semantic");
-    prep.threads = 1;
-    prep::PrepareHooks hooks;
-    hooks.progress = false;
-    prep::prepare({*dir_ / "synth/raw", *dir_ / "synth/annotations/toi", *dir_ / "cache"}, prep,
-                  config_->data, hooks);
+    test::prepared_synth_set(dir_->str(), *config_);
   }
   static void TearDownTestSuite() {
     delete dir_;

@@ -14,6 +14,9 @@
 #include "core/text.h"
 #include "model/importance_net.h"
 #include "model/weights.h"
+#include "prep/prepare.h"
+#include "synth/generate.h"
+#include "train/run_data.h"
 
 namespace toi::test {
 
@@ -74,6 +77,28 @@ inline ExperimentConfig tiny_image_config() {
   c.model.roi_size = 4;
   c.prep.input_size = 64;
   return c;
+}
+
+// A real pipeline at `config`'s sizes: `toi synth` (2 drives x 10 frames, seed 3) into DIR/synth,
+// then `toi prepare` (its lanes and semantic maps) into DIR/cache. Returns the sources to train on.
+inline train::DataSources prepared_synth_set(const std::string& dir, const ExperimentConfig& config) {
+  synth::SynthConfig synth = config.synth;
+  synth.drives = 2;
+  synth.frames = 10;
+  synth.seed = 3;
+  synth.threads = 1;
+  synth::GenerateOptions quiet_synth;
+  quiet_synth.progress = false;
+  synth::generate(synth, dir + "/synth", quiet_synth);
+  prep::PrepConfig prep = config.prep;
+  prep.input_size = config.model.input_size;
+  prep.lanes = "culane:" + dir + "/synth/lanes";
+  prep.semantic = "png:" + dir + "/synth/semantic";
+  prep.threads = 1;
+  prep::PrepareHooks hooks;
+  hooks.progress = false;
+  prep::prepare({dir + "/synth/raw", dir + "/synth/annotations/toi", dir + "/cache"}, prep, config.data, hooks);
+  return {dir + "/synth/annotations/toi", dir + "/synth/raw", dir + "/cache"};
 }
 
 // Largest absolute difference between the parameters of two checkpoints of `config`.
