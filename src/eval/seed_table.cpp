@@ -45,6 +45,25 @@ std::vector<std::pair<std::string, double>> rule_means(const std::vector<std::ve
   return out;
 }
 
+// Seed by seed, the objects of one rule group: the rule's important objects and all unimportant ones.
+std::vector<std::vector<ScoredObject>> rule_group(const SeededRow& row, const std::string& rule) {
+  std::vector<std::vector<ScoredObject>> out;
+  for (size_t s = 0; s < row.seeds.size(); ++s) {
+    auto& group = out.emplace_back();
+    for (size_t i = 0; i < row.seeds[s].size(); ++i)
+      if (row.seeds[s][i].label == 0 || row.rules[s][i] == rule) group.push_back(row.seeds[s][i]);
+  }
+  return out;
+}
+
+// The rules with an important object in the row's first seed, in its per-rule order.
+std::vector<std::string> group_rules(const SeededRow& row) {
+  std::vector<std::string> out;
+  if (!row.per_rule.empty())
+    for (const auto& r : row.per_rule.front()) out.push_back(r.rule);
+  return out;
+}
+
 std::string pct(double v, const char* fmt = "%.1f") {
   if (std::isnan(v)) return "n/a";
   char buf[32];
@@ -76,6 +95,38 @@ std::vector<SeededRowStats> seeded_row_stats(const std::vector<SeededRow>& rows,
     out.push_back(std::move(s));
   }
   return out;
+}
+
+std::vector<std::vector<RuleDifference>> rule_differences(const std::vector<SeededRow>& rows,
+                                                          const BootstrapOptions& options, size_t reference) {
+  std::vector<std::vector<RuleDifference>> out(rows.size());
+  if (reference >= rows.size() || rows[reference].rules.empty()) return out;
+  const SeededRow& ref = rows[reference];
+  for (size_t k = 0; k < rows.size(); ++k) {
+    if (k == reference || rows[k].rules.size() != ref.seeds.size() || rows[k].seeds.size() != ref.seeds.size()) continue;
+    for (const auto& rule : group_rules(ref)) {
+      const auto a = rule_group(ref, rule), b = rule_group(rows[k], rule);
+      RuleDifference d{rule, 0, bootstrap_seeds_ap_difference_ci(a, b, options)};
+      for (size_t s = 0; s < a.size(); ++s) d.mean += (pooled_ap(a[s]) - pooled_ap(b[s])) / static_cast<double>(a.size());
+      out[k].push_back(d);
+    }
+  }
+  return out;
+}
+
+std::string rule_difference_table(const std::vector<SeededRow>& rows,
+                                  const std::vector<std::vector<RuleDifference>>& differences, size_t reference) {
+  if (reference >= rows.size()) return "";
+  std::vector<std::vector<std::string>> table{{"row"}};
+  for (const auto& rule : group_rules(rows[reference]))
+    table[0].push_back("AP " + rule + ": " + rows[reference].label + " - row [paired 95 % CI]");
+  for (size_t k = 0; k < rows.size(); ++k) {
+    if (differences[k].empty()) continue;
+    std::vector<std::string> c{rows[k].label};
+    for (const auto& d : differences[k]) c.push_back(pct(d.mean, "%+.1f") + " " + format_interval(d.ci95));
+    table.push_back(std::move(c));
+  }
+  return table.size() > 1 ? aligned_table(table) : "";
 }
 
 std::string seeded_table(const std::vector<SeededRow>& rows, const std::vector<SeededRowStats>& stats,

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 
 #include <opencv2/core.hpp>
@@ -72,6 +73,34 @@ int seeds_of(const ExperimentConfig& config, int seeds) {
   return k == "saliency" || k == "heuristic" || k == "logreg" || k == "ohnbar" ? 1 : seeds;
 }
 
+// The config a run trains, without its name: two rows of different tables that train the same
+// network (Table 4 #1 = Table 3 #2, ...) give the same text.
+std::string training_identity(ExperimentConfig config) {
+  config.name.clear();
+  return to_yaml(config);
+}
+
+// A run folder of OUT (OUT/table*_row*/ or its seed*/) other than run_dir whose config.yaml
+// trains the same network: its training is shared rather than repeated. Empty when none.
+std::string twin_run(const std::string& out_dir, const ExperimentConfig& config, const std::string& run_dir) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> candidates;
+  for (const auto& row : fs::directory_iterator(out_dir)) {
+    if (!row.is_directory() || row.path().filename().string().rfind("table", 0) != 0) continue;
+    candidates.push_back(row.path());
+    for (const auto& seed : fs::directory_iterator(row.path()))
+      if (seed.is_directory() && seed.path().filename().string().rfind("seed", 0) == 0) candidates.push_back(seed.path());
+  }
+  std::sort(candidates.begin(), candidates.end());
+  const std::string identity = training_identity(config);
+  for (const auto& dir : candidates) {
+    if (fs::weakly_canonical(dir) == fs::weakly_canonical(run_dir) || !file_exists((dir / "config.yaml").string()))
+      continue;
+    if (training_identity(load_config((dir / "config.yaml").string())) == identity) return dir.string();
+  }
+  return "";
+}
+
 EvalRunResult train_and_score(const ExperimentConfig& config, const AblateRequest& request,
                               const std::string& run_dir) {
   TrainRequest train;
@@ -94,14 +123,28 @@ EvalRunResult train_and_score(const ExperimentConfig& config, const AblateReques
 }
 
 // Below the paper's layout: every row's seed-mean AP with its drive-and-seed CI, its paired
-// difference to row 1, and the AP per rule group on synthetic sets (eval/seed_table.h).
+// difference to row 1, and the AP per rule group on synthetic sets (eval/seed_table.h); there
+// also each rule group's paired difference between the last row (the full model in Tables 2-6)
+// and every other row, so removing a module shows in its rule's group.
+std::string rule_difference_section(const std::vector<eval::SeededRow>& rows,
+                                    const std::vector<std::vector<eval::RuleDifference>>& diffs, size_t full) {
+  const std::string table = eval::rule_difference_table(rows, diffs, full);
+  if (table.empty()) return "";
+  return "\n\nEach rule group (its important objects against every unimportant one): AP of the full model " +
+         rows[full].label + " minus the row's, seed-mean, with the paired 95 % CI (drives and seed indices drawn "
+         "once for both rows). An interval above 0: the row's missing module costs that rule beyond the noise.\n\n" +
+         table;
+}
+
 std::string seed_statistics(const std::vector<eval::SeededRow>& rows, const ExperimentConfig& config,
-                            const std::string& out_dir, const std::string& table) {
+                            const std::string& out_dir, const std::string& table, bool full_model_last) {
   if (config.eval.bootstrap <= 0) return "";
   eval::BootstrapOptions options;
   options.resamples = config.eval.bootstrap;
   options.seed = static_cast<uint64_t>(config.eval.bootstrap_seed);
   const auto stats = eval::seeded_row_stats(rows, options);
+  const size_t full = full_model_last && !rows.empty() ? rows.size() - 1 : rows.size();
+  const auto rule_diffs = eval::rule_differences(rows, options, full);
   nlohmann::ordered_json j = nlohmann::ordered_json::array();
   for (size_t k = 0; k < rows.size(); ++k) {
     const auto& st = stats[k];
@@ -109,6 +152,8 @@ std::string seed_statistics(const std::vector<eval::SeededRow>& rows, const Expe
                                {"ap_std", st.ap_std}, {"ap_ci95", {st.ap_ci95.lo, st.ap_ci95.hi}},
                                {"ap_minus_row1", st.diff_mean}, {"ap_minus_row1_ci95", {st.diff_ci95.lo, st.diff_ci95.hi}}};
     for (const auto& [rule, ap] : st.rule_ap) row["rule_ap"][rule] = ap;
+    for (const auto& d : rule_diffs[k])
+      row["rule_ap_full_minus_row"][d.rule] = {{"mean", d.mean}, {"ci95", {d.ci95.lo, d.ci95.hi}}};
     j.push_back(row);
   }
   atomic_write(out_dir + "/" + table + "_seeds.json", j.dump(2) + "\n");
@@ -116,7 +161,7 @@ std::string seed_statistics(const std::vector<eval::SeededRow>& rows, const Expe
          "bootstrap over drives and seeds (" + std::to_string(options.resamples) + " resamples), the paired "
          "difference to row 1 with its CI (drives and seed indices drawn once for both rows), and on synthetic "
          "sets the seed-mean AP of each rule group (eval/per_rule.h).\n\n" +
-         eval::seeded_table(rows, stats);
+         eval::seeded_table(rows, stats) + rule_difference_section(rows, rule_diffs, full);
 }
 
 double median_of(std::vector<double> v) {
@@ -294,7 +339,9 @@ AblateResult run_ablation(const AblateRequest& request) {
   std::vector<eval::SeededRow> seeded_rows;
   const std::string table = "table" + std::to_string(request.table);
   for (size_t k = 0; k < files.size(); ++k) {
-    const ExperimentConfig config = row_config(request.base_config, files[k], request.overrides);
+    ExperimentConfig config = row_config(request.base_config, files[k], request.overrides);
+    // Frozen backbones of one seed are the same in every row: their maps are computed once.
+    if (config.train.feature_cache_dir.empty()) config.train.feature_cache_dir = request.out_dir + "/backbone_maps";
     const std::string row_dir = request.out_dir + "/" + table + "_row" + std::to_string(k + 1);
     const int seeds = seeds_of(config, request.seeds);
     AblationRow row{files[k], row_dir, {}, {}, kNaN};
@@ -303,13 +350,23 @@ AblateResult run_ablation(const AblateRequest& request) {
     for (int s = 0; s < seeds; ++s) {
       ExperimentConfig seeded = config;
       seeded.train.seed = config.train.seed + s;
-      const std::string run_dir = request.seeds > 1 ? row_dir + "/seed" + std::to_string(s) : row_dir;
+      std::string run_dir = request.seeds > 1 ? row_dir + "/seed" + std::to_string(s) : row_dir;
+      if (!file_exists(run_dir + "/config.yaml")) {
+        if (const std::string twin = twin_run(request.out_dir, seeded, run_dir); !twin.empty()) {
+          spdlog::info("ablate: {} trains the same network as {}: shared", run_dir, twin);
+          make_dirs(run_dir);
+          atomic_write(run_dir + "/same_as.txt", twin + "\n");
+          run_dir = twin;
+          seeded = load_config(twin + "/config.yaml");  // the same network under the twin's name
+        }
+      }
       spdlog::info("ablate: Table {} row {} ({}), seed {}: {} -> {}", request.table, k + 1,
                    row_label(request.table, k), seeded.train.seed, files[k], run_dir);
       EvalRunResult scored = train_and_score(seeded, request, run_dir);
       row.seeds.push_back(scored.evaluation.overall);
       seeded_row.seeds.push_back(std::move(scored.objects));
       seeded_row.per_rule.push_back(std::move(scored.evaluation.per_rule));
+      if (!scored.rules.empty()) seeded_row.rules.push_back(std::move(scored.rules));
     }
     row.test = row.seeds.front();  // tables 3-7: the mean over seeds of AP, F1 and accuracy
     row.test.ap = mean_std([&] { std::vector<double> v; for (auto& m : row.seeds) v.push_back(m.ap); return v; }()).mean;
@@ -332,7 +389,7 @@ AblateResult run_ablation(const AblateRequest& request) {
     result.table = eval::format_ablation_table(eval::paper_ablation_table(request.table), ours);
   }
   result.table += seed_statistics(seeded_rows, row_config(request.base_config, files[0], request.overrides),
-                                  request.out_dir, table);
+                                  request.out_dir, table, request.table != 7);
   atomic_write(request.out_dir + "/" + table + ".md", result.table);
   return result;
 }

@@ -263,9 +263,10 @@ EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& re
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.clips = static_cast<int64_t>(d.clips.size());
   result.evaluation = evaluate_objects(result.objects, config.eval);
-  const auto rules = object_rules(result.objects, request.sources.annotations_dir);
-  if (!rules.empty())
-    result.evaluation.per_rule = eval::evaluate_per_rule(result.objects, rules, config.eval, data::rule_label_names());
+  result.rules = object_rules(result.objects, request.sources.annotations_dir);
+  if (!result.rules.empty())
+    result.evaluation.per_rule =
+        eval::evaluate_per_rule(result.objects, result.rules, config.eval, data::rule_label_names());
   if (request.write_outputs) write_eval_outputs(config, request, result);
   return result;
 }

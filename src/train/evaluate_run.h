@@ -27,6 +27,7 @@ struct EvalRequest {
 struct EvalRunResult {
   eval::Evaluation evaluation;
   std::vector<eval::ScoredObject> objects;
+  std::vector<std::string> rules;   // per object: the rule that decided its label (synthetic sets; else empty)
   std::vector<std::string> drives;  // drives scored
   std::string out_dir;
   double seconds = 0;               // wall time of the scoring

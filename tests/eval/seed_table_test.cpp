@@ -45,5 +45,45 @@ TEST(SeededTable, BetterRowIsAheadWithAnIntervalAboveZero) {
   EXPECT_NE(table.find("60.0"), std::string::npos) << table;
 }
 
+// Two rule groups: the full row scores both well; the ablated row is the same except that the
+// positives of rule "a" get noisy scores. Only group "a" may differ, and it must, beyond noise.
+TEST(SeededTable, RuleDifferenceIsPairedAndOnlyWhereTheRowIsWorse) {
+  SeededRow full{"#4", {}, {}, {}}, ablated{"#3", {}, {}, {}};
+  for (uint64_t s = 0; s < 3; ++s) {
+    auto objects = row_objects(0.6, s + 1);
+    std::vector<std::string> rules;
+    for (const auto& o : objects) rules.push_back(o.label == 0 ? "none" : (o.obj_id % 2 == 0 ? "a" : "b"));
+    auto worse = objects;
+    std::mt19937_64 rng(s + 10);
+    for (size_t i = 0; i < worse.size(); ++i)
+      if (rules[i] == "a") worse[i].score = std::uniform_real_distribution<double>(0, 0.6)(rng);
+    for (SeededRow* row : {&full, &ablated}) {
+      row->per_rule.push_back({{"a", {}, {}}, {"b", {}, {}}});
+      row->rules.push_back(rules);
+    }
+    full.seeds.push_back(objects);
+    ablated.seeds.push_back(worse);
+  }
+  BootstrapOptions options;
+  options.resamples = 300;
+  const auto diffs = rule_differences({ablated, full}, options, 1);
+  ASSERT_EQ(diffs.size(), 2u);
+  EXPECT_TRUE(diffs[1].empty());  // the reference itself
+  ASSERT_EQ(diffs[0].size(), 2u);
+  EXPECT_EQ(diffs[0][0].rule, "a");
+  EXPECT_GT(diffs[0][0].mean, 0.05);
+  EXPECT_GT(diffs[0][0].ci95.lo, 0.0);
+  EXPECT_EQ(diffs[0][1].rule, "b");  // identical objects and scores: exactly no difference
+  EXPECT_DOUBLE_EQ(diffs[0][1].mean, 0.0);
+  EXPECT_DOUBLE_EQ(diffs[0][1].ci95.lo, 0.0);
+  EXPECT_DOUBLE_EQ(diffs[0][1].ci95.hi, 0.0);
+  const std::string table = rule_difference_table({ablated, full}, diffs, 1);
+  EXPECT_NE(table.find("AP a: #4 - row [paired 95 % CI]"), std::string::npos) << table;
+  EXPECT_NE(table.find("+0.0 [0.0, 0.0]"), std::string::npos) << table;
+  // Rows without rule side files give no table.
+  SeededRow plain{"#1", full.seeds, {}, {}};
+  EXPECT_TRUE(rule_difference_table({plain, plain}, rule_differences({plain, plain}, options, 1), 1).empty());
+}
+
 }  // namespace
 }  // namespace toi::eval

@@ -1,5 +1,6 @@
 // `toi ablate` end to end on a small synthetic set: Table 6 (3 rows) with the tiny config and two
-// seeds, then the same command again, which resumes every finished row instead of retraining it.
+// seeds, then the same command again, which resumes every finished row instead of retraining it,
+// then Table 5 into the same folder, which shares the full model's runs instead of retraining it.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -45,10 +46,27 @@ TEST(Ablate, SeedsGiveMeansCisPairedDifferencesAndRuleColumnsAndResume) {
   EXPECT_TRUE(stats[0]["ap_minus_row1_ci95"][0].is_null());  // row 1 against itself
   EXPECT_TRUE(stats[1].contains("rule_ap"));                  // the synthetic set's rule groups
   EXPECT_NEAR(stats[2]["ap_mean"].get<double>(), first.rows[2].test.ap, 1e-9);
+  // The full model (last row) against each other row, per rule group, paired.
+  EXPECT_TRUE(stats[0].contains("rule_ap_full_minus_row")) << stats.dump(1);
+  EXPECT_FALSE(stats[2].contains("rule_ap_full_minus_row"));
+  EXPECT_NE(first.table.find(": #3 - row [paired 95 % CI]"), std::string::npos) << first.table;
 
   // Again: every row is found finished and only re-scored, with the same figures.
   const AblateResult again = run_ablation(request);
   for (size_t k = 0; k < 3; ++k) EXPECT_NEAR(again.rows[k].test.ap, first.rows[k].test.ap, 1e-9) << k;
+
+  // Table 5 into the same folder: its row 3 is the full model, Table 6 row 3's network, so it
+  // is scored from that run (same figures, no second checkpoint); rows 1-2 train.
+  request.table = 5;
+  const AblateResult table5 = run_ablation(request);
+  ASSERT_EQ(table5.rows.size(), 3u);
+  for (int s = 0; s < 2; ++s) {
+    const std::string seed = "/seed" + std::to_string(s);
+    EXPECT_EQ(read_file(dir / ("out/table5_row3" + seed + "/same_as.txt")), dir / ("out/table6_row3" + seed) + "\n");
+    EXPECT_FALSE(file_exists(dir / ("out/table5_row3" + seed + "/checkpoint.pt")));
+    EXPECT_TRUE(file_exists(dir / ("out/table5_row1" + seed + "/checkpoint.pt")));
+  }
+  EXPECT_NEAR(table5.rows[2].test.ap, first.rows[2].test.ap, 1e-9);
 }
 
 }  // namespace
