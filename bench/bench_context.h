@@ -3,22 +3,11 @@
 // Needs TOI_SOURCE_DIR defined by the build (bench/CMakeLists.txt).
 #include <benchmark/benchmark.h>
 
-#include <cstdio>
 #include <string>
 
-namespace toi::bench {
+#include "core/process.h"
 
-// Standard output of a shell command, trailing spaces and newlines removed ("" on failure).
-inline std::string command_output(const std::string& cmd) {
-  std::string out;
-  if (FILE* p = popen(cmd.c_str(), "r")) {
-    char buf[256];
-    while (fgets(buf, sizeof buf, p)) out += buf;
-    pclose(p);
-  }
-  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
-  return out;
-}
+namespace toi::bench {
 
 // Adds "commit" and "cpu" to the benchmark context.
 inline void add_build_context() {

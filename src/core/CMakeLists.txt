@@ -1,3 +1,4 @@
-# core: errors, strict text parsing, atomic file writes, progress bars, a verifying zip index.
+# core: errors, strict text parsing, atomic file writes, progress bars, a verifying zip index,
+# the output of a shell command.
 # Standard library only.
-toi_library(toi_core SOURCES text.cpp fs.cpp progress.cpp zip.cpp DEPS Threads::Threads)
+toi_library(toi_core SOURCES text.cpp fs.cpp process.cpp progress.cpp zip.cpp DEPS Threads::Threads)

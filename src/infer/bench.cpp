@@ -12,6 +12,7 @@
 #include <deque>
 
 #include "core/error.h"
+#include "core/process.h"
 #include "core/progress.h"
 #include "data/dataset.h"
 #include "model/machine.h"
@@ -203,14 +204,7 @@ StageFlops stage_flops(const model::ModelConfig& c, int clip_length, int objects
 
 // "git describe" of the source tree this binary was built from ("" when it is not a checkout).
 std::string source_commit() {
-  std::string out;
-  if (FILE* p = popen("git -C '" TOI_SOURCE_DIR "' describe --always --dirty --abbrev=7 2>/dev/null", "r")) {
-    char buf[128];
-    while (fgets(buf, sizeof buf, p)) out += buf;
-    pclose(p);
-  }
-  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
-  return out;
+  return command_output("git -C '" TOI_SOURCE_DIR "' describe --always --dirty --abbrev=7 2>/dev/null");
 }
 
 }  // namespace
