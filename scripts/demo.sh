@@ -1,25 +1,22 @@
 #!/usr/bin/env bash
 # The main job on the embedded default data, from nothing to an annotated video:
 #   install packages -> build -> toi synth (small KITTI-like set) -> toi prepare (flow, semantic
-#   maps, lanes) -> toi train (tiny config, by-drive split) -> toi eval (metrics table, PR curve,
+#   maps, lanes) -> toi train (testbed config, by-drive split) -> toi eval (metrics table, PR curve,
 #   report) -> toi predict (JSONL/CSV + annotated MP4 of a held-out drive).
 # Everything is written under $TOI_DEMO_DIR (default ./demo). Re-running starts afresh.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="${TOI_DEMO_DIR:-$ROOT/demo}"
-DRIVES="${TOI_DEMO_DRIVES:-5}"     # synthetic drives (the last ones are the test drives)
-FRAMES="${TOI_DEMO_FRAMES:-100}"   # frames per drive, 10 FPS
+DRIVES="${TOI_DEMO_DRIVES:-12}"    # synthetic drives (the last two are the test drives)
+FRAMES="${TOI_DEMO_FRAMES:-150}"   # frames per drive, 10 FPS
 EPOCHS="${TOI_DEMO_EPOCHS:-10}"
-# The paper trains with SGD at lr 1e-4; from random weights the tiny model barely moves at that
-# rate in a few epochs (test AP stays at the base rate; SGD at 1e-2 reaches about 0.2-0.3), so
-# the demo trains with AdamW at lr 1e-3, weight decay 0.05 (docs/training.md: test AP about 0.6
-# on an 8-drive synthetic set).
-LR="${TOI_DEMO_LR:-0.001}"
+# The testbed config (configs/testbed.yaml): 128 x 128 inputs, frozen 1/8-width backbones whose
+# maps are computed once per frame, AdamW at 1e-3 (docs/training.md, "The testbed").
 
 bash "$ROOT/scripts/install_deps.sh"
 bash "$ROOT/scripts/build.sh"
 TOI="${TOI_BUILD_DIR:-$ROOT/build}/apps/toi/toi"
-CONFIG="$ROOT/configs/tiny.yaml"
+CONFIG="$ROOT/configs/testbed.yaml"
 rm -rf "$OUT"
 mkdir -p "$OUT"
 SYN="$OUT/synth"
@@ -37,10 +34,9 @@ echo "== 2/5 toi prepare: optical flow (DIS), semantic maps and lanes from the s
 "$TOI" prepare --config "$CONFIG" --raw "$RAW" --annotations "$ANN" --out "$OUT/cache" \
   --semantic "png:$SYN/semantic" --lanes "culane:$SYN/lanes"
 
-echo "== 3/5 toi train: tiny config, drives $prev and $last held out =="
+echo "== 3/5 toi train: testbed config, drives $prev and $last held out =="
 "$TOI" train --config "$CONFIG" --raw "$RAW" --annotations "$ANN" --cache "$OUT/cache" \
-  --out "$OUT/run" --set data.split=drives --set "data.test_drives=$prev,$last" \
-  --set "train.epochs=$EPOCHS" --set train.optimizer=adamw --set "train.lr=$LR" --set train.weight_decay=0.05
+  --out "$OUT/run" --set data.split=drives --set "data.test_drives=$prev,$last" --set "train.epochs=$EPOCHS"
 
 echo "== 4/5 toi eval: held-out drives =="
 "$TOI" eval --run "$OUT/run" --raw "$RAW" --annotations "$ANN" --cache "$OUT/cache"
@@ -55,4 +51,4 @@ echo "done in $(( $(date +%s) - start )) s. Look at:"
 echo "  $SYN/preview.png            contact sheet of the synthetic world"
 echo "  $OUT/run/eval/report.md      metrics beside the paper's Table 2"
 echo "  $OUT/run/eval/pr_curve.png   precision-recall curve"
-echo "  $OUT/predict/drive_$last.mp4 annotated video (red important, green not)"
+echo "  $OUT/predict/drive_$last.mp4 annotated video (box colour: predicted, red important; corner tag: ground truth)"

@@ -3,7 +3,7 @@
 # rows of Table 4 and the TRG rows of Table 5, each with 3 training seeds, at configs/testbed.yaml
 # (128 x 128, frozen 1/8-width backbones, T = 4) on 16 synthetic drives x 150 frames, test drives
 # 0012-0016. Rows that train the same network (Table 4 #1 = Table 3 #2, Table 4 #4 = Table 5 #3
-# = Table 3 #4, Table 5 #1 = Table 3 #3) are trained once. Resumable: run it again after an
+# = Table 3 #4) are trained once. Resumable: run it again after an
 # interruption and it continues where it stopped (finished rows are only scored again).
 # Everything goes under $TOI_TESTBED_DIR (default ./testbed); tables in OUT/ablate/table<N>.md.
 set -euo pipefail
