@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the embedded default data, from nothing to an annotated video:
 #   install packages -> build -> toi synth (small KITTI-like set) -> toi prepare (flow, semantic
-#   maps, lanes) -> toi train (testbed config, by-drive split) -> toi eval (metrics table, PR curve,
+#   maps, lanes) -> toi train (configs/demo.yaml, by-drive split) -> toi eval (metrics table, PR curve,
 #   report) -> toi predict (JSONL/CSV + annotated MP4 of a held-out drive).
 # Everything is written under $TOI_DEMO_DIR (default ./demo). Re-running starts afresh.
 set -euo pipefail
@@ -10,13 +10,13 @@ OUT="${TOI_DEMO_DIR:-$ROOT/demo}"
 DRIVES="${TOI_DEMO_DRIVES:-12}"    # synthetic drives (the last two are the test drives)
 FRAMES="${TOI_DEMO_FRAMES:-150}"   # frames per drive, 10 FPS
 EPOCHS="${TOI_DEMO_EPOCHS:-10}"
-# The testbed config (configs/testbed.yaml): 128 x 128 inputs, frozen 1/8-width backbones whose
-# maps are computed once per frame, AdamW at 1e-3 (docs/training.md, "The testbed").
+# configs/demo.yaml: the testbed model (128 x 128 inputs, frozen 1/8-width backbones whose maps
+# are computed once per frame, AdamW at 1e-3) plus the box-geometry stream (beyond the paper).
 
 bash "$ROOT/scripts/install_deps.sh"
 bash "$ROOT/scripts/build.sh"
 TOI="${TOI_BUILD_DIR:-$ROOT/build}/apps/toi/toi"
-CONFIG="$ROOT/configs/testbed.yaml"
+CONFIG="$ROOT/configs/demo.yaml"
 rm -rf "$OUT"
 mkdir -p "$OUT"
 SYN="$OUT/synth"
@@ -34,7 +34,7 @@ echo "== 2/5 toi prepare: optical flow (DIS), semantic maps and lanes from the s
 "$TOI" prepare --config "$CONFIG" --raw "$RAW" --annotations "$ANN" --out "$OUT/cache" \
   --semantic "png:$SYN/semantic" --lanes "culane:$SYN/lanes"
 
-echo "== 3/5 toi train: testbed config, drives $prev and $last held out =="
+echo "== 3/5 toi train: configs/demo.yaml, drives $prev and $last held out =="
 "$TOI" train --config "$CONFIG" --raw "$RAW" --annotations "$ANN" --cache "$OUT/cache" \
   --out "$OUT/run" --set data.split=drives --set "data.test_drives=$prev,$last" --set "train.epochs=$EPOCHS"
 

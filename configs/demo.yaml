@@ -1,0 +1,12 @@
+# The README's main job (scripts/demo.sh): the testbed model (configs/testbed.yaml: 128 x 128,
+# frozen 1/8-width backbones, T = 4, AdamW 1e-3) plus the box-geometry stream (model.use_geometry,
+# beyond the paper: each object's box trajectory over the clip, added before the OIE;
+# docs/model.md). On `toi synth --drives 12 --frames 150 --seed 1` with drives 0011-0012 held out
+# it reaches test AP 83.3, the paper's network alone 72.0; on the testbed's 5 test drives over 3
+# seeds 76.2 ± 3.3 against 68.5 ± 9.5 (docs/training.md, "The testbed").
+inherit: testbed.yaml
+name: demo
+data:
+  test_drives: [ "0011", "0012" ]
+model:
+  use_geometry: true
