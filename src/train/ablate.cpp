@@ -101,6 +101,32 @@ std::string twin_run(const std::string& out_dir, const ExperimentConfig& config,
   return "";
 }
 
+// The first seed's metrics with AP, F1 and accuracy replaced by their means over the seeds.
+eval::Metrics seed_mean(const std::vector<eval::Metrics>& seeds) {
+  eval::Metrics m = seeds.front();
+  m.ap = m.f1 = m.accuracy = 0;
+  for (const auto& s : seeds) {
+    m.ap += s.ap / static_cast<double>(seeds.size());
+    m.f1 += s.f1 / static_cast<double>(seeds.size());
+    m.accuracy += s.accuracy / static_cast<double>(seeds.size());
+  }
+  return m;
+}
+
+// The run folder a row's seed trains in: its own, unless it has none yet and another run of OUT
+// trains the same network; then that twin's (with the twin's config, the same network under
+// the twin's name), and run_dir keeps only same_as.txt naming it.
+std::string shared_or_own_run(const std::string& out_dir, ExperimentConfig& config, const std::string& run_dir) {
+  if (file_exists(run_dir + "/config.yaml")) return run_dir;
+  const std::string twin = twin_run(out_dir, config, run_dir);
+  if (twin.empty()) return run_dir;
+  spdlog::info("ablate: {} trains the same network as {}: shared", run_dir, twin);
+  make_dirs(run_dir);
+  atomic_write(run_dir + "/same_as.txt", twin + "\n");
+  config = load_config(twin + "/config.yaml");
+  return twin;
+}
+
 EvalRunResult train_and_score(const ExperimentConfig& config, const AblateRequest& request,
                               const std::string& run_dir) {
   TrainRequest train;
@@ -340,7 +366,7 @@ AblateResult run_ablation(const AblateRequest& request) {
   const std::string table = "table" + std::to_string(request.table);
   for (size_t k = 0; k < files.size(); ++k) {
     ExperimentConfig config = row_config(request.base_config, files[k], request.overrides);
-    // Frozen backbones of one seed are the same in every row: their maps are computed once.
+    // One folder of frozen maps for all rows (keyed by the backbones' weights).
     if (config.train.feature_cache_dir.empty()) config.train.feature_cache_dir = request.out_dir + "/backbone_maps";
     const std::string row_dir = request.out_dir + "/" + table + "_row" + std::to_string(k + 1);
     const int seeds = seeds_of(config, request.seeds);
@@ -350,16 +376,8 @@ AblateResult run_ablation(const AblateRequest& request) {
     for (int s = 0; s < seeds; ++s) {
       ExperimentConfig seeded = config;
       seeded.train.seed = config.train.seed + s;
-      std::string run_dir = request.seeds > 1 ? row_dir + "/seed" + std::to_string(s) : row_dir;
-      if (!file_exists(run_dir + "/config.yaml")) {
-        if (const std::string twin = twin_run(request.out_dir, seeded, run_dir); !twin.empty()) {
-          spdlog::info("ablate: {} trains the same network as {}: shared", run_dir, twin);
-          make_dirs(run_dir);
-          atomic_write(run_dir + "/same_as.txt", twin + "\n");
-          run_dir = twin;
-          seeded = load_config(twin + "/config.yaml");  // the same network under the twin's name
-        }
-      }
+      const std::string run_dir =
+          shared_or_own_run(request.out_dir, seeded, request.seeds > 1 ? row_dir + "/seed" + std::to_string(s) : row_dir);
       spdlog::info("ablate: Table {} row {} ({}), seed {}: {} -> {}", request.table, k + 1,
                    row_label(request.table, k), seeded.train.seed, files[k], run_dir);
       EvalRunResult scored = train_and_score(seeded, request, run_dir);
@@ -368,10 +386,7 @@ AblateResult run_ablation(const AblateRequest& request) {
       seeded_row.per_rule.push_back(std::move(scored.evaluation.per_rule));
       if (!scored.rules.empty()) seeded_row.rules.push_back(std::move(scored.rules));
     }
-    row.test = row.seeds.front();  // tables 3-7: the mean over seeds of AP, F1 and accuracy
-    row.test.ap = mean_std([&] { std::vector<double> v; for (auto& m : row.seeds) v.push_back(m.ap); return v; }()).mean;
-    row.test.f1 = mean_std([&] { std::vector<double> v; for (auto& m : row.seeds) v.push_back(m.f1); return v; }()).mean;
-    row.test.accuracy = mean_std([&] { std::vector<double> v; for (auto& m : row.seeds) v.push_back(m.accuracy); return v; }()).mean;
+    row.test = seed_mean(row.seeds);  // tables 3-7: the mean over seeds of AP, F1 and accuracy
     if (request.table == 2) {
       const ExperimentConfig speed = request.speed_config.empty()
                                          ? config
