@@ -10,7 +10,10 @@ void add_ablate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "ablate",
       "Train and evaluate every row of the paper's Table 2-7 (configs/ablation/"
-      "table<N>_row<K>.yaml) and print the table with our numbers beside the paper's");
+      "table<N>_row<K>.yaml) and print the table with our numbers beside the paper's; below it each "
+      "row's seed mean, CI and paired difference to row 1, and on synthetic sets each rule group's paired "
+      "difference to the full model (last row). A row whose network another run in --out already trains "
+      "is scored from that run (ROW/same_as.txt); an interrupted ablation resumes");
   auto request = std::make_shared<train::AblateRequest>();
   auto data = std::make_shared<DataOptions>();
   auto quiet = std::make_shared<bool>(false);
