@@ -1,0 +1,3 @@
+name: trg20
+model:
+  use_disg: false
