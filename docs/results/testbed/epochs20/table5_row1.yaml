@@ -1,3 +1,3 @@
-name: trg20
+name: disg20
 model:
-  use_disg: false
+  use_trg: false
