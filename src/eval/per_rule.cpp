@@ -24,6 +24,14 @@ std::vector<std::string> groups_of(const std::vector<ScoredObject>& objects, con
 
 }  // namespace
 
+std::vector<ScoredObject> rule_group(const std::vector<ScoredObject>& objects, const std::vector<std::string>& rules,
+                                     const std::string& rule) {
+  std::vector<ScoredObject> group;
+  for (size_t i = 0; i < objects.size(); ++i)
+    if (objects[i].label != 1 || rules[i] == rule) group.push_back(objects[i]);
+  return group;
+}
+
 std::vector<RuleMetrics> evaluate_per_rule(const std::vector<ScoredObject>& objects,
                                            const std::vector<std::string>& rules, const EvalConfig& config,
                                            const std::vector<std::string>& rule_order) {
@@ -32,14 +40,12 @@ std::vector<RuleMetrics> evaluate_per_rule(const std::vector<ScoredObject>& obje
                 std::to_string(objects.size()) + " objects");
   std::vector<RuleMetrics> out;
   for (const auto& rule : groups_of(objects, rules, rule_order)) {
-    std::vector<ScoredObject> group;
+    const std::vector<ScoredObject> group = rule_group(objects, rules, rule);
     std::vector<double> scores;
     std::vector<int> labels;
-    for (size_t i = 0; i < objects.size(); ++i) {
-      if (objects[i].label == 1 && rules[i] != rule) continue;
-      group.push_back(objects[i]);
-      scores.push_back(objects[i].score);
-      labels.push_back(objects[i].label);
+    for (const auto& o : group) {
+      scores.push_back(o.score);
+      labels.push_back(o.label);
     }
     RuleMetrics m;
     m.rule = rule;

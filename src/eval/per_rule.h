@@ -13,6 +13,11 @@
 
 namespace toi::eval {
 
+// The objects of one rule group: those whose important label `rule` decided (rules[i] == rule)
+// and every unimportant object, in their order.
+std::vector<ScoredObject> rule_group(const std::vector<ScoredObject>& objects, const std::vector<std::string>& rules,
+                                     const std::string& rule);
+
 // rules[i]: the rule that decided objects[i]'s label (`none` and unknown rules are never a group,
 // but their unimportant objects are negatives of every group). Groups in the order of
 // `rule_order`, then any other rule alphabetically; a rule with no important object is left out.

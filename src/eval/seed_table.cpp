@@ -6,6 +6,7 @@
 #include <map>
 
 #include "eval/metrics.h"
+#include "eval/per_rule.h"
 
 namespace toi::eval {
 namespace {
@@ -45,14 +46,10 @@ std::vector<std::pair<std::string, double>> rule_means(const std::vector<std::ve
   return out;
 }
 
-// Seed by seed, the objects of one rule group: the rule's important objects and all unimportant ones.
-std::vector<std::vector<ScoredObject>> rule_group(const SeededRow& row, const std::string& rule) {
+// Seed by seed, the objects of one rule group (eval/per_rule.h).
+std::vector<std::vector<ScoredObject>> seeded_rule_group(const SeededRow& row, const std::string& rule) {
   std::vector<std::vector<ScoredObject>> out;
-  for (size_t s = 0; s < row.seeds.size(); ++s) {
-    auto& group = out.emplace_back();
-    for (size_t i = 0; i < row.seeds[s].size(); ++i)
-      if (row.seeds[s][i].label == 0 || row.rules[s][i] == rule) group.push_back(row.seeds[s][i]);
-  }
+  for (size_t s = 0; s < row.seeds.size(); ++s) out.push_back(rule_group(row.seeds[s], row.rules[s], rule));
   return out;
 }
 
@@ -105,7 +102,7 @@ std::vector<std::vector<RuleDifference>> rule_differences(const std::vector<Seed
   for (size_t k = 0; k < rows.size(); ++k) {
     if (k == reference || rows[k].rules.size() != ref.seeds.size() || rows[k].seeds.size() != ref.seeds.size()) continue;
     for (const auto& rule : group_rules(ref)) {
-      const auto a = rule_group(ref, rule), b = rule_group(rows[k], rule);
+      const auto a = seeded_rule_group(ref, rule), b = seeded_rule_group(rows[k], rule);
       RuleDifference d{rule, 0, bootstrap_seeds_ap_difference_ci(a, b, options)};
       for (size_t s = 0; s < a.size(); ++s) d.mean += (pooled_ap(a[s]) - pooled_ap(b[s])) / static_cast<double>(a.size());
       out[k].push_back(d);

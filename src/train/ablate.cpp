@@ -93,9 +93,9 @@ std::string twin_run(const std::string& out_dir, const ExperimentConfig& config,
   }
   std::sort(candidates.begin(), candidates.end());
   const std::string identity = training_identity(config);
+  const fs::path self = fs::weakly_canonical(run_dir);
   for (const auto& dir : candidates) {
-    if (fs::weakly_canonical(dir) == fs::weakly_canonical(run_dir) || !file_exists((dir / "config.yaml").string()))
-      continue;
+    if (fs::weakly_canonical(dir) == self || !file_exists((dir / "config.yaml").string())) continue;
     if (training_identity(load_config((dir / "config.yaml").string())) == identity) return dir.string();
   }
   return "";
