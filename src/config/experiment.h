@@ -11,6 +11,7 @@
 #include "model/config.h"
 #include "prep/config.h"
 #include "synth/config.h"
+#include "track/config.h"
 #include "train/config.h"
 
 namespace toi {
@@ -25,6 +26,7 @@ struct ExperimentConfig {
   train::TrainConfig train;
   eval::EvalConfig eval;
   infer::InferConfig infer;
+  track::TrackConfig track;
 
   template <class V>
   void visit(V& v) {
@@ -37,6 +39,7 @@ struct ExperimentConfig {
     v.section("train", train);
     v.section("eval", eval);
     v.section("infer", infer);
+    v.section("track", track);
   }
 };
 

@@ -210,10 +210,18 @@ std::vector<double> parse_timestamps(std::string_view text, const std::string& o
   return seconds;
 }
 
+namespace {
+constexpr const char* kKittiTypeList =
+    "an object type (Car, Van, Truck, Pedestrian, Person_sitting, Cyclist, Tram, Misc, DontCare)";
+const std::set<std::string>& kitti_types() {
+  static const std::set<std::string> kTypes = {"Car", "Van", "Truck", "Pedestrian", "Person_sitting",
+                                               "Cyclist", "Tram", "Misc", "DontCare"};
+  return kTypes;
+}
+}  // namespace
+
 std::vector<TrackingRow> parse_kitti_tracking(std::string_view text, const std::string& origin) {
-  static const std::set<std::string> kTypes = {"Car",     "Van",  "Truck", "Pedestrian",
-                                               "Person_sitting", "Cyclist", "Tram",
-                                               "Misc",    "DontCare"};
+  const auto& kTypes = kitti_types();
   std::vector<TrackingRow> rows;
   for (const auto& line : split_lines(text)) {
     auto f = fields_exactly(line, 17, origin,
@@ -223,9 +231,7 @@ std::vector<TrackingRow> parse_kitti_tracking(std::string_view text, const std::
     r.frame = parse_non_negative(f[0], origin, n, "frame");
     r.type = std::string(f[2]);
     if (!kTypes.count(r.type)) {
-      throw Error(origin, n,
-                  "expected an object type (Car, Van, Truck, Pedestrian, Person_sitting, Cyclist, "
-                  "Tram, Misc, DontCare), got '" + r.type + "'");
+      throw Error(origin, n, std::string("expected ") + kKittiTypeList + ", got '" + r.type + "'");
     }
     // Every number must parse, DontCare rows included; only then are DontCare rows dropped.
     r.track_id = parse_in_range(f[1], origin, n, "track_id", INT_MIN, INT_MAX);
@@ -278,6 +284,98 @@ std::vector<MotRow> parse_mot(std::string_view text, const std::string& origin) 
     if (r.conf != 0) rows.push_back(r);
   }
   return rows;
+}
+
+namespace {
+
+// A detection's box and score, checked: finite, positive size, score in [0, 1].
+void check_detection(const Detection& d, const std::string& origin, long n) {
+  if (!(d.box.x2 > d.box.x1) || !(d.box.y2 > d.box.y1))
+    throw Error(origin, n, "expected a detection box of positive width and height");
+  if (!std::isfinite(d.box.x2) || !std::isfinite(d.box.y2))
+    throw Error(origin, n, "box right or bottom edge is beyond float range");
+  if (!(d.score >= 0 && d.score <= 1))
+    throw Error(origin, n, "expected a detection score in [0, 1], got " + std::to_string(d.score));
+}
+
+// Frames must not go back: an online tracker consumes them in time order.
+void check_frame_order(int frame, int& last, const std::string& origin, long n) {
+  if (frame < last)
+    throw Error(origin, n,
+                "detections out of order: frame " + std::to_string(frame) + " after frame " +
+                    std::to_string(last) + " (expected non-decreasing frames)");
+  last = frame;
+}
+
+}  // namespace
+
+std::vector<Detection> parse_mot_detections(std::string_view text, const std::string& origin) {
+  std::vector<Detection> rows;
+  int last = -1;
+  for (const auto& line : split_lines(text)) {
+    const auto f = csv_fields(line, origin);
+    const long n = line.number;
+    if (f.size() < 7 || f.size() > 10)
+      throw Error(origin, n,
+                  "expected 7 to 10 columns (frame, -1, bb_left, bb_top, bb_width, bb_height, score, ...), got " +
+                      std::to_string(f.size()));
+    Detection d;
+    d.frame = parse_in_range(f[0], origin, n, "frame (MOT frames start at 1)", 1, 1000000000) - 1;
+    parse_double(f[1], origin, n, "id");
+    const float left = parse_float(f[2], origin, n, "bb_left"), top = parse_float(f[3], origin, n, "bb_top");
+    const float width = parse_float(f[4], origin, n, "bb_width"), height = parse_float(f[5], origin, n, "bb_height");
+    if (!(width > 0) || !(height > 0))
+      throw Error(origin, n, "expected bb_width and bb_height > 0, got " + std::string(f[4]) + ", " + std::string(f[5]));
+    d.box = Box{left, top, left + width, top + height};
+    d.score = parse_double(f[6], origin, n, "score");
+    for (size_t i = 7; i < f.size(); ++i) parse_double(f[i], origin, n, "column 8-10");
+    check_detection(d, origin, n);
+    check_frame_order(d.frame, last, origin, n);
+    rows.push_back(d);
+  }
+  return rows;
+}
+
+std::vector<Detection> parse_kitti_detections(std::string_view text, const std::string& origin) {
+  std::vector<Detection> rows;
+  int last = -1;
+  for (const auto& line : split_lines(text)) {
+    auto f = fields_exactly(line, 18, origin,
+                            "frame track_id type truncated occluded alpha x1 y1 x2 y2 h w l x y z ry score");
+    const long n = line.number;
+    Detection d;
+    d.frame = parse_non_negative(f[0], origin, n, "frame");
+    parse_double(f[1], origin, n, "track_id");
+    d.type = std::string(f[2]);
+    if (!kitti_types().count(d.type)) throw Error(origin, n, std::string("expected ") + kKittiTypeList + ", got '" + d.type + "'");
+    for (size_t i = 3; i < 17; ++i) parse_double(f[i], origin, n, "columns 4-17");
+    d.box = Box{parse_float(f[6], origin, n, "left"), parse_float(f[7], origin, n, "top"),
+                parse_float(f[8], origin, n, "right"), parse_float(f[9], origin, n, "bottom")};
+    d.score = parse_double(f[17], origin, n, "score");
+    if (d.type == "DontCare") continue;
+    check_detection(d, origin, n);
+    check_frame_order(d.frame, last, origin, n);
+    rows.push_back(d);
+  }
+  return rows;
+}
+
+std::vector<Detection> parse_detections(std::string_view text, const std::string& origin,
+                                        const std::string& format) {
+  if (format == "mot") return parse_mot_detections(text, origin);
+  if (format == "kitti") return parse_kitti_detections(text, origin);
+  throw Error(origin, 0, "unknown detections format '" + format + "' (expected mot or kitti)");
+}
+
+std::string mot_detection_rows(const std::vector<Detection>& detections) {
+  std::string out;
+  char buf[160];
+  for (const auto& d : detections) {
+    std::snprintf(buf, sizeof buf, "%d,-1,%.2f,%.2f,%.2f,%.2f,%.6f,-1,-1,-1\n", d.frame + 1, d.box.x1,
+                  d.box.y1, d.box.width(), d.box.height(), d.score);
+    out += buf;
+  }
+  return out;
 }
 
 CameraIntrinsics parse_kitti_calibration(std::string_view text, const std::string& origin,

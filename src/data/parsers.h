@@ -38,6 +38,21 @@ std::vector<TrackingRow> parse_kitti_tracking(std::string_view text, const std::
 // column 7 is the "consider" flag and 0 marks boxes to ignore; a tracker's confidences are kept
 // as they are (no threshold). Columns 8-10 are checked as numbers and otherwise ignored.
 std::vector<MotRow> parse_mot(std::string_view text, const std::string& origin);
+// Detections, before tracking (the tracker's input). Every row: finite coordinates, width and
+// height > 0, a score in [0, 1], frames in non-decreasing order (an online tracker reads them
+// in time order: "frame 3 after frame 5" is an error naming the line).
+//   MOT det.txt: `frame, id, bb_left, bb_top, bb_width, bb_height, score[, x, y, z]` (7 to 10
+//   columns, frames from 1; the id is -1 by convention and ignored).
+//   KITTI: the 17 tracking label_02 columns then `score` (18; the track_id, -1 by convention,
+//   is ignored; DontCare rows are dropped; the type is kept).
+std::vector<Detection> parse_mot_detections(std::string_view text, const std::string& origin);
+std::vector<Detection> parse_kitti_detections(std::string_view text, const std::string& origin);
+// `format`: "mot" | "kitti"; throws toi::Error naming `origin` for another.
+std::vector<Detection> parse_detections(std::string_view text, const std::string& origin,
+                                        const std::string& format);
+// MOT det.txt rows of `detections` (frames from 1, id -1; 2 decimals for boxes, 6 for scores).
+std::string mot_detection_rows(const std::vector<Detection>& detections);
+
 // KITTI `calib_cam_to_cam.txt`: the intrinsics of camera `camera` ("02": the left colour
 // camera of image_02) from its `P_rect_XX:` line (12 numbers: fx 0 cx tx 0 fy cy ty 0 0 1 0).
 // Other lines are ignored. Throws toi::Error naming the file when the line is missing or bad.

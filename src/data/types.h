@@ -52,6 +52,14 @@ struct MotRow {
   double conf = 1;   // column 7 (1 when absent)
 };
 
+// One detector box of one frame, before tracking: no id yet.
+struct Detection {
+  int frame = 0;      // 0-based (MOT det.txt: the file's frame - 1)
+  Box box;            // pixels x1y1x2y2, positive width and height
+  double score = 1;   // detector confidence in [0, 1]
+  std::string type;   // KITTI type (Car, Pedestrian, ...) or COCO road-user name; "" when unknown
+};
+
 // Pinhole intrinsics of one camera (pixels).
 struct CameraIntrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;

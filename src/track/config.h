@@ -1,0 +1,34 @@
+#pragma once
+// Config of the online multi-object tracker (`toi track`, `toi predict --detections`): ByteTrack's
+// two-stage association (Zhang et al., ECCV 2022) over a constant-velocity Kalman filter per
+// track. docs/tracking.md says how the defaults were chosen.
+#include "core/config_fields.h"
+
+namespace toi::track {
+
+struct TrackConfig {
+  double high_score = 0.6;     // detections >= this enter the first association
+  double low_score = 0.1;      // [low_score, high_score): the second association only; below: dropped
+  double new_track_score = 0.7;  // an unmatched high detection starts a track when >= this
+  double match_iou = 0.2;      // first association: a pair needs IoU >= this
+  double low_match_iou = 0.5;  // second association (low-score detections): IoU >= this
+  double tentative_match_iou = 0.3;  // a tentative track vs the high detections left over
+  int min_hits = 2;            // a new track is confirmed (reported) after this many frames with a hit
+  int max_lost = 30;           // frames a confirmed track survives without a hit before it ends
+  bool fuse_score = true;      // association cost 1 - IoU x score (ByteTrack's MOT17 setting)
+
+  template <class V>
+  void visit(V& v) {
+    v.field("high_score", high_score, "detections with score >= this enter the first association");
+    v.field("low_score", low_score, "scores in [low_score, high_score) only in the second association; lower dropped");
+    v.field("new_track_score", new_track_score, "an unmatched high detection starts a track when its score >= this");
+    v.field("match_iou", match_iou, "first association: a track-detection pair needs IoU >= this");
+    v.field("low_match_iou", low_match_iou, "second association (low-score detections): IoU >= this");
+    v.field("tentative_match_iou", tentative_match_iou, "tentative tracks vs the high detections left over: IoU >= this");
+    v.field("min_hits", min_hits, "frames with a hit before a new track is confirmed and reported");
+    v.field("max_lost", max_lost, "frames a confirmed track survives unmatched before it ends");
+    v.field("fuse_score", fuse_score, "first association cost 1 - IoU x score instead of 1 - IoU");
+  }
+};
+
+}  // namespace toi::track
