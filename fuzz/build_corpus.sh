@@ -33,6 +33,7 @@ add timestamps "$DRIVE"/oxts/timestamps.txt "$DRIVE"/image_02/timestamps.txt
 add kitti_tracking "$DATA"/kitti/tracking/label_02/*.txt
 add culane "$ROOT"/fuzz/seeds/culane/*
 add mot "$ROOT"/fuzz/seeds/mot/*
+add detections "$DATA"/mot15/*/det/det.txt "$ROOT"/fuzz/seeds/detections/*
 add calibration "$DATA"/kitti/raw/2011_09_26/calib_cam_to_cam.txt "$ROOT"/fuzz/seeds/calibration/*
 add yaw_csv "$ROOT"/fuzz/seeds/yaw_csv/*
 add rule_labels "$ROOT"/fuzz/seeds/rule_labels/*

@@ -129,6 +129,23 @@ inline void check_mot(std::string_view text) {
   });
 }
 
+// Detections (the tracker's input), both formats: positive finite boxes, scores in [0, 1],
+// frames that never go back.
+inline void check_detections(std::string_view text) {
+  for (const char* format : {"mot", "kitti"}) {
+    rows_or_error([&] {
+      int last = -1;
+      for (const auto& d : data::parse_detections(text, kOrigin, format)) {
+        check(d.frame >= last, "detections: frames are non-decreasing");
+        last = d.frame;
+        check(is_finite(d.box.x2) && is_finite(d.box.y2), "detection box is finite");
+        check(d.box.x2 > d.box.x1 && d.box.y2 > d.box.y1, "detection box has positive size");
+        check(d.score >= 0 && d.score <= 1, "detection score is in [0, 1]");
+      }
+    });
+  }
+}
+
 // KITTI calib_cam_to_cam.txt: positive, finite focal lengths.
 inline void check_calibration(std::string_view text) {
   rows_or_error([&] {

@@ -6,12 +6,13 @@ pybind11_add_module(toi_python MODULE
   numpy_convert.cpp
   bind_data.cpp
   bind_eval.cpp
-  bind_infer.cpp)
+  bind_infer.cpp
+  bind_track.cpp)
 set_target_properties(toi_python PROPERTIES
   OUTPUT_NAME toi
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_include_directories(toi_python PRIVATE ${CMAKE_SOURCE_DIR}/src)
-target_link_libraries(toi_python PRIVATE toi_infer toi_eval toi_data toi_config yaml-cpp toi_warnings)
+target_link_libraries(toi_python PRIVATE toi_infer toi_track toi_eval toi_data toi_config yaml-cpp toi_warnings)
 target_compile_definitions(toi_python PRIVATE TOI_VERSION="${PROJECT_VERSION}")
 toi_use_torch(toi_python)
 install(TARGETS toi_python LIBRARY DESTINATION ${Python_SITEARCH})

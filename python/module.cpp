@@ -12,4 +12,5 @@ PYBIND11_MODULE(toi, m) {
   toi::python::bind_data(m);
   toi::python::bind_eval(m);
   toi::python::bind_infer(m);
+  toi::python::bind_track(m);
 }

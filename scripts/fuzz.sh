@@ -11,14 +11,20 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD="${TOI_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}"
 SECONDS_PER_TARGET=300
 if [ "${1:-}" = "-t" ]; then SECONDS_PER_TARGET="$2"; shift 2; fi
-ALL_TARGETS=(toi ohnbar oxts timestamps kitti_tracking culane config manifest checkpoint)
-# Entry function of each target (its own coverage is reported separately).
+# Every target in fuzz/ (fuzz/fuzz_NAME.cpp), so that a new one is never left out.
+ALL_TARGETS=()
+for f in "$ROOT"/fuzz/fuzz_*.cpp; do n="$(basename "$f" .cpp)"; ALL_TARGETS+=("${n#fuzz_}"); done
+# Entry function of each target (its own coverage is reported separately; none: not reported).
 declare -A ENTRY=([toi]=parse_toi [ohnbar]=parse_ohnbar [oxts]=parse_oxts
   [timestamps]=parse_timestamps [kitti_tracking]=parse_kitti_tracking
-  [culane]=parse_culane_lines [config]=apply_yaml [manifest]=PreparedCache::open
-  [checkpoint]=read_checkpoint_header)
+  [culane]=parse_culane_lines [mot]=parse_mot [calibration]=parse_kitti_calibration
+  [yaw_csv]=parse_yaw_csv [rule_labels]=parse_rule_labels [detections]=parse_detections
+  [config]=apply_yaml [manifest]=PreparedCache::open [checkpoint]=read_checkpoint_header)
 TARGETS=("$@")
 [ ${#TARGETS[@]} -gt 0 ] || TARGETS=("${ALL_TARGETS[@]}")
+for t in "${TARGETS[@]}"; do
+  [ -f "$ROOT/fuzz/fuzz_$t.cpp" ] || { echo "fuzz.sh: no target '$t' (fuzz/fuzz_$t.cpp); targets: ${ALL_TARGETS[*]}" >&2; exit 2; }
+done
 
 CXX="${TOI_FUZZ_CXX:-$(command -v clang++ || command -v clang++-14)}"
 export CCACHE_BASEDIR="$ROOT" CCACHE_NOHASHDIR=1
@@ -63,8 +69,8 @@ for t in "${TARGETS[@]}"; do
   # Per-function coverage of the final corpus (a replay, no mutation).
   covlog="$work/coverage.log"
   (cd "$work" && "$exe" -runs=0 -print_coverage=1 "$work/corpus" "$SEEDS/$t") >"$covlog" 2>&1 || true
-  entry=$({ grep -E '^(UN)?COVERED_FUNC: ' "$covlog" || true; } | { grep " toi::[A-Za-z_:]*${ENTRY[$t]}(" || true; } |
-    awk '{split($5, e, "/"); a += e[1]; b += e[2]} END {printf "%s %d/%d", "'"${ENTRY[$t]}"'", a, b}')
+  entry=$({ grep -E '^(UN)?COVERED_FUNC: ' "$covlog" || true; } | { grep " toi::[A-Za-z_:]*${ENTRY[$t]:-no_entry}(" || true; } |
+    awk '{split($5, e, "/"); a += e[1]; b += e[2]} END {printf "%s %d/%d", "'"${ENTRY[$t]:-?}"'", a, b}')
   reached=$({ grep -E '^COVERED_FUNC: ' "$covlog" || true; } | { grep ' /[^ ]*/src/[^ ]*$' || true; } |
     awk '{split($5, e, "/"); a += e[1]; b += e[2]; n++} END {printf "%d/%d (%.0f%%) in %d functions", a, b, b ? 100 * a / b : 0, n}')
   found=$(ls "$crashes" | wc -l)

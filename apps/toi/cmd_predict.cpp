@@ -18,7 +18,20 @@ void add_input_options(CLI::App& cmd, infer::PredictRequest& req) {
   cmd.add_option("--video", req.video_in,
                  "input video file instead of --raw (MP4, AVI, MKV; frame f = the f-th decoded frame from 0).\n"
                  "The annotated output video is --video-out");
-  cmd.add_option("--boxes", req.boxes_file, "tracked boxes of that drive")->required()->check(CLI::ExistingFile);
+  cmd.add_option("--boxes", req.boxes_file, "tracked boxes of that drive (or --detections)")->check(CLI::ExistingFile);
+  cmd.add_option("--detections", req.detections_file,
+                 "a detector's boxes of that drive, without track ids (instead of --boxes): the online tracker\n"
+                 "(track.*, `toi track`) makes tracks of them first, written to OUT/tracks.txt")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--detections-format", req.detections_format,
+                 "format of --detections: mot (det.txt: frame,-1,left,top,width,height,score,...; frames from 1)\n"
+                 "or kitti (the 17 label_02 columns then a score)")
+      ->check(CLI::IsMember({"mot", "kitti"}))
+      ->capture_default_str();
+  cmd.add_option("--truth", req.truth_file,
+                 "TOI annotation of the drive: match the scored boxes to it (IoU >= 0.5, one to one; a missed\n"
+                 "object scores 0, an unmatched box is a negative), print the AP, write OUT/truth_scores.csv")
+      ->check(CLI::ExistingFile);
   cmd.add_option("--format", req.boxes_format,
                  "format of --boxes: toi (frame obj_id x1 y1 x2 y2 label), kitti-tracking (label_02),\n"
                  "mot (MOTChallenge frame,id,left,top,width,height,conf,...: frame - 1, x2 = left + width;\n"
@@ -46,6 +59,8 @@ void check_input_options(const infer::PredictRequest& req) {
                 "input video not found (--video is the input video; write the annotated one with --video-out)");
   if (req.video_in.empty() && req.drive_dir.empty())
     throw Error("predict: give the frames: --raw DRIVE_FOLDER or --video FILE");
+  if (req.boxes_file.empty() == req.detections_file.empty())
+    throw Error("predict: give the boxes one way: --boxes FILE (tracked) or --detections FILE (tracked here first)");
 }
 
 }  // namespace
@@ -57,7 +72,8 @@ void add_predict_command(CLI::App& app) {
       "initialised model of --config), frame by frame through the streaming estimator. Writes\n"
       "OUT/predictions.jsonl, OUT/predictions.csv, OUT/frame_XXXXXXXXXX.png, OUT/config.yaml and,\n"
       "with --video-out, an annotated MP4 (boxes red = important / green, lanes, intention, TRG gate).\n"
-      "Frames: a KITTI raw drive folder (--raw) or a video file (--video). Yaw rate E: the folder's\n"
+      "Frames: a KITTI raw drive folder (--raw) or a video file (--video). Boxes: tracked (--boxes) or a\n"
+      "detector's (--detections, tracked here first). Yaw rate E: the folder's\n"
       "oxts/data, or --oxts DIR, --yaw-csv FILE, --yaw-from-video (with --calib or --focal), else 0.");
   auto opts = std::make_shared<ConfigOptions>();
   auto req = std::make_shared<infer::PredictRequest>();
@@ -89,6 +105,12 @@ void add_predict_command(CLI::App& app) {
                 m.flow_ms, m.lanes_ms, m.backbones_ms(), m.frame_backbone_ms, m.flow_backbone_ms,
                 m.semantic_backbone_ms, m.roi_ms, m.lstm_ms, m.heads_ms, m.objects);
     std::printf("wrote %s\nwrote %s\nwrote %s\n", s.jsonl.c_str(), s.csv.c_str(), s.png.c_str());
+    if (!s.tracks.empty()) std::printf("wrote %s (%d tracks)\n", s.tracks.c_str(), s.tracks_made);
+    if (s.truth_ap >= 0)
+      std::printf("against %s: AP %.1f over %lld objects (%lld missed, %lld unmatched boxes)%s%s\n",
+                  req->truth_file.c_str(), 100 * s.truth_ap, static_cast<long long>(s.truth_objects),
+                  static_cast<long long>(s.truth_missed), static_cast<long long>(s.truth_false_alarms),
+                  s.truth_csv.empty() ? "" : ", wrote ", s.truth_csv.c_str());
     if (!s.video.empty()) std::printf("wrote %s (%d frames)\n", s.video.c_str(), s.video_frames);
   });
 }

@@ -6,6 +6,7 @@
 
 #include "baselines/config.h"
 #include "data/config.h"
+#include "detect/config.h"
 #include "eval/config.h"
 #include "infer/config.h"
 #include "model/config.h"
@@ -27,6 +28,7 @@ struct ExperimentConfig {
   eval::EvalConfig eval;
   infer::InferConfig infer;
   track::TrackConfig track;
+  detect::DetectConfig detect;
 
   template <class V>
   void visit(V& v) {
@@ -40,6 +42,7 @@ struct ExperimentConfig {
     v.section("eval", eval);
     v.section("infer", infer);
     v.section("track", track);
+    v.section("detect", detect);
   }
 };
 

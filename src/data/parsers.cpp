@@ -298,12 +298,13 @@ void check_detection(const Detection& d, const std::string& origin, long n) {
     throw Error(origin, n, "expected a detection score in [0, 1], got " + std::to_string(d.score));
 }
 
-// Frames must not go back: an online tracker consumes them in time order.
-void check_frame_order(int frame, int& last, const std::string& origin, long n) {
+// Frames must not go back: an online tracker consumes them in time order. `first` is the
+// file's number of frame 0 (1 for MOT), so the message quotes the file's own numbers.
+void check_frame_order(int frame, int& last, int first, const std::string& origin, long n) {
   if (frame < last)
     throw Error(origin, n,
-                "detections out of order: frame " + std::to_string(frame) + " after frame " +
-                    std::to_string(last) + " (expected non-decreasing frames)");
+                "detections out of order: frame " + std::to_string(frame + first) + " after frame " +
+                    std::to_string(last + first) + " (expected non-decreasing frames)");
   last = frame;
 }
 
@@ -330,7 +331,7 @@ std::vector<Detection> parse_mot_detections(std::string_view text, const std::st
     d.score = parse_double(f[6], origin, n, "score");
     for (size_t i = 7; i < f.size(); ++i) parse_double(f[i], origin, n, "column 8-10");
     check_detection(d, origin, n);
-    check_frame_order(d.frame, last, origin, n);
+    check_frame_order(d.frame, last, 1, origin, n);
     rows.push_back(d);
   }
   return rows;
@@ -347,14 +348,15 @@ std::vector<Detection> parse_kitti_detections(std::string_view text, const std::
     d.frame = parse_non_negative(f[0], origin, n, "frame");
     parse_double(f[1], origin, n, "track_id");
     d.type = std::string(f[2]);
-    if (!kitti_types().count(d.type)) throw Error(origin, n, std::string("expected ") + kKittiTypeList + ", got '" + d.type + "'");
+    if (!kitti_types().count(d.type))
+      throw Error(origin, n, std::string("expected ") + kKittiTypeList + ", got '" + d.type + "'");
     for (size_t i = 3; i < 17; ++i) parse_double(f[i], origin, n, "columns 4-17");
     d.box = Box{parse_float(f[6], origin, n, "left"), parse_float(f[7], origin, n, "top"),
                 parse_float(f[8], origin, n, "right"), parse_float(f[9], origin, n, "bottom")};
     d.score = parse_double(f[17], origin, n, "score");
     if (d.type == "DontCare") continue;
     check_detection(d, origin, n);
-    check_frame_order(d.frame, last, origin, n);
+    check_frame_order(d.frame, last, 0, origin, n);
     rows.push_back(d);
   }
   return rows;

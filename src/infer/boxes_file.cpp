@@ -17,6 +17,24 @@ const std::vector<TrackedBox>& BoxesFile::at(int frame) const {
   return it == frames.end() ? kNone : it->second;
 }
 
+namespace {
+
+// Sorts each frame's boxes by track id and checks that no id is given twice in a frame.
+void finish_frames(BoxesFile& out) {
+  for (auto& [frame, list] : out.frames) {
+    std::stable_sort(list.begin(), list.end(),
+                     [](const TrackedBox& a, const TrackedBox& b) { return a.track_id < b.track_id; });
+    for (size_t i = 1; i < list.size(); ++i)
+      if (list[i].track_id == list[i - 1].track_id)
+        throw Error(out.path, 0,
+                    "track id " + std::to_string(list[i].track_id) + " appears twice in frame " +
+                        std::to_string(frame) + " (expected one box per track and frame)");
+    out.last_frame = std::max(out.last_frame, frame);
+  }
+}
+
+}  // namespace
+
 BoxesFile read_boxes_file(const std::string& path, const std::string& format) {
   BoxesFile out;
   out.path = path;
@@ -36,24 +54,26 @@ BoxesFile read_boxes_file(const std::string& path, const std::string& format) {
   } else {
     throw Error(path, 0, "unknown boxes format '" + format + "' (expected toi, kitti-tracking or mot)");
   }
-  for (auto& [frame, list] : out.frames) {
-    std::stable_sort(list.begin(), list.end(),
-                     [](const TrackedBox& a, const TrackedBox& b) { return a.track_id < b.track_id; });
-    for (size_t i = 1; i < list.size(); ++i)
-      if (list[i].track_id == list[i - 1].track_id)
-        throw Error(path, 0,
-                    "track id " + std::to_string(list[i].track_id) + " appears twice in frame " +
-                        std::to_string(frame) + " (expected one box per track and frame)");
-    out.last_frame = std::max(out.last_frame, frame);
-  }
+  finish_frames(out);
+  return out;
+}
+
+BoxesFile boxes_from_tracks(const std::string& path, const std::vector<data::MotRow>& rows) {
+  BoxesFile out;
+  out.path = path;
+  out.format = "tracks";
+  for (const auto& row : rows) out.frames[row.frame].push_back(TrackedBox{row.track_id, row.box, -1});
+  finish_frames(out);
   return out;
 }
 
 std::string drive_id_of_folder(const std::string& drive_dir) {
   std::string name = fs::path(drive_dir).lexically_normal().filename().string();
   if (name.empty()) name = fs::path(drive_dir).lexically_normal().parent_path().filename().string();
-  const std::string key = "_drive_";
-  auto pos = name.rfind(key);
+  // "..._drive_0009_sync" (KITTI) or a name that starts with "drive_0009" (toi's own videos).
+  const std::string key = "drive_";
+  size_t pos = name.rfind("_" + key);
+  pos = pos != std::string::npos ? pos + 1 : (name.rfind(key, 0) == 0 ? 0 : std::string::npos);
   if (pos == std::string::npos || pos + key.size() + 4 > name.size()) return "";
   std::string id = name.substr(pos + key.size(), 4);
   for (char c : id)

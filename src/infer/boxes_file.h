@@ -20,7 +20,7 @@ struct TrackedBox {
 
 struct BoxesFile {
   std::string path;
-  std::string format;                           // toi | kitti-tracking | mot
+  std::string format;                           // toi | kitti-tracking | mot | tracks (of detections)
   std::map<int, std::vector<TrackedBox>> frames;  // frame -> its boxes (sorted by track id)
   int last_frame = -1;                          // largest frame with a box; -1 when empty
 
@@ -33,13 +33,18 @@ struct BoxesFile {
 // frame, a track id used twice in one frame ("track id 3 appears twice in frame 12").
 BoxesFile read_boxes_file(const std::string& path, const std::string& format);
 
+// The boxes a tracker made of a detections file (track::track_detections: 0-based frames, ids);
+// `path` names that detections file in errors. format = "tracks".
+BoxesFile boxes_from_tracks(const std::string& path, const std::vector<data::MotRow>& rows);
+
 // Checks that `boxes` belongs to a drive of `num_frames` frames whose id is `drive_id` ("0009";
 // may be empty). Throws toi::Error naming the boxes file when a box lies at a frame >= num_frames
 // (the file is for a longer drive), or when a TOI file named `XXXX.txt` names another drive.
 void check_boxes_match_drive(const BoxesFile& boxes, int num_frames, const std::string& drive_id);
 
-// The 4-digit drive id of a KITTI raw folder name ("2011_09_26_drive_0009_sync" -> "0009"), or
-// "" when the name has none.
+// The 4-digit drive id of a KITTI raw folder name ("2011_09_26_drive_0009_sync" -> "0009") or of
+// a name that starts with "drive_" (the annotated video "drive_0012.mp4" -> "0012"), or "" when
+// the name has none.
 std::string drive_id_of_folder(const std::string& drive_dir);
 
 }  // namespace toi::infer

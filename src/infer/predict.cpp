@@ -12,12 +12,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <set>
 
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/progress.h"
 #include "core/text.h"
 #include "data/parsers.h"
+#include "eval/box_matching.h"
+#include "track/tracker.h"
 #include "infer/box_baseline_frames.h"
 #include "infer/boxes_file.h"
 #include "infer/draw.h"
@@ -185,14 +188,28 @@ struct PredictInputs {
   BoxesFile boxes;
   int png_frame = 0;
   std::string yaw_source;
+  std::vector<data::MotRow> tracks;  // with detections: what the tracker made of them
 };
+
+// The boxes to score: a file of tracks, or the tracks the online tracker makes of detections.
+BoxesFile open_boxes(const PredictRequest& request, const ExperimentConfig& config,
+                     std::vector<data::MotRow>& tracks) {
+  if (request.boxes_file.empty() == request.detections_file.empty())
+    throw Error("predict: give the boxes one way: tracked boxes (--boxes) or detections (--detections)");
+  if (!request.boxes_file.empty()) return read_boxes_file(request.boxes_file, request.boxes_format);
+  const auto detections = data::parse_detections(read_file(request.detections_file), request.detections_file,
+                                                 request.detections_format);
+  tracks = track::track_detections(detections, config.track);
+  return boxes_from_tracks(request.detections_file, tracks);
+}
 
 PredictInputs open_inputs(const PredictRequest& request, const ExperimentConfig& config) {
   if (request.drive_dir.empty() == request.video_in.empty())
     throw Error("predict: give the frames one way: a KITTI drive folder (--raw) or a video file (--video)");
   PredictInputs in{request.video_in.empty() ? FrameSource::open_folder(request.drive_dir)
                                             : FrameSource::open_video(request.video_in),
-                   read_boxes_file(request.boxes_file, request.boxes_format)};
+                   BoxesFile{}};
+  in.boxes = open_boxes(request, config, in.tracks);
   data::Drive& drive = in.frames.drive;
   check_boxes_match_drive(in.boxes, drive.num_frames, drive.id);
   if (request.png_frame >= drive.num_frames)
@@ -271,6 +288,38 @@ void finish_video(VideoSink& video, const std::string& path, int frames, Predict
                     " were written");
 }
 
+// OUT/tracks.txt: the tracker's output, when the boxes came from detections.
+void write_tracks(const PredictRequest& request, const std::vector<data::MotRow>& tracks, PredictSummary& summary) {
+  if (request.detections_file.empty()) return;
+  summary.tracks = request.out_dir + "/tracks.txt";
+  atomic_write(summary.tracks, track::mot_track_rows(tracks));
+  std::set<int> ids;
+  for (const auto& r : tracks) ids.insert(r.track_id);
+  summary.tracks_made = static_cast<int>(ids.size());
+}
+
+// The scores matched to the drive's TOI annotation by box (eval/box_matching.h): AP, and
+// OUT/truth_scores.csv when there is an output folder.
+void score_against_truth(const PredictRequest& request, const std::string& drive_id,
+                         const std::vector<FrameResult>& results, PredictSummary& summary) {
+  std::vector<eval::FrameBox> truth, predicted;
+  for (const auto& row : data::parse_toi(read_file(request.truth_file), request.truth_file))
+    truth.push_back({row.frame, row.obj_id, row.box.x1, row.box.y1, row.box.x2, row.box.y2, row.label, 0});
+  for (const auto& r : results)
+    for (const auto& o : r.objects)
+      predicted.push_back({r.frame, o.track_id, o.box.x1, o.box.y1, o.box.x2, o.box.y2, 0, o.score});
+  const auto scored = eval::match_to_ground_truth(drive_id.empty() ? "drive" : drive_id, truth, predicted);
+  summary.truth_ap = eval::evaluate(scored, 0.5).overall.ap;
+  summary.truth_objects = static_cast<int64_t>(truth.size());
+  for (const auto& o : scored) {
+    summary.truth_missed += o.obj_id >= 0 && o.score == 0.0;
+    summary.truth_false_alarms += o.obj_id < 0;
+  }
+  if (request.out_dir.empty()) return;
+  summary.truth_csv = request.out_dir + "/truth_scores.csv";
+  atomic_write(summary.truth_csv, eval::scores_csv(scored));
+}
+
 }  // namespace
 
 PredictSummary predict(const PredictRequest& request, LoadedModel& model) {
@@ -322,7 +371,9 @@ PredictSummary predict(const PredictRequest& request, LoadedModel& model) {
     summary.png = request.out_dir + "/frame_" + frame_name(in.png_frame) + ".png";
     write_png(summary.png, png_image);
     atomic_write(request.out_dir + "/config.yaml", to_yaml(config));
+    write_tracks(request, in.tracks, summary);
   }
+  if (!request.truth_file.empty()) score_against_truth(request, drive.id, results, summary);
   if (video) finish_video(*video, request.video_out, drive.num_frames, summary);
   if (request.keep_results) summary.results = std::move(results);
   return summary;

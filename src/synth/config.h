@@ -39,6 +39,34 @@ struct RuleConfig {
   }
 };
 
+// The simulated detector (detections.h): what a good modern detector would output for the
+// annotated boxes of each frame, as MOT det.txt rows without track ids (DIR/detections/XXXX.txt).
+// A miss is a two-state Markov chain per object: missed in a frame with probability miss_rate on
+// average, and the chain's lag-one correlation is miss_persistence (misses come in bursts).
+struct DetectionSimConfig {
+  bool enabled = true;                     // write DIR/detections/XXXX.txt
+  double miss_rate = 0.05;                 // P(an annotated object is missed in a frame)
+  double miss_persistence = 0.5;           // frame-to-frame correlation of misses (0: independent)
+  double false_positives_per_frame = 0.2;  // expected spurious boxes a frame (Poisson)
+  double jitter = 0.03;                    // sd of each edge's noise / box width (x) or height (y)
+  double score_noise = 0.05;               // sd of the noise added to every score
+  int seed_offset = 0;                     // another value: other detections of the same world
+
+  template <class V>
+  void visit(V& v) {
+    v.field("enabled", enabled, "write simulated detections to detections/XXXX.txt (MOT det.txt)");
+    v.field("miss_rate", miss_rate, "probability that an annotated object is missed in a frame");
+    v.field("miss_persistence", miss_persistence,
+            "frame-to-frame correlation of an object's misses (bursts), 0 independent, 0..1");
+    v.field("false_positives_per_frame", false_positives_per_frame,
+            "expected spurious boxes a frame (Poisson, 0..20): on the ground ahead, low scores");
+    v.field("jitter", jitter, "sd of the Gaussian noise on each box edge / the box size, 0..0.5");
+    v.field("score_noise", score_noise, "sd of the Gaussian noise on the scores, 0..1");
+    v.field("seed_offset", seed_offset,
+            "mixed into the detector's seed (world seed, drive): another value, other detections");
+  }
+};
+
 struct SynthConfig {
   int drives = 4;            // number of drives
   int frames = 120;          // frames per drive (10 FPS)
@@ -54,6 +82,7 @@ struct SynthConfig {
   int min_visible_px = 60;         // objects with fewer visible pixels are not annotated
   double min_visible_fraction = 0.15;  // ... nor those less visible than this (occlusion)
   RuleConfig rules;
+  DetectionSimConfig detections;
 
   template <class V>
   void visit(V& v) {
@@ -73,6 +102,7 @@ struct SynthConfig {
     v.field("min_visible_px", min_visible_px, "fewer visible pixels: not annotated");
     v.field("min_visible_fraction", min_visible_fraction, "more occluded than this: not annotated");
     v.section("rules", rules);
+    v.section("detections", detections);
   }
 };
 

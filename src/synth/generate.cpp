@@ -13,13 +13,16 @@
 #include <fstream>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <tuple>
 
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/progress.h"
+#include "data/parsers.h"
 #include "data/rule_labels.h"
+#include "synth/detections.h"
 #include "synth/oxts.h"
 #include "synth/render.h"
 #include "synth/sim.h"
@@ -110,6 +113,10 @@ DriveOutput run_drive(const SynthConfig& config, const std::string& out, int ind
   const City city(hash3(base, 1), extent);
   DriveSim sim(city, config, hash3(base, 2), config.frames);
   Rng oxts_noise(hash3(base, 3));
+  std::optional<DetectorSim> detector;
+  if (config.detections.enabled)
+    detector.emplace(config.detections, Camera{},  // every frame's camera has these intrinsics
+                     hash3(base, 7, static_cast<uint64_t>(config.detections.seed_offset)));
 
   const std::string raw = out + "/raw/2011_09_26/2011_09_26_drive_" + sum.id + "_sync";
   const std::string image_dir = raw + "/image_02/data", oxts_dir = raw + "/oxts/data";
@@ -122,6 +129,7 @@ DriveOutput run_drive(const SynthConfig& config, const std::string& out, int ind
   if (config.flow) make_dirs(flow_dir);
 
   std::string annotations, image_times, oxts_times;
+  std::vector<data::Detection> detections;
   const double start = kDriveStartHour * 3600 + index * 53.0 + 0.3 * unit(hash3(base, 4));
   Frame prev;
   std::vector<int> prev_ids;  // agent ids of prev's agent indices
@@ -135,6 +143,7 @@ DriveOutput run_drive(const SynthConfig& config, const std::string& out, int ind
     // labels of the visible objects, painter's-order visible extent as the box
     const EgoFacts ego = sim.ego_facts();
     std::vector<std::pair<int, std::string>> rows;
+    std::vector<VisibleObject> annotated;  // what the simulated detector is shown
     for (const DrawnObject& d : fr.objects) {
       const Agent& a = agents[d.agent];
       if (d.visible_px < config.min_visible_px || d.y2 - d.y1 < config.min_box_height_px || d.x2 - d.x1 < 3) continue;
@@ -153,9 +162,15 @@ DriveOutput run_drive(const SynthConfig& config, const std::string& out, int ind
       char line[96];
       std::snprintf(line, sizeof line, "%d %d %d %d %d %d %d\n", f, a.id, d.x1, d.y1, d.x2, d.y2, rec.label);
       rows.emplace_back(a.id, line);
+      annotated.push_back({a.id, data::Box{float(d.x1), float(d.y1), float(d.x2), float(d.y2)},
+                           d.full_area > 0 ? std::min(1.0, d.visible_px / d.full_area) : 1.0});
     }
     std::sort(rows.begin(), rows.end());
     for (const auto& r : rows) annotations += r.second;
+    if (detector) {
+      const auto found = detector->detect(f, std::move(annotated));
+      detections.insert(detections.end(), found.begin(), found.end());
+    }
 
     // turning statistics
     const double yaw = ego.yaw_rate_deg_s;
@@ -210,6 +225,7 @@ DriveOutput run_drive(const SynthConfig& config, const std::string& out, int ind
   }
   atomic_write(out + "/annotations/toi/" + sum.id + ".txt", annotations);
   atomic_write(out + "/annotations/rules/" + sum.id + ".txt", data::format_rule_labels(rule_labels(sum.labels)));
+  if (detector) atomic_write(out + "/detections/" + sum.id + ".txt", data::mot_detection_rows(detections));
   atomic_write(raw + "/image_02/timestamps.txt", image_times);
   atomic_write(raw + "/oxts/timestamps.txt", oxts_times);
   return result;
@@ -336,9 +352,11 @@ SynthStats generate(const SynthConfig& config, const std::string& out_dir, const
   if (config.label_noise < 0 || config.label_noise > 0.5) throw Error("synth.label_noise", 0, "expected 0..0.5");
   if (config.png_compression < 0 || config.png_compression > 9) throw Error("synth.png_compression", 0, "expected 0..9");
   Scenarios::from_names(config.scenarios);  // validates the names
+  check_detection_config(config.detections);
   const auto t0 = std::chrono::steady_clock::now();
   make_dirs(out_dir + "/annotations/toi");
   make_dirs(out_dir + "/annotations/rules");
+  if (config.detections.enabled) make_dirs(out_dir + "/detections");
   write_calibration(out_dir);
 
   // preview frames: up to 16 tiles spread over the first drives

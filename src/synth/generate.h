@@ -10,6 +10,8 @@
 //   DIR/annotations/toi/XXXX.txt          frame obj_id x1 y1 x2 y2 label
 //   DIR/annotations/rules/XXXX.txt        per label: the deciding rule, counterfactual labels
 //                                         (data/rule_labels.h)
+//   DIR/detections/XXXX.txt               simulated detector boxes, MOT det.txt (detections.h;
+//                                         with config.detections.enabled)
 //   DIR/lanes/XXXX/%010d.lines.txt        CULane lanes (pixels, bottom to top)
 //   DIR/semantic/XXXX/%010d.png           8-bit Cityscapes train ids
 //   DIR/flow/XXXX/%010d.flo               true flow frame t-1 -> t (with config.flow; t >= 1)

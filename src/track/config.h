@@ -1,7 +1,10 @@
 #pragma once
 // Config of the online multi-object tracker (`toi track`, `toi predict --detections`): ByteTrack's
 // two-stage association (Zhang et al., ECCV 2022) over a constant-velocity Kalman filter per
-// track. docs/tracking.md says how the defaults were chosen.
+// track. The defaults were chosen on MOT15 KITTI-17 and ETH-Sunnyday with the public detections
+// (docs/tracking.md: the grid, the figures, and the drives that check them).
+#include <string>
+
 #include "core/config_fields.h"
 
 namespace toi::track {
@@ -9,13 +12,15 @@ namespace toi::track {
 struct TrackConfig {
   double high_score = 0.6;     // detections >= this enter the first association
   double low_score = 0.1;      // [low_score, high_score): the second association only; below: dropped
-  double new_track_score = 0.7;  // an unmatched high detection starts a track when >= this
-  double match_iou = 0.2;      // first association: a pair needs IoU >= this
-  double low_match_iou = 0.5;  // second association (low-score detections): IoU >= this
+  double new_track_score = 0.8;  // an unmatched high detection starts a track when >= this
+  double match_iou = 0.3;      // first association: a pair needs IoU >= this
+  double low_match_iou = 0.3;  // second association (low-score detections): IoU >= this
   double tentative_match_iou = 0.3;  // a tentative track vs the high detections left over
-  int min_hits = 2;            // a new track is confirmed (reported) after this many frames with a hit
+  int min_hits = 5;            // a new track is confirmed (reported) after this many frames with a hit
   int max_lost = 30;           // frames a confirmed track survives without a hit before it ends
   bool fuse_score = true;      // association cost 1 - IoU x score (ByteTrack's MOT17 setting)
+  std::string report_box = "detection";  // detection (the matched box) | filtered (the Kalman state)
+  bool class_aware = true;     // a track never takes a detection of another type (when both have one)
 
   template <class V>
   void visit(V& v) {
@@ -28,6 +33,9 @@ struct TrackConfig {
     v.field("min_hits", min_hits, "frames with a hit before a new track is confirmed and reported");
     v.field("max_lost", max_lost, "frames a confirmed track survives unmatched before it ends");
     v.field("fuse_score", fuse_score, "first association cost 1 - IoU x score instead of 1 - IoU");
+    v.choice("report_box", report_box, {"filtered", "detection"},
+             "box reported for a matched track: the Kalman state after the update, or the detection itself");
+    v.field("class_aware", class_aware, "a track never takes a detection of another type (when both have one)");
   }
 };
 

@@ -1,6 +1,7 @@
 # tests of src/data
 toi_test(data SOURCES
   parsers_test.cpp
+  detections_test.cpp
   pchip_test.cpp
   parsers_realdata_test.cpp
   dataset_test.cpp

@@ -109,6 +109,41 @@ class Readers(unittest.TestCase):
         np.testing.assert_allclose(o["yaw_rate_deg_s"], np.degrees(0.1))
 
 
+class Tracking(unittest.TestCase):
+    def test_tracker_keeps_an_id_and_equals_toi_track(self):
+        tr = toi.Tracker(overrides=["track.min_hits=2"])
+        ids = []
+        for f in range(6):
+            out = tr.update(np.array([[10.0 + 3 * f, 20, 50 + 3 * f, 100]]), np.array([0.9]))
+            ids.extend(out["track_id"].tolist())
+        self.assertEqual(ids, [1] * 6)  # the first frame confirms at once, then one id throughout
+        self.assertEqual(tr.frames, 6)
+        empty = tr.update(np.zeros((0, 4)), np.zeros(0))
+        self.assertEqual(len(empty["track_id"]), 0)
+        with tempfile.TemporaryDirectory() as tmp:
+            det = os.path.join(tmp, "det.txt")
+            with open(det, "w") as f:
+                for fr in range(1, 7):
+                    f.write(f"{fr},-1,{10 + 3 * fr},20,40,80,0.9,-1,-1,-1\n")
+                    f.write(f"{fr},-1,{300 - 4 * fr},30,30,60,0.8,-1,-1,-1\n")
+            cols = toi.track_detections(det)
+            out = os.path.join(tmp, "tracks.txt")
+            run_toi("track", "--detections", det, "--out", out)
+            rows = [line.split(",") for line in open(out).read().splitlines()]
+            self.assertEqual(len(rows), len(cols["frame"]))
+            self.assertEqual([int(r[1]) for r in rows], cols["track_id"].tolist())
+            np.testing.assert_allclose([float(r[2]) for r in rows], cols["x1"], atol=0.006)
+            d = toi.read_detections(det)
+            self.assertEqual(d["frame"][0], 0)
+
+    def test_bad_detections_are_toi_errors(self):
+        tr = toi.Tracker()
+        with self.assertRaisesRegex(toi.Error, "outside \\[0, 1\\]"):
+            tr.update(np.array([[0.0, 0, 10, 10]]), np.array([1.5]))
+        with self.assertRaisesRegex(toi.Error, "track.\\* keys"):
+            toi.Tracker(overrides=["model.use_trg=false"])
+
+
 class BadInput(unittest.TestCase):
     @classmethod
     def setUpClass(cls):

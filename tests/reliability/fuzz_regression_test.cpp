@@ -40,22 +40,25 @@ TEST(FuzzChecks, AcceptValidRowsAndStrictErrors) {
   EXPECT_NO_THROW(fuzz::check_config("data: {clip_length: 4}\n"));
 }
 
-// The readers of the inputs people have (MOT boxes, KITTI calibration, yaw CSV) and the rule side
+// The readers of the inputs people have (MOT boxes, KITTI calibration, yaw CSV, detections) and the rule side
 // file of the synthetic world: every truncation
 // and every single-byte change of the hand-written seeds (fuzz/seeds) is rows or a toi::Error
 // naming the input, under the same checks as the fuzz targets.
-TEST(FuzzChecks, MotCalibrationYawCsvAndRuleLabelsSurviveTruncationsAndByteFlips) {
+TEST(FuzzChecks, MotCalibrationYawCsvRuleLabelsAndDetectionsSurviveTruncationsAndByteFlips) {
   const std::vector<std::pair<void (*)(std::string_view), std::string>> seeds = {
       {fuzz::check_mot, "1,1,912.0,484.0,97.0,109.0,0,7,1\n1,2,1338,418,167,379,1,1,1\n2, 1, 9e2, 4, 9, 1e1, 0.5\n"},
       {fuzz::check_calibration,
        "S_rect_02: 1.242000e+03 3.750000e+02\nP_rect_02: 7.215377e+02 0 6.095593e+02 4.48e+01 0 7.215377e+02 "
        "1.728540e+02 2.16e-01 0 0 1 2.7e-03\n"},
       {fuzz::check_yaw_csv, "frame,yaw_rate_deg_s\n0,0.12\n1,-0.5\n2 3.25\n"},
+      {fuzz::check_detections, "1,-1,477.4,133.5,60.9,206.6,0.98,-1,-1,-1\n2,-1,417,152,87,188,0.5\n"},
+      {fuzz::check_detections, "0 -1 Car 0 0 -10 100 120 180 200 -1 -1 -1 -1000 -1000 -1000 -10 0.87\n"},
       {fuzz::check_rule_labels,
        "# frame obj_id label rule noise_flipped straight no_solid sidewalk\n0 3 1 traffic_rule 0 1 0 1\n"
        "0 7 0 none 1 0 0 0\n1 3 1 intention 0 0 1 1\n"},
   };
-  const std::string bytes = std::string("\0\n,- .e9x", 11);
+  const char kBytes[] = "\0\n,- .e9x";  // the NUL inside counts, the terminating one does not
+  const std::string bytes(kBytes, sizeof kBytes - 1);
   for (const auto& [check, seed] : seeds) {
     for (size_t n = 0; n <= seed.size(); ++n) ASSERT_NO_THROW(check(seed.substr(0, n))) << seed.substr(0, n);
     for (size_t i = 0; i < seed.size(); ++i)

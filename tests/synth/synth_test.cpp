@@ -287,7 +287,8 @@ TEST(SynthDeterminism, SameSeedSameBytesOtherSeedDiffers) {
   const std::string raw = "/raw/2011_09_26/2011_09_26_drive_0001_sync";
   for (const std::string& rel : {std::string("/annotations/toi/0001.txt"), raw + "/oxts/timestamps.txt",
                                 raw + "/oxts/data/0000000013.txt", raw + "/image_02/data/0000000013.png",
-                                std::string("/lanes/0001/0000000013.lines.txt"), std::string("/synth_labels.json")}) {
+                                std::string("/lanes/0001/0000000013.lines.txt"), std::string("/synth_labels.json"),
+                                std::string("/detections/0001.txt")}) {
     EXPECT_EQ(read_file(a.str() + rel), read_file(b.str() + rel)) << rel;
   }
   for (int f = 0; f < 20; ++f) {
@@ -295,6 +296,7 @@ TEST(SynthDeterminism, SameSeedSameBytesOtherSeedDiffers) {
     EXPECT_EQ(read_file(a.str() + rel), read_file(b.str() + rel)) << rel;
   }
   EXPECT_NE(read_file(a.str() + "/annotations/toi/0001.txt"), read_file(c.str() + "/annotations/toi/0001.txt"));
+  EXPECT_NE(read_file(a.str() + "/detections/0001.txt"), read_file(c.str() + "/detections/0001.txt"));
   const std::string oxts = raw + "/oxts/data/0000000013.txt";
   EXPECT_NE(read_file(a.str() + oxts), read_file(c.str() + oxts));
 }
