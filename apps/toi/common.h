@@ -48,5 +48,8 @@ void add_train_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_ablate_command(CLI::App& app);
 void add_cv_command(CLI::App& app);
+void add_detect_command(CLI::App& app);
+void add_track_command(CLI::App& app);
+void add_track_eval_command(CLI::App& app);
 
 }  // namespace toi::app

@@ -27,6 +27,9 @@ int main(int argc, char** argv) {
   toi::app::add_eval_command(app);
   toi::app::add_ablate_command(app);
   toi::app::add_cv_command(app);
+  toi::app::add_detect_command(app);
+  toi::app::add_track_command(app);
+  toi::app::add_track_eval_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

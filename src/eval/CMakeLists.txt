@@ -1,4 +1,5 @@
-# eval: metrics (AP, F1, accuracy, PR curve), per-drive evaluation, reports, the paper's tables.
+# eval: metrics (AP, F1, accuracy, PR curve), per-drive evaluation, reports, the paper's tables,
+# the MOTChallenge tracking metrics.
 # Standard library (and core) only.
 toi_library(toi_eval SOURCES
   metrics.cpp
@@ -7,4 +8,6 @@ toi_library(toi_eval SOURCES
   bootstrap.cpp
   per_rule.cpp
   seed_table.cpp
+  mot_metrics.cpp
+  box_matching.cpp
   DEPS toi_core)

@@ -119,6 +119,9 @@ TEST(DriveFolder, IdFromFolderName) {
   EXPECT_EQ(drive_id_of_folder("/x/2011_09_26/2011_09_26_drive_0009_sync"), "0009");
   EXPECT_EQ(drive_id_of_folder("/x/2011_09_26_drive_0009_sync/"), "0009");
   EXPECT_EQ(drive_id_of_folder("/x/mydrive"), "");
+  EXPECT_EQ(drive_id_of_folder("drive_0012"), "0012");  // the stem of toi predict's own video
+  EXPECT_EQ(drive_id_of_folder("/x/drive_12"), "");
+  EXPECT_EQ(drive_id_of_folder("/x/mydrive_0012"), "");
 }
 
 TEST(DriveFolder, ReadsFramesSizeAndYawRate) {
