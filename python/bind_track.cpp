@@ -1,5 +1,7 @@
 // toi.Tracker, toi.read_detections, toi.track_detections: the online tracker (track/tracker.h)
 // over numpy boxes, and the detection readers.
+#include <pybind11/stl.h>
+
 #include "bindings.h"
 #include "config/experiment.h"
 #include "core/error.h"

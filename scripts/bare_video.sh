@@ -28,6 +28,7 @@ predict() {
   local row="$1" drive="$2"; shift 2
   local dir="$OUT/$row/$drive"
   [ -f "$dir/truth_scores.csv" ] && return 0
+  mkdir -p "$OUT/$row"
   "$TOI" predict --run "$RUN" --raw "$SYN/raw/2011_09_26/2011_09_26_drive_${drive}_sync" "$@" \
     --truth "$SYN/annotations/toi/$drive.txt" --out "$dir.partial" --quiet \
     --set "prep.semantic=png:$SYN/semantic" --set "prep.lanes=culane:$SYN/lanes" >"$dir.log"

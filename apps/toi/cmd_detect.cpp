@@ -1,15 +1,13 @@
 // `toi detect`: runs an ONNX object detector (YOLOv5 / YOLOv8 export) over every frame of a drive
 // and writes the road users it finds as MOT det.txt rows, the input of `toi track`.
-#include <chrono>
 #include <cstdio>
 #include <map>
 
 #include "common.h"
 #include "core/error.h"
 #include "core/fs.h"
-#include "core/progress.h"
 #include "data/parsers.h"
-#include "detect/onnx_detector.h"
+#include "infer/detect_frames.h"
 #include "infer/frame_source.h"
 
 namespace toi::app {
@@ -39,23 +37,13 @@ std::string count_text(const std::vector<data::Detection>& detections) {
 
 void run_detect(const DetectArgs& args) {
   const ExperimentConfig config = args.config.resolve();
-  detect::OnnxDetector detector(args.detector, config.detect);
   infer::FrameSource frames = open_frames(args);
-  const int n = frames.drive.num_frames;
-  std::vector<data::Detection> detections;
-  ProgressBar bar("detect " + frames.drive.id, n, "frames", !args.quiet);
-  const auto start = std::chrono::steady_clock::now();
-  for (int f = 0; f < n; ++f) {
-    // FrameSource gives RGB frames, the channel order the network wants.
-    for (auto& d : detector.detect(frames.read(f), f, detect::PixelOrder::kRgb)) detections.push_back(std::move(d));
-    bar.advance();
-  }
-  bar.finish();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  double ms_per_frame = 0;
+  const auto detections = infer::detect_frames(frames, args.detector, config.detect, !args.quiet, &ms_per_frame);
   atomic_write(args.out, data::mot_detection_rows(detections));
-  std::printf("drive %s: %d frames (%dx%d), %zu detections (%s), %.1f ms/frame\n", frames.drive.id.c_str(), n,
-              frames.drive.image_width, frames.drive.image_height, detections.size(), count_text(detections).c_str(),
-              n > 0 ? 1000.0 * seconds / n : 0.0);
+  std::printf("drive %s: %d frames (%dx%d), %zu detections (%s), %.1f ms/frame\n", frames.drive.id.c_str(),
+              frames.drive.num_frames, frames.drive.image_width, frames.drive.image_height, detections.size(),
+              count_text(detections).c_str(), ms_per_frame);
   std::printf("wrote %s\n", args.out.c_str());
 }
 

@@ -28,6 +28,10 @@ void add_input_options(CLI::App& cmd, infer::PredictRequest& req) {
                  "or kitti (the 17 label_02 columns then a score)")
       ->check(CLI::IsMember({"mot", "kitti"}))
       ->capture_default_str();
+  cmd.add_option("--detector", req.detector_model,
+                 "an ONNX detector (YOLOv5 / YOLOv8 export, detect.*; docs/inference.md) run over the frames\n"
+                 "first, instead of --boxes or --detections; its boxes are tracked, OUT/detections.txt kept")
+      ->check(CLI::ExistingFile);
   cmd.add_option("--truth", req.truth_file,
                  "TOI annotation of the drive: match the scored boxes to it (IoU >= 0.5, one to one; a missed\n"
                  "object scores 0, an unmatched box is a negative), print the AP, write OUT/truth_scores.csv")
@@ -59,8 +63,9 @@ void check_input_options(const infer::PredictRequest& req) {
                 "input video not found (--video is the input video; write the annotated one with --video-out)");
   if (req.video_in.empty() && req.drive_dir.empty())
     throw Error("predict: give the frames: --raw DRIVE_FOLDER or --video FILE");
-  if (req.boxes_file.empty() == req.detections_file.empty())
-    throw Error("predict: give the boxes one way: --boxes FILE (tracked) or --detections FILE (tracked here first)");
+  if (!req.boxes_file.empty() + !req.detections_file.empty() + !req.detector_model.empty() != 1)
+    throw Error("predict: give the boxes one way: --boxes FILE (tracked), --detections FILE or --detector MODEL.onnx "
+                "(tracked here first)");
 }
 
 }  // namespace
@@ -72,8 +77,9 @@ void add_predict_command(CLI::App& app) {
       "initialised model of --config), frame by frame through the streaming estimator. Writes\n"
       "OUT/predictions.jsonl, OUT/predictions.csv, OUT/frame_XXXXXXXXXX.png, OUT/config.yaml and,\n"
       "with --video-out, an annotated MP4 (boxes red = important / green, lanes, intention, TRG gate).\n"
-      "Frames: a KITTI raw drive folder (--raw) or a video file (--video). Boxes: tracked (--boxes) or a\n"
-      "detector's (--detections, tracked here first). Yaw rate E: the folder's\n"
+      "Frames: a KITTI raw drive folder (--raw) or a video file (--video). Boxes: tracked (--boxes), a\n"
+      "detector's (--detections) or an ONNX detector's (--detector), tracked here first (track.*,\n"
+      "OUT/tracks.txt). Yaw rate E: the folder's\n"
       "oxts/data, or --oxts DIR, --yaw-csv FILE, --yaw-from-video (with --calib or --focal), else 0.");
   auto opts = std::make_shared<ConfigOptions>();
   auto req = std::make_shared<infer::PredictRequest>();
@@ -105,6 +111,7 @@ void add_predict_command(CLI::App& app) {
                 m.flow_ms, m.lanes_ms, m.backbones_ms(), m.frame_backbone_ms, m.flow_backbone_ms,
                 m.semantic_backbone_ms, m.roi_ms, m.lstm_ms, m.heads_ms, m.objects);
     std::printf("wrote %s\nwrote %s\nwrote %s\n", s.jsonl.c_str(), s.csv.c_str(), s.png.c_str());
+    if (!s.detections.empty()) std::printf("wrote %s\n", s.detections.c_str());
     if (!s.tracks.empty()) std::printf("wrote %s (%d tracks)\n", s.tracks.c_str(), s.tracks_made);
     if (s.truth_ap >= 0)
       std::printf("against %s: AP %.1f over %lld objects (%lld missed, %lld unmatched boxes)%s%s\n",

@@ -8,46 +8,75 @@
 #include "core/fs.h"
 #include "core/text.h"
 #include "data/parsers.h"
+#include "infer/detect_frames.h"
 #include "track/tracker.h"
 
 namespace toi::app {
+namespace {
+
+struct TrackArgs {
+  ConfigOptions config;
+  std::string detections, format = "mot", detector, video, raw, out;
+  bool quiet = false;
+};
+
+// The tracker's input: a detections file, or an ONNX detector run over a video or drive folder.
+std::vector<data::Detection> read_detections(const TrackArgs& args, const ExperimentConfig& config) {
+  if (args.detections.empty() == args.detector.empty())
+    throw Error("track: give the detections one way: --detections FILE or --detector MODEL.onnx with --video / --raw");
+  if (!args.detections.empty()) return data::parse_detections(read_file(args.detections), args.detections, args.format);
+  if (args.video.empty() == args.raw.empty())
+    throw Error("track: --detector needs the frames: --video FILE or --raw KITTI_DRIVE_FOLDER (one of them)");
+  infer::FrameSource frames =
+      args.video.empty() ? infer::FrameSource::open_folder(args.raw) : infer::FrameSource::open_video(args.video);
+  return infer::detect_frames(frames, args.detector, config.detect, !args.quiet);
+}
+
+void run_track(const TrackArgs& args) {
+  const ExperimentConfig config = args.config.resolve();
+  const auto dets = read_detections(args, config);
+  const auto start = std::chrono::steady_clock::now();
+  const auto rows = track::track_detections(dets, config.track);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  atomic_write(args.out, track::mot_track_rows(rows));
+  std::set<int> ids;
+  int frames = 0;
+  for (const auto& r : rows) ids.insert(r.track_id);
+  for (const auto& d : dets) frames = std::max(frames, d.frame + 1);
+  std::printf("%zu detections over %d frames -> %zu tracked boxes in %zu tracks (tracker: %.0f frames/s)\nwrote %s\n",
+              dets.size(), frames, rows.size(), ids.size(), ms > 0 ? 1000.0 * frames / ms : 0.0, args.out.c_str());
+}
+
+}  // namespace
 
 void add_track_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "track",
       "Track a detector's boxes online (ByteTrack's two associations over a constant-velocity Kalman\n"
-      "filter per track; every threshold a track.* key, `toi config --keys`) and write MOTChallenge rows\n"
-      "with ids, `frame,id,left,top,width,height,score,-1,-1,-1` (frames from 1), which `toi predict\n"
-      "--boxes FILE --format mot` scores and `toi track-eval` compares with a ground truth.\n"
-      "A track is reported from its min_hits-th frame with a hit and only at frames it was matched.");
-  auto opts = std::make_shared<ConfigOptions>();
-  auto detections = std::make_shared<std::string>();
-  auto format = std::make_shared<std::string>("mot");
-  auto out = std::make_shared<std::string>();
-  opts->add_to(*cmd);
-  cmd->add_option("--detections", *detections,
+      "filter per track; every threshold a track.* key, `toi config --keys`; docs/tracking.md) and write\n"
+      "MOTChallenge rows with ids, `frame,id,left,top,width,height,score,-1,-1,-1` (frames from 1), which\n"
+      "`toi predict --boxes FILE --format mot` scores and `toi track-eval` compares with a ground truth.\n"
+      "A track is reported from its track.min_hits-th frame with a hit, and only at frames it was matched.\n"
+      "Examples:\n"
+      "  toi track --detections det.txt --out tracks.txt --set track.max_lost=20\n"
+      "  toi track --detector yolov8s.onnx --video drive.mp4 --out tracks.txt");
+  auto args = std::make_shared<TrackArgs>();
+  args->config.add_to(*cmd);
+  cmd->add_option("--detections", args->detections,
                   "detections without ids: MOT det.txt (frame,-1,left,top,width,height,score,...; frames from 1)\n"
                   "or KITTI (the 17 label_02 columns then a score). Frames in time order, scores in [0, 1]")
-      ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--format", *format, "format of --detections: mot | kitti")
+  cmd->add_option("--format", args->format, "format of --detections: mot | kitti")
       ->check(CLI::IsMember({"mot", "kitti"}))
       ->capture_default_str();
-  cmd->add_option("--out", *out, "tracks file to write (MOTChallenge rows, written atomically)")->required();
-  cmd->callback([opts, detections, format, out] {
-    const ExperimentConfig config = opts->resolve();
-    const auto dets = data::parse_detections(read_file(*detections), *detections, *format);
-    const auto start = std::chrono::steady_clock::now();
-    const auto rows = track::track_detections(dets, config.track);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    atomic_write(*out, track::mot_track_rows(rows));
-    std::set<int> ids;
-    int frames = 0;
-    for (const auto& r : rows) ids.insert(r.track_id);
-    for (const auto& d : dets) frames = std::max(frames, d.frame + 1);
-    std::printf("%zu detections over %d frames -> %zu tracked boxes in %zu tracks (%.0f frames/s)\nwrote %s\n",
-                dets.size(), frames, rows.size(), ids.size(), ms > 0 ? 1000.0 * frames / ms : 0.0, out->c_str());
-  });
+  cmd->add_option("--detector", args->detector,
+                  "instead of --detections: an ONNX detector (YOLOv5 / YOLOv8, detect.*) run over --video or --raw")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--video", args->video, "frames of --detector: a video file")->check(CLI::ExistingFile);
+  cmd->add_option("--raw", args->raw, "frames of --detector: a KITTI raw drive folder")->check(CLI::ExistingDirectory);
+  cmd->add_option("--out", args->out, "tracks file to write (MOTChallenge rows, written atomically)")->required();
+  cmd->add_flag("--quiet", args->quiet, "no progress bar (--detector)");
+  cmd->callback([args] { run_track(*args); });
 }
 
 }  // namespace toi::app

@@ -17,6 +17,7 @@ struct TrackEvalArgs {
   std::vector<std::string> gt_files;
   std::vector<std::string> track_files;
   std::vector<std::string> names;
+  std::string gt_format = "mot";
   bool json = false;
 };
 
@@ -30,12 +31,23 @@ std::string sequence_name(const std::string& gt_file) {
   return path.stem().string();
 }
 
-// A MOTChallenge file's boxes (flag / conf 0 rows dropped by parse_mot; frames from 0).
-std::vector<eval::MotBox> read_mot_boxes(const std::string& path) {
+template <class Row, class Id>
+void add_boxes(const std::vector<Row>& rows, Id id, std::vector<eval::MotBox>& boxes) {
+  for (const auto& r : rows)
+    boxes.push_back(eval::MotBox{r.frame, id(r), r.box.x1, r.box.y1, r.box.width(), r.box.height()});
+}
+
+// A file's boxes with 0-based frames: MOTChallenge (flag / conf 0 rows dropped by parse_mot),
+// or, for a ground truth, a TOI annotation or KITTI tracking labels (DontCare dropped).
+std::vector<eval::MotBox> read_mot_boxes(const std::string& path, const std::string& format = "mot") {
   std::vector<eval::MotBox> boxes;
-  for (const auto& r : data::parse_mot(read_file(path), path))
-    boxes.push_back(
-        eval::MotBox{r.frame, r.track_id, r.box.x1, r.box.y1, r.box.width(), r.box.height()});
+  const std::string text = read_file(path);
+  if (format == "toi")
+    add_boxes(data::parse_toi(text, path), [](const auto& r) { return r.obj_id; }, boxes);
+  else if (format == "kitti-tracking")
+    add_boxes(data::parse_kitti_tracking(text, path), [](const auto& r) { return r.track_id; }, boxes);
+  else
+    add_boxes(data::parse_mot(text, path), [](const auto& r) { return r.track_id; }, boxes);
   return boxes;
 }
 
@@ -52,11 +64,11 @@ void check_args(const TrackEvalArgs& args) {
 }
 
 eval::MotMetrics evaluate_pair(const std::string& name, const std::string& gt_file,
-                               const std::string& track_file) {
+                               const std::string& gt_format, const std::string& track_file) {
   eval::MotOptions options;
   options.gt_origin = gt_file;
   options.tracks_origin = track_file;
-  return eval::evaluate_mot_sequence(name, read_mot_boxes(gt_file), read_mot_boxes(track_file),
+  return eval::evaluate_mot_sequence(name, read_mot_boxes(gt_file, gt_format), read_mot_boxes(track_file),
                                      options);
 }
 
@@ -95,7 +107,7 @@ void run_track_eval(const TrackEvalArgs& args) {
   std::vector<eval::MotMetrics> sequences;
   for (size_t i = 0; i < args.gt_files.size(); ++i) {
     const std::string name = args.names.empty() ? sequence_name(args.gt_files[i]) : args.names[i];
-    sequences.push_back(evaluate_pair(name, args.gt_files[i], args.track_files[i]));
+    sequences.push_back(evaluate_pair(name, args.gt_files[i], args.gt_format, args.track_files[i]));
   }
   if (!args.json) {
     std::cout << eval::mot_table(sequences);
@@ -118,7 +130,8 @@ void add_track_eval_command(CLI::App& app) {
       "IDF1) as the 2D MOT 2015 devkit computes them: one row per sequence, then OVERALL");
   cmd->footer(
       "OVERALL sums the counts over the sequences and recomputes the ratios from the sums.\n"
-      "Files are MOTChallenge text (frame,id,left,top,width,height,conf,...; frames from 1).\n"
+      "Files are MOTChallenge text (frame,id,left,top,width,height,conf,...; frames from 1);\n"
+      "the ground truth may also be a TOI annotation or KITTI tracking labels (--gt-format).\n"
       "A box matches an object when IoU >= 0.5; ground-truth rows with flag (column 7) 0 are\n"
       "not scored, nor are tracker rows after the last ground-truth frame. Each frame keeps\n"
       "last frame's matches that still overlap, then assigns the rest optimally (most\n"
@@ -146,6 +159,10 @@ void add_track_eval_command(CLI::App& app) {
                   "tracker outputs, one per --gt file, in the same order")
       ->required()
       ->check(CLI::ExistingFile);
+  cmd->add_option("--gt-format", args->gt_format,
+                  "format of --gt: mot (gt.txt), toi (an annotation file, frames from 0) or kitti-tracking (label_02)")
+      ->check(CLI::IsMember({"mot", "toi", "kitti-tracking"}))
+      ->capture_default_str();
   cmd->add_option("--names", args->names,
                   "sequence names, one per --gt file (default: the folder holding gt/gt.txt, else "
                   "the file name without extension)");

@@ -23,6 +23,7 @@
 #include "track/tracker.h"
 #include "infer/box_baseline_frames.h"
 #include "infer/boxes_file.h"
+#include "infer/detect_frames.h"
 #include "infer/draw.h"
 #include "infer/drive_folder.h"
 #include "infer/frame_source.h"
@@ -188,19 +189,25 @@ struct PredictInputs {
   BoxesFile boxes;
   int png_frame = 0;
   std::string yaw_source;
-  std::vector<data::MotRow> tracks;  // with detections: what the tracker made of them
+  std::vector<data::Detection> detections;  // with detections or a detector: the tracker's input
+  std::vector<data::MotRow> tracks;         // ... and what the tracker made of them
 };
 
-// The boxes to score: a file of tracks, or the tracks the online tracker makes of detections.
-BoxesFile open_boxes(const PredictRequest& request, const ExperimentConfig& config,
-                     std::vector<data::MotRow>& tracks) {
-  if (request.boxes_file.empty() == request.detections_file.empty())
-    throw Error("predict: give the boxes one way: tracked boxes (--boxes) or detections (--detections)");
+// The boxes to score: a file of tracks, or the tracks the online tracker makes of detections
+// (a file of them, or an ONNX detector run over the frames first).
+BoxesFile open_boxes(const PredictRequest& request, const ExperimentConfig& config, PredictInputs& in) {
+  const int ways = !request.boxes_file.empty() + !request.detections_file.empty() + !request.detector_model.empty();
+  if (ways != 1)
+    throw Error("predict: give the boxes one way: tracked boxes (--boxes), detections (--detections) or a "
+                "detector (--detector)");
   if (!request.boxes_file.empty()) return read_boxes_file(request.boxes_file, request.boxes_format);
-  const auto detections = data::parse_detections(read_file(request.detections_file), request.detections_file,
-                                                 request.detections_format);
-  tracks = track::track_detections(detections, config.track);
-  return boxes_from_tracks(request.detections_file, tracks);
+  const std::string origin = request.detector_model.empty() ? request.detections_file : request.detector_model;
+  in.detections = request.detector_model.empty()
+                      ? data::parse_detections(read_file(request.detections_file), request.detections_file,
+                                               request.detections_format)
+                      : detect_frames(in.frames, request.detector_model, config.detect, request.progress);
+  in.tracks = track::track_detections(in.detections, config.track);
+  return boxes_from_tracks(origin, in.tracks);
 }
 
 PredictInputs open_inputs(const PredictRequest& request, const ExperimentConfig& config) {
@@ -209,7 +216,7 @@ PredictInputs open_inputs(const PredictRequest& request, const ExperimentConfig&
   PredictInputs in{request.video_in.empty() ? FrameSource::open_folder(request.drive_dir)
                                             : FrameSource::open_video(request.video_in),
                    BoxesFile{}};
-  in.boxes = open_boxes(request, config, in.tracks);
+  in.boxes = open_boxes(request, config, in);
   data::Drive& drive = in.frames.drive;
   check_boxes_match_drive(in.boxes, drive.num_frames, drive.id);
   if (request.png_frame >= drive.num_frames)
@@ -288,14 +295,18 @@ void finish_video(VideoSink& video, const std::string& path, int frames, Predict
                     " were written");
 }
 
-// OUT/tracks.txt: the tracker's output, when the boxes came from detections.
-void write_tracks(const PredictRequest& request, const std::vector<data::MotRow>& tracks, PredictSummary& summary) {
-  if (request.detections_file.empty()) return;
+// OUT/tracks.txt: the tracker's output, when the boxes came from detections; and
+// OUT/detections.txt, what the detector found, when it ran here.
+void write_tracks(const PredictRequest& request, const PredictInputs& in, PredictSummary& summary) {
+  if (request.detections_file.empty() && request.detector_model.empty()) return;
   summary.tracks = request.out_dir + "/tracks.txt";
-  atomic_write(summary.tracks, track::mot_track_rows(tracks));
+  atomic_write(summary.tracks, track::mot_track_rows(in.tracks));
   std::set<int> ids;
-  for (const auto& r : tracks) ids.insert(r.track_id);
+  for (const auto& r : in.tracks) ids.insert(r.track_id);
   summary.tracks_made = static_cast<int>(ids.size());
+  if (request.detector_model.empty()) return;
+  summary.detections = request.out_dir + "/detections.txt";
+  atomic_write(summary.detections, data::mot_detection_rows(in.detections));
 }
 
 // The scores matched to the drive's TOI annotation by box (eval/box_matching.h): AP, and
@@ -371,7 +382,7 @@ PredictSummary predict(const PredictRequest& request, LoadedModel& model) {
     summary.png = request.out_dir + "/frame_" + frame_name(in.png_frame) + ".png";
     write_png(summary.png, png_image);
     atomic_write(request.out_dir + "/config.yaml", to_yaml(config));
-    write_tracks(request, in.tracks, summary);
+    write_tracks(request, in, summary);
   }
   if (!request.truth_file.empty()) score_against_truth(request, drive.id, results, summary);
   if (video) finish_video(*video, request.video_out, drive.num_frames, summary);

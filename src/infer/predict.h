@@ -32,6 +32,7 @@ struct PredictRequest {
   std::string boxes_format = "toi";  // toi | kitti-tracking | mot
   std::string detections_file;  // a detector's boxes without ids, tracked first (track.*)
   std::string detections_format = "mot";  // mot (det.txt) | kitti (label_02 columns + score)
+  std::string detector_model; // or an ONNX detector run over the frames first (detect.*), then tracked
   std::string truth_file;     // optional TOI annotation of the drive: the scores are matched to
                               // it by IoU >= 0.5 (eval/box_matching.h) and summarised as AP
   YawRequest yaw;             // where E comes from (default: the folder's OXTS, else 0)
@@ -56,6 +57,7 @@ struct PredictSummary {
   std::string drive_id;       // the drive's id (folder or video name)
   std::vector<FrameResult> results;  // with keep_results: every frame, in order
   std::string tracks;         // with detections: OUT/tracks.txt (MOT rows with the tracker's ids)
+  std::string detections;     // with a detector: OUT/detections.txt (what it found, MOT det.txt)
   int tracks_made = 0;        // with detections: distinct track ids
   std::string truth_csv;      // with truth_file: OUT/truth_scores.csv (eval's scores CSV)
   double truth_ap = -1;       // with truth_file: AP of the matched scores (-1: not computed)

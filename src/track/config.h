@@ -10,13 +10,13 @@
 namespace toi::track {
 
 struct TrackConfig {
-  double high_score = 0.6;     // detections >= this enter the first association
+  double high_score = 0.4;     // detections >= this enter the first association
   double low_score = 0.1;      // [low_score, high_score): the second association only; below: dropped
-  double new_track_score = 0.8;  // an unmatched high detection starts a track when >= this
+  double new_track_score = 0.4;  // an unmatched high detection starts a track when >= this
   double match_iou = 0.3;      // first association: a pair needs IoU >= this
   double low_match_iou = 0.3;  // second association (low-score detections): IoU >= this
   double tentative_match_iou = 0.3;  // a tentative track vs the high detections left over
-  int min_hits = 5;            // a new track is confirmed (reported) after this many frames with a hit
+  int min_hits = 4;            // a new track is confirmed (reported) after this many frames with a hit
   int max_lost = 30;           // frames a confirmed track survives without a hit before it ends
   bool fuse_score = true;      // association cost 1 - IoU x score (ByteTrack's MOT17 setting)
   std::string report_box = "detection";  // detection (the matched box) | filtered (the Kalman state)

@@ -12,6 +12,8 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "core/text.h"
+#include "data/parsers.h"
+#include "eval/report.h"
 #include "infer/draw.h"
 #include "infer/predict.h"
 #include "infer/run.h"
@@ -212,6 +214,47 @@ TEST(Predict, BoxBaselineRunScoresEveryBox) {
   // A baseline of another kind than the run's is refused.
   ExperimentConfig other = c;
   EXPECT_THROW(run_predict(tmp / "run", other, {"model.kind=xgboost"}, request(tmp, drive)), Error);
+}
+
+}  // namespace
+}  // namespace toi::infer
+
+namespace toi::infer {
+namespace {
+
+// The drive's own boxes as detections without ids (MOT det.txt, score 0.9): `toi predict
+// --detections` tracks them, scores the tracks, writes OUT/tracks.txt, and --truth matches the
+// scores back to the TOI file by box.
+TEST(Predict, DetectionsAreTrackedScoredAndMatchedToTheTruth) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = test::write_drive(tmp, kFrames);
+  std::vector<data::Detection> dets;
+  for (const auto& [f, list] : test::drive_boxes(kFrames))
+    for (const auto& b : list)
+      if (!b.box.degenerate()) dets.push_back({f, b.box, 0.9, ""});
+  atomic_write(tmp / "det.txt", data::mot_detection_rows(dets));
+  PredictRequest req = request(tmp, drive);
+  req.boxes_file.clear();
+  req.detections_file = tmp / "det.txt";
+  req.truth_file = tmp / "0042.txt";
+  ExperimentConfig c = predict_config(tmp);
+  c.track.min_hits = 1;  // every detection is a true box here: report tracks from their first frame
+  const auto s = run_predict("", c, {}, req);
+  ASSERT_FALSE(s.tracks.empty());
+  const auto tracks = data::parse_mot(read_file(s.tracks), s.tracks);
+  EXPECT_EQ(tracks.size(), dets.size());  // every detection ends up in a reported track
+  EXPECT_GE(s.tracks_made, 3);
+  EXPECT_EQ(s.rows, static_cast<int64_t>(dets.size()));
+  EXPECT_GE(s.truth_ap, 0.0);
+  EXPECT_EQ(s.truth_false_alarms, 0);  // every tracked box is on a true one
+  const auto scored = eval::parse_scores_csv(read_file(s.truth_csv), s.truth_csv);
+  EXPECT_EQ(scored.size(), data::parse_toi(read_file(tmp / "0042.txt"), "0042.txt").size());
+
+  // One way to give the boxes: both is an error, before anything is written.
+  req.boxes_file = tmp / "0042.txt";
+  fs::remove_all(tmp / "out");
+  EXPECT_THROW(run_predict("", c, {}, req), Error);
+  EXPECT_FALSE(fs::exists(tmp / "out"));
 }
 
 }  // namespace

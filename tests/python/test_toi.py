@@ -136,6 +136,21 @@ class Tracking(unittest.TestCase):
             d = toi.read_detections(det)
             self.assertEqual(d["frame"][0], 0)
 
+    def test_track_eval_cli_json_and_toi_ground_truth(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            gt = os.path.join(tmp, "0007.txt")  # TOI: frames from 0, x1 y1 x2 y2
+            with open(gt, "w") as f:
+                f.write("0 1 10 10 50 90 1\n1 1 12 10 52 90 1\n2 1 14 10 54 90 0\n3 1 16 10 56 90 0\n")
+            tracks = os.path.join(tmp, "t.txt")  # MOT: frames from 1; frame 4 missed, one false box
+            with open(tracks, "w") as f:
+                f.write("1,5,10,10,40,80,1\n2,5,12,10,40,80,1\n3,5,14,10,40,80,1\n3,6,300,10,40,80,1\n")
+            out = json.loads(run_toi("track-eval", "--gt-format", "toi", "--gt", gt, "--tracks", tracks, "--json"))
+            seq = out["sequences"][0]
+            self.assertEqual(seq["name"], "0007")
+            self.assertEqual((seq["FN"], seq["FP"], seq["IDs"]), (1, 1, 0))
+            self.assertAlmostEqual(seq["MOTA"], 100 * (1 - 2 / 4))
+            self.assertAlmostEqual(seq["IDF1"], 100 * 2 * 3 / (4 + 4))
+
     def test_bad_detections_are_toi_errors(self):
         tr = toi.Tracker()
         with self.assertRaisesRegex(toi.Error, "outside \\[0, 1\\]"):

@@ -76,9 +76,10 @@ TEST(Tracker, AConstructedSceneWithACrossingAnOcclusionAndALowScoreBox) {
   EXPECT_NE(*ids_a.begin(), *ids_b.begin());
   EXPECT_TRUE(a_reported_at_low) << "the low-score box of A was not associated";
 
-  // Without the second association (low_score above the box's score) the frame-20 box is dropped.
+  // Without the second association (no low-score band: low_score = high_score) the frame-20 box
+  // is dropped.
   TrackConfig no_second = c;
-  no_second.low_score = 0.5;
+  no_second.low_score = no_second.high_score;
   Tracker t2(no_second);
   for (int f = 0; f <= 20; ++f) {
     const data::Box a{static_cast<float>(100 + 10 * f), 100, static_cast<float>(140 + 10 * f), 200};
