@@ -10,3 +10,9 @@ data:
   test_drives: [ "0011", "0012" ]
 model:
   use_geometry: true
+# The tracker of `toi predict --detections` (step 6): with toi synth's simulated detector, whose
+# false positives score below track.new_track_score, a birth is reported at once (min_hits 1:
+# MOTA 75.4 and important-object recall 95.4 % on the training drives 0001-0010, against 69.3 and
+# 81.2 % with the default 4, which was chosen on MOT15's public detections; docs/tracking.md).
+track:
+  min_hits: 1
