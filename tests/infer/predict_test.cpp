@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <map>
+#include <set>
 
 #include "core/error.h"
 #include "core/fs.h"
@@ -255,6 +256,41 @@ TEST(Predict, DetectionsAreTrackedScoredAndMatchedToTheTruth) {
   fs::remove_all(tmp / "out");
   EXPECT_THROW(run_predict("", c, {}, req), Error);
   EXPECT_FALSE(fs::exists(tmp / "out"));
+}
+
+}  // namespace
+}  // namespace toi::infer
+
+namespace toi::infer {
+namespace {
+
+// --detector: an ONNX detector (the tiny YOLOv8-layout fixture of tests/detect, whose output is
+// the same constant set of boxes at every frame) runs over the frames first; its boxes are kept
+// as OUT/detections.txt, tracked (the same boxes every frame: one id each) and scored.
+TEST(Predict, DetectorRunsOverTheFramesThenTracksAndScores) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = test::write_drive(tmp, kFrames);
+  PredictRequest req = request(tmp, drive);
+  req.boxes_file.clear();
+  req.detector_model = std::string(TOI_SOURCE_DIR) + "/tests/detect/fixtures/yolov8_tiny.onnx";
+  ExperimentConfig c = predict_config(tmp);
+  c.detect.score_threshold = 0.1;
+  const auto s = run_predict("", c, {}, req);
+  ASSERT_FALSE(s.detections.empty());
+  const auto dets = data::parse_mot_detections(read_file(s.detections), s.detections);
+  ASSERT_FALSE(dets.empty());
+  EXPECT_EQ(dets.back().frame, kFrames - 1);  // every frame went through the detector
+  const auto tracks = data::parse_mot(read_file(s.tracks), s.tracks);
+  ASSERT_FALSE(tracks.empty());
+  std::set<int> ids;
+  for (const auto& t : tracks) ids.insert(t.track_id);
+  // Constant boxes: one track for each box that may start one (score >= track.new_track_score;
+  // lower ones only extend tracks).
+  size_t births = 0;
+  for (const auto& d : dets) births += d.frame == 0 && d.score >= c.track.new_track_score;
+  EXPECT_GT(births, 0u);
+  EXPECT_EQ(ids.size(), births);
+  EXPECT_EQ(s.rows, static_cast<int64_t>(tracks.size()));
 }
 
 }  // namespace
