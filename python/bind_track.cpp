@@ -24,20 +24,22 @@ track::TrackConfig track_config(const py::object& config, const std::vector<std:
   return c.track;
 }
 
+// Columns x1, y1, x2, y2 of `boxes`, added to `d`.
+void add_box_columns(py::dict& d, const std::vector<data::Box>& boxes) {
+  std::vector<float> x1, y1, x2, y2;
+  for (const auto& b : boxes) x1.push_back(b.x1), y1.push_back(b.y1), x2.push_back(b.x2), y2.push_back(b.y2);
+  d["x1"] = column(x1), d["y1"] = column(y1), d["x2"] = column(x2), d["y2"] = column(y2);
+}
+
 py::dict tracked_columns(const std::vector<track::TrackedObject>& objects) {
   std::vector<int64_t> ids;
-  std::vector<float> x1, y1, x2, y2;
+  std::vector<data::Box> boxes;
   std::vector<double> scores;
   std::vector<std::string> types;
-  for (const auto& o : objects) {
-    ids.push_back(o.track_id);
-    x1.push_back(o.box.x1), y1.push_back(o.box.y1), x2.push_back(o.box.x2), y2.push_back(o.box.y2);
-    scores.push_back(o.score);
-    types.push_back(o.type);
-  }
+  for (const auto& o : objects) ids.push_back(o.track_id), boxes.push_back(o.box), scores.push_back(o.score), types.push_back(o.type);
   py::dict d;
   d["track_id"] = column(ids);
-  d["x1"] = column(x1), d["y1"] = column(y1), d["x2"] = column(x2), d["y2"] = column(y2);
+  add_box_columns(d, boxes);
   d["score"] = column(scores);
   d["type"] = string_column(types);
   return d;
@@ -80,20 +82,15 @@ class PyTracker {
 };
 
 py::dict read_detections(const std::string& path, const std::string& format) {
-  const auto rows = data::parse_detections(read_file(path), path, format);
   std::vector<int64_t> frame;
-  std::vector<float> x1, y1, x2, y2;
+  std::vector<data::Box> boxes;
   std::vector<double> score;
   std::vector<std::string> types;
-  for (const auto& r : rows) {
-    frame.push_back(r.frame);
-    x1.push_back(r.box.x1), y1.push_back(r.box.y1), x2.push_back(r.box.x2), y2.push_back(r.box.y2);
-    score.push_back(r.score);
-    types.push_back(r.type);
-  }
+  for (const auto& r : data::parse_detections(read_file(path), path, format))
+    frame.push_back(r.frame), boxes.push_back(r.box), score.push_back(r.score), types.push_back(r.type);
   py::dict d;
   d["frame"] = column(frame);
-  d["x1"] = column(x1), d["y1"] = column(y1), d["x2"] = column(x2), d["y2"] = column(y2);
+  add_box_columns(d, boxes);
   d["score"] = column(score);
   d["type"] = string_column(types);
   return d;
@@ -102,19 +99,15 @@ py::dict read_detections(const std::string& path, const std::string& format) {
 py::dict track_detections(const std::string& path, const std::string& format, const py::object& config,
                           const std::vector<std::string>& overrides) {
   const auto dets = data::parse_detections(read_file(path), path, format);
-  const auto rows = track::track_detections(dets, track_config(config, overrides));
   std::vector<int64_t> frame, ids;
-  std::vector<float> x1, y1, x2, y2;
+  std::vector<data::Box> boxes;
   std::vector<double> score;
-  for (const auto& r : rows) {
-    frame.push_back(r.frame), ids.push_back(r.track_id);
-    x1.push_back(r.box.x1), y1.push_back(r.box.y1), x2.push_back(r.box.x2), y2.push_back(r.box.y2);
-    score.push_back(r.conf);
-  }
+  for (const auto& r : track::track_detections(dets, track_config(config, overrides)))
+    frame.push_back(r.frame), ids.push_back(r.track_id), boxes.push_back(r.box), score.push_back(r.conf);
   py::dict d;
   d["frame"] = column(frame);
   d["track_id"] = column(ids);
-  d["x1"] = column(x1), d["y1"] = column(y1), d["x2"] = column(x2), d["y2"] = column(y2);
+  add_box_columns(d, boxes);
   d["score"] = column(score);
   return d;
 }
