@@ -36,7 +36,8 @@ py::dict tracked_columns(const std::vector<track::TrackedObject>& objects) {
   std::vector<data::Box> boxes;
   std::vector<double> scores;
   std::vector<std::string> types;
-  for (const auto& o : objects) ids.push_back(o.track_id), boxes.push_back(o.box), scores.push_back(o.score), types.push_back(o.type);
+  for (const auto& o : objects)
+    ids.push_back(o.track_id), boxes.push_back(o.box), scores.push_back(o.score), types.push_back(o.type);
   py::dict d;
   d["track_id"] = column(ids);
   add_box_columns(d, boxes);
