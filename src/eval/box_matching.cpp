@@ -5,23 +5,20 @@
 #include <map>
 
 #include "core/assignment.h"
+#include "core/box_iou.h"
 
 namespace toi::eval {
 
 double box_iou(const FrameBox& a, const FrameBox& b) {
-  const double iw = std::min(a.x2, b.x2) - std::max(a.x1, b.x1);
-  const double ih = std::min(a.y2, b.y2) - std::max(a.y1, b.y1);
-  if (iw <= 0 || ih <= 0) return 0;
-  const double inter = iw * ih;
-  const double uni = (a.x2 - a.x1) * (a.y2 - a.y1) + (b.x2 - b.x1) * (b.y2 - b.y1) - inter;
-  return uni > 0 ? inter / uni : 0;
+  return box_iou_xyxy(a.x1, a.y1, a.x2, a.y2, b.x1, b.y1, b.x2, b.y2);
 }
 
 namespace {
 
 // The objects of one frame: matched pairs, missed truths, unmatched predictions.
 void match_frame(const std::string& drive_id, const std::vector<const FrameBox*>& truth,
-                 const std::vector<const FrameBox*>& predicted, double min_iou, std::vector<ScoredObject>& out) {
+                 const std::vector<const FrameBox*>& predicted, double min_iou, std::vector<ScoredObject>& out,
+                 MatchCounts& counts) {
   const int rows = static_cast<int>(truth.size()), cols = static_cast<int>(predicted.size());
   std::vector<double> cost(static_cast<size_t>(rows) * cols, std::numeric_limits<double>::infinity());
   for (int r = 0; r < rows; ++r)
@@ -35,21 +32,28 @@ void match_frame(const std::string& drive_id, const std::vector<const FrameBox*>
   for (int r = 0; r < rows; ++r) {
     const FrameBox& t = *truth[r];
     const double score = pred_of_truth[r] >= 0 ? predicted[pred_of_truth[r]]->score : 0.0;
+    counts.missed += pred_of_truth[r] < 0;
     out.push_back({drive_id, t.frame, t.id, t.label, score});
   }
-  for (int c = 0; c < cols; ++c)
-    if (!pred_used[c]) out.push_back({drive_id, predicted[c]->frame, -predicted[c]->id, 0, predicted[c]->score});
+  for (int c = 0; c < cols; ++c) {
+    if (pred_used[c]) continue;
+    ++counts.unmatched;
+    out.push_back({drive_id, predicted[c]->frame, -predicted[c]->id, 0, predicted[c]->score});
+  }
 }
 
 }  // namespace
 
 std::vector<ScoredObject> match_to_ground_truth(const std::string& drive_id, const std::vector<FrameBox>& truth,
-                                                const std::vector<FrameBox>& predicted, double min_iou) {
+                                                const std::vector<FrameBox>& predicted, double min_iou,
+                                                MatchCounts* counts) {
   std::map<int, std::pair<std::vector<const FrameBox*>, std::vector<const FrameBox*>>> frames;
   for (const auto& b : truth) frames[b.frame].first.push_back(&b);
   for (const auto& b : predicted) frames[b.frame].second.push_back(&b);
   std::vector<ScoredObject> out;
-  for (const auto& [frame, boxes] : frames) match_frame(drive_id, boxes.first, boxes.second, min_iou, out);
+  MatchCounts tally;
+  for (const auto& [frame, boxes] : frames) match_frame(drive_id, boxes.first, boxes.second, min_iou, out, tally);
+  if (counts) *counts = tally;
   return out;
 }
 

@@ -7,6 +7,7 @@
 //   a predicted box with no ground truth  -> label 0 with its score (a false alarm).
 // So the AP of the result charges the detector's misses and false positives to the pipeline.
 // Standard library only.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -24,9 +25,17 @@ struct FrameBox {
 
 double box_iou(const FrameBox& a, const FrameBox& b);
 
+// How many ground-truth boxes had no prediction, and how many predictions no ground truth.
+struct MatchCounts {
+  int64_t missed = 0;
+  int64_t unmatched = 0;
+};
+
 // One ScoredObject per ground-truth box and per unmatched prediction (obj_id: the ground truth's
-// id, or for an unmatched prediction -track_id), grouped under `drive_id`.
+// id, or for an unmatched prediction -track_id), grouped under `drive_id`; `counts` (optional)
+// receives the misses and unmatched predictions.
 std::vector<ScoredObject> match_to_ground_truth(const std::string& drive_id, const std::vector<FrameBox>& truth,
-                                                const std::vector<FrameBox>& predicted, double min_iou = 0.5);
+                                                const std::vector<FrameBox>& predicted, double min_iou = 0.5,
+                                                MatchCounts* counts = nullptr);
 
 }  // namespace toi::eval

@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "core/assignment.h"
+#include "core/box_iou.h"
 #include "core/error.h"
 
 namespace toi::eval {
@@ -256,13 +257,8 @@ double percent(double numerator, double denominator) {
 }  // namespace
 
 double box_iou(const MotBox& a, const MotBox& b) {
-  const double w =
-      std::max(0.0, std::min(a.left + a.width, b.left + b.width) - std::max(a.left, b.left));
-  const double h =
-      std::max(0.0, std::min(a.top + a.height, b.top + b.height) - std::max(a.top, b.top));
-  const double intersection = w * h;
-  const double uni = a.width * a.height + b.width * b.height - intersection;
-  return uni > 0 ? intersection / uni : 0.0;
+  return box_iou_xyxy(a.left, a.top, a.left + a.width, a.top + a.height, b.left, b.top, b.left + b.width,
+                      b.top + b.height);
 }
 
 std::vector<MotFrame> match_frames(const std::vector<MotBox>& gt, const std::vector<MotBox>& tracks,

@@ -319,13 +319,13 @@ void score_against_truth(const PredictRequest& request, const std::string& drive
   for (const auto& r : results)
     for (const auto& o : r.objects)
       predicted.push_back({r.frame, o.track_id, o.box.x1, o.box.y1, o.box.x2, o.box.y2, 0, o.score});
-  const auto scored = eval::match_to_ground_truth(drive_id.empty() ? "drive" : drive_id, truth, predicted);
+  eval::MatchCounts counts;
+  const auto scored =
+      eval::match_to_ground_truth(drive_id.empty() ? "drive" : drive_id, truth, predicted, 0.5, &counts);
   summary.truth_ap = eval::evaluate(scored, 0.5).overall.ap;
   summary.truth_objects = static_cast<int64_t>(truth.size());
-  for (const auto& o : scored) {
-    summary.truth_missed += o.obj_id >= 0 && o.score == 0.0;
-    summary.truth_false_alarms += o.obj_id < 0;
-  }
+  summary.truth_missed = counts.missed;
+  summary.truth_false_alarms = counts.unmatched;
   if (request.out_dir.empty()) return;
   summary.truth_csv = request.out_dir + "/truth_scores.csv";
   atomic_write(summary.truth_csv, eval::scores_csv(scored));

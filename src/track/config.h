@@ -1,8 +1,9 @@
 #pragma once
 // Config of the online multi-object tracker (`toi track`, `toi predict --detections`): ByteTrack's
 // two-stage association (Zhang et al., ECCV 2022) over a constant-velocity Kalman filter per
-// track. The defaults were chosen on MOT15 KITTI-17 and ETH-Sunnyday with the public detections
-// (docs/tracking.md: the grid, the figures, and the drives that check them).
+// track. The defaults were chosen on MOT15 KITTI-17 and ETH-Sunnyday (public detections) together
+// with the simulated detections of synthetic training drives (docs/tracking.md: the grid, the
+// figures, and the drives that check them).
 #include <string>
 
 #include "core/config_fields.h"

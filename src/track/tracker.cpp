@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/assignment.h"
+#include "core/box_iou.h"
 #include "core/error.h"
 
 namespace toi::track {
@@ -21,13 +22,7 @@ std::vector<int> indices_where(size_t n, Keep keep) {
 }  // namespace
 
 double iou(const data::Box& a, const data::Box& b) {
-  const double iw = std::min(a.x2, b.x2) - std::max(a.x1, b.x1);
-  const double ih = std::min(a.y2, b.y2) - std::max(a.y1, b.y1);
-  if (iw <= 0 || ih <= 0) return 0;
-  const double inter = iw * ih;
-  const double uni = static_cast<double>(a.width()) * a.height() +
-                     static_cast<double>(b.width()) * b.height() - inter;
-  return uni > 0 ? inter / uni : 0;
+  return box_iou_xyxy(a.x1, a.y1, a.x2, a.y2, b.x1, b.y1, b.x2, b.y2);
 }
 
 Tracker::Tracker(TrackConfig config)

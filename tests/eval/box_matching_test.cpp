@@ -17,8 +17,11 @@ TEST(BoxMatching, MatchedMissedAndFalseAlarmBoxes) {
                                        box(1, 1, 0, 0, 10, 10, 1, 0)};
   const std::vector<FrameBox> pred = {box(0, 7, 0, 0, 10, 9, 0, 0.8), box(0, 8, 100, 100, 110, 110, 0, 0.6),
                                       box(1, 7, 5, 0, 15, 10, 0, 0.7)};
-  const auto out = match_to_ground_truth("0011", truth, pred);
+  MatchCounts counts;
+  const auto out = match_to_ground_truth("0011", truth, pred, 0.5, &counts);
   ASSERT_EQ(out.size(), 5u);
+  EXPECT_EQ(counts.missed, 2);     // truth 2 at frame 0, truth 1 at frame 1
+  EXPECT_EQ(counts.unmatched, 2);  // track 8 at frame 0, track 7 at frame 1
   EXPECT_EQ(out[0].obj_id, 1);
   EXPECT_EQ(out[0].label, 1);
   EXPECT_DOUBLE_EQ(out[0].score, 0.8);
