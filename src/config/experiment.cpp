@@ -318,6 +318,15 @@ YAML::Node parse_yaml(const std::string& text, const std::string& origin) {
   }
 }
 
+// model.members named by the file at `path` are relative to that file (as `inherit`); they are
+// kept absolute, so that a run's config.yaml read back from its folder names the same files.
+void resolve_members(ExperimentConfig& config, const YAML::Node& root, const std::string& path) {
+  if (!root || !root.IsMap() || !root["model"] || !root["model"].IsMap() || !root["model"]["members"]) return;
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  for (auto& m : config.model.members)
+    if (!m.empty() && std::filesystem::path(m).is_relative()) m = std::filesystem::absolute(dir / m).lexically_normal().string();
+}
+
 void load_into(ExperimentConfig& config, const std::string& path, int depth) {
   if (depth > 16) throw Error(path, 0, "inherit chain deeper than 16 files (a cycle?)");
   std::string text = read_file(path);
@@ -329,6 +338,7 @@ void load_into(ExperimentConfig& config, const std::string& path, int depth) {
     load_into(config, base_path.string(), depth + 1);
   }
   apply_node(config, root, path);
+  resolve_members(config, root, path);
 }
 
 }  // namespace

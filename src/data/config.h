@@ -29,6 +29,8 @@ struct DataConfig {
   int split_seed = 0;                  // seed of the split
   std::vector<std::string> test_drives;  // drives split: these drive ids test (empty: by seed)
   std::string split_file;                // read the split from this file instead (empty: compute)
+  std::vector<std::string> drives;       // only these drive ids are loaded (empty: every drive of
+                                         // the annotation folder); nested CV's inner folds
 
   template <class V>
   void visit(V& v) {
@@ -48,6 +50,7 @@ struct DataConfig {
     v.field("split_seed", split_seed, "seed of the split");
     v.field("test_drives", test_drives, "drives split: drive ids held out for testing");
     v.field("split_file", split_file, "read the split from this file (empty: compute it)");
+    v.field("drives", drives, "load only these drive ids (empty: all of the annotation folder)");
   }
 };
 

@@ -252,6 +252,20 @@ std::string find_raw_drive_dir(const std::string& raw_root, const std::string& d
   return found.empty() ? "" : found[0];
 }
 
+// data.drives: keep only the listed drives (all when the list is empty); a listed drive the
+// folder does not hold is an error.
+static std::vector<Drive> only_listed(std::vector<Drive> drives, const std::vector<std::string>& listed,
+                               const std::string& annotations_dir) {
+  if (listed.empty()) return drives;
+  for (const auto& id : listed)
+    if (std::none_of(drives.begin(), drives.end(), [&](const Drive& d) { return d.id == id; }))
+      throw Error(annotations_dir, 0, "data.drives names drive '" + id + "', which the folder does not hold");
+  std::vector<Drive> kept;
+  for (auto& d : drives)
+    if (std::find(listed.begin(), listed.end(), d.id) != listed.end()) kept.push_back(std::move(d));
+  return kept;
+}
+
 std::vector<Drive> load_drives(const std::string& annotations_dir, const std::string& raw_root,
                                const DataConfig& config) {
   if (!is_dir(annotations_dir)) throw Error(annotations_dir, 0, "expected an annotation folder");
@@ -289,6 +303,7 @@ std::vector<Drive> load_drives(const std::string& annotations_dir, const std::st
   } else {
     throw Error("data.format: expected toi or ohnbar, got '" + config.format + "'");
   }
+  drives = only_listed(std::move(drives), config.drives, annotations_dir);
   for (auto& d : drives) {
     sort_rows(d.rows);
     attach_raw(d, raw_root);

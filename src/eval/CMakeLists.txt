@@ -10,4 +10,5 @@ toi_library(toi_eval SOURCES
   seed_table.cpp
   mot_metrics.cpp
   box_matching.cpp
+  smoothing.cpp
   DEPS toi_core)

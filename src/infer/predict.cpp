@@ -22,6 +22,8 @@
 #include "eval/box_matching.h"
 #include "track/tracker.h"
 #include "infer/box_baseline_frames.h"
+#include "eval/smoothing.h"
+#include "train/ensemble_run.h"
 #include "infer/boxes_file.h"
 #include "infer/detect_frames.h"
 #include "infer/draw.h"
@@ -152,7 +154,7 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
   if (run_dir.empty()) {
     out.config = config;
     for (const auto& o : overrides) apply_override(out.config, o);
-    if (train::is_box_baseline(out.config.model))
+    if (train::is_box_baseline(out.config.model) || train::is_ensemble(out.config.model))
       throw Error("predict: a box-level baseline (model.kind=" + out.config.model.kind +
                   ") has no untrained form: give --run RUN of a trained baseline");
     torch::manual_seed(out.config.train.seed);
@@ -164,9 +166,10 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
     out.config = load_config(config_file);
     for (const auto& o : overrides) apply_override(out.config, o);
     out.run_dir = run_dir;
-    if (train::is_box_baseline(out.config.model)) {
+    if (train::is_box_baseline(out.config.model) || train::is_ensemble(out.config.model)) {
       out.box_baseline = true;
-      out.checkpoint = train::box_model_path(run_dir);
+      out.checkpoint = train::is_ensemble(out.config.model) ? train::ensemble_path(run_dir)
+                                                            : train::box_model_path(run_dir);
       if (!file_exists(out.checkpoint))
         throw Error(out.checkpoint, 0, "not found: the baseline run has not been trained yet");
       return out;
@@ -236,8 +239,9 @@ PredictInputs open_inputs(const PredictRequest& request, const ExperimentConfig&
   return in;
 }
 
-// Scores one frame after another: the streaming estimator, or a box-level baseline's
-// precomputed results.
+// Scores one frame after another: the streaming estimator (each track's score smoothed over its
+// past by model.smooth as it comes), or the precomputed results of a clip-scored run (a box-level
+// baseline or an ensemble: train/run_scoring.h, smoothed there).
 class FrameScorer {
  public:
   FrameScorer(LoadedModel& model, const data::Drive& drive, const BoxesFile& boxes) : config_(model.config) {
@@ -246,6 +250,7 @@ class FrameScorer {
       return;
     }
     estimator_ = std::make_unique<StreamingEstimator>(model.net, config_.data, config_.prep, config_.infer);
+    if (config_.model.smooth > 0) smoother_ = std::make_unique<eval::TrackScoreSmoother>(config_.model.smooth);
     if (estimator_->needs_semantic()) semantic_ = std::make_unique<SemanticSource>(config_.prep, drive);
   }
 
@@ -258,6 +263,11 @@ class FrameScorer {
     in.lanes = culane_lanes(config_.prep, drive, f);
     if (semantic_ && !in.objects.empty()) in.semantic = semantic_->image(f, in.rgb);
     FrameResult r = estimator_->push(in);
+    if (smoother_)
+      for (auto& o : r.objects) {
+        o.score = static_cast<float>(smoother_->update(drive.id, o.track_id, f, o.score));
+        o.important = o.score >= config_.eval.threshold;
+      }
     total_ms_ += estimator_->last_times().total_ms;
     if (!r.objects.empty()) {
       add_times(sum_, estimator_->last_times());
@@ -273,6 +283,7 @@ class FrameScorer {
   const ExperimentConfig& config_;
   std::unique_ptr<StreamingEstimator> estimator_;
   std::unique_ptr<SemanticSource> semantic_;
+  std::unique_ptr<eval::TrackScoreSmoother> smoother_;
   std::map<int, FrameResult> baseline_;  // box-level baseline: every frame's result
   StageTimes sum_;
   int scored_frames_ = 0;

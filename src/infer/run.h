@@ -15,8 +15,9 @@ struct LoadedModel {
   model::ImportanceNet net{nullptr};
   std::string checkpoint;  // the loaded file; empty when randomly initialised
   std::string run_dir;     // the run folder (empty when randomly initialised)
-  bool box_baseline = false;  // config.model.kind is a box-level baseline: no network (net is
-                              // null); RUN/model.json scores the boxes (box_baseline_frames.h)
+  bool box_baseline = false;  // config.model.kind is a box-level baseline or an ensemble: no
+                              // network (net is null); RUN/model.json or RUN/ensemble.json scores
+                              // the boxes, a drive at once (box_baseline_frames.h)
 };
 
 // run_dir: a `toi train` folder (RUN/config.yaml + RUN/checkpoint.pt, or RUN/model.json for a

@@ -2,6 +2,7 @@
 // Config of the importance network (paper section 4 and appendix table; DESIGN.md "Model").
 // Plain structs: no LibTorch here, so the YAML layer can include it.
 #include <string>
+#include <vector>
 
 #include "core/config_fields.h"
 
@@ -14,7 +15,19 @@ struct ModelConfig {
                                         // (src/baselines): heuristic | logreg | mlp | xgboost | ohnbar |
                                         // a Table 2 network baseline trained like importance_net
                                         // (src/model/baselines): goal | zhang | li | ohnbar_visual | yolo |
-                                        // saliency (training-free, OpenCV, scored from the frames)
+                                        // saliency (training-free, OpenCV, scored from the frames) |
+                                        // ensemble (the members below, each trained by its own
+                                        // trainer; train/ensemble_run.h)
+  std::vector<std::string> members;     // ensemble: a config file per member, any kind (paths in a
+                                        // file are relative to that file); each member runs on
+                                        // the ensemble's data and eval sections and train.seed
+  std::string combine = "mean";         // ensemble: mean (of the members' probabilities) |
+                                        // rank_mean (of each score's rank among the member's own
+                                        // training scores: scale-free, still one object at a time)
+  double smooth = 0.0;                  // causal smoothing of each track's score over its own
+                                        // past: s_t = a^g s_prev + (1 - a^g) x_t, g = frames since
+                                        // the track's previous score (a = smooth; 0 = none; a
+                                        // gap of more than 10 frames starts afresh)
 
   // ---- sizes (paper: W = H = 320, C = 512, C' = 256, W' = H' = 10) ----
   int input_size = 320;        // W = H of V, M, G
@@ -76,9 +89,12 @@ struct ModelConfig {
   template <class V>
   void visit(V& v) {
     v.choice("kind", kind, {"importance_net", "heuristic", "logreg", "mlp", "xgboost", "ohnbar", "goal", "zhang",
-                            "li", "ohnbar_visual", "yolo", "saliency"},
+                            "li", "ohnbar_visual", "yolo", "saliency", "ensemble"},
              "the paper's network, a box-level baseline (configs/baselines/) or a Table 2 baseline "
-             "(configs/ablation/table2_row*.yaml; docs/baselines.md)");
+             "(configs/ablation/table2_row*.yaml; docs/baselines.md), or an ensemble of configs");
+    v.field("members", members, "ensemble: member config files (relative to the file naming them)");
+    v.choice("combine", combine, {"mean", "rank_mean"}, "ensemble: mean of probabilities, or of ranks among each member's training scores");
+    v.field("smooth", smooth, "causal smoothing of a track's score: weight a of its past per frame (0 = none)");
     v.field("input_size", input_size, "W = H of V, M, G (pixels)");
     v.field("backbone_width", backbone_width, "ResNet18 stage-1 channels (64 = torchvision); C = 8 x width");
     v.field("roi_size", roi_size, "W' = H' of ROI pooling");

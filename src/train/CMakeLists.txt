@@ -10,6 +10,8 @@ toi_library(toi_train SOURCES
   distributed.cpp
   trainer.cpp
   baseline_run.cpp
+  ensemble_run.cpp
+  run_scoring.cpp
   pr_plot.cpp
   evaluate_run.cpp
   ablate.cpp

@@ -212,7 +212,7 @@ double forward_ms_per_clip(const ExperimentConfig& config, int objects, int repe
     }
     return median_of(ms);
   }
-  if (is_box_baseline(config.model)) return kNaN;  // not timed: no network
+  if (is_box_baseline(config.model) || config.model.kind == "ensemble") return kNaN;  // not timed: no one network
   const model::ModelConfig& c = config.model;
   const int64_t t = config.data.clip_length, n = objects, s = c.input_size;
   model::ImportanceNet net(c);

@@ -145,9 +145,28 @@ std::string cv_json(const CvResult& r, const CvRequest& request, const Experimen
     const nlohmann::ordered_json m = metrics_json(f.test);
     for (const auto& item : m.items()) fj[item.key()] = item.value();
     fj["run"] = f.run_dir;
+    if (f.chosen >= 0) {
+      fj["chosen"] = request.candidates[static_cast<size_t>(f.chosen)].label;
+      nlohmann::ordered_json inner;
+      for (size_t i = 0; i < f.inner_ap.size(); ++i) inner[request.candidates[i].label] = f.inner_ap[i];
+      fj["inner_ap"] = inner;
+    }
     folds.push_back(fj);
   }
   j["folds"] = folds;
+  if (!request.candidates.empty()) {
+    nlohmann::ordered_json select;
+    nlohmann::ordered_json labels = nlohmann::ordered_json::array(), picks;
+    for (const auto& c : request.candidates) {
+      labels.push_back(c.label);
+      picks[c.label] = std::count_if(r.runs.begin(), r.runs.end(), [&](const CvFold& f) {
+        return f.chosen >= 0 && request.candidates[static_cast<size_t>(f.chosen)].label == c.label;
+      });
+    }
+    select["candidates"] = labels;
+    select["picks"] = picks;
+    j["select"] = select;
+  }
   nlohmann::ordered_json per_drive;
   for (const auto& [id, m] : r.pooled.per_drive) per_drive[id] = metrics_json(m);
   j["per_drive"] = per_drive;
@@ -161,6 +180,24 @@ std::string cv_json(const CvResult& r, const CvRequest& request, const Experimen
     j["paired"] = pj;
   }
   return j.dump(2) + "\n";
+}
+
+// Nested CV: the candidates, and per outer fold the inner AP of each and the pick.
+std::string selection_markdown(const CvResult& r, const CvRequest& request) {
+  std::ostringstream md;
+  md << "## Selection (nested: each outer fold's model chosen by an inner by-drive CV over its training drives)\n\n";
+  for (size_t i = 0; i < request.candidates.size(); ++i)
+    md << "- c" << i << ": `" << request.candidates[i].label << "`\n";
+  std::vector<std::string> head{"seed", "fold", "chosen"};
+  for (size_t i = 0; i < request.candidates.size(); ++i) head.push_back("inner AP c" + std::to_string(i));
+  std::vector<std::vector<std::string>> rows{head};
+  for (const auto& f : r.runs) {
+    std::vector<std::string> row{std::to_string(f.seed), std::to_string(f.fold), "c" + std::to_string(f.chosen)};
+    for (double ap : f.inner_ap) row.push_back(eval::format_percent(ap));
+    rows.push_back(row);
+  }
+  md << "\n" << eval::aligned_table(rows) << "\n";
+  return md.str();
 }
 
 std::string cv_markdown(const CvResult& r, const CvRequest& request, const ExperimentConfig& config) {
@@ -195,9 +232,77 @@ std::string cv_markdown(const CvResult& r, const CvRequest& request, const Exper
        << "): AP difference " << eval::format_percent(r.paired->ap - r.paired->other_ap)
        << ", 95 % CI " << eval::format_interval(r.paired->difference_ci)
        << " (the same drives resampled on both sides)\n\n";
+  if (!request.candidates.empty()) md << selection_markdown(r, request);
   md << "## Folds\n\n" << eval::aligned_table(rows) << "\n## Per drive (pooled over seeds)\n\n"
      << eval::metrics_table(r.pooled) << "\n";
   return md.str();
+}
+
+// Runs done against runs planned, with the time to go.
+struct Progress {
+  size_t done = 0, total = 0;
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  void step(const std::string& what) {
+    ++done;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    spdlog::info("cv: {}/{} runs done ({}); {:.0f} s elapsed, about {:.0f} s to go", done, total, what, elapsed,
+                 elapsed / static_cast<double>(done) * static_cast<double>(total - done));
+  }
+};
+
+std::vector<data::Drive> drives_among(const std::vector<data::Drive>& drives, const std::vector<std::string>& ids) {
+  std::vector<data::Drive> out;
+  for (const auto& d : drives)
+    if (std::find(ids.begin(), ids.end(), d.id) != ids.end()) out.push_back(d);
+  return out;
+}
+
+// Inner folds over `train`: --inner-folds, or folds - 1 capped by the drives with an important
+// object (a fold without one has no AP).
+int inner_fold_count(const CvRequest& request, const std::vector<data::Drive>& train) {
+  if (request.inner_folds > 0) return request.inner_folds;
+  const int with_positive = static_cast<int>(std::count_if(train.begin(), train.end(), [](const data::Drive& d) {
+    return std::any_of(d.rows.begin(), d.rows.end(), [](const data::AnnotationRow& r) { return r.label > 0; });
+  }));
+  return std::max(2, std::min(request.folds - 1, with_positive));
+}
+
+// The outer training drives of fold k: every drive of the other folds.
+std::vector<std::string> outer_training(const std::vector<std::vector<std::string>>& folds, size_t k) {
+  std::vector<std::string> ids;
+  for (size_t f = 0; f < folds.size(); ++f)
+    if (f != k) ids.insert(ids.end(), folds[f].begin(), folds[f].end());
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+// Nested CV: the inner CV of every candidate over the outer fold's training drives; returns the
+// index of the best pooled inner AP (ties: the earlier candidate) and fills fold.inner_ap.
+int select_candidate(const CvRequest& request, const std::vector<data::Drive>& drives,
+                     const std::vector<std::string>& train_ids, CvFold& fold, Progress& progress) {
+  const auto train = drives_among(drives, train_ids);
+  const auto& first = request.candidates.front().config;
+  const auto inner = make_folds(train, inner_fold_count(request, train), first.data.split_seed);
+  const std::string base = request.out_dir + "/inner/seed" + std::to_string(fold.seed) + "/fold" +
+                           std::to_string(fold.fold);
+  int best = 0;
+  for (size_t i = 0; i < request.candidates.size(); ++i) {
+    std::vector<eval::ScoredObject> objects;
+    for (size_t j = 0; j < inner.size(); ++j) {
+      ExperimentConfig c = fold_config(request.candidates[i].config, inner[j], fold.seed);
+      c.data.drives = train_ids;
+      const auto part = run_fold(c, request, base + "/c" + std::to_string(i) + "/fold" + std::to_string(j + 1));
+      objects.insert(objects.end(), part.begin(), part.end());
+      progress.step("inner, candidate " + std::to_string(i));
+    }
+    fold.inner_ap.push_back(eval::evaluate(objects, first.eval.threshold).overall.ap);
+    const double ap = fold.inner_ap.back(), top = fold.inner_ap[static_cast<size_t>(best)];
+    if (std::isfinite(ap) && (!std::isfinite(top) || ap > top)) best = static_cast<int>(i);
+  }
+  spdlog::info("cv: seed {} fold {}: inner CV over {} drives ({} folds) picks candidate {} ({}), inner AP {}",
+               fold.seed, fold.fold, train_ids.size(), inner.size(), best, request.candidates[best].label,
+               eval::format_percent(fold.inner_ap[static_cast<size_t>(best)]));
+  return best;
 }
 
 void validate(const CvRequest& request) {
@@ -249,6 +354,23 @@ std::vector<eval::ScoredObject> read_cv_scores(const std::string& out_dir) {
   return out;
 }
 
+CvCandidate parse_candidate(const std::string& spec, const std::vector<std::string>& overrides) {
+  const size_t colon = spec.find(':');
+  CvCandidate c;
+  c.label = spec;
+  const std::string file = spec.substr(0, colon);
+  if (file.empty()) throw Error("cv --select '" + spec + "': expected FILE or FILE:section.key=value,...");
+  c.config = load_config(file);
+  for (const auto& o : overrides) apply_override(c.config, o);
+  if (colon != std::string::npos)
+    for (size_t at = colon + 1; at <= spec.size();) {
+      const size_t end = std::min(spec.find(',', at), spec.size());
+      if (end > at) apply_override(c.config, spec.substr(at, end - at));
+      at = end + 1;
+    }
+  return c;
+}
+
 std::vector<std::vector<std::string>> make_folds(const std::vector<data::Drive>& drives, int k,
                                                  int seed) {
   auto counts = count_drives(drives);
@@ -291,8 +413,9 @@ CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& r
 
   std::vector<eval::ScoredObject> all;
   std::vector<double> fold_aps;
-  const auto start = std::chrono::steady_clock::now();
-  const size_t total = result.folds.size() * static_cast<size_t>(request.seeds);
+  Progress progress;
+  const size_t per_outer = 1 + request.candidates.size() * static_cast<size_t>(std::max(2, request.folds - 1));
+  progress.total = result.folds.size() * static_cast<size_t>(request.seeds) * (request.candidates.empty() ? 1 : per_outer);
   for (int s = 0; s < request.seeds; ++s) {
     std::vector<eval::ScoredObject> seed_objects;
     for (size_t k = 0; k < result.folds.size(); ++k) {
@@ -302,20 +425,17 @@ CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& r
       fold.test_drives = result.folds[k];
       fold.run_dir = request.out_dir + "/seed" + std::to_string(fold.seed) + "/fold" +
                      std::to_string(fold.fold);
+      if (!request.candidates.empty())
+        fold.chosen = select_candidate(request, drives, outer_training(result.folds, k), fold, progress);
+      const ExperimentConfig& chosen = fold.chosen < 0 ? config : request.candidates[static_cast<size_t>(fold.chosen)].config;
       spdlog::info("cv: seed {} fold {}/{} (drives {}) -> {}", fold.seed, fold.fold,
                    result.folds.size(), join(fold.test_drives, " "), fold.run_dir);
-      const auto objects =
-          run_fold(fold_config(config, fold.test_drives, fold.seed), request, fold.run_dir);
+      const auto objects = run_fold(fold_config(chosen, fold.test_drives, fold.seed), request, fold.run_dir);
       fold.test = eval::evaluate(objects, config.eval.threshold).overall;
       fold_aps.push_back(fold.test.ap);
       seed_objects.insert(seed_objects.end(), objects.begin(), objects.end());
       result.runs.push_back(fold);
-      const double elapsed =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const size_t done = result.runs.size();
-      spdlog::info("cv: {}/{} runs done, fold AP {}; {:.0f} s elapsed, about {:.0f} s to go",
-                   done, total, eval::format_percent(fold.test.ap), elapsed,
-                   elapsed / static_cast<double>(done) * static_cast<double>(total - done));
+      progress.step("outer, fold AP " + eval::format_percent(fold.test.ap));
     }
     result.per_seed.push_back(eval::evaluate(seed_objects, config.eval.threshold).overall);
     all.insert(all.end(), seed_objects.begin(), seed_objects.end());

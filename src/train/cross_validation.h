@@ -11,6 +11,18 @@
 //                            every seed; mean and std of the fold APs; the drive-bootstrap 95 % CI
 //                            of the pooled AP (eval.bootstrap resamples)
 //
+// Nested (request.candidates, `toi cv --select`): in each outer fold the model is chosen among
+// the candidates by an inner by-drive CV over the outer fold's training drives only (inner folds
+// made the same way from those drives; each candidate's inner AP pooled over its inner test
+// objects; the highest wins, ties to the earlier candidate), then the winner is trained on the
+// whole outer training set and scored on the outer test drives. The outer figures are then
+// those of the selection procedure, not of any one candidate: the folds that score a choice
+// never make it.
+//   OUT/inner/seed<S>/fold<K>/c<I>/fold<J>/  candidate I's inner run (data.drives = the outer
+//                                            fold's training drives); resumed like the rest
+//   OUT/seed<S>/fold<K>/                     the chosen candidate's outer run
+// cv.md / cv.json add which candidate each outer fold picked and every inner AP.
+//
 // Folds are balanced by important-object count: the drives, shuffled by data.split_seed and then
 // sorted by important objects (descending, stable), go one by one to the fold with the fewest
 // important objects so far (ties: fewest objects, then the lowest fold index).
@@ -25,6 +37,12 @@
 
 namespace toi::train {
 
+// A candidate of a nested cross-validation: a resolved config and how the report names it.
+struct CvCandidate {
+  std::string label;  // e.g. "configs/baselines/xgboost.yaml:baseline.xgb_depth=6"
+  ExperimentConfig config;
+};
+
 struct CvRequest {
   DataSources sources;
   int folds = 7;
@@ -34,6 +52,8 @@ struct CvRequest {
   std::string paired_with;   // another `toi cv` output over the same drives (or empty): the
                              // paired drive-bootstrap CI of AP(this) - AP(that) is reported
   TrainHooks hooks;          // of every fold's training (progress bars, fault injection)
+  std::vector<CvCandidate> candidates;  // nested CV among these (empty: plain CV of the config)
+  int inner_folds = 0;                  // inner folds of a nested CV (0: folds - 1, at least 2)
 };
 
 struct CvFold {
@@ -42,6 +62,8 @@ struct CvFold {
   std::vector<std::string> test_drives;
   std::string run_dir;
   eval::Metrics test;
+  int chosen = -1;               // nested: index of the candidate the inner CV picked
+  std::vector<double> inner_ap;  // nested: [candidates] pooled inner AP of each
 };
 
 // AP(this) - AP(other) of two cross-validations of the same drives, each pooled over its seeds,
@@ -71,6 +93,10 @@ std::vector<std::vector<std::string>> make_folds(const std::vector<data::Drive>&
 // Every test object of a `toi cv` output folder: OUT/seed*/fold*/eval/scores.csv, read in
 // order. Throws toi::Error when there is none.
 std::vector<eval::ScoredObject> read_cv_scores(const std::string& out_dir);
+
+// A candidate from "FILE" or "FILE:section.key=value,section.key=value": the file, then
+// `overrides` (every candidate's), then its own. Throws toi::Error naming the spec.
+CvCandidate parse_candidate(const std::string& spec, const std::vector<std::string>& overrides);
 
 CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& request);
 

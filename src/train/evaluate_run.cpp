@@ -1,5 +1,6 @@
 #include "train/evaluate_run.h"
 
+#include <ATen/Parallel.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -14,13 +15,10 @@
 #include "data/dataset.h"
 #include "data/rule_labels.h"
 #include "eval/per_rule.h"
-#include "model/importance_net.h"
-#include "model/weights.h"
 #include "eval/bootstrap.h"
 #include "train/baseline_run.h"
-#include "train/batch_builder.h"
 #include "train/pr_plot.h"
-#include "train/scoring.h"
+#include "train/run_scoring.h"
 #include "train/trainer.h"
 
 namespace toi::train {
@@ -45,6 +43,7 @@ nlohmann::ordered_json metrics_json(const eval::Metrics& m) {
 
 std::string model_summary(const model::ModelConfig& m) {
   if (is_box_baseline(m)) return "box-level baseline `" + m.kind + "`";
+  if (m.kind == "ensemble") return "ensemble of " + std::to_string(m.members.size()) + " configs (" + m.combine + ")";
   if (m.kind != "importance_net") return "Table 2 baseline `" + m.kind + "`" + (m.image_free ? " (image-free)" : "");
   if (m.image_free) return "image-free (box geometry, lanes, E)";
   std::string s;
@@ -163,42 +162,6 @@ std::vector<std::string> drive_ids(const std::vector<data::Clip>& clips) {
   return ids;
 }
 
-// The paper's network from RUN/checkpoint.pt over `d`'s clips.
-std::vector<eval::ScoredObject> score_network(const ExperimentConfig& config,
-                                              const EvalRequest& request, const EvalData& d) {
-  const std::string ckpt = checkpoint_path(request.run_dir);
-  if (file_exists(box_model_path(request.run_dir)))
-    throw Error(box_model_path(request.run_dir), 0,
-                "the run holds a box-level baseline, but the config says model.kind=" + config.model.kind);
-  if (!file_exists(ckpt))
-    throw Error(ckpt, 0, "no checkpoint: train the run first (`toi train --out RUN`)");
-  model::ImportanceNet net(config.model);
-  model::load_checkpoint(ckpt, *net);
-  net->eval();
-
-  BatchBuilder builder(config.model, d.drives, d.cache.get());
-  const InputNeeds needs = input_needs(net);
-  if ((needs.frames || needs.semantic) && !d.cache)
-    throw Error("eval: this model reads images; give --cache DIR (made by `toi prepare`)");
-  std::unique_ptr<BackboneMapCache> maps;
-  if (needs.frames || needs.semantic) {
-    BackboneCacheOptions options;
-    options.memory_mb = config.train.feature_cache_mb;
-    // A frozen run's disk maps were made by these very backbones (the folder is keyed by their
-    // weights hash), so they are reused; otherwise maps live in memory for this evaluation.
-    if (config.train.backbone_mode == "frozen" && config.train.feature_cache == "disk")
-      options.disk_dir = config.train.feature_cache_dir.empty()
-                             ? request.run_dir + "/backbone_maps"
-                             : config.train.feature_cache_dir;
-    maps = std::make_unique<BackboneMapCache>(net, builder, options);
-  }
-  ScoringOptions options;
-  options.batch_size = config.train.batch_size;
-  options.progress = request.progress;
-  options.label = "eval " + request.split;
-  return score_clips(net, builder, pointers(d.clips), maps.get(), options);
-}
-
 void write_eval_outputs(const ExperimentConfig& config, const EvalRequest& request,
                         EvalRunResult& result) {
   result.out_dir = !request.out_dir.empty() ? request.out_dir
@@ -257,9 +220,11 @@ EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& re
   EvalRunResult result;
   result.drives = drive_ids(d.clips);
   const auto start = std::chrono::steady_clock::now();
-  result.objects = is_box_baseline(config.model)
-                       ? score_box_baseline(config, request.run_dir, d.drives, pointers(d.clips))
-                       : score_network(config, request, d);
+  RunScoringOptions scoring;
+  scoring.cache = d.cache.get();
+  scoring.progress = request.progress;
+  scoring.label = "eval " + request.split;
+  result.objects = score_run_clips(config, request.run_dir, d.drives, pointers(d.clips), scoring);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.clips = static_cast<int64_t>(d.clips.size());
   result.evaluation = evaluate_objects(result.objects, config.eval);

@@ -22,6 +22,7 @@
 #include "model/weights.h"
 #include "train/backbone_cache.h"
 #include "train/baseline_run.h"
+#include "train/ensemble_run.h"
 #include "train/batch_builder.h"
 #include "train/distributed.h"
 #include "train/loss.h"
@@ -382,7 +383,8 @@ std::string data_fingerprint(const RunData& data) {
 std::string checkpoint_path(const std::string& run_dir) { return run_dir + "/checkpoint.pt"; }
 
 bool has_trained_state(const std::string& run_dir) {
-  return file_exists(checkpoint_path(run_dir)) || file_exists(box_model_path(run_dir));
+  return file_exists(checkpoint_path(run_dir)) || file_exists(box_model_path(run_dir)) ||
+         file_exists(ensemble_path(run_dir));
 }
 
 double learning_rate(const TrainConfig& config, int64_t step, int64_t total) {
@@ -483,6 +485,7 @@ void log_all_reduce(const TrainResult& r) {
 
 TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
                          const TrainHooks& hooks) {
+  if (is_ensemble(config.model)) return fit_ensemble(config, request, hooks);
   if (is_box_baseline(config.model)) return fit_box_baseline(config, request, hooks);
   const TrainConfig& tc = config.train;
   validate(tc);

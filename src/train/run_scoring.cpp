@@ -1,0 +1,79 @@
+#include "train/run_scoring.h"
+
+#include <memory>
+
+#include "core/error.h"
+#include "core/fs.h"
+#include "eval/smoothing.h"
+#include "model/importance_net.h"
+#include "model/weights.h"
+#include "train/backbone_cache.h"
+#include "train/baseline_run.h"
+#include "train/batch_builder.h"
+#include "train/ensemble_run.h"
+#include "train/scoring.h"
+#include "train/trainer.h"
+
+namespace toi::train {
+namespace {
+
+// The frozen-backbone map cache of a network that reads images. A frozen run's disk maps were
+// made by these very backbones (the folder is keyed by their weights hash), so they are reused;
+// otherwise maps live in memory for this scoring.
+std::unique_ptr<BackboneMapCache> map_cache(const ExperimentConfig& config, const std::string& run_dir,
+                                            model::ImportanceNet& net, const BatchBuilder& builder) {
+  BackboneCacheOptions options;
+  options.memory_mb = config.train.feature_cache_mb;
+  if (config.train.backbone_mode == "frozen" && config.train.feature_cache == "disk")
+    options.disk_dir = config.train.feature_cache_dir.empty() ? run_dir + "/backbone_maps"
+                                                              : config.train.feature_cache_dir;
+  return std::make_unique<BackboneMapCache>(net, builder, options);
+}
+
+// The paper's network (or a Table 2 network baseline) from RUN/checkpoint.pt.
+std::vector<eval::ScoredObject> score_network(const ExperimentConfig& config, const std::string& run_dir,
+                                              const std::vector<data::Drive>& drives,
+                                              const std::vector<const data::Clip*>& clips,
+                                              const RunScoringOptions& options) {
+  const std::string ckpt = checkpoint_path(run_dir);
+  if (file_exists(box_model_path(run_dir)))
+    throw Error(box_model_path(run_dir), 0,
+                "the run holds a box-level baseline, but the config says model.kind=" + config.model.kind);
+  if (!file_exists(ckpt)) throw Error(ckpt, 0, "no checkpoint: train the run first (`toi train --out RUN`)");
+  model::ImportanceNet net(config.model);
+  model::load_checkpoint(ckpt, *net);
+  net->eval();
+  BatchBuilder builder(config.model, drives, options.cache);
+  const InputNeeds needs = input_needs(net);
+  if ((needs.frames || needs.semantic) && !options.cache)
+    throw Error(run_dir, 0, "this model reads images; give --cache DIR (made by `toi prepare`)");
+  std::unique_ptr<BackboneMapCache> maps;
+  if (needs.frames || needs.semantic) maps = map_cache(config, run_dir, net, builder);
+  ScoringOptions scoring;
+  scoring.batch_size = config.train.batch_size;
+  scoring.progress = options.progress;
+  scoring.label = options.label;
+  return score_clips(net, builder, clips, maps.get(), scoring);
+}
+
+}  // namespace
+
+std::vector<eval::ScoredObject> score_run_clips_raw(const ExperimentConfig& config, const std::string& run_dir,
+                                                    const std::vector<data::Drive>& drives,
+                                                    const std::vector<const data::Clip*>& clips,
+                                                    const RunScoringOptions& options) {
+  if (is_ensemble(config.model)) return score_ensemble(config, run_dir, drives, clips, options);
+  if (is_box_baseline(config.model)) return score_box_baseline(config, run_dir, drives, clips);
+  return score_network(config, run_dir, drives, clips, options);
+}
+
+std::vector<eval::ScoredObject> score_run_clips(const ExperimentConfig& config, const std::string& run_dir,
+                                                const std::vector<data::Drive>& drives,
+                                                const std::vector<const data::Clip*>& clips,
+                                                const RunScoringOptions& options) {
+  auto objects = score_run_clips_raw(config, run_dir, drives, clips, options);
+  eval::smooth_track_scores(objects, config.model.smooth);
+  return objects;
+}
+
+}  // namespace toi::train
