@@ -43,6 +43,9 @@ void check_config(const BaselineConfig& config) {
   require_positive(config.xgb_eta, "xgb_eta");
   require(config.xgb_subsample > 0 && config.xgb_subsample <= 1, "xgb_subsample",
           std::to_string(config.xgb_subsample), "in (0, 1]");
+  require(config.xgb_min_child_weight >= 0, "xgb_min_child_weight", std::to_string(config.xgb_min_child_weight), ">= 0");
+  require(config.xgb_colsample > 0 && config.xgb_colsample <= 1, "xgb_colsample",
+          std::to_string(config.xgb_colsample), "in (0, 1]");
   require_at_least(config.ohnbar_window, 0, "ohnbar_window");
   require_at_least(config.threads, 1, "threads");
 }

@@ -23,6 +23,10 @@ struct BaselineConfig {
   int xgb_trees = 200;              // XGBoost boosting rounds
   double xgb_eta = 0.05;            // XGBoost learning rate
   double xgb_subsample = 0.8;       // XGBoost row subsample
+  double xgb_min_child_weight = 1.0;  // XGBoost min_child_weight (hessian sum a leaf needs)
+  double xgb_colsample = 1.0;       // XGBoost colsample_bytree: share of features per tree
+  bool xgb_monotone = false;        // XGBoost monotone_constraints on the box set: nearer / larger
+                                    // / more central is never less important (xgboost_model.cpp)
   int ohnbar_window = 10;           // Ohn-Bar attributes: earlier frames of the track appended
                                     // (current values stand in where missing)
   int seed = 0;                     // seed of the stochastic learners (MLP init/order, XGBoost)
@@ -43,6 +47,9 @@ struct BaselineConfig {
     v.field("xgb_trees", xgb_trees, "XGBoost: boosting rounds");
     v.field("xgb_eta", xgb_eta, "XGBoost: learning rate (eta)");
     v.field("xgb_subsample", xgb_subsample, "XGBoost: share of rows sampled per tree");
+    v.field("xgb_min_child_weight", xgb_min_child_weight, "XGBoost: min_child_weight (hessian a leaf needs)");
+    v.field("xgb_colsample", xgb_colsample, "XGBoost: colsample_bytree (share of features per tree)");
+    v.field("xgb_monotone", xgb_monotone, "XGBoost: monotone constraints (taller, larger, lower, more central: never less important)");
     v.field("ohnbar_window", ohnbar_window, "Ohn-Bar attributes: earlier frames appended to the current ones");
     v.field("seed", seed, "seed of the MLP (init, batch order) and of XGBoost's subsampling");
     v.field("threads", threads, "XGBoost: threads (nthread)");

@@ -49,11 +49,35 @@ std::string number(double v) {
   return buf;
 }
 
-std::vector<std::pair<std::string, std::string>> train_params(const BaselineConfig& c) {
-  return {{"objective", "binary:logistic"},           {"tree_method", "hist"},
-          {"max_depth", std::to_string(c.xgb_depth)}, {"eta", number(c.xgb_eta)},
-          {"subsample", number(c.xgb_subsample)},     {"seed", std::to_string(c.seed)},
-          {"nthread", std::to_string(c.threads)},     {"verbosity", "0"}};
+// baseline.xgb_monotone: +1 where a taller, larger, lower-on-screen (nearer) box is never less
+// important, -1 for the ranks (0 = tallest / largest / lowest / most central) and the distance
+// from the centre; 0 elsewhere.
+std::string monotone_constraints(const std::vector<std::string>& names) {
+  static const std::vector<std::pair<std::string, int>> kSigns = {
+      {"h", 1},           {"area", 1},       {"bottom", 1},      {"height_rel", 1}, {"area_rel", 1},
+      {"is_tallest", 1},  {"is_largest", 1}, {"center_offset", -1}, {"rank_height", -1},
+      {"rank_bottom", -1}, {"rank_center", -1}, {"rank_area", -1}};
+  std::string out = "(";
+  for (size_t i = 0; i < names.size(); ++i) {
+    int sign = 0;
+    for (const auto& [name, s] : kSigns)
+      if (name == names[i]) sign = s;
+    out += (i ? "," : "") + std::to_string(sign);
+  }
+  return out + ")";
+}
+
+std::vector<std::pair<std::string, std::string>> train_params(const BaselineConfig& c,
+                                                              const std::vector<std::string>& names) {
+  std::vector<std::pair<std::string, std::string>> p = {
+      {"objective", "binary:logistic"},           {"tree_method", "hist"},
+      {"max_depth", std::to_string(c.xgb_depth)}, {"eta", number(c.xgb_eta)},
+      {"subsample", number(c.xgb_subsample)},     {"seed", std::to_string(c.seed)},
+      {"nthread", std::to_string(c.threads)},     {"verbosity", "0"}};
+  if (c.xgb_min_child_weight != 1.0) p.emplace_back("min_child_weight", number(c.xgb_min_child_weight));
+  if (c.xgb_colsample != 1.0) p.emplace_back("colsample_bytree", number(c.xgb_colsample));
+  if (c.xgb_monotone) p.emplace_back("monotone_constraints", monotone_constraints(names));
+  return p;
 }
 
 void set_param(BoosterHandle booster, const std::string& name, const std::string& value) {
@@ -75,7 +99,7 @@ void XgboostModel::fit(const FeatureTable& train) {
   BoosterHandle handle = nullptr;
   check(XGBoosterCreate(dmats, 1, &handle), "XGBoosterCreate");
   std::unique_ptr<void, BoosterFree> booster(handle);
-  for (const auto& [name, value] : train_params(config_)) set_param(handle, name, value);
+  for (const auto& [name, value] : train_params(config_, names_)) set_param(handle, name, value);
   for (int iter = 0; iter < config_.xgb_trees; ++iter)
     check(XGBoosterUpdateOneIter(handle, iter, dtrain.get()), "XGBoosterUpdateOneIter");
   booster_ = std::move(booster);
@@ -106,7 +130,7 @@ nlohmann::json XgboostModel::save() const {
         "XGBoosterSaveModelToBuffer");
   nlohmann::json state = detail::state_head(kind(), feature_set(), names_);
   nlohmann::json params;
-  for (const auto& [name, value] : train_params(config_)) params[name] = value;
+  for (const auto& [name, value] : train_params(config_, names_)) params[name] = value;
   params["num_boost_round"] = config_.xgb_trees;
   state["params"] = params;
   state["model_json"] = std::string(buf, len);

@@ -113,6 +113,8 @@ void check_run_folder(const std::string& run_dir, const std::string& config_yaml
   if (file_exists(checkpoint_path(run_dir)))
     throw Error(checkpoint_path(run_dir), 0,
                 "the run folder holds a network checkpoint, not a box-level baseline");
+  if (file_exists(run_dir + "/ensemble.json"))
+    throw Error(run_dir + "/ensemble.json", 0, "the run folder holds an ensemble, not a box-level baseline");
   if (!resume && file_exists(path))
     throw Error(path, 0,
                 "the run folder already holds a baseline model: pass --resume to reuse it, or "

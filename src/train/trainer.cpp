@@ -490,10 +490,9 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   const TrainConfig& tc = config.train;
   validate(tc);
   if (request.run_dir.empty()) throw Error("train: a run folder (--out) is required");
-  if (file_exists(box_model_path(request.run_dir)))
-    throw Error(box_model_path(request.run_dir), 0,
-                "the run folder holds a box-level baseline, but the config says "
-                "model.kind=" + config.model.kind);
+  for (const std::string& other : {box_model_path(request.run_dir), ensemble_path(request.run_dir)})
+    if (file_exists(other))
+      throw Error(other, 0, "the run folder holds another model, but the config says model.kind=" + config.model.kind);
   const WorldInfo& world = request.world;
   const bool lead = world.rank == 0;  // writes the run folder and evaluates
   const torch::Device device = model::device_of(config.model, world.local_rank);

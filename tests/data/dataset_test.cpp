@@ -359,5 +359,25 @@ TEST(LoadDrives, OhnBarDefaultsArePchipAndRank2) {
   EXPECT_THROW(load_drives(dir.str(), "", c), Error);
 }
 
+TEST(LoadDrives, DataDrivesKeepsOnlyTheListedDrivesAndNamesAMissingOne) {
+  test::TempDir dir;
+  write(dir / "ann/0001.txt", "0 1 10 10 50 50 1\n");
+  write(dir / "ann/0002.txt", "0 1 10 10 50 50 0\n");
+  write(dir / "ann/0003.txt", "0 1 10 10 50 50 1\n");
+  DataConfig c;
+  c.drives = {"0003", "0001"};
+  const auto drives = load_drives(dir / "ann", "", c);
+  ASSERT_EQ(drives.size(), 2u);
+  EXPECT_EQ(drives[0].id, "0001");  // the folder's order, not the list's
+  EXPECT_EQ(drives[1].id, "0003");
+  c.drives = {"0001", "0009"};
+  try {
+    load_drives(dir / "ann", "", c);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("data.drives names drive '0009'"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace toi::data
