@@ -1,29 +1,15 @@
-# Image-free model (beyond the paper): no frames, no backbones. Each object is described by the
-# 28 hand features of src/baselines' "box" set (geometry now, motion over the clip, track age,
-# context among the frame's objects, ego yaw rate), z-scored with the training objects'
-# statistics, through a 5-member ensemble of (Linear(28, 64) + ReLU + Dropout 0.5 + Linear(64, 64)
-# + LN + ReLU, OIE 64 -> 32 -> 2) heads, each trained on its own BCE + focal loss; the score is
-# the mean of the members' probabilities. Chosen by 7-fold by-drive cross-validation over the 14
-# shared TOI drives (docs/training.md "Image-free model"): the box-trajectory stream and the TRG
-# attention overfit across drives, as did longer training. Trained from scratch, so AdamW. One
-# thread: the products are tiny, and a second thread only adds synchronisation.
+# The image-free model (no frames, no backbones): what nested by-drive cross-validation over the
+# 14 shared TOI drives ranks first among eight candidates (docs/training.md "Image-free model").
+# Two members, each trained by its own trainer on the same split:
+#   image_free/net.yaml  the image-free network on the 28 hand box features (5-head ensemble)
+#   image_free/xgb.yaml  gradient-boosted trees (XGBoost, depth 6) on the same features
+# combined by rank mean (each score's rank among its member's own training scores, averaged and
+# mapped back to the probability scale), then each track's score smoothed over its own past
+# (weight 0.8 a frame; causal, so `toi predict` streams it as `toi eval` scores it).
 inherit: paper.yaml
 name: boxes
 model:
-  image_free: true
-  use_geometry: false
-  use_trg: false
-  hidden: 64
-  oie_hidden: 32
-  box_features: 28
-  box_norm: zscore
-  box_dropout: 0.5
-  box_ensemble: 5
-train:
-  optimizer: adamw
-  lr: 0.001
-  weight_decay: 0.01
-  epochs: 20
-  batch_size: 32
-  eval_every: 0
-  threads: 1
+  kind: ensemble
+  members: [image_free/net.yaml, image_free/xgb.yaml]
+  combine: rank_mean
+  smooth: 0.8

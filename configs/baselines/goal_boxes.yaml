@@ -1,5 +1,5 @@
 # Goal (Table 2 row 3) image-free: box trajectory (GeometryEncoder) + the ego goal (speed and yaw rate now and over the next model.future_frames frames; zeros where the drives have no OXTS).
-# Trained as configs/boxes.yaml (AdamW, 20 epochs, batch 32, one thread); docs/baselines.md "Table 2".
+# Trained as configs/image_free/net.yaml, the image-free network (AdamW, 20 epochs, batch 32, one thread); docs/baselines.md "Table 2".
 inherit: ../paper.yaml
 name: goal_boxes
 model:

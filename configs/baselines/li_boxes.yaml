@@ -1,5 +1,5 @@
 # Li (Table 2 row 5) image-free: graph attention over box-trajectory nodes and the ego node (speed, yaw rate); auxiliary ego action / trajectory loss from OXTS.
-# Trained as configs/boxes.yaml (AdamW, 20 epochs, batch 32, one thread); docs/baselines.md "Table 2".
+# Trained as configs/image_free/net.yaml, the image-free network (AdamW, 20 epochs, batch 32, one thread); docs/baselines.md "Table 2".
 inherit: ../paper.yaml
 name: li_boxes
 model:

@@ -1,5 +1,5 @@
 # Ohn-Bar visual model (Table 2 row 2) image-free: its attribute half alone (the 28 box attributes through the shared encoder).
-# Trained as configs/boxes.yaml (AdamW, 20 epochs, batch 32, one thread); docs/baselines.md "Table 2".
+# Trained as configs/image_free/net.yaml, the image-free network (AdamW, 20 epochs, batch 32, one thread); docs/baselines.md "Table 2".
 inherit: ../paper.yaml
 name: ohnbar_visual_boxes
 model:

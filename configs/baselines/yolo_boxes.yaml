@@ -1,5 +1,5 @@
 # YOLO-style box prior (Table 2 row 1): the last frame's box alone, MLP(6 -> 16 -> 2).
-# Trained as configs/boxes.yaml (AdamW, 20 epochs, batch 32, one thread); docs/baselines.md "Table 2".
+# Trained as configs/image_free/net.yaml, the image-free network (AdamW, 20 epochs, batch 32, one thread); docs/baselines.md "Table 2".
 inherit: ../paper.yaml
 name: yolo_boxes
 model:

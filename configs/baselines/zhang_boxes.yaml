@@ -1,5 +1,5 @@
 # Zhang (Table 2 row 4) image-free: interaction graph over box-trajectory nodes and a learned global node.
-# Trained as configs/boxes.yaml (AdamW, 20 epochs, batch 32, one thread); docs/baselines.md "Table 2".
+# Trained as configs/image_free/net.yaml, the image-free network (AdamW, 20 epochs, batch 32, one thread); docs/baselines.md "Table 2".
 inherit: ../paper.yaml
 name: zhang_boxes
 model:

@@ -22,7 +22,6 @@
 #include "eval/box_matching.h"
 #include "track/tracker.h"
 #include "infer/box_baseline_frames.h"
-#include "eval/smoothing.h"
 #include "train/ensemble_run.h"
 #include "infer/boxes_file.h"
 #include "infer/detect_frames.h"
@@ -240,7 +239,7 @@ PredictInputs open_inputs(const PredictRequest& request, const ExperimentConfig&
 }
 
 // Scores one frame after another: the streaming estimator (each track's score smoothed over its
-// past by model.smooth as it comes), or the precomputed results of a clip-scored run (a box-level
+// past by model.smooth, in the estimator), or the precomputed results of a clip-scored run (a box-level
 // baseline or an ensemble: train/run_scoring.h, smoothed there).
 class FrameScorer {
  public:
@@ -250,7 +249,6 @@ class FrameScorer {
       return;
     }
     estimator_ = std::make_unique<StreamingEstimator>(model.net, config_.data, config_.prep, config_.infer);
-    if (config_.model.smooth > 0) smoother_ = std::make_unique<eval::TrackScoreSmoother>(config_.model.smooth);
     if (estimator_->needs_semantic()) semantic_ = std::make_unique<SemanticSource>(config_.prep, drive);
   }
 
@@ -263,11 +261,6 @@ class FrameScorer {
     in.lanes = culane_lanes(config_.prep, drive, f);
     if (semantic_ && !in.objects.empty()) in.semantic = semantic_->image(f, in.rgb);
     FrameResult r = estimator_->push(in);
-    if (smoother_)
-      for (auto& o : r.objects) {
-        o.score = static_cast<float>(smoother_->update(drive.id, o.track_id, f, o.score));
-        o.important = o.score >= config_.eval.threshold;
-      }
     total_ms_ += estimator_->last_times().total_ms;
     if (!r.objects.empty()) {
       add_times(sum_, estimator_->last_times());
@@ -283,7 +276,6 @@ class FrameScorer {
   const ExperimentConfig& config_;
   std::unique_ptr<StreamingEstimator> estimator_;
   std::unique_ptr<SemanticSource> semantic_;
-  std::unique_ptr<eval::TrackScoreSmoother> smoother_;
   std::map<int, FrameResult> baseline_;  // box-level baseline: every frame's result
   StageTimes sum_;
   int scored_frames_ = 0;

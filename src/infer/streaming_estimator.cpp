@@ -1,5 +1,7 @@
 #include "infer/streaming_estimator.h"
 
+#include "eval/smoothing.h"
+
 #include <algorithm>
 #include <chrono>
 #include <map>
@@ -85,6 +87,8 @@ void StreamingEstimator::reset() {
   flow_->reset();
   lanes_->reset();
   times_ = {};
+  smoother_.reset();
+  if (net_->config().smooth > 0) smoother_ = std::make_unique<eval::TrackScoreSmoother>(net_->config().smooth);
 }
 
 void StreamingEstimator::update_history(int frame, const std::vector<TrackedBox>& objects, double yaw_rate) {
@@ -138,9 +142,18 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
       gather_features(*clip, heads_in);
     }
     score_objects(*clip, in, heads_in, result);
+    smooth(result);
   }
   times_.total_ms = ms_since(start);
   return result;
+}
+
+void StreamingEstimator::smooth(FrameResult& result) {
+  if (!smoother_) return;
+  for (auto& o : result.objects) {
+    o.score = static_cast<float>(smoother_->update(history_.id, o.track_id, result.frame, o.score));
+    o.important = o.score >= 0.5f;
+  }
 }
 
 void StreamingEstimator::validate(const StreamFrame& in, int frame) {

@@ -38,6 +38,10 @@ class FlowEstimator;
 class LaneDetector;
 }  // namespace toi::prep
 
+namespace toi::eval {
+class TrackScoreSmoother;
+}  // namespace toi::eval
+
 namespace toi::infer {
 
 // One frame of the stream.
@@ -62,7 +66,9 @@ class StreamingEstimator {
   StreamingEstimator(const StreamingEstimator&) = delete;
   StreamingEstimator& operator=(const StreamingEstimator&) = delete;
 
-  // Pushes the next frame (frame index = frames pushed so far) and scores its objects.
+  // Pushes the next frame (frame index = frames pushed so far) and scores its objects; with
+  // model.smooth > 0, each track's score is smoothed over its own past (eval/smoothing.h), as
+  // batch scoring does.
   // Throws toi::Error on a frame of another size than the first, a non-RGB image, a track id
   // used twice, a missing semantic image the model needs.
   FrameResult push(const StreamFrame& frame);
@@ -108,7 +114,10 @@ class StreamingEstimator {
   void score_objects(const data::Clip& clip, const StreamFrame& in, const model::HeadInputs& heads_in,
                      FrameResult& result);  // heads -> scores, gate
 
+  void smooth(FrameResult& result);  // model.smooth over each track's past
+
   model::ImportanceNet net_;
+  std::unique_ptr<eval::TrackScoreSmoother> smoother_;  // null when model.smooth = 0
   model::ImportanceNet heads_net_{nullptr};  // bf16 copy of net_ for heads() (infer.heads_precision=bf16)
   data::DataConfig data_;
   prep::PrepConfig prep_;

@@ -414,7 +414,8 @@ CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& r
   std::vector<eval::ScoredObject> all;
   std::vector<double> fold_aps;
   Progress progress;
-  const size_t per_outer = 1 + request.candidates.size() * static_cast<size_t>(std::max(2, request.folds - 1));
+  const int inner = request.inner_folds > 0 ? request.inner_folds : std::max(2, request.folds - 1);  // at most
+  const size_t per_outer = 1 + request.candidates.size() * static_cast<size_t>(inner);
   progress.total = result.folds.size() * static_cast<size_t>(request.seeds) * (request.candidates.empty() ? 1 : per_outer);
   for (int s = 0; s < request.seeds; ++s) {
     std::vector<eval::ScoredObject> seed_objects;

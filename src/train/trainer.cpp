@@ -570,7 +570,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   const InputNeeds needs = input_needs(net);
   if ((needs.frames || needs.semantic) && !data.cache)
     throw Error("train: this model reads images; give --cache DIR (made by `toi prepare`), or "
-                "train the image-free model (model.image_free=true, e.g. configs/boxes.yaml)");
+                "train an image-free model (configs/boxes.yaml, or model.image_free=true as configs/image_free/net.yaml)");
   std::unique_ptr<BackboneMapCache> frozen_maps;
   if (frozen && (needs.frames || needs.semantic)) {
     BackboneCacheOptions options;

@@ -15,6 +15,7 @@
 #include "core/text.h"
 #include "data/parsers.h"
 #include "eval/report.h"
+#include "eval/smoothing.h"
 #include "infer/draw.h"
 #include "infer/predict.h"
 #include "infer/run.h"
@@ -215,6 +216,52 @@ TEST(Predict, BoxBaselineRunScoresEveryBox) {
   // A baseline of another kind than the run's is refused.
   ExperimentConfig other = c;
   EXPECT_THROW(run_predict(tmp / "run", other, {"model.kind=xgboost"}, request(tmp, drive)), Error);
+}
+
+// An ensemble run (model.kind = ensemble of the area heuristic and logistic regression, smoothed
+// over each track's past) predicts through the same command; its scores are the smoothed mean of
+// what each member's own run folder predicts.
+TEST(Predict, EnsembleRunScoresTheSmoothedMeanOfItsMembers) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = test::write_drive(tmp, kFrames);
+  make_dirs(tmp / "ann");
+  make_dirs(tmp / "cfg");
+  atomic_write(tmp / "ann/0042.txt", read_file(tmp / "0042.txt"));
+  atomic_write(tmp / "cfg/area.yaml", "model:\n  kind: heuristic\nbaseline:\n  heuristic: area\n");
+  atomic_write(tmp / "cfg/logreg.yaml", "model:\n  kind: logreg\n");
+  ExperimentConfig c = predict_config(tmp);
+  c.model.kind = "ensemble";
+  c.model.members = {tmp / "cfg/area.yaml", tmp / "cfg/logreg.yaml"};
+  c.model.smooth = 0.5;
+  c.data.split = "frames";
+  train::TrainRequest t;
+  t.sources.annotations_dir = tmp / "ann";
+  t.run_dir = tmp / "run";
+  train::TrainHooks hooks;
+  hooks.progress = false;
+  train::run_training(c, t, hooks);
+
+  std::map<std::pair<int, int>, double> members;  // (frame, track) -> sum of member scores
+  for (const char* m : {"run/members/1", "run/members/2"}) {
+    auto req = request(tmp, drive);
+    req.out_dir.clear();
+    req.keep_results = true;
+    for (const auto& r : run_predict(tmp / m, c, {}, req).results)
+      for (const auto& o : r.objects) members[{r.frame, o.track_id}] += o.score;
+  }
+  auto req = request(tmp, drive);
+  req.keep_results = true;
+  const auto s = run_predict(tmp / "run", c, {}, req);
+  eval::TrackScoreSmoother smoother(0.5);
+  size_t seen = 0;
+  for (const auto& r : s.results)
+    for (const auto& o : r.objects) {
+      const double mean = members.at({r.frame, o.track_id}) / 2;
+      EXPECT_NEAR(o.score, smoother.update("0042", o.track_id, r.frame, mean), 1e-6) << r.frame;
+      ++seen;
+    }
+  EXPECT_EQ(seen, members.size());
+  EXPECT_TRUE(fs::exists(s.png));
 }
 
 }  // namespace

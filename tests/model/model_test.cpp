@@ -421,7 +421,7 @@ TEST(Stages, Bf16CopyHeadsStayClose) {
 }
 
 TEST(ImageFree, RunsWithoutFramesForAnyClipLength) {
-  ModelConfig c = test::config_file("boxes.yaml").model;
+  ModelConfig c = test::config_file("image_free/net.yaml").model;
   ImportanceNet net(c);
   EXPECT_FALSE(net->backbone(BackboneKind::kFrame));
   for (int64_t t : {4, 7, 16}) {
@@ -433,7 +433,7 @@ TEST(ImageFree, RunsWithoutFramesForAnyClipLength) {
 }
 
 TEST(BoxFeatures, QuantileAndZscoreNormalisationFitTheTrainingObjects) {
-  ModelConfig c = test::config_file("boxes.yaml").model;
+  ModelConfig c = test::config_file("image_free/net.yaml").model;
   c.box_features = 3;
   torch::manual_seed(0);
   torch::Tensor x = torch::randn({1000, 3}) * torch::tensor({1.0, 5.0, 0.1}) + torch::tensor({0.0, 2.0, -1.0});
@@ -464,7 +464,7 @@ TEST(BoxFeatures, QuantileAndZscoreNormalisationFitTheTrainingObjects) {
 }
 
 TEST(BoxFeatures, ImageFreeNetWithHandFeaturesTrainsTheirEncoder) {
-  ModelConfig c = test::config_file("boxes.yaml").model;
+  ModelConfig c = test::config_file("image_free/net.yaml").model;
   c.box_features = 5;
   ImportanceNet net(c);
   ASSERT_TRUE(net->has_box_features());
@@ -485,7 +485,7 @@ TEST(BoxFeatures, ImageFreeNetWithHandFeaturesTrainsTheirEncoder) {
 }
 
 TEST(BoxFeatures, EnsembleScoresAreTheMeanOfItsMembersProbabilities) {
-  ModelConfig c = test::config_file("boxes.yaml").model;
+  ModelConfig c = test::config_file("image_free/net.yaml").model;
   c.box_features = 4;
   c.use_geometry = false;
   c.use_trg = false;
