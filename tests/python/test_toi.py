@@ -270,5 +270,39 @@ class Streaming(unittest.TestCase):
         self.assertTrue(((cols["label"] == 0) | (cols["label"] == 1)).all())
 
 
+class Ensemble(unittest.TestCase):
+    """An ensemble run (model.kind: ensemble) made by `toi train` predicts from Python as from the CLI."""
+
+    def test_predict_drive_of_an_ensemble_equals_toi_predict(self):
+        with tempfile.TemporaryDirectory() as d:
+            run_toi("synth", "--out", d, "--drives", "2", "--frames", "12", "--seed", "5")
+            cfg = os.path.join(d, "cfg")
+            os.makedirs(cfg)
+            with open(os.path.join(cfg, "area.yaml"), "w") as f:
+                f.write("model:\n  kind: heuristic\nbaseline:\n  heuristic: area\n")
+            with open(os.path.join(cfg, "logreg.yaml"), "w") as f:
+                f.write("model:\n  kind: logreg\n")
+            with open(os.path.join(cfg, "pair.yaml"), "w") as f:
+                f.write("data:\n  clip_length: 4\nmodel:\n  kind: ensemble\n"
+                        "  members: [area.yaml, logreg.yaml]\n  combine: rank_mean\n  smooth: 0.5\n")
+            ann = os.path.join(d, "annotations", "toi")
+            run = os.path.join(d, "run")
+            run_toi("train", "--config", os.path.join(cfg, "pair.yaml"), "--annotations", ann, "--out", run, "--quiet")
+            model = toi.load_run(run)
+            self.assertEqual(model.config["model"]["kind"], "ensemble")
+            drive = os.path.join(d, "raw", "2011_09_26", "2011_09_26_drive_0001_sync")
+            boxes = os.path.join(ann, "0001.txt")
+            cols = toi.predict_drive(model, drive, boxes)
+            run_toi("predict", "--run", run, "--raw", drive, "--boxes", boxes, "--out", os.path.join(d, "p"), "--quiet")
+            with open(os.path.join(d, "p", "predictions.jsonl")) as f:
+                expected = {(r["frame"], r["obj_id"]): r["score"] for r in map(json.loads, f)}
+            self.assertEqual(len(cols["score"]), len(expected))
+            for fr, o, sc in zip(cols["frame"], cols["obj_id"], cols["score"]):
+                self.assertLessEqual(abs(float(sc) - expected[(int(fr), int(o))]), 1e-6)
+            self.assertTrue(((cols["score"] >= 0) & (cols["score"] <= 1)).all())
+            with self.assertRaises(toi.Error):
+                toi.StreamingEstimator(model)  # no one network to stream: predict_drive scores it
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)
