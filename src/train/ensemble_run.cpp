@@ -66,7 +66,7 @@ bool train_member(const ExperimentConfig& config, const TrainRequest& request, c
   const ExperimentConfig member = member_config(config, k);
   TrainRequest r = request;
   r.run_dir = member_dir(request.run_dir, k);
-  r.resume = has_trained_state(r.run_dir) || file_exists(checkpoint_path(r.run_dir));
+  r.resume = has_trained_state(r.run_dir);
   spdlog::info("train: ensemble member {}/{} ({}, model.kind {}) -> {}", k + 1, config.model.members.size(),
                config.model.members[k], member.model.kind, r.run_dir);
   const TrainResult trained = run_training(member, r, hooks);
