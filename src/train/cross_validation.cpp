@@ -402,6 +402,39 @@ std::vector<std::vector<std::string>> make_folds(const std::vector<data::Drive>&
   return folds;
 }
 
+namespace {
+
+// Runs planned: one per outer fold and seed, plus each candidate's inner folds when nested.
+size_t planned_runs(const CvRequest& request, size_t folds) {
+  const int inner = request.inner_folds > 0 ? request.inner_folds : std::max(2, request.folds - 1);  // at most
+  const size_t per_outer = 1 + request.candidates.size() * static_cast<size_t>(inner);
+  return folds * static_cast<size_t>(request.seeds) * (request.candidates.empty() ? 1 : per_outer);
+}
+
+// Outer fold k of training seed `seed`: the config (or, nested, the candidate the inner CV
+// picks) trained on the other folds and scored on fold k; its test objects go to `objects`.
+CvFold run_outer_fold(const ExperimentConfig& config, const CvRequest& request, const std::vector<data::Drive>& drives,
+                      const std::vector<std::vector<std::string>>& folds, size_t k, int seed, Progress& progress,
+                      std::vector<eval::ScoredObject>& objects) {
+  CvFold fold;
+  fold.seed = seed;
+  fold.fold = static_cast<int>(k + 1);
+  fold.test_drives = folds[k];
+  fold.run_dir = request.out_dir + "/seed" + std::to_string(fold.seed) + "/fold" + std::to_string(fold.fold);
+  if (!request.candidates.empty())
+    fold.chosen = select_candidate(request, drives, outer_training(folds, k), fold, progress);
+  const ExperimentConfig& chosen = fold.chosen < 0 ? config : request.candidates[static_cast<size_t>(fold.chosen)].config;
+  spdlog::info("cv: seed {} fold {}/{} (drives {}) -> {}", fold.seed, fold.fold, folds.size(),
+               join(fold.test_drives, " "), fold.run_dir);
+  const auto scored = run_fold(fold_config(chosen, fold.test_drives, fold.seed), request, fold.run_dir);
+  fold.test = eval::evaluate(scored, config.eval.threshold).overall;
+  objects.insert(objects.end(), scored.begin(), scored.end());
+  progress.step("outer, fold AP " + eval::format_percent(fold.test.ap));
+  return fold;
+}
+
+}  // namespace
+
 CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& request) {
   validate(request);
   const auto drives =
@@ -414,29 +447,13 @@ CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& r
   std::vector<eval::ScoredObject> all;
   std::vector<double> fold_aps;
   Progress progress;
-  const int inner = request.inner_folds > 0 ? request.inner_folds : std::max(2, request.folds - 1);  // at most
-  const size_t per_outer = 1 + request.candidates.size() * static_cast<size_t>(inner);
-  progress.total = result.folds.size() * static_cast<size_t>(request.seeds) * (request.candidates.empty() ? 1 : per_outer);
+  progress.total = planned_runs(request, result.folds.size());
   for (int s = 0; s < request.seeds; ++s) {
     std::vector<eval::ScoredObject> seed_objects;
     for (size_t k = 0; k < result.folds.size(); ++k) {
-      CvFold fold;
-      fold.seed = config.train.seed + s;
-      fold.fold = static_cast<int>(k + 1);
-      fold.test_drives = result.folds[k];
-      fold.run_dir = request.out_dir + "/seed" + std::to_string(fold.seed) + "/fold" +
-                     std::to_string(fold.fold);
-      if (!request.candidates.empty())
-        fold.chosen = select_candidate(request, drives, outer_training(result.folds, k), fold, progress);
-      const ExperimentConfig& chosen = fold.chosen < 0 ? config : request.candidates[static_cast<size_t>(fold.chosen)].config;
-      spdlog::info("cv: seed {} fold {}/{} (drives {}) -> {}", fold.seed, fold.fold,
-                   result.folds.size(), join(fold.test_drives, " "), fold.run_dir);
-      const auto objects = run_fold(fold_config(chosen, fold.test_drives, fold.seed), request, fold.run_dir);
-      fold.test = eval::evaluate(objects, config.eval.threshold).overall;
-      fold_aps.push_back(fold.test.ap);
-      seed_objects.insert(seed_objects.end(), objects.begin(), objects.end());
-      result.runs.push_back(fold);
-      progress.step("outer, fold AP " + eval::format_percent(fold.test.ap));
+      result.runs.push_back(
+          run_outer_fold(config, request, drives, result.folds, k, config.train.seed + s, progress, seed_objects));
+      fold_aps.push_back(result.runs.back().test.ap);
     }
     result.per_seed.push_back(eval::evaluate(seed_objects, config.eval.threshold).overall);
     all.insert(all.end(), seed_objects.begin(), seed_objects.end());
