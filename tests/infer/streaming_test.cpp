@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "data/dataset.h"
+#include "eval/smoothing.h"
 #include "infer/streaming_estimator.h"
 #include "prep/flow.h"
 #include "prep/lanes.h"
@@ -173,6 +174,39 @@ TEST(StreamingEstimator, NewFrameReusesCachedRoiFeatures) {
   EXPECT_EQ(stream.frames_pushed(), T + 2);
   stream.reset();
   EXPECT_EQ(stream.frames_pushed(), 0);
+}
+
+// model.smooth: the estimator smooths each track's score over its own past exactly as the batch
+// smoother (eval/smoothing.h) does to the unsmoothed stream of the same weights.
+TEST(StreamingEstimator, SmoothsEachTrackOverItsPastAsTheBatchSmootherDoes) {
+  ExperimentConfig config = test::tiny_config();
+  torch::manual_seed(3);
+  model::ImportanceNet raw_net(config.model);
+  config.model.smooth = 0.5;
+  torch::manual_seed(3);
+  model::ImportanceNet smooth_net(config.model);
+  StreamingEstimator raw(raw_net, config.data, config.prep, config.infer);
+  StreamingEstimator smoothed(smooth_net, config.data, config.prep, config.infer);
+  eval::TrackScoreSmoother expected(0.5);
+  int compared = 0;
+  double moved = 0;
+  for (int f = 0; f < 8; ++f) {
+    StreamFrame in;
+    in.objects = {{1, {10.f + 3 * f, 10, 40.f + 3 * f, 30}, -1}};
+    if (f != 3) in.objects.push_back({2, {60, 20.f + f, 90, 50.f + f}, -1});  // track 2 misses frame 3
+    in.rgb = test::drive_frame(f, in.objects);
+    in.semantic = semantic_image(f, in.objects, config.model.input_size);
+    const FrameResult a = raw.push(in), b = smoothed.push(in);
+    ASSERT_EQ(a.objects.size(), b.objects.size());
+    for (size_t i = 0; i < a.objects.size(); ++i) {
+      const double want = expected.update("stream", a.objects[i].track_id, f, a.objects[i].score);
+      EXPECT_NEAR(b.objects[i].score, want, 1e-6) << "frame " << f;
+      moved = std::max(moved, std::abs(static_cast<double>(b.objects[i].score) - a.objects[i].score));
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 10);
+  EXPECT_GT(moved, 1e-4);  // the smoothing did something
 }
 
 // bf16 deployment mode (model.precision and infer.heads_precision bf16: the heads run on a bf16
