@@ -22,7 +22,7 @@
 #include "eval/box_matching.h"
 #include "track/tracker.h"
 #include "infer/box_baseline_frames.h"
-#include "train/ensemble_run.h"
+#include "train/run_scoring.h"
 #include "infer/boxes_file.h"
 #include "infer/detect_frames.h"
 #include "infer/draw.h"
@@ -153,7 +153,7 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
   if (run_dir.empty()) {
     out.config = config;
     for (const auto& o : overrides) apply_override(out.config, o);
-    if (train::is_box_baseline(out.config.model) || train::is_ensemble(out.config.model))
+    if (train::is_clip_scored(out.config.model))
       throw Error("predict: a box-level baseline (model.kind=" + out.config.model.kind +
                   ") has no untrained form: give --run RUN of a trained baseline");
     torch::manual_seed(out.config.train.seed);
@@ -165,10 +165,9 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
     out.config = load_config(config_file);
     for (const auto& o : overrides) apply_override(out.config, o);
     out.run_dir = run_dir;
-    if (train::is_box_baseline(out.config.model) || train::is_ensemble(out.config.model)) {
+    if (train::is_clip_scored(out.config.model)) {
       out.box_baseline = true;
-      out.checkpoint = train::is_ensemble(out.config.model) ? train::ensemble_path(run_dir)
-                                                            : train::box_model_path(run_dir);
+      out.checkpoint = train::trained_state_path(run_dir, out.config.model);
       if (!file_exists(out.checkpoint))
         throw Error(out.checkpoint, 0, "not found: the baseline run has not been trained yet");
       return out;

@@ -20,6 +20,7 @@
 #include "model/importance_net.h"
 #include "prep/saliency.h"
 #include "train/baseline_run.h"
+#include "train/run_scoring.h"
 #include "train/evaluate_run.h"
 #include "eval/seed_table.h"
 #include "train/trainer.h"
@@ -212,7 +213,7 @@ double forward_ms_per_clip(const ExperimentConfig& config, int objects, int repe
     }
     return median_of(ms);
   }
-  if (is_box_baseline(config.model) || config.model.kind == "ensemble") return kNaN;  // not timed: no one network
+  if (is_clip_scored(config.model)) return kNaN;  // not timed: no one network
   const model::ModelConfig& c = config.model;
   const int64_t t = config.data.clip_length, n = objects, s = c.input_size;
   model::ImportanceNet net(c);

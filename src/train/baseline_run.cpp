@@ -13,6 +13,7 @@
 #include "core/text.h"
 #include "data/split.h"
 #include "prep/saliency.h"
+#include "train/ensemble_run.h"
 #include "train/run_data.h"
 
 namespace toi::train {
@@ -113,8 +114,8 @@ void check_run_folder(const std::string& run_dir, const std::string& config_yaml
   if (file_exists(checkpoint_path(run_dir)))
     throw Error(checkpoint_path(run_dir), 0,
                 "the run folder holds a network checkpoint, not a box-level baseline");
-  if (file_exists(run_dir + "/ensemble.json"))
-    throw Error(run_dir + "/ensemble.json", 0, "the run folder holds an ensemble, not a box-level baseline");
+  if (file_exists(ensemble_path(run_dir)))
+    throw Error(ensemble_path(run_dir), 0, "the run folder holds an ensemble, not a box-level baseline");
   if (!resume && file_exists(path))
     throw Error(path, 0,
                 "the run folder already holds a baseline model: pass --resume to reuse it, or "

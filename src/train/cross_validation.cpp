@@ -157,11 +157,10 @@ std::string cv_json(const CvResult& r, const CvRequest& request, const Experimen
   if (!request.candidates.empty()) {
     nlohmann::ordered_json select;
     nlohmann::ordered_json labels = nlohmann::ordered_json::array(), picks;
-    for (const auto& c : request.candidates) {
-      labels.push_back(c.label);
-      picks[c.label] = std::count_if(r.runs.begin(), r.runs.end(), [&](const CvFold& f) {
-        return f.chosen >= 0 && request.candidates[static_cast<size_t>(f.chosen)].label == c.label;
-      });
+    for (size_t i = 0; i < request.candidates.size(); ++i) {
+      labels.push_back(request.candidates[i].label);
+      picks[request.candidates[i].label] = std::count_if(
+          r.runs.begin(), r.runs.end(), [&](const CvFold& f) { return f.chosen == static_cast<int>(i); });
     }
     select["candidates"] = labels;
     select["picks"] = picks;
@@ -261,9 +260,9 @@ std::vector<data::Drive> drives_among(const std::vector<data::Drive>& drives, co
 // object (a fold without one has no AP).
 int inner_fold_count(const CvRequest& request, const std::vector<data::Drive>& train) {
   if (request.inner_folds > 0) return request.inner_folds;
-  const int with_positive = static_cast<int>(std::count_if(train.begin(), train.end(), [](const data::Drive& d) {
-    return std::any_of(d.rows.begin(), d.rows.end(), [](const data::AnnotationRow& r) { return r.label > 0; });
-  }));
+  const auto counts = count_drives(train);
+  const int with_positive = static_cast<int>(
+      std::count_if(counts.begin(), counts.end(), [](const DriveCount& c) { return c.positives > 0; }));
   return std::max(2, std::min(request.folds - 1, with_positive));
 }
 

@@ -17,6 +17,7 @@
 #include "eval/per_rule.h"
 #include "eval/bootstrap.h"
 #include "train/baseline_run.h"
+#include "train/ensemble_run.h"
 #include "train/pr_plot.h"
 #include "train/run_scoring.h"
 #include "train/trainer.h"
@@ -43,7 +44,7 @@ nlohmann::ordered_json metrics_json(const eval::Metrics& m) {
 
 std::string model_summary(const model::ModelConfig& m) {
   if (is_box_baseline(m)) return "box-level baseline `" + m.kind + "`";
-  if (m.kind == "ensemble") return "ensemble of " + std::to_string(m.members.size()) + " configs (" + m.combine + ")";
+  if (is_ensemble(m)) return "ensemble of " + std::to_string(m.members.size()) + " configs (" + m.combine + ")";
   if (m.kind != "importance_net") return "Table 2 baseline `" + m.kind + "`" + (m.image_free ? " (image-free)" : "");
   if (m.image_free) return "image-free (box geometry, lanes, E)";
   std::string s;

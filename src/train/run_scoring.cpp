@@ -58,6 +58,13 @@ std::vector<eval::ScoredObject> score_network(const ExperimentConfig& config, co
 
 }  // namespace
 
+bool is_clip_scored(const model::ModelConfig& config) { return is_box_baseline(config) || is_ensemble(config); }
+
+std::string trained_state_path(const std::string& run_dir, const model::ModelConfig& config) {
+  return is_ensemble(config) ? ensemble_path(run_dir) : is_box_baseline(config) ? box_model_path(run_dir)
+                                                                                : checkpoint_path(run_dir);
+}
+
 std::vector<eval::ScoredObject> score_run_clips_raw(const ExperimentConfig& config, const std::string& run_dir,
                                                     const std::vector<data::Drive>& drives,
                                                     const std::vector<const data::Clip*>& clips,

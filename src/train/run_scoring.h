@@ -20,6 +20,14 @@ struct RunScoringOptions {
   std::string label = "scoring";
 };
 
+// True for the kinds scored here a clip set at a time, with no one network to stream: the
+// box-level baselines and ensembles.
+bool is_clip_scored(const model::ModelConfig& config);
+
+// The file that holds a trained run of config.kind: RUN/ensemble.json, RUN/model.json or
+// RUN/checkpoint.pt.
+std::string trained_state_path(const std::string& run_dir, const model::ModelConfig& config);
+
 // Objects come out in clip order, then clip.objects order. Throws toi::Error when the run holds
 // no trained state of config.model.kind, or the model reads images and there is no cache.
 std::vector<eval::ScoredObject> score_run_clips(const ExperimentConfig& config, const std::string& run_dir,

@@ -176,6 +176,16 @@ TEST(PredictBadInputs, SemanticModelWithoutSemanticSource) {
 namespace toi::infer {
 namespace {
 
+// Trains `config` into TMP/run on the annotations in TMP/ann.
+void train_on_own_boxes(const ExperimentConfig& config, const ::toi::test::TempDir& tmp) {
+  train::TrainRequest t;
+  t.sources.annotations_dir = tmp / "ann";
+  t.run_dir = tmp / "run";
+  train::TrainHooks hooks;
+  hooks.progress = false;
+  train::run_training(config, t, hooks);
+}
+
 // A box-level baseline run (model.kind = heuristic, trained by `toi train` on the drive's own
 // boxes) predicts the drive through the same command: one row per box, the area heuristic's
 // order (a larger box of a frame scores higher), and the PNG and tables written.
@@ -188,12 +198,7 @@ TEST(Predict, BoxBaselineRunScoresEveryBox) {
   c.model.kind = "heuristic";
   c.baseline.heuristic = "area";
   c.data.split = "frames";
-  train::TrainRequest t;
-  t.sources.annotations_dir = tmp / "ann";
-  t.run_dir = tmp / "run";
-  train::TrainHooks hooks;
-  hooks.progress = false;
-  train::run_training(c, t, hooks);
+  train_on_own_boxes(c, tmp);
 
   const auto s = run_predict(tmp / "run", c, {}, request(tmp, drive));
   int64_t boxes = 0;
@@ -234,12 +239,7 @@ TEST(Predict, EnsembleRunScoresTheSmoothedMeanOfItsMembers) {
   c.model.members = {tmp / "cfg/area.yaml", tmp / "cfg/logreg.yaml"};
   c.model.smooth = 0.5;
   c.data.split = "frames";
-  train::TrainRequest t;
-  t.sources.annotations_dir = tmp / "ann";
-  t.run_dir = tmp / "run";
-  train::TrainHooks hooks;
-  hooks.progress = false;
-  train::run_training(c, t, hooks);
+  train_on_own_boxes(c, tmp);
 
   std::map<std::pair<int, int>, double> members;  // (frame, track) -> sum of member scores
   for (const char* m : {"run/members/1", "run/members/2"}) {
