@@ -1,6 +1,6 @@
 # The `toi` Python module (pybind11): one shared library build/python/toi.cpython-*.so.
 #   PYTHONPATH=build/python /usr/bin/python3 -c "import toi"
-# `cmake --install` puts it into Python's platform-specific site-packages.
+# `cmake --install` puts it into PREFIX/lib/python3/dist-packages (Debian's, under /usr).
 pybind11_add_module(toi_python MODULE
   module.cpp
   numpy_convert.cpp
@@ -15,4 +15,7 @@ target_include_directories(toi_python PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(toi_python PRIVATE toi_infer toi_track toi_eval toi_data toi_config yaml-cpp toi_warnings)
 target_compile_definitions(toi_python PRIVATE TOI_VERSION="${PROJECT_VERSION}")
 toi_use_torch(toi_python)
-install(TARGETS toi_python LIBRARY DESTINATION ${Python_SITEARCH})
+toi_unity(toi_python)
+# Debian's dist-packages (/usr/lib/python3/dist-packages), relative to the install prefix.
+set(TOI_PYTHON_DIR lib/python3/dist-packages CACHE STRING "Where the Python module installs, under the prefix")
+install(TARGETS toi_python LIBRARY DESTINATION ${TOI_PYTHON_DIR})

@@ -4,6 +4,7 @@
 set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
+  dpkg-dev file                      # the Debian package: dpkg-shlibdeps (Depends), its check (file, ldd)
   libtorch-dev                       # LibTorch 1.13 (CPU)
   libopenblas0-openmp                # fast BLAS for LibTorch's matrix products
   libdnnl-dev                        # oneDNN headers (LibTorch links libdnnl2): AVX-512 fp32 GEMM

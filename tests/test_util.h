@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace toi::test {
@@ -14,6 +15,9 @@ inline std::string shared_data_dir() {
   return TOI_SHARED_DATA_DIR;
 }
 
+// A file of the real data folder: shared_data_dir()/rel.
+inline std::string shared(const std::string& rel) { return shared_data_dir() + "/" + rel; }
+
 // Skips the calling test, with a clear message, when the real data folder is absent.
 #define TOI_REQUIRE_SHARED_DATA()                                                             \
   do {                                                                                        \
@@ -21,6 +25,12 @@ inline std::string shared_data_dir() {
       GTEST_SKIP() << "real data folder " << ::toi::test::shared_data_dir()                   \
                    << " does not exist: skipping (it always exists in CI)";                   \
   } while (0)
+
+// Writes `bytes` to `path` (binary), creating its folder.
+inline void write_bytes(const std::string& path, const std::string& bytes) {
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  std::ofstream(path, std::ios::binary) << bytes;
+}
 
 // A fresh temporary folder per test, removed afterwards.
 class TempDir {

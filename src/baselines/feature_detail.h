@@ -9,6 +9,9 @@
 
 namespace toi::baselines::detail {
 
+// Frame-relative y of the horizon (the Ohn-Bar features' angle and the corridor heuristic).
+inline constexpr double kHorizon = 0.45;
+
 // A box in frame-relative units (x / width, y / height).
 struct RelBox {
   double x1 = 0, y1 = 0, x2 = 0, y2 = 0;

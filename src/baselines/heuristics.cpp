@@ -5,6 +5,7 @@
 #include <cmath>
 #include <utility>
 
+#include "baselines/feature_detail.h"
 #include "baselines/model_util.h"
 #include "core/error.h"
 
@@ -13,7 +14,7 @@ namespace {
 
 // The corridor's edges: x_left(y) = kTopLeft - kSlope (y - kHorizon), x_right(y) = kTopRight +
 // kSlope (y - kHorizon), for y in [kHorizon, 1]; kSlope = (0.47 - 0.25) / (1 - 0.45) = 0.4.
-constexpr double kHorizon = 0.45;
+using detail::kHorizon;
 constexpr double kTopLeft = 0.47, kTopRight = 0.53, kBottomLeft = 0.25;
 constexpr double kSlope = (kTopLeft - kBottomLeft) / (1.0 - kHorizon);
 constexpr double kTieArea = 1e-3;  // weight of the tie-breaking area term of "corridor"

@@ -16,7 +16,7 @@ using Attributes = std::array<double, kAttributes>;
 constexpr std::array<const char*, kAttributes> kAttributeNames = {
     "height", "h_over_w", "truncation", "occlusion", "lateral", "inv_height",
     "bottom", "angle",    "speed_cx",   "speed_h",   "ego_yaw", "has_ego"};
-constexpr double kHorizon = 0.45;    // frame-relative y of the horizon
+using detail::kHorizon;
 constexpr double kMinHeight = 1e-3;  // frame-relative, guards 1 / h
 constexpr float kBorderPx = 1;       // a box within this of the image border touches it
 

@@ -11,7 +11,6 @@
 namespace toi::eval {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 void check_inputs(const std::vector<double>& scores, const std::vector<int>& labels) {
   if (scores.size() != labels.size())

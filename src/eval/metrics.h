@@ -11,11 +11,15 @@
 //     positive nor a predicted positive (2TP + FP + FN = 0), accuracy of zero objects: NaN.
 //   - F1 with positives (or predicted positives) but TP = 0 is 0, as scikit-learn.
 // Scores that are NaN are rejected (toi::Error): a model that emits NaN must not be scored.
+#include <limits>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace toi::eval {
+
+// The value of a metric that is undefined (no positives, no objects).
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // One point of the precision-recall curve: at `threshold`, objects with score >= threshold are
 // predicted important.

@@ -1,5 +1,6 @@
 # infer: `toi predict` (boxes files, drive folders, tables, annotated video), the streaming
-# estimator and the end-to-end benchmark. Composes data, prep and model (and train's runs).
+# estimator and the end-to-end benchmark. Composes run, data, prep and
+# model; links no training code.
 toi_library(toi_infer SOURCES
   boxes_file.cpp
   detect_frames.cpp
@@ -12,7 +13,7 @@ toi_library(toi_infer SOURCES
   predict.cpp
   box_baseline_frames.cpp
   bench.cpp
-  DEPS toi_detect toi_track toi_eval toi_train toi_model toi_prep toi_prep_torch toi_config toi_data toi_core opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
+  DEPS toi_detect toi_track toi_eval toi_run toi_model toi_prep toi_prep_torch toi_config toi_data toi_core opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
        nlohmann_json::nlohmann_json spdlog::spdlog
   TORCH)
 # `toi bench` records the commit of the source tree it was built from (git describe at run time).

@@ -18,7 +18,7 @@
 #include "model/machine.h"
 #include "model/model_info.h"
 #include "prep/semantic.h"
-#include "train/batch_builder.h"
+#include "run/batch_builder.h"
 
 namespace toi::infer {
 
@@ -170,8 +170,8 @@ model::ModelOutput clip_from_scratch(model::ImportanceNet& net, const StreamedDr
                                      const ExperimentConfig& config, const BenchOptions& options,
                                      std::vector<double>& clip_ms, ProgressBar& bar) {
   const data::Clip clip = data::build_clip(d.drive, d.drive.num_frames - 1, config.data);
-  const train::BatchBuilder builder(config.model, {d.drive}, nullptr);
-  model::ClipBatch batch = builder.build({&clip}, train::InputNeeds{}).inputs;
+  const run::BatchBuilder builder(config.model, {d.drive}, nullptr);
+  model::ClipBatch batch = builder.build({&clip}, run::InputNeeds{}).inputs;
   set_batch_lanes(batch, estimator.last_lanes());
   batch.frames = torch::stack(std::vector<torch::Tensor>(d.v_images.begin(), d.v_images.end())).unsqueeze(0);
   batch.flows = torch::stack(std::vector<torch::Tensor>(d.m_images.begin(), d.m_images.end())).unsqueeze(0);

@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "data/dataset.h"
-#include "train/run_scoring.h"
+#include "run/run_scoring.h"
 
 namespace toi::infer {
 namespace {
@@ -30,7 +30,7 @@ std::map<int, FrameResult> box_baseline_frames(const ExperimentConfig& config,
     if (!list.empty()) clips.push_back(data::build_clip(drive, frame, config.data));
   std::vector<const data::Clip*> pointers;
   for (const auto& c : clips) pointers.push_back(&c);
-  const auto scored = train::score_run_clips(config, run_dir, {drive}, pointers);
+  const auto scored = run::score_run_clips(config, run_dir, {drive}, pointers);
 
   std::map<int, FrameResult> out;
   size_t next = 0;

@@ -22,7 +22,7 @@
 #include "eval/box_matching.h"
 #include "track/tracker.h"
 #include "infer/box_baseline_frames.h"
-#include "train/run_scoring.h"
+#include "run/run_scoring.h"
 #include "infer/boxes_file.h"
 #include "infer/detect_frames.h"
 #include "infer/draw.h"
@@ -34,8 +34,6 @@
 #include "prep/lanes.h"
 #include "prep/semantic.h"
 #include "prep/torchscript_segmenter.h"
-#include "train/baseline_run.h"
-#include "train/trainer.h"
 
 namespace toi::infer {
 namespace fs = std::filesystem;
@@ -153,7 +151,7 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
   if (run_dir.empty()) {
     out.config = config;
     for (const auto& o : overrides) apply_override(out.config, o);
-    if (train::is_clip_scored(out.config.model))
+    if (run::is_clip_scored(out.config.model))
       throw Error("predict: a box-level baseline (model.kind=" + out.config.model.kind +
                   ") has no untrained form: give --run RUN of a trained baseline");
     torch::manual_seed(out.config.train.seed);
@@ -165,14 +163,14 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
     out.config = load_config(config_file);
     for (const auto& o : overrides) apply_override(out.config, o);
     out.run_dir = run_dir;
-    if (train::is_clip_scored(out.config.model)) {
+    if (run::is_clip_scored(out.config.model)) {
       out.box_baseline = true;
-      out.checkpoint = train::trained_state_path(run_dir, out.config.model);
+      out.checkpoint = run::trained_state_path(run_dir, out.config.model);
       if (!file_exists(out.checkpoint))
         throw Error(out.checkpoint, 0, "not found: the baseline run has not been trained yet");
       return out;
     }
-    out.checkpoint = train::checkpoint_path(run_dir);
+    out.checkpoint = run::checkpoint_path(run_dir);
     if (!file_exists(out.checkpoint))
       throw Error(out.checkpoint, 0, "not found: the run has no checkpoint yet (train it first)");
     out.net = model::ImportanceNet(out.config.model);

@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 #include "data/dataset.h"
-#include "train/batch_builder.h"
+#include "run/batch_builder.h"
 #include "prep/flow.h"
 #include "prep/lanes.h"
 
@@ -263,8 +263,8 @@ std::optional<data::Clip> StreamingEstimator::clip_of(int frame, const StreamFra
 
 model::HeadInputs StreamingEstimator::head_inputs(const data::Clip& clip, const prep::FrameLanes& lanes) {
   const auto t0 = Clock::now();
-  const train::BatchBuilder builder(net_->config(), {history_}, nullptr);
-  model::ClipBatch batch = builder.build({&clip}, train::InputNeeds{}).inputs;
+  const run::BatchBuilder builder(net_->config(), {history_}, nullptr);
+  model::ClipBatch batch = builder.build({&clip}, run::InputNeeds{}).inputs;
   set_batch_lanes(batch, lanes);
   times_.clip_ms += ms_since(t0);
   model::HeadInputs heads_in;

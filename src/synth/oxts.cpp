@@ -6,7 +6,6 @@
 
 namespace toi::synth {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kLat0 = 49.011, kLon0 = 8.4235, kEarth = 6378137.0, kGravity = 9.81;
 
 double gauss(Rng& r, double sigma) {  // sum of uniforms: deterministic and portable
@@ -17,11 +16,11 @@ double gauss(Rng& r, double sigma) {  // sum of uniforms: deterministic and port
 }  // namespace
 
 std::string format_oxts(const EgoState& e, Rng& r) {
-  double h = std::fmod(e.heading, 2 * kPi);
-  if (h > kPi) h -= 2 * kPi;
-  if (h < -kPi) h += 2 * kPi;
-  const double lat = kLat0 + e.y / kEarth * 180.0 / kPi;
-  const double lon = kLon0 + e.x / (kEarth * std::cos(kLat0 * kPi / 180.0)) * 180.0 / kPi;
+  double h = std::fmod(e.heading, 2 * M_PI);
+  if (h > M_PI) h -= 2 * M_PI;
+  if (h < -M_PI) h += 2 * M_PI;
+  const double lat = kLat0 + e.y / kEarth * 180.0 / M_PI;
+  const double lon = kLon0 + e.x / (kEarth * std::cos(kLat0 * M_PI / 180.0)) * 180.0 / M_PI;
   const double alt = 114.0 + 1.5 * std::sin(e.x / 260.0) + 1.1 * std::cos(e.y / 310.0);
   const double lat_acc = e.v * e.yaw_rate;
   const double roll = 0.012 - 0.004 * lat_acc + gauss(r, 0.0008);

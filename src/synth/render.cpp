@@ -12,7 +12,6 @@
 namespace toi::synth {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kNearZ = 0.3;      // near clipping plane (m)
 constexpr double kFarWall = 400.0;  // rays stop here (m)
 constexpr int kShift = 4;           // sub-pixel bits of polygon vertices

@@ -8,12 +8,11 @@
 namespace toi::synth {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kEgoLength = 4.5, kEgoWidth = 1.8;
 
 double wrap(double a) {
-  while (a > kPi) a -= 2 * kPi;
-  while (a < -kPi) a += 2 * kPi;
+  while (a > M_PI) a -= 2 * M_PI;
+  while (a < -M_PI) a += 2 * M_PI;
   return a;
 }
 
@@ -181,7 +180,7 @@ void DriveSim::build_route(int frames) {
     m.cy = road.axis == ew ? centre_cross : C;
     bool turned = false;
     if (turn != 0) {
-      const double h = City::heading_of(road.axis, road.dir) + turn * kPi / 2;
+      const double h = City::heading_of(road.axis, road.dir) + turn * M_PI / 2;
       RoadRef to{other, jc, other == ew ? (std::cos(h) > 0 ? 1 : -1) : (std::sin(h) > 0 ? 1 : -1), 0};
       to.lane = turn > 0 ? 0 : cs.lanes - 1;
       const double radius = turn > 0 ? rng_.uniform(10.5, 14.5) : rng_.uniform(7.5, 9.5);
@@ -739,7 +738,7 @@ void DriveSim::step() {
 
 EgoFacts DriveSim::ego_facts() const {
   EgoFacts e;
-  e.yaw_rate_deg_s = ego_.yaw_rate * 180.0 / kPi;
+  e.yaw_rate_deg_s = ego_.yaw_rate * 180.0 / M_PI;
   e.speed_mps = ego_.v;
   return e;
 }
@@ -781,7 +780,7 @@ ObjectFacts DriveSim::facts(const Agent& a) const {
   // conflict: the object's path ahead comes within 2 m of the ego's path ahead, at an angle
   if (!a.parked) {
     const int horizon = static_cast<int>(config_.rules.conflict_horizon_m);
-    const double cos_limit = std::cos(25.0 * kPi / 180.0);
+    const double cos_limit = std::cos(25.0 * M_PI / 180.0);
     for (int k = 0; k <= 45 && !f.crosses_ego_path; ++k) {
       const Pose p = a.path->at(a.s + k);
       for (int j = 0; j <= std::min<int>(horizon, int(ego_ahead_.size()) - 1); ++j) {

@@ -9,7 +9,6 @@
 namespace toi::synth {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr uint64_t kSaltSpec = 11, kSaltMarking = 12, kSaltParking = 13, kSaltPark = 14,
                    kSaltFacade = 15, kSaltHeight = 16, kSaltTrees = 17, kSaltSetback = 18;
 
@@ -32,9 +31,9 @@ struct TurnShape {
   TurnShape(double radius, double transition_len) {
     kappa = 1.0 / radius;
     transition = transition_len;
-    arc = kPi / 2 / kappa - transition;
+    arc = M_PI / 2 / kappa - transition;
     if (arc < 0) {
-      transition = kPi / 2 / kappa;
+      transition = M_PI / 2 / kappa;
       arc = 0;
     }
     total = 2 * transition + arc;
@@ -60,7 +59,7 @@ void integrate_turn(int sign, double radius, double transition, F&& f) {
     x += std::cos(h_mid) * ds;
     y += std::sin(h_mid) * ds;
     h += k * ds;
-    if (i == steps) h = sign * kPi / 2;
+    if (i == steps) h = sign * M_PI / 2;
     f(x, y, h, sign * shape.at(i * ds), i * ds, shape.total);
   }
 }
@@ -133,8 +132,8 @@ double City::lane_cross(const RoadRef& r) const {
 }
 
 double City::heading_of(Axis axis, int dir) {
-  if (axis == Axis::kEastWest) return dir > 0 ? 0.0 : kPi;
-  return dir > 0 ? kPi / 2 : -kPi / 2;
+  if (axis == Axis::kEastWest) return dir > 0 ? 0.0 : M_PI;
+  return dir > 0 ? M_PI / 2 : -M_PI / 2;
 }
 
 float City::paint_of_road(Axis axis, int index, double c, double a, double fp) const {
@@ -313,8 +312,8 @@ void Path::append_line_to(double x, double y, const RoadRef& road) {
   const double target = std::atan2(dy, dx);
   // keep headings continuous
   double h = target;
-  while (h - last.heading > kPi) h -= 2 * kPi;
-  while (h - last.heading < -kPi) h += 2 * kPi;
+  while (h - last.heading > M_PI) h -= 2 * M_PI;
+  while (h - last.heading < -M_PI) h += 2 * M_PI;
   last.heading = h;
   append_straight(std::hypot(dx, dy), road);
 }

@@ -20,7 +20,7 @@
 #include "model/importance_net.h"
 #include "prep/saliency.h"
 #include "train/baseline_run.h"
-#include "train/run_scoring.h"
+#include "run/run_scoring.h"
 #include "train/evaluate_run.h"
 #include "eval/seed_table.h"
 #include "train/trainer.h"
@@ -28,7 +28,7 @@
 namespace toi::train {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using eval::kNaN;
 
 // Our Table 2 rows (configs/ablation/table2_row<K>.yaml) and the paper's row each stands for
 // (an index into eval::paper_table2(); -1: the paper has no such row).
@@ -133,7 +133,7 @@ EvalRunResult train_and_score(const ExperimentConfig& config, const AblateReques
   TrainRequest train;
   train.sources = request.sources;
   train.run_dir = run_dir;
-  train.resume = has_trained_state(run_dir);
+  train.resume = run::has_trained_state(run_dir);
   TrainHooks hooks;
   hooks.progress = request.progress;
   const TrainResult trained = run_training(config, train, hooks);
@@ -213,7 +213,7 @@ double forward_ms_per_clip(const ExperimentConfig& config, int objects, int repe
     }
     return median_of(ms);
   }
-  if (is_clip_scored(config.model)) return kNaN;  // not timed: no one network
+  if (run::is_clip_scored(config.model)) return kNaN;  // not timed: no one network
   const model::ModelConfig& c = config.model;
   const int64_t t = config.data.clip_length, n = objects, s = c.input_size;
   model::ImportanceNet net(c);

@@ -16,6 +16,7 @@
 #include "data/dataset.h"
 #include "data/split.h"
 #include "eval/bootstrap.h"
+#include "run/run_folder.h"
 #include "train/evaluate_run.h"
 #include "train/trainer.h"
 
@@ -71,14 +72,14 @@ ExperimentConfig fold_config(ExperimentConfig config, const std::vector<std::str
 std::vector<eval::ScoredObject> run_fold(const ExperimentConfig& config, const CvRequest& request,
                                          const std::string& run_dir) {
   const std::string scores = run_dir + "/eval/scores.csv";
-  if (has_trained_state(run_dir) && file_exists(scores) &&
+  if (run::has_trained_state(run_dir) && file_exists(scores) &&
       file_exists(run_dir + "/eval/metrics.json") &&
       read_file(run_dir + "/config.yaml") == to_yaml(config))
     return eval::parse_scores_csv(read_file(scores), scores);
   TrainRequest train;
   train.sources = request.sources;
   train.run_dir = run_dir;
-  train.resume = has_trained_state(run_dir);
+  train.resume = run::has_trained_state(run_dir);
   const TrainResult trained = run_training(config, train, request.hooks);
   if (trained.interrupted)
     throw Error(run_dir, 0, "cross-validation interrupted by signal " +

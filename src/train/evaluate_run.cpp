@@ -19,7 +19,7 @@
 #include "train/baseline_run.h"
 #include "train/ensemble_run.h"
 #include "train/pr_plot.h"
-#include "train/run_scoring.h"
+#include "run/run_scoring.h"
 #include "train/trainer.h"
 
 namespace toi::train {
@@ -43,8 +43,8 @@ nlohmann::ordered_json metrics_json(const eval::Metrics& m) {
 }
 
 std::string model_summary(const model::ModelConfig& m) {
-  if (is_box_baseline(m)) return "box-level baseline `" + m.kind + "`";
-  if (is_ensemble(m)) return "ensemble of " + std::to_string(m.members.size()) + " configs (" + m.combine + ")";
+  if (run::is_box_baseline(m)) return "box-level baseline `" + m.kind + "`";
+  if (run::is_ensemble(m)) return "ensemble of " + std::to_string(m.members.size()) + " configs (" + m.combine + ")";
   if (m.kind != "importance_net") return "Table 2 baseline `" + m.kind + "`" + (m.image_free ? " (image-free)" : "");
   if (m.image_free) return "image-free (box geometry, lanes, E)";
   std::string s;
@@ -221,11 +221,11 @@ EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& re
   EvalRunResult result;
   result.drives = drive_ids(d.clips);
   const auto start = std::chrono::steady_clock::now();
-  RunScoringOptions scoring;
+  run::RunScoringOptions scoring;
   scoring.cache = d.cache.get();
   scoring.progress = request.progress;
   scoring.label = "eval " + request.split;
-  result.objects = score_run_clips(config, request.run_dir, d.drives, pointers(d.clips), scoring);
+  result.objects = run::score_run_clips(config, request.run_dir, d.drives, pointers(d.clips), scoring);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.clips = static_cast<int64_t>(d.clips.size());
   result.evaluation = evaluate_objects(result.objects, config.eval);

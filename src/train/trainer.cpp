@@ -20,19 +20,20 @@
 #include "data/split.h"
 #include "model/importance_net.h"
 #include "model/weights.h"
-#include "train/backbone_cache.h"
+#include "run/backbone_cache.h"
 #include "train/baseline_run.h"
 #include "train/ensemble_run.h"
-#include "train/batch_builder.h"
+#include "run/batch_builder.h"
 #include "train/distributed.h"
 #include "train/loss.h"
-#include "train/scoring.h"
+#include "run/run_folder.h"
+#include "run/scoring.h"
 
 namespace toi::train {
 namespace {
 
 constexpr int kStateVersion = 1;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using eval::kNaN;
 
 // ---- signals: the handler only sets a flag; the loop checkpoints at the next step ----------
 volatile std::sig_atomic_t g_stop_signal = 0;
@@ -272,7 +273,7 @@ void validate(const TrainConfig& c) {
 // BCE + focal of the batch; with ensemble members, the mean of the members' own losses (each
 // member learns on its own, as an ensemble of separately trained models).
 // `normaliser` > 0: objects of the global batch (data-parallel), see importance_loss.
-LossTerms training_loss(const model::ModelOutput& output, const TrainBatch& batch,
+LossTerms training_loss(const model::ModelOutput& output, const run::TrainBatch& batch,
                         const TrainConfig& tc, int64_t normaliser) {
   if (!output.member_logits.defined())
     return importance_loss(output.logits, batch.labels, batch.inputs.valid, tc.focal_gamma,
@@ -294,12 +295,12 @@ LossTerms training_loss(const model::ModelOutput& output, const TrainBatch& batc
 }
 
 // The hand-feature normalisation of the network (model.box_features) from every training object.
-void fit_box_statistics(model::ImportanceNet& net, const BatchBuilder& builder,
+void fit_box_statistics(model::ImportanceNet& net, const run::BatchBuilder& builder,
                         const std::vector<data::Clip>& clips) {
   if (!net->has_box_features()) return;
   std::vector<torch::Tensor> rows;
   for (const auto& c : clips) {
-    TrainBatch one = builder.build({&c}, InputNeeds{});
+    run::TrainBatch one = builder.build({&c}, run::InputNeeds{});
     rows.push_back(one.inputs.box_features[0].narrow(0, 0, static_cast<int64_t>(c.objects.size())));
   }
   net->fit_box_statistics(torch::cat(rows));
@@ -309,9 +310,9 @@ void fit_box_statistics(model::ImportanceNet& net, const BatchBuilder& builder,
 struct StepContext {
   model::ImportanceNet& net;
   torch::optim::Optimizer& optimizer;
-  const BatchBuilder& builder;
-  BackboneMapCache* frozen_maps;  // frozen mode: backbone maps instead of images
-  InputNeeds needs;
+  const run::BatchBuilder& builder;
+  run::BackboneMapCache* frozen_maps;  // frozen mode: backbone maps instead of images
+  run::InputNeeds needs;
   const TrainConfig& tc;
   torch::Device device;
   const WorldInfo& world;
@@ -351,7 +352,7 @@ StepLoss batch_gradients(const StepContext& ctx, const std::vector<const data::C
   std::vector<double> stats = {0, 0, 0, static_cast<double>(g_stop_signal)};
   ctx.optimizer.zero_grad();
   if (!mine.empty()) {
-    TrainBatch batch = ctx.builder.build(mine, ctx.frozen_maps ? InputNeeds{} : ctx.needs);
+    run::TrainBatch batch = ctx.builder.build(mine, ctx.frozen_maps ? run::InputNeeds{} : ctx.needs);
     if (ctx.frozen_maps) ctx.frozen_maps->fill(batch, mine, ctx.needs);
     batch.to(ctx.device);
     const model::ModelOutput output = ctx.net->forward(batch.inputs);
@@ -380,11 +381,27 @@ std::string data_fingerprint(const RunData& data) {
 
 }  // namespace
 
-std::string checkpoint_path(const std::string& run_dir) { return run_dir + "/checkpoint.pt"; }
+void check_run_folder(const std::string& run_dir, const ExperimentConfig& config, const std::string& config_yaml,
+                      bool resume) {
+  if (run_dir.empty()) throw Error("train: a run folder (--out) is required");
+  run::check_holds_no_other_kind(run_dir, config.model);
+  const std::string state = run::trained_state_path(run_dir, config.model);
+  if (!resume && file_exists(state))
+    throw Error(state, 0, "the run folder already holds a trained " + config.model.kind +
+                              ": pass --resume to reuse it, or choose another --out");
+  const std::string yaml = run_dir + "/config.yaml";
+  if (resume && file_exists(yaml) && read_file(yaml) != config_yaml)
+    throw Error(yaml, 0, "--resume: the config differs from the run's config.yaml (" +
+                             first_difference(read_file(yaml), config_yaml) + ")");
+}
 
-bool has_trained_state(const std::string& run_dir) {
-  return file_exists(checkpoint_path(run_dir)) || file_exists(box_model_path(run_dir)) ||
-         file_exists(ensemble_path(run_dir));
+EpochRecord fitted_record(const std::vector<eval::ScoredObject>& test, double threshold, double seconds) {
+  EpochRecord r;
+  r.epoch = 1;
+  r.seconds = seconds;
+  r.evaluated = !test.empty();
+  if (r.evaluated) r.test = eval::evaluate(test, threshold).overall;
+  return r;
 }
 
 double learning_rate(const TrainConfig& config, int64_t step, int64_t total) {
@@ -422,8 +439,8 @@ std::string epoch_json(const EpochRecord& r) {
 namespace {
 
 // --resume needs a checkpoint of the same config; a fresh run must not overwrite one.
-void check_run_folder(const TrainRequest& request, const std::string& config_yaml,
-                      const std::string& ckpt) {
+void check_checkpoint_folder(const TrainRequest& request, const std::string& config_yaml,
+                             const std::string& ckpt) {
   if (request.resume) {
     if (!file_exists(ckpt))
       throw Error(ckpt, 0, "--resume: the run folder has no checkpoint to continue");
@@ -450,18 +467,18 @@ std::unique_ptr<torch::optim::Optimizer> make_optimizer(const TrainConfig& tc,
 }
 
 // Test metrics of the epoch (rank 0 only), when this epoch evaluates.
-void evaluate_epoch(EpochRecord& record, model::ImportanceNet& net, const BatchBuilder& builder,
-                    const std::vector<const data::Clip*>& test_clips, BackboneMapCache* maps,
+void evaluate_epoch(EpochRecord& record, model::ImportanceNet& net, const run::BatchBuilder& builder,
+                    const std::vector<const data::Clip*>& test_clips, run::BackboneMapCache* maps,
                     const ExperimentConfig& config, bool progress) {
   const TrainConfig& tc = config.train;
   const bool last = record.epoch == tc.epochs;
   if (test_clips.empty() || !(last || (tc.eval_every > 0 && record.epoch % tc.eval_every == 0)))
     return;
-  ScoringOptions options;
+  run::ScoringOptions options;
   options.batch_size = tc.batch_size;
   options.progress = progress;
   options.label = "test " + std::to_string(record.epoch) + "/" + std::to_string(tc.epochs);
-  const auto scored = score_clips(net, builder, test_clips, maps, options);
+  const auto scored = run::score_clips(net, builder, test_clips, maps, options);
   std::vector<double> scores;
   std::vector<int> labels;
   for (const auto& o : scored) {
@@ -485,23 +502,21 @@ void log_all_reduce(const TrainResult& r) {
 
 TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
                          const TrainHooks& hooks) {
-  if (is_ensemble(config.model)) return fit_ensemble(config, request, hooks);
-  if (is_box_baseline(config.model)) return fit_box_baseline(config, request, hooks);
+  if (run::is_ensemble(config.model)) return fit_ensemble(config, request, hooks);
+  if (run::is_box_baseline(config.model)) return fit_box_baseline(config, request, hooks);
   const TrainConfig& tc = config.train;
   validate(tc);
   if (request.run_dir.empty()) throw Error("train: a run folder (--out) is required");
-  for (const std::string& other : {box_model_path(request.run_dir), ensemble_path(request.run_dir)})
-    if (file_exists(other))
-      throw Error(other, 0, "the run folder holds another model, but the config says model.kind=" + config.model.kind);
+  run::check_holds_no_other_kind(request.run_dir, config.model);
   const WorldInfo& world = request.world;
   const bool lead = world.rank == 0;  // writes the run folder and evaluates
   const torch::Device device = model::device_of(config.model, world.local_rank);
   at::set_num_threads(tc.threads);
   make_dirs(request.run_dir);
   const std::string config_yaml = to_yaml(config);
-  const std::string ckpt = checkpoint_path(request.run_dir);
+  const std::string ckpt = run::checkpoint_path(request.run_dir);
   const std::string split_path = request.run_dir + "/split.txt";
-  check_run_folder(request, config_yaml, ckpt);
+  check_checkpoint_folder(request, config_yaml, ckpt);
   // Local checks first: a rank that fails them stops before the others wait for it.
   std::unique_ptr<ProcessGroup> group;
   if (world.distributed()) {
@@ -565,15 +580,15 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
     if (lead) write_metrics_file(request.run_dir, state);  // agrees with the checkpoint again
   }
 
-  BatchBuilder builder(config.model, data.drives, data.cache.get());
+  run::BatchBuilder builder(config.model, data.drives, data.cache.get());
   if (!request.resume) fit_box_statistics(net, builder, data.train_clips);
-  const InputNeeds needs = input_needs(net);
+  const run::InputNeeds needs = run::input_needs(net);
   if ((needs.frames || needs.semantic) && !data.cache)
     throw Error("train: this model reads images; give --cache DIR (made by `toi prepare`), or "
                 "train an image-free model (configs/boxes.yaml, or model.image_free=true as configs/image_free/net.yaml)");
-  std::unique_ptr<BackboneMapCache> frozen_maps;
+  std::unique_ptr<run::BackboneMapCache> frozen_maps;
   if (frozen && (needs.frames || needs.semantic)) {
-    BackboneCacheOptions options;
+    run::BackboneCacheOptions options;
     options.memory_mb = tc.feature_cache_mb;
     if (tc.feature_cache == "disk") {
       options.disk_dir = tc.feature_cache_dir.empty() ? request.run_dir + "/backbone_maps"
@@ -581,7 +596,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
       if (world.distributed()) options.disk_dir += "/rank" + std::to_string(world.rank);
     }
     set_training(net, true);
-    frozen_maps = std::make_unique<BackboneMapCache>(net, builder, options);
+    frozen_maps = std::make_unique<run::BackboneMapCache>(net, builder, options);
   }
   std::unique_ptr<GradientReducer> reducer;
   if (group)

@@ -31,6 +31,7 @@
 
 #include "config/experiment.h"
 #include "eval/metrics.h"
+#include "eval/report.h"
 #include "model/importance_net.h"
 #include "train/distributed.h"
 #include "train/run_data.h"
@@ -88,9 +89,13 @@ double learning_rate(const TrainConfig& config, int64_t step, int64_t total);
 // One line of metrics.jsonl (NaN as null).
 std::string epoch_json(const EpochRecord& record);
 
-// Paths inside a run folder.
-std::string checkpoint_path(const std::string& run_dir);  // RUN/checkpoint.pt
-// RUN holds a checkpoint of a network or a fitted baseline (RUN/model.json): resume it.
-bool has_trained_state(const std::string& run_dir);
+// The checks before a box-level baseline or an ensemble trains into run_dir: a folder is
+// given, it holds no trained state of another kind, it holds none of this kind unless resumed,
+// and a resumed run's config.yaml equals config_yaml. Throws toi::Error naming the file.
+void check_run_folder(const std::string& run_dir, const ExperimentConfig& config, const std::string& config_yaml,
+                      bool resume);
+
+// The one-line history of a run fitted at once: epoch 1 with the test metrics (when any).
+EpochRecord fitted_record(const std::vector<eval::ScoredObject>& test, double threshold, double seconds);
 
 }  // namespace toi::train

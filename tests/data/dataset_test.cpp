@@ -191,10 +191,6 @@ TEST(ClampBox, GrowsOnlyShortSidesAboutTheirCentre) {
 }
 
 // ---- folders ----------------------------------------------------------------------------
-void write(const std::string& path, const std::string& bytes) {
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
-  std::ofstream(path, std::ios::binary) << bytes;
-}
 
 // The first 33 bytes of a PNG: signature and IHDR chunk (the reader needs no more).
 std::string png_header(uint32_t w, uint32_t h) {
@@ -220,26 +216,26 @@ std::string frame_name(int f, const char* ext) {
 
 TEST(ReadPngSize, ReadsIhdrAndRefusesOtherFiles) {
   test::TempDir dir;
-  write(dir / "a.png", png_header(497, 150));
+  test::write_bytes(dir / "a.png", png_header(497, 150));
   EXPECT_EQ(read_png_size(dir / "a.png"), (std::pair<int, int>{497, 150}));
-  write(dir / "b.png", "not a png at all, just text");
+  test::write_bytes(dir / "b.png", "not a png at all, just text");
   EXPECT_THROW(read_png_size(dir / "b.png"), Error);
-  write(dir / "c.png", "\x89PNG");
+  test::write_bytes(dir / "c.png", "\x89PNG");
   EXPECT_THROW(read_png_size(dir / "c.png"), Error);
   EXPECT_THROW(read_png_size(dir / "missing.png"), Error);
 }
 
 TEST(LoadDrives, ReadsTOIFolderWithAndWithoutRaw) {
   test::TempDir dir;
-  write(dir / "ann/0001.txt", "0 1 10 10 50 50 1\n2 1 12 10 52 50 0\n1 2 5 5 5 9 0\n");
-  write(dir / "ann/0002.txt", "4 7 1 1 9 9 0\n");
-  write(dir / "ann/README.md", "ignored\n");
+  test::write_bytes(dir / "ann/0001.txt", "0 1 10 10 50 50 1\n2 1 12 10 52 50 0\n1 2 5 5 5 9 0\n");
+  test::write_bytes(dir / "ann/0002.txt", "4 7 1 1 9 9 0\n");
+  test::write_bytes(dir / "ann/README.md", "ignored\n");
   const std::string raw1 = dir / "raw/2011_09_26/2011_09_26_drive_0001_sync";
   for (int f = 0; f < 5; ++f) {
-    write(raw1 + "/image_02/data/" + frame_name(f, "png"), png_header(640, 200));
-    write(raw1 + "/oxts/data/" + frame_name(f, "txt"), oxts_line(0.01 * f));
+    test::write_bytes(raw1 + "/image_02/data/" + frame_name(f, "png"), png_header(640, 200));
+    test::write_bytes(raw1 + "/oxts/data/" + frame_name(f, "txt"), oxts_line(0.01 * f));
   }
-  write(dir / "raw/2011_09_28/2011_09_28_drive_0002_sync/oxts/data/" + frame_name(0, "txt"), oxts_line(0));
+  test::write_bytes(dir / "raw/2011_09_28/2011_09_28_drive_0002_sync/oxts/data/" + frame_name(0, "txt"), oxts_line(0));
 
   DataConfig c;
   auto plain = load_drives(dir / "ann", "", c);
@@ -258,7 +254,7 @@ TEST(LoadDrives, ReadsTOIFolderWithAndWithoutRaw) {
   // 0002's raw folder is under another date with OXTS only: frames 4 + 1 need 5 OXTS records.
   EXPECT_THROW(load_drives(dir / "ann", dir / "raw", c), Error);
   for (int f = 1; f < 5; ++f)
-    write(dir / "raw/2011_09_28/2011_09_28_drive_0002_sync/oxts/data/" + frame_name(f, "txt"), oxts_line(0));
+    test::write_bytes(dir / "raw/2011_09_28/2011_09_28_drive_0002_sync/oxts/data/" + frame_name(f, "txt"), oxts_line(0));
   auto drives = load_drives(dir / "ann", dir / "raw", c);
   ASSERT_EQ(drives.size(), 2u);
   EXPECT_EQ(drives[0].raw_dir, raw1);
@@ -282,9 +278,9 @@ TEST(LoadDrives, ReadsTOIFolderWithAndWithoutRaw) {
 
 TEST(LoadDrives, RefusesFramesWithoutImagesGapsAndBadFolders) {
   test::TempDir dir;
-  write(dir / "ann/0001.txt", "0 1 10 10 50 50 1\n3 1 12 10 52 50 0\n");
+  test::write_bytes(dir / "ann/0001.txt", "0 1 10 10 50 50 1\n3 1 12 10 52 50 0\n");
   const std::string raw1 = dir / "raw/2011_09_26/2011_09_26_drive_0001_sync";
-  for (int f : {0, 1, 2}) write(raw1 + "/image_02/data/" + frame_name(f, "png"), png_header(64, 32));
+  for (int f : {0, 1, 2}) test::write_bytes(raw1 + "/image_02/data/" + frame_name(f, "png"), png_header(64, 32));
   DataConfig c;
   try {
     load_drives(dir / "ann", dir / "raw", c);
@@ -293,23 +289,23 @@ TEST(LoadDrives, RefusesFramesWithoutImagesGapsAndBadFolders) {
     EXPECT_EQ(e.file(), dir / "ann/0001.txt");
     EXPECT_NE(std::string(e.what()).find("frame 3 has no image"), std::string::npos) << e.what();
   }
-  write(raw1 + "/image_02/data/" + frame_name(4, "png"), png_header(64, 32));  // gap at 3
+  test::write_bytes(raw1 + "/image_02/data/" + frame_name(4, "png"), png_header(64, 32));  // gap at 3
   EXPECT_THROW(load_drives(dir / "ann", dir / "raw", c), Error);
   EXPECT_THROW(load_drives(dir / "nothing", "", c), Error);
   std::filesystem::create_directories(dir / "empty");
   EXPECT_THROW(load_drives(dir / "empty", "", c), Error);
   c.format = "ohnbar";
   EXPECT_THROW(load_drives(dir / "ann", "", c), Error);  // no subject folders
-  write(dir / "ann/0009.txt", "0 1 1 1 2 2 3\n");
+  test::write_bytes(dir / "ann/0009.txt", "0 1 1 1 2 2 3\n");
   c.format = "toi";
   EXPECT_THROW(load_drives(dir / "ann", "", c), Error);  // label 3
 }
 
 TEST(LoadDrives, ReadsOhnBarSubjects) {
   test::TempDir dir;
-  write(dir / "S1/2011_09_26_drive_0005_sync1.txt", "0 1 10 20 30 40 1\n10 1 12 20 30 40 2\n");
-  write(dir / "S2/2011_09_26_drive_0005_sync.txt", "0 1 10 20 30 40 1\n10 1 12 20 30 40 3\n");
-  write(dir / "S2/2011_09_26_drive_0014_sync.txt", "20 3 10 20 30 40 2\n");
+  test::write_bytes(dir / "S1/2011_09_26_drive_0005_sync1.txt", "0 1 10 20 30 40 1\n10 1 12 20 30 40 2\n");
+  test::write_bytes(dir / "S2/2011_09_26_drive_0005_sync.txt", "0 1 10 20 30 40 1\n10 1 12 20 30 40 3\n");
+  test::write_bytes(dir / "S2/2011_09_26_drive_0014_sync.txt", "20 3 10 20 30 40 2\n");
   DataConfig c;
   c.format = "ohnbar";
   c.ohnbar_merge = "annotated";
@@ -332,9 +328,9 @@ TEST(LoadDrives, ReadsOhnBarSubjects) {
 // 5..7 -> 2; 8..10 {2,3} -> 3. Important (<= 2) on frames 0..7.
 TEST(LoadDrives, OhnBarDefaultsArePchipAndRank2) {
   test::TempDir dir;
-  write(dir / "S1/2011_09_26_drive_0005_sync1.txt", "0 1 10 20 30 40 1\n10 1 12 20 30 40 2\n");
-  write(dir / "S2/2011_09_26_drive_0005_sync.txt", "0 1 10 20 30 40 1\n10 1 12 20 30 40 3\n");
-  write(dir / "S2/2011_09_26_drive_0014_sync.txt", "20 3 10 20 30 40 2\n");
+  test::write_bytes(dir / "S1/2011_09_26_drive_0005_sync1.txt", "0 1 10 20 30 40 1\n10 1 12 20 30 40 2\n");
+  test::write_bytes(dir / "S2/2011_09_26_drive_0005_sync.txt", "0 1 10 20 30 40 1\n10 1 12 20 30 40 3\n");
+  test::write_bytes(dir / "S2/2011_09_26_drive_0014_sync.txt", "20 3 10 20 30 40 2\n");
   DataConfig c;
   c.format = "ohnbar";
   EXPECT_EQ(c.ohnbar_merge, "pchip");
@@ -361,9 +357,9 @@ TEST(LoadDrives, OhnBarDefaultsArePchipAndRank2) {
 
 TEST(LoadDrives, DataDrivesKeepsOnlyTheListedDrivesAndNamesAMissingOne) {
   test::TempDir dir;
-  write(dir / "ann/0001.txt", "0 1 10 10 50 50 1\n");
-  write(dir / "ann/0002.txt", "0 1 10 10 50 50 0\n");
-  write(dir / "ann/0003.txt", "0 1 10 10 50 50 1\n");
+  test::write_bytes(dir / "ann/0001.txt", "0 1 10 10 50 50 1\n");
+  test::write_bytes(dir / "ann/0002.txt", "0 1 10 10 50 50 0\n");
+  test::write_bytes(dir / "ann/0003.txt", "0 1 10 10 50 50 1\n");
   DataConfig c;
   c.drives = {"0003", "0001"};
   const auto drives = load_drives(dir / "ann", "", c);

@@ -17,7 +17,7 @@
 namespace toi::data {
 namespace {
 
-std::string shared(const std::string& rel) { return test::shared_data_dir() + "/" + rel; }
+using test::shared;
 
 TEST(RealDataToi, ParsesEveryFileWithThePaperFigures) {
   TOI_REQUIRE_SHARED_DATA();

@@ -28,10 +28,6 @@ void expect_error(const std::function<void()>& fn, const std::string& file, long
   }
 }
 
-void write(const std::string& path, const std::string& text) {
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
-  std::ofstream(path) << text;
-}
 
 // ---- TOI ------------------------------------------------------------------------------
 TEST(ParseToi, ReadsRowsAndKeepsDegenerateBoxes) {
@@ -102,14 +98,14 @@ TEST(MedianRank, LowerMedianForEvenCounts) {
 // ignored, a subject that did not rank the drive, a subject that ranked an object twice.
 TEST(ReadOhnBarDrive, CombinesSubjectsByMedianVote) {
   test::TempDir dir;
-  write(dir / "S1/2011_09_26_drive_0005_sync12345.txt",
+  test::write_bytes(dir / "S1/2011_09_26_drive_0005_sync12345.txt",
         "0 1 10 20 30 40 1\n0 2 100 20 30 40 3\n10 1 12 20 30 40 1\n");
-  write(dir / "S1/old/2011_09_26_drive_0005_sync.txt", "0 1 10 20 30 40 3\n0 9 1 1 1 1 3\n");
-  write(dir / "S2/2011_09_26_drive_0005_sync.txt",
+  test::write_bytes(dir / "S1/old/2011_09_26_drive_0005_sync.txt", "0 1 10 20 30 40 3\n0 9 1 1 1 1 3\n");
+  test::write_bytes(dir / "S2/2011_09_26_drive_0005_sync.txt",
         "0 1 10 20 30 40 2\n0 2 100 20 30 40 1\n0 2 100 20 30 40 2\n");  // last line wins: 2
-  write(dir / "S10/2011_09_26_drive_0005_sync7.txt", "0 1 10 20 30 40 3\n0 2 100 20 30 40 1\n");
-  write(dir / "S3/2011_09_26_drive_0014_sync.txt", "0 1 1 1 1 1 1\n");  // other drive only
-  write(dir / "S4/notes.txt", "not an annotation\n");
+  test::write_bytes(dir / "S10/2011_09_26_drive_0005_sync7.txt", "0 1 10 20 30 40 3\n0 2 100 20 30 40 1\n");
+  test::write_bytes(dir / "S3/2011_09_26_drive_0014_sync.txt", "0 1 1 1 1 1 1\n");  // other drive only
+  test::write_bytes(dir / "S4/notes.txt", "not an annotation\n");
 
   std::map<std::pair<int, int>, std::vector<int>> votes;
   auto rows = read_ohnbar_drive(dir.str(), "0005", 1, &votes, OhnBarMerge::kAnnotated);
@@ -144,9 +140,9 @@ TEST(ReadOhnBarDrive, CombinesSubjectsByMedianVote) {
 //   Merged with S2's 1: {1,1} -> 1 (f 0..2); {2,1} -> ceil(1.5) = 2 (f 3..7); {3,1} -> 2.
 TEST(ReadOhnBarDrive, PchipSpreadsEachSubjectAlongTheTrack) {
   test::TempDir dir;
-  write(dir / "S1/2011_09_26_drive_0005_sync.txt", "0 1 10 20 30 40 1\n10 1 20 20 40 40 3\n");
-  write(dir / "S2/2011_09_26_drive_0005_sync.txt", "10 1 99 99 9 9 1\n");
-  write(dir / "S3/2011_09_26_drive_0005_sync.txt", "20 2 5 6 7 8 2\n");
+  test::write_bytes(dir / "S1/2011_09_26_drive_0005_sync.txt", "0 1 10 20 30 40 1\n10 1 20 20 40 40 3\n");
+  test::write_bytes(dir / "S2/2011_09_26_drive_0005_sync.txt", "10 1 99 99 9 9 1\n");
+  test::write_bytes(dir / "S3/2011_09_26_drive_0005_sync.txt", "20 2 5 6 7 8 2\n");
   std::map<std::pair<int, int>, std::vector<int>> votes;
   auto rows = read_ohnbar_drive(dir.str(), "0005", 1, &votes, OhnBarMerge::kPchip);
   ASSERT_EQ(rows.size(), 12u);  // 11 frames of track 1, 1 of track 2
@@ -186,16 +182,16 @@ TEST(ReadOhnBarDrive, RefusesAmbiguousAndMissingInput) {
   test::TempDir dir;
   expect_error([&] { read_ohnbar_drive(dir / "nope", "0005", 1); }, dir / "nope", 0, "S1..S18");
   expect_error([&] { read_ohnbar_drive(dir.str(), "0005", 1); }, dir.str(), 0, "subject folders");
-  write(dir / "S1/2011_09_26_drive_0005_sync1.txt", "0 1 1 1 1 1 1\n");
-  write(dir / "S1/2011_09_26_drive_0005_sync2.txt", "0 1 1 1 1 1 1\n");
+  test::write_bytes(dir / "S1/2011_09_26_drive_0005_sync1.txt", "0 1 1 1 1 1 1\n");
+  test::write_bytes(dir / "S1/2011_09_26_drive_0005_sync2.txt", "0 1 1 1 1 1 1\n");
   EXPECT_THROW(read_ohnbar_drive(dir.str(), "0005", 1), Error);
-  write(dir / "S2/2011_09_26_drive_0014_sync.txt", "0 1 1 1 1 1 1\n0 2 1 1 1 1 7\n");
+  test::write_bytes(dir / "S2/2011_09_26_drive_0014_sync.txt", "0 1 1 1 1 1 1\n0 2 1 1 1 1 7\n");
   expect_error([&] { read_ohnbar_drive(dir.str(), "0014", 1); },
                dir / "S2/2011_09_26_drive_0014_sync.txt", 2, "rank in 1..3");
 }
 
 // ---- OXTS -----------------------------------------------------------------------------
-std::string oxts_line(double wu, int count = 30) {
+std::string oxts_row(double wu, int count = 30) {
   std::string s;
   for (int i = 0; i < count; ++i) {
     s += (i == OxtsRecord::kYawRateIndex ? std::to_string(wu) : std::to_string(i * 0.5));
@@ -205,7 +201,7 @@ std::string oxts_line(double wu, int count = 30) {
 }
 
 TEST(ParseOxts, ReadsThirtyValuesAndYawRateInDegrees) {
-  auto rec = parse_oxts(oxts_line(0.1), "o.txt");
+  auto rec = parse_oxts(oxts_row(0.1), "o.txt");
   EXPECT_DOUBLE_EQ(rec.values[0], 0.0);
   EXPECT_DOUBLE_EQ(rec.values[29], 14.5);
   EXPECT_DOUBLE_EQ(rec.forward_speed(), 4.0);
@@ -215,22 +211,22 @@ TEST(ParseOxts, ReadsThirtyValuesAndYawRateInDegrees) {
 
 TEST(ParseOxts, RefusesMalformedRecords) {
   expect_error([] { parse_oxts("", "o.txt"); }, "o.txt", 0, "exactly one line");
-  expect_error([] { parse_oxts(oxts_line(0, 29), "o.txt"); }, "o.txt", 1, "expected 30 columns");
-  expect_error([] { parse_oxts(oxts_line(0, 31), "o.txt"); }, "o.txt", 1, "expected 30 columns");
-  expect_error([] { parse_oxts(oxts_line(0) + oxts_line(0), "o.txt"); }, "o.txt", 2, "exactly one line");
-  std::string nan_line = oxts_line(0);
+  expect_error([] { parse_oxts(oxts_row(0, 29), "o.txt"); }, "o.txt", 1, "expected 30 columns");
+  expect_error([] { parse_oxts(oxts_row(0, 31), "o.txt"); }, "o.txt", 1, "expected 30 columns");
+  expect_error([] { parse_oxts(oxts_row(0) + oxts_row(0), "o.txt"); }, "o.txt", 2, "exactly one line");
+  std::string nan_line = oxts_row(0);
   nan_line.replace(0, nan_line.find(' '), "nan");
   expect_error([&] { parse_oxts(nan_line, "o.txt"); }, "o.txt", 1, "OXTS value 0");
-  std::string junk = oxts_line(0);
+  std::string junk = oxts_row(0);
   junk.replace(0, junk.find(' '), "1.0x");
   expect_error([&] { parse_oxts(junk, "o.txt"); }, "o.txt", 1, "OXTS value 0");
 }
 
 TEST(ReadOxtsFolder, ReadsInOrderAndRefusesGapsAndMissingFolders) {
   test::TempDir dir;
-  write(dir / "d/oxts/data/0000000000.txt", oxts_line(0.0));
-  write(dir / "d/oxts/data/0000000001.txt", oxts_line(0.2));
-  write(dir / "d/oxts/data/0000000002.txt", oxts_line(-0.3));
+  test::write_bytes(dir / "d/oxts/data/0000000000.txt", oxts_row(0.0));
+  test::write_bytes(dir / "d/oxts/data/0000000001.txt", oxts_row(0.2));
+  test::write_bytes(dir / "d/oxts/data/0000000002.txt", oxts_row(-0.3));
   auto recs = read_oxts_folder(dir / "d");
   ASSERT_EQ(recs.size(), 3u);
   EXPECT_DOUBLE_EQ(recs[1].yaw_rate_rad_s(), 0.2);

@@ -28,7 +28,7 @@ namespace toi::infer {
 namespace {
 namespace fs = std::filesystem;
 
-constexpr int kFrames = 12;
+constexpr int kPredictFrames = 12;
 
 ExperimentConfig predict_config(const ::toi::test::TempDir& tmp) {
   ExperimentConfig c = test::tiny_config();
@@ -47,14 +47,14 @@ PredictRequest request(const ::toi::test::TempDir& tmp, const std::string& drive
 
 TEST(Predict, WritesTablesPngAndVideo) {
   ::toi::test::TempDir tmp;
-  const std::string drive = test::write_drive(tmp, kFrames);
+  const std::string drive = test::write_drive(tmp, kPredictFrames);
   PredictRequest req = request(tmp, drive);
   req.video_out = tmp / "video/drive.mp4";
   const auto s = run_predict("", predict_config(tmp), {}, req);
-  EXPECT_EQ(s.frames, kFrames);
+  EXPECT_EQ(s.frames, kPredictFrames);
   EXPECT_TRUE(s.has_oxts);
   int64_t boxes = 0;
-  for (const auto& [f, list] : test::drive_boxes(kFrames)) boxes += static_cast<int64_t>(list.size());
+  for (const auto& [f, list] : test::drive_boxes(kPredictFrames)) boxes += static_cast<int64_t>(list.size());
   EXPECT_EQ(s.rows, boxes);  // clamp policy: every box scored
 
   const std::string jsonl = read_file(s.jsonl);  // split_lines returns views into it
@@ -80,8 +80,8 @@ TEST(Predict, WritesTablesPngAndVideo) {
   ASSERT_FALSE(png.empty());
   EXPECT_EQ(png.cols, test::kWidth);
   EXPECT_EQ(png.rows, test::kHeight);
-  EXPECT_EQ(s.video_frames, kFrames);
-  EXPECT_EQ(count_video_frames(req.video_out), kFrames);
+  EXPECT_EQ(s.video_frames, kPredictFrames);
+  EXPECT_EQ(count_video_frames(req.video_out), kPredictFrames);
   EXPECT_TRUE(file_exists(tmp / "out/config.yaml"));
 }
 
@@ -191,7 +191,7 @@ void train_on_own_boxes(const ExperimentConfig& config, const ::toi::test::TempD
 // order (a larger box of a frame scores higher), and the PNG and tables written.
 TEST(Predict, BoxBaselineRunScoresEveryBox) {
   ::toi::test::TempDir tmp;
-  const std::string drive = test::write_drive(tmp, kFrames);
+  const std::string drive = test::write_drive(tmp, kPredictFrames);
   make_dirs(tmp / "ann");
   atomic_write(tmp / "ann/0042.txt", read_file(tmp / "0042.txt"));
   ExperimentConfig c = predict_config(tmp);
@@ -202,7 +202,7 @@ TEST(Predict, BoxBaselineRunScoresEveryBox) {
 
   const auto s = run_predict(tmp / "run", c, {}, request(tmp, drive));
   int64_t boxes = 0;
-  for (const auto& [f, list] : test::drive_boxes(kFrames)) boxes += static_cast<int64_t>(list.size());
+  for (const auto& [f, list] : test::drive_boxes(kPredictFrames)) boxes += static_cast<int64_t>(list.size());
   EXPECT_EQ(s.rows, boxes);
   EXPECT_TRUE(fs::exists(s.png));
   std::map<int, std::vector<std::pair<double, double>>> by_frame;  // frame -> (area, score)
@@ -228,7 +228,7 @@ TEST(Predict, BoxBaselineRunScoresEveryBox) {
 // what each member's own run folder predicts.
 TEST(Predict, EnsembleRunScoresTheSmoothedMeanOfItsMembers) {
   ::toi::test::TempDir tmp;
-  const std::string drive = test::write_drive(tmp, kFrames);
+  const std::string drive = test::write_drive(tmp, kPredictFrames);
   make_dirs(tmp / "ann");
   make_dirs(tmp / "cfg");
   atomic_write(tmp / "ann/0042.txt", read_file(tmp / "0042.txt"));
@@ -275,9 +275,9 @@ namespace {
 // scores back to the TOI file by box.
 TEST(Predict, DetectionsAreTrackedScoredAndMatchedToTheTruth) {
   ::toi::test::TempDir tmp;
-  const std::string drive = test::write_drive(tmp, kFrames);
+  const std::string drive = test::write_drive(tmp, kPredictFrames);
   std::vector<data::Detection> dets;
-  for (const auto& [f, list] : test::drive_boxes(kFrames))
+  for (const auto& [f, list] : test::drive_boxes(kPredictFrames))
     for (const auto& b : list)
       if (!b.box.degenerate()) dets.push_back({f, b.box, 0.9, ""});
   atomic_write(tmp / "det.txt", data::mot_detection_rows(dets));
@@ -316,7 +316,7 @@ namespace {
 // as OUT/detections.txt, tracked (the same boxes every frame: one id each) and scored.
 TEST(Predict, DetectorRunsOverTheFramesThenTracksAndScores) {
   ::toi::test::TempDir tmp;
-  const std::string drive = test::write_drive(tmp, kFrames);
+  const std::string drive = test::write_drive(tmp, kPredictFrames);
   PredictRequest req = request(tmp, drive);
   req.boxes_file.clear();
   req.detector_model = std::string(TOI_SOURCE_DIR) + "/tests/detect/fixtures/yolov8_tiny.onnx";
@@ -326,7 +326,7 @@ TEST(Predict, DetectorRunsOverTheFramesThenTracksAndScores) {
   ASSERT_FALSE(s.detections.empty());
   const auto dets = data::parse_mot_detections(read_file(s.detections), s.detections);
   ASSERT_FALSE(dets.empty());
-  EXPECT_EQ(dets.back().frame, kFrames - 1);  // every frame went through the detector
+  EXPECT_EQ(dets.back().frame, kPredictFrames - 1);  // every frame went through the detector
   const auto tracks = data::parse_mot(read_file(s.tracks), s.tracks);
   ASSERT_FALSE(tracks.empty());
   std::set<int> ids;

@@ -16,12 +16,12 @@
 #include "prep/lanes.h"
 #include "prep/semantic.h"
 #include "stream_fixture.h"
-#include "train/batch_builder.h"
+#include "run/batch_builder.h"
 
 namespace toi::infer {
 namespace {
 
-constexpr int kFrames = 20;
+constexpr int kStreamFrames = 20;
 
 // L of frame f: two straight lanes drifting with f (given to both paths).
 prep::FrameLanes frame_lanes(int f, const prep::LaneConfig& config) {
@@ -50,7 +50,7 @@ TEST_P(StreamingEqualsClip, OverAWholeDrive) {
   model::ImportanceNet net(config.model);
   net->eval();
   const int T = config.data.clip_length, S = config.model.input_size;
-  const auto boxes = test::drive_boxes(kFrames);
+  const auto boxes = test::drive_boxes(kStreamFrames);
 
   // The whole drive as the data layer sees it (rows of every frame, also the future ones).
   data::Drive drive;
@@ -58,18 +58,18 @@ TEST_P(StreamingEqualsClip, OverAWholeDrive) {
   drive.annotation_file = "test";
   drive.image_width = test::kWidth;
   drive.image_height = test::kHeight;
-  drive.num_frames = kFrames;
+  drive.num_frames = kStreamFrames;
   for (const auto& [f, list] : boxes)
     for (const auto& b : list) drive.rows.push_back({f, b.track_id, b.box, std::max(0, b.label)});
-  for (int f = 0; f < kFrames; ++f) drive.yaw_rate_deg_s.push_back(test::drive_yaw(f));
-  const train::BatchBuilder builder(config.model, {drive}, nullptr);
+  for (int f = 0; f < kStreamFrames; ++f) drive.yaw_rate_deg_s.push_back(test::drive_yaw(f));
+  const run::BatchBuilder builder(config.model, {drive}, nullptr);
 
   StreamingEstimator stream(net, config.data, config.prep, config.infer);
   prep::FlowEstimator reference_flow(config.prep.flow, S);
   std::vector<torch::Tensor> v_images, m_images;  // [3, S, S] per frame, computed independently
   int compared = 0, held = 0, skipped = 0;
   double worst = 0;
-  for (int f = 0; f < kFrames; ++f) {
+  for (int f = 0; f < kStreamFrames; ++f) {
     StreamFrame in;
     in.objects = boxes.at(f);
     in.rgb = test::drive_frame(f, in.objects);
@@ -97,7 +97,7 @@ TEST_P(StreamingEqualsClip, OverAWholeDrive) {
     if (clip.objects.empty()) continue;
     for (const auto& o : clip.objects)
       for (bool seen : o.observed) held += !seen;
-    model::ClipBatch batch = builder.build({&clip}, train::InputNeeds{}).inputs;
+    model::ClipBatch batch = builder.build({&clip}, run::InputNeeds{}).inputs;
     set_batch_lanes(batch, *in.lanes);
     std::vector<torch::Tensor> v, m;
     for (int frame : clip.frames) {

@@ -20,7 +20,7 @@
 namespace toi::infer {
 namespace {
 
-constexpr int kFrames = 12;
+constexpr int kVideoFrames = 12;
 
 ExperimentConfig config_for(const ::toi::test::TempDir& tmp) {
   ExperimentConfig c = test::tiny_config();
@@ -33,7 +33,7 @@ bool write_video(const std::string& drive, const std::string& path, const char* 
   cv::VideoWriter writer(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc(fourcc[0], fourcc[1], fourcc[2], fourcc[3]),
                          10.0, cv::Size(test::kWidth, test::kHeight));
   if (!writer.isOpened()) return false;
-  for (int f = 0; f < kFrames; ++f) writer.write(cv::imread(drive + "/image_02/data/" + test::name10(f) + ".png"));
+  for (int f = 0; f < kVideoFrames; ++f) writer.write(cv::imread(drive + "/image_02/data/" + test::name10(f) + ".png"));
   writer.release();
   return true;
 }
@@ -41,7 +41,7 @@ bool write_video(const std::string& drive, const std::string& path, const char* 
 // The TOI boxes of the fixture as MOTChallenge rows (1-based frames, width / height).
 void write_mot(const std::string& path) {
   std::string rows;
-  for (const auto& [f, list] : test::drive_boxes(kFrames))
+  for (const auto& [f, list] : test::drive_boxes(kVideoFrames))
     for (const auto& b : list) {
       char line[160];
       std::snprintf(line, sizeof line, "%d,%d,%.9g,%.9g,%.9g,%.9g,1,-1,-1,-1\n", f + 1, b.track_id, b.box.x1,
@@ -74,7 +74,7 @@ double max_difference(const std::map<std::pair<int, int>, float>& a, const std::
 
 struct Fixture {
   ::toi::test::TempDir tmp;
-  std::string drive = test::write_drive(tmp, kFrames);
+  std::string drive = test::write_drive(tmp, kVideoFrames);
   LoadedModel model = load_model("", config_for(tmp));
 
   PredictSummary run(PredictRequest r) {
@@ -107,7 +107,7 @@ TEST(VideoInput, LosslessMp4AndMotBoxesScoreAsTheFolder) {
   ASSERT_TRUE(write_video(fx.drive, video, "MPNG")) << "OpenCV's FFmpeg cannot write PNG frames into an MP4";
   const PredictSummary folder = fx.folder_run(), from_video = fx.video_run(video);
   EXPECT_EQ(from_video.drive_id, "0042");
-  EXPECT_EQ(from_video.frames, kFrames);
+  EXPECT_EQ(from_video.frames, kVideoFrames);
   EXPECT_EQ(from_video.yaw_source, "oxts " + fx.drive);
   EXPECT_LE(max_difference(scores(folder), scores(from_video)), 1e-6);
   EXPECT_TRUE(from_video.jsonl.empty());  // no out_dir: results only
@@ -128,7 +128,7 @@ TEST(VideoInput, Mp4ScoresWithinTheCodecsError) {
 TEST(VideoInput, YawFromCsvAndBadYawOptions) {
   Fixture fx;
   std::string csv = "frame,yaw_rate_deg_s\n";
-  for (int f = 0; f < kFrames; ++f) csv += std::to_string(f) + "," + std::to_string(test::drive_yaw(f)) + "\n";
+  for (int f = 0; f < kVideoFrames; ++f) csv += std::to_string(f) + "," + std::to_string(test::drive_yaw(f)) + "\n";
   atomic_write(fx.tmp / "yaw.csv", csv);
   PredictRequest r;
   r.drive_dir = fx.drive;
@@ -167,7 +167,7 @@ TEST(FrameSource, VideoFramesInOrderAndClearErrors) {
   const std::string video = fx.tmp / "clip.avi";
   ASSERT_TRUE(write_video(fx.drive, video, "MPNG"));
   FrameSource s = FrameSource::open_video(video);
-  EXPECT_EQ(s.drive.num_frames, kFrames);
+  EXPECT_EQ(s.drive.num_frames, kVideoFrames);
   EXPECT_EQ(s.drive.id, "clip");
   EXPECT_DOUBLE_EQ(s.fps, 10.0);
   const cv::Mat first = s.read(0);

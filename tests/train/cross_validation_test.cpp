@@ -17,6 +17,7 @@
 #include "data/split.h"
 #include "test_util.h"
 #include "toi_process.h"
+#include "run/run_folder.h"
 #include "train/baseline_run.h"
 #include "train/cross_validation.h"
 #include "train/evaluate_run.h"
@@ -274,7 +275,7 @@ TEST(BaselineConfigs, EveryOneTrainsAndEvaluates) {
     c.data.clip_length = 4;
     c.baseline.mlp_epochs = 20;
     c.train.threads = 1;
-    const bool network = !is_box_baseline(c.model);
+    const bool network = !run::is_box_baseline(c.model);
     if (network) c.train.epochs = 3;
     TrainRequest train;
     train.sources.annotations_dir = tmp / "ann";

@@ -14,7 +14,8 @@
 #include "test_util.h"
 #include "train/cross_validation.h"
 #include "train/evaluate_run.h"
-#include "train/run_scoring.h"
+#include "run/ensemble_scoring.h"
+#include "run/run_scoring.h"
 #include "train/trainer.h"
 #include "train_fixtures.h"
 
@@ -56,15 +57,15 @@ TEST_F(Ensemble, MembersAreResolvedAgainstTheFileThatNamesThem) {
   const ExperimentConfig c = load_config(tmp_ / "cfg/ensemble.yaml");
   ASSERT_EQ(c.model.members.size(), 2u);
   EXPECT_EQ(c.model.members[0], std::filesystem::absolute(tmp_ / "cfg/members/area.yaml").lexically_normal().string());
-  const ExperimentConfig m = member_config(c, 1);
+  const ExperimentConfig m = run::member_config(c, 1);
   EXPECT_EQ(m.model.kind, "logreg");
   EXPECT_EQ(m.data.test_drives, c.data.test_drives);  // the ensemble's data and eval sections
   EXPECT_EQ(m.data.clip_length, 4);
   EXPECT_FALSE(m.eval.pr_curve);
-  EXPECT_THROW(member_config(c, 2), Error);
+  EXPECT_THROW(run::member_config(c, 2), Error);
   ExperimentConfig missing = c;
   missing.model.members[1] = tmp_ / "cfg/none.yaml";
-  EXPECT_THROW(member_config(missing, 1), Error);
+  EXPECT_THROW(run::member_config(missing, 1), Error);
   ExperimentConfig empty = c;
   empty.model.members.clear();
   EXPECT_THROW(run_training(empty, request("empty"), hooks_), Error);
@@ -112,8 +113,8 @@ TEST_F(Ensemble, RankMeanIsMonotoneInTheMeanRankAndStaysOnTheProbabilityScale) {
   const auto area = evaluated(load_config(tmp_ / "rank/members/1/config.yaml"), tmp_ / "rank/members/1");
   const auto logreg = evaluated(load_config(tmp_ / "rank/members/2/config.yaml"), tmp_ / "rank/members/2");
   for (size_t i = 0; i < both.size(); ++i) {
-    const double u = 0.5 * (quantile_cdf(q[0], area[i].score) + quantile_cdf(q[1], logreg[i].score));
-    EXPECT_NEAR(both[i].score, 0.5 * (quantile_inverse(q[0], u) + quantile_inverse(q[1], u)), 1e-12);
+    const double u = 0.5 * (run::quantile_cdf(q[0], area[i].score) + run::quantile_cdf(q[1], logreg[i].score));
+    EXPECT_NEAR(both[i].score, 0.5 * (run::quantile_inverse(q[0], u) + run::quantile_inverse(q[1], u)), 1e-12);
     EXPECT_GE(both[i].score, std::min(q[0].front(), q[1].front()) - 1e-12);
     EXPECT_LE(both[i].score, std::max(q[0].back(), q[1].back()) + 1e-12);
   }
@@ -122,18 +123,18 @@ TEST_F(Ensemble, RankMeanIsMonotoneInTheMeanRankAndStaysOnTheProbabilityScale) {
 TEST(Quantiles, CdfAndInverseAgreeAndHandleTies) {
   std::vector<double> scores;
   for (int i = 0; i < 101; ++i) scores.push_back(i / 100.0);
-  const auto q = score_quantiles(scores);
+  const auto q = run::score_quantiles(scores);
   ASSERT_EQ(q.size(), 1001u);
   EXPECT_DOUBLE_EQ(q.front(), 0.0);
   EXPECT_DOUBLE_EQ(q.back(), 1.0);
-  for (double x : {0.0, 0.1234, 0.5, 0.999, 1.0}) EXPECT_NEAR(quantile_cdf(q, x), x, 1e-9) << x;
-  for (double u : {0.0, 0.25, 0.77, 1.0}) EXPECT_NEAR(quantile_inverse(q, u), u, 1e-9) << u;
-  EXPECT_EQ(quantile_cdf(q, -1.0), 0.0);
-  EXPECT_EQ(quantile_cdf(q, 2.0), 1.0);
+  for (double x : {0.0, 0.1234, 0.5, 0.999, 1.0}) EXPECT_NEAR(run::quantile_cdf(q, x), x, 1e-9) << x;
+  for (double u : {0.0, 0.25, 0.77, 1.0}) EXPECT_NEAR(run::quantile_inverse(q, u), u, 1e-9) << u;
+  EXPECT_EQ(run::quantile_cdf(q, -1.0), 0.0);
+  EXPECT_EQ(run::quantile_cdf(q, 2.0), 1.0);
   // Half the scores tied at 0: their CDF is the middle of the tied run.
-  const auto tied = score_quantiles({0, 0, 0, 0, 1, 2, 3, 4});
-  EXPECT_NEAR(quantile_cdf(tied, 0.0), 0.5 * (0 + 428) / 1000.0, 1e-9);
-  EXPECT_THROW(score_quantiles({}), Error);
+  const auto tied = run::score_quantiles({0, 0, 0, 0, 1, 2, 3, 4});
+  EXPECT_NEAR(run::quantile_cdf(tied, 0.0), 0.5 * (0 + 428) / 1000.0, 1e-9);
+  EXPECT_THROW(run::score_quantiles({}), Error);
 }
 
 TEST_F(Ensemble, CrossValidatesWithEveryMemberOnTheFoldsSplit) {

@@ -17,11 +17,11 @@
 #include "prep/prepare.h"
 #include "synth/generate.h"
 #include "test_util.h"
-#include "train/backbone_cache.h"
-#include "train/batch_builder.h"
+#include "run/backbone_cache.h"
+#include "run/batch_builder.h"
 #include "train/evaluate_run.h"
 #include "train/run_data.h"
-#include "train/scoring.h"
+#include "run/scoring.h"
 #include "train/trainer.h"
 #include "toi_process.h"
 #include "train_fixtures.h"
@@ -57,19 +57,19 @@ TEST_F(Frozen, CachedMapsGiveTheScoresOfRecomputedOnes) {
   torch::manual_seed(1);
   model::ImportanceNet net(config_->model);
   net->eval();
-  BatchBuilder builder(config_->model, data.drives, data.cache.get());
-  const InputNeeds needs = input_needs(net);
+  run::BatchBuilder builder(config_->model, data.drives, data.cache.get());
+  const run::InputNeeds needs = run::input_needs(net);
   ASSERT_TRUE(needs.frames);
   ASSERT_TRUE(needs.semantic);
   const std::vector<const data::Clip*> clips = {&data.test_clips[0], &data.test_clips[1],
                                                 &data.test_clips[2], &data.test_clips[3]};
   torch::NoGradGuard no_grad;
   // Recomputed: the network runs its backbones on the images.
-  const TrainBatch with_images = builder.build(clips, needs);
+  const run::TrainBatch with_images = builder.build(clips, needs);
   const auto direct = net->forward(with_images.inputs).scores;
   // Cached: maps through the BackboneMapCache, images absent.
-  BackboneMapCache cache(net, builder, {});
-  TrainBatch with_maps = builder.build(clips, InputNeeds{});
+  run::BackboneMapCache cache(net, builder, {});
+  run::TrainBatch with_maps = builder.build(clips, run::InputNeeds{});
   cache.fill(with_maps, clips, needs);
   EXPECT_FALSE(with_maps.inputs.frames.defined());
   const auto cached = net->forward(with_maps.inputs).scores;
@@ -82,10 +82,10 @@ TEST_F(Frozen, CachedMapsGiveTheScoresOfRecomputedOnes) {
   cache.fill(with_maps, clips, needs);  // again: all from memory
   EXPECT_EQ(cache.stats().computed, static_cast<int64_t>(2 * frames.size() + clips.size()));
   // Scoring through score_clips gives the same numbers.
-  ScoringOptions options;
+  run::ScoringOptions options;
   options.progress = false;
   options.batch_size = 3;
-  const auto scored = score_clips(net, builder, clips, &cache, options);
+  const auto scored = run::score_clips(net, builder, clips, &cache, options);
   ASSERT_EQ(static_cast<int64_t>(scored.size()), with_images.num_objects());
   size_t k = 0;
   for (size_t b = 0; b < clips.size(); ++b)
@@ -98,19 +98,19 @@ TEST_F(Frozen, DiskCacheRoundTripsAndIsKeyedByWeights) {
   torch::manual_seed(2);
   model::ImportanceNet net(config_->model);
   net->eval();
-  BatchBuilder builder(config_->model, data.drives, data.cache.get());
-  const InputNeeds needs = input_needs(net);
+  run::BatchBuilder builder(config_->model, data.drives, data.cache.get());
+  const run::InputNeeds needs = run::input_needs(net);
   const std::vector<const data::Clip*> clips = {&data.test_clips[0], &data.test_clips[1]};
-  BackboneCacheOptions options;
+  run::BackboneCacheOptions options;
   options.disk_dir = *dir_ / "maps";
   torch::NoGradGuard no_grad;
-  BackboneMapCache first(net, builder, options);
-  TrainBatch a = builder.build(clips, InputNeeds{});
+  run::BackboneMapCache first(net, builder, options);
+  run::TrainBatch a = builder.build(clips, run::InputNeeds{});
   first.fill(a, clips, needs);
   EXPECT_GT(first.stats().computed, 0);
   // A second cache (a resumed run) reads every map from disk: the same fp16-rounded values.
-  BackboneMapCache second(net, builder, options);
-  TrainBatch b = builder.build(clips, InputNeeds{});
+  run::BackboneMapCache second(net, builder, options);
+  run::TrainBatch b = builder.build(clips, run::InputNeeds{});
   second.fill(b, clips, needs);
   EXPECT_EQ(second.stats().computed, 0);
   EXPECT_EQ(second.stats().disk_hits, first.stats().computed);
@@ -128,14 +128,14 @@ TEST_F(Frozen, DiskCacheRoundTripsAndIsKeyedByWeights) {
   torch::manual_seed(3);
   model::ImportanceNet other(config_->model);
   other->eval();
-  BackboneMapCache third(other, builder, options);
+  run::BackboneMapCache third(other, builder, options);
   EXPECT_NE(third.weights_hash(), first.weights_hash());
   // A truncated map file is an error, not garbage.
   const std::string bad = *dir_ / "bad.f16";
-  write_map_file(bad, torch::ones({2, 2, 2}));
+  run::write_map_file(bad, torch::ones({2, 2, 2}));
   const std::string bytes = read_file(bad);
   atomic_write(bad, bytes.substr(0, bytes.size() - 3));
-  EXPECT_THROW(read_map_file(bad), Error);
+  EXPECT_THROW(run::read_map_file(bad), Error);
 }
 
 TEST_F(Frozen, TrainsAndEvaluatesInBothBackboneModes) {

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "model/importance_net.h"
-#include "train/batch_builder.h"
+#include "run/batch_builder.h"
 #include "train/loss.h"
 #include "train_fixtures.h"
 
@@ -39,8 +39,8 @@ TEST(Overfit, TinyModelDrivesTwoClipsLossNearZero) {
   d1.id = "0001";
   d2.id = "0002";
   const data::Clip a = make_clip("0001", 10, {1, 0, 0}), b = make_clip("0002", 20, {0, 1});
-  BatchBuilder builder(config.model, {d1, d2}, nullptr);
-  TrainBatch batch = builder.build({&a, &b}, InputNeeds{});
+  run::BatchBuilder builder(config.model, {d1, d2}, nullptr);
+  run::TrainBatch batch = builder.build({&a, &b}, run::InputNeeds{});
   const int64_t s = config.model.input_size;
   batch.inputs.frames = torch::rand({2, 4, 3, s, s});
   batch.inputs.flows = torch::rand({2, 4, 3, s, s});

@@ -11,22 +11,15 @@
 #include "data/types.h"
 #include "eval/report.h"
 #include "prep/cache.h"
+#include "run/run_folder.h"
 
-namespace toi::train {
+namespace toi::run {
 
 struct RunScoringOptions {
   const prep::PreparedCache* cache = nullptr;  // prepared inputs (networks that read images)
   bool progress = false;
   std::string label = "scoring";
 };
-
-// True for the kinds scored here a clip set at a time, with no one network to stream: the
-// box-level baselines and ensembles.
-bool is_clip_scored(const model::ModelConfig& config);
-
-// The file that holds a trained run of config.kind: RUN/ensemble.json, RUN/model.json or
-// RUN/checkpoint.pt.
-std::string trained_state_path(const std::string& run_dir, const model::ModelConfig& config);
 
 // Objects come out in clip order, then clip.objects order. Throws toi::Error when the run holds
 // no trained state of config.model.kind, or the model reads images and there is no cache.
@@ -41,4 +34,4 @@ std::vector<eval::ScoredObject> score_run_clips_raw(const ExperimentConfig& conf
                                                     const std::vector<const data::Clip*>& clips,
                                                     const RunScoringOptions& options = {});
 
-}  // namespace toi::train
+}  // namespace toi::run

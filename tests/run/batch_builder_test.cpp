@@ -1,11 +1,11 @@
 // data::Clip -> model::ClipBatch: box scaling, padding, labels, lanes and E without a cache.
-#include "train/batch_builder.h"
+#include "run/batch_builder.h"
 
 #include <gtest/gtest.h>
 
 #include "core/error.h"
 
-namespace toi::train {
+namespace toi::run {
 namespace {
 
 data::Drive drive(const std::string& id, int width, int height) {
@@ -100,4 +100,4 @@ TEST(BatchBuilder, RefusesImagesWithoutCacheAndUnknownDrives) {
 }
 
 }  // namespace
-}  // namespace toi::train
+}  // namespace toi::run

@@ -1,4 +1,4 @@
-#include "train/run_scoring.h"
+#include "run/run_scoring.h"
 
 #include <memory>
 
@@ -7,14 +7,14 @@
 #include "eval/smoothing.h"
 #include "model/importance_net.h"
 #include "model/weights.h"
-#include "train/backbone_cache.h"
-#include "train/baseline_run.h"
-#include "train/batch_builder.h"
-#include "train/ensemble_run.h"
-#include "train/scoring.h"
-#include "train/trainer.h"
+#include "run/backbone_cache.h"
+#include "run/batch_builder.h"
+#include "run/box_scoring.h"
+#include "run/ensemble_scoring.h"
+#include "run/run_folder.h"
+#include "run/scoring.h"
 
-namespace toi::train {
+namespace toi::run {
 namespace {
 
 // The frozen-backbone map cache of a network that reads images. A frozen run's disk maps were
@@ -36,9 +36,7 @@ std::vector<eval::ScoredObject> score_network(const ExperimentConfig& config, co
                                               const std::vector<const data::Clip*>& clips,
                                               const RunScoringOptions& options) {
   const std::string ckpt = checkpoint_path(run_dir);
-  if (file_exists(box_model_path(run_dir)))
-    throw Error(box_model_path(run_dir), 0,
-                "the run holds a box-level baseline, but the config says model.kind=" + config.model.kind);
+  check_holds_no_other_kind(run_dir, config.model);
   if (!file_exists(ckpt)) throw Error(ckpt, 0, "no checkpoint: train the run first (`toi train --out RUN`)");
   model::ImportanceNet net(config.model);
   model::load_checkpoint(ckpt, *net);
@@ -58,13 +56,6 @@ std::vector<eval::ScoredObject> score_network(const ExperimentConfig& config, co
 
 }  // namespace
 
-bool is_clip_scored(const model::ModelConfig& config) { return is_box_baseline(config) || is_ensemble(config); }
-
-std::string trained_state_path(const std::string& run_dir, const model::ModelConfig& config) {
-  return is_ensemble(config) ? ensemble_path(run_dir) : is_box_baseline(config) ? box_model_path(run_dir)
-                                                                                : checkpoint_path(run_dir);
-}
-
 std::vector<eval::ScoredObject> score_run_clips_raw(const ExperimentConfig& config, const std::string& run_dir,
                                                     const std::vector<data::Drive>& drives,
                                                     const std::vector<const data::Clip*>& clips,
@@ -83,4 +74,4 @@ std::vector<eval::ScoredObject> score_run_clips(const ExperimentConfig& config, 
   return objects;
 }
 
-}  // namespace toi::train
+}  // namespace toi::run

@@ -1,4 +1,4 @@
-#include "train/backbone_cache.h"
+#include "run/backbone_cache.h"
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -13,7 +13,7 @@
 #include "core/error.h"
 #include "core/fs.h"
 
-namespace toi::train {
+namespace toi::run {
 namespace {
 
 constexpr char kMagic[8] = {'T', 'O', 'I', 'M', 'A', 'P', '1', '\0'};
@@ -152,10 +152,10 @@ torch::Tensor BackboneMapCache::get(const std::string& drive_id, int frame,
   }
   auto bb = net_->backbone(kind);
   if (bb.is_empty())
-    throw Error("train::backbone_cache", 0,
+    throw Error("run::backbone_cache", 0,
                 std::string("the model has no ") + kind_name(static_cast<int>(kind)) + " backbone");
   if (bb->is_training())
-    throw Error("train::backbone_cache", 0,
+    throw Error("run::backbone_cache", 0,
                 "cached backbone maps need the backbones in eval mode (frozen or evaluating)");
   torch::NoGradGuard no_grad;
   auto map = net_->backbone_maps(kind, builder_.image(drive_id, frame, kind).unsqueeze(0))[0];
@@ -180,10 +180,10 @@ void BackboneMapCache::ensure(const std::vector<Key>& keys) {
     const auto kind = static_cast<model::BackboneKind>(kind_int);
     auto bb = net_->backbone(kind);
     if (bb.is_empty())
-      throw Error("train::backbone_cache", 0,
+      throw Error("run::backbone_cache", 0,
                   std::string("the model has no ") + kind_name(kind_int) + " backbone");
     if (bb->is_training())
-      throw Error("train::backbone_cache", 0,
+      throw Error("run::backbone_cache", 0,
                   "cached backbone maps need the backbones in eval mode (frozen or evaluating)");
     for (size_t start = 0; start < list.size(); start += kComputeChunk) {
       const size_t end = std::min(list.size(), start + kComputeChunk);
@@ -240,4 +240,4 @@ void BackboneMapCache::fill(TrainBatch& batch, const std::vector<const data::Cli
   }
 }
 
-}  // namespace toi::train
+}  // namespace toi::run

@@ -6,10 +6,10 @@
 
 #include "eval/report.h"
 #include "model/importance_net.h"
-#include "train/backbone_cache.h"
-#include "train/batch_builder.h"
+#include "run/backbone_cache.h"
+#include "run/batch_builder.h"
 
-namespace toi::train {
+namespace toi::run {
 
 struct ScoringOptions {
   int batch_size = 8;
@@ -28,4 +28,4 @@ std::vector<eval::ScoredObject> score_clips(model::ImportanceNet& net, const Bat
 void append_scores(const TrainBatch& batch, const torch::Tensor& scores,
                    std::vector<eval::ScoredObject>& out);
 
-}  // namespace toi::train
+}  // namespace toi::run

@@ -19,9 +19,9 @@
 #include <vector>
 
 #include "model/importance_net.h"
-#include "train/batch_builder.h"
+#include "run/batch_builder.h"
 
-namespace toi::train {
+namespace toi::run {
 
 struct BackboneCacheOptions {
   int64_t memory_mb = 4096;   // LRU bound of the in-memory maps (fp32); 0 = unbounded
@@ -84,4 +84,4 @@ std::string backbone_weights_hash(const model::ImportanceNet& net);
 void write_map_file(const std::string& path, const torch::Tensor& map);  // map: [C, h, w]
 torch::Tensor read_map_file(const std::string& path);                   // -> [C, h, w] fp32
 
-}  // namespace toi::train
+}  // namespace toi::run

@@ -1,4 +1,4 @@
-#include "train/batch_builder.h"
+#include "run/batch_builder.h"
 
 #include <algorithm>
 
@@ -6,10 +6,10 @@
 #include "core/error.h"
 #include "prep/cache.h"
 
-namespace toi::train {
+namespace toi::run {
 namespace {
 
-constexpr const char* kWhere = "train::batch_builder";
+constexpr const char* kWhere = "run::batch_builder";
 
 // [S, S] CV_8UC3 RGB -> [3, S, S] float in [0, 1].
 torch::Tensor to_chw_float(const cv::Mat& rgb, int size, const std::string& what) {
@@ -236,4 +236,4 @@ TrainBatch BatchBuilder::build(const std::vector<const data::Clip*>& clips,
   return out;
 }
 
-}  // namespace toi::train
+}  // namespace toi::run

@@ -1,4 +1,4 @@
-#include "train/scoring.h"
+#include "run/scoring.h"
 
 #include <algorithm>
 #include <memory>
@@ -6,7 +6,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 
-namespace toi::train {
+namespace toi::run {
 
 void append_scores(const TrainBatch& batch, const torch::Tensor& scores,
                    std::vector<eval::ScoredObject>& out) {
@@ -22,7 +22,7 @@ void append_scores(const TrainBatch& batch, const torch::Tensor& scores,
 std::vector<eval::ScoredObject> score_clips(model::ImportanceNet& net, const BatchBuilder& builder,
                                             const std::vector<const data::Clip*>& clips,
                                             BackboneMapCache* maps, const ScoringOptions& options) {
-  if (options.batch_size <= 0) throw Error("train::scoring", 0, "batch_size must be positive");
+  if (options.batch_size <= 0) throw Error("run::scoring", 0, "batch_size must be positive");
   net->eval();
   torch::NoGradGuard no_grad;
   const InputNeeds needs = input_needs(net);
@@ -49,4 +49,4 @@ std::vector<eval::ScoredObject> score_clips(model::ImportanceNet& net, const Bat
   return out;
 }
 
-}  // namespace toi::train
+}  // namespace toi::run

@@ -22,7 +22,7 @@ namespace toi::prep {
 class PreparedCache;
 }
 
-namespace toi::train {
+namespace toi::run {
 
 // The identity of one real object of a batch.
 struct ObjectRef {
@@ -85,4 +85,4 @@ class BatchBuilder {
   const prep::PreparedCache* cache_ = nullptr;
 };
 
-}  // namespace toi::train
+}  // namespace toi::run

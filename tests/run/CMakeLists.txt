@@ -1,0 +1,2 @@
+# tests of src/run
+toi_test(run SOURCES batch_builder_test.cpp DEPS toi_run TORCH)
