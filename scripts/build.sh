@@ -11,5 +11,7 @@ export CCACHE_NOHASHDIR=1
 export CCACHE_SLOPPINESS="${CCACHE_SLOPPINESS:-pch_defines,time_macros}"
 LAUNCHER=()
 if command -v ccache >/dev/null 2>&1; then LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+start=$(date +%s)
 cmake -S "$ROOT" -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release "${LAUNCHER[@]}" ${TOI_CMAKE_ARGS:-}
 cmake --build "$BUILD_DIR" -j "${TOI_JOBS:-$(nproc)}"
+echo "[build] $BUILD_DIR: $(( $(date +%s) - start )) s"

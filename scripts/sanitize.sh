@@ -56,6 +56,9 @@ built=$(date +%s)
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:halt_on_error=1:abort_on_error=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
+# OpenCV's gPhoto2 backend autodetects cameras on every VideoCapture::open and leaks inside
+# libgphoto2 / libusb doing it; toi never opens a camera, so that backend is switched off here.
+export OPENCV_VIDEOIO_PRIORITY_GPHOTO2="${OPENCV_VIDEOIO_PRIORITY_GPHOTO2:-0}"
 export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$ROOT/tests/reliability/lsan.supp:print_suppressions=0}"
 regex="^($(IFS='|'; echo "${modules[*]}"))_(unit|realdata)\$"
 rc=0
