@@ -1,7 +1,7 @@
 # `cmake --install BUILD [--prefix P]`: the `toi` command, the module libraries, their headers
 # (P/include/toi/<module>/*.h) and a CMake package (P/lib/cmake/toi: find_package(toi)); the
 # Python module goes to P/${TOI_PYTHON_DIR}. `cpack -G DEB` in BUILD makes toi_<version>_amd64.deb
-# of the same tree under /usr (scripts/package.sh).
+# of the same tree under /usr (docs/build.md).
 include(CMakePackageConfigHelpers)
 
 install(TARGETS toi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
