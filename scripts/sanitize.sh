@@ -51,7 +51,9 @@ done
 [ ${#plain[@]} -gt 0 ] || { echo "sanitize: no test binaries found in $BUILD/build.ninja" >&2; exit 1; }
 echo "[sanitize] building ${plain[*]} ${torch[*]}"
 [ ${#skipped[@]} -eq 0 ] || echo "[sanitize] not in the subset (TOI_SANITIZE_ALL=1 adds them): ${skipped[*]}"
-cmake --build "$BUILD" --target "${plain[@]}" "${torch[@]}" -j "$JOBS"
+extra=()
+[ "${TOI_SANITIZE_ALL:-0}" != 1 ] || extra=(toi)  # test_train's process tests run the toi binary
+cmake --build "$BUILD" --target "${plain[@]}" "${torch[@]}" "${extra[@]}" -j "$JOBS"
 built=$(date +%s)
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:halt_on_error=1:abort_on_error=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1}"

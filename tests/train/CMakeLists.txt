@@ -7,4 +7,6 @@ toi_test(train
 # The resume and data-parallel tests run the real `toi train` binary (killed with SIGKILL
 # mid-epoch, several ranks over loopback).
 target_compile_definitions(test_train PRIVATE TOI_BINARY="$<TARGET_FILE:toi>")
-add_dependencies(test_train toi)
+if(NOT TOI_SANITIZE)  # the sanitizer subset runs none of those (scripts/sanitize.sh builds toi for them with TOI_SANITIZE_ALL=1)
+  add_dependencies(test_train toi)
+endif()
