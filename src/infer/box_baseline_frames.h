@@ -1,5 +1,5 @@
 #pragma once
-// `toi predict` with a box-level baseline (model.kind != importance_net, train/baseline_run.h):
+// `toi predict` with a box-level baseline (model.kind != importance_net, run/box_scoring.h):
 // every frame of the drive that has boxes becomes the clip of the T frames ending at it (the
 // same data::build_clip as training, over the boxes file's tracks; a clip only holds boxes of
 // frames up to its end, so no future box is used) and the run's baseline scores its objects.

@@ -237,7 +237,7 @@ PredictInputs open_inputs(const PredictRequest& request, const ExperimentConfig&
 
 // Scores one frame after another: the streaming estimator (each track's score smoothed over its
 // past by model.smooth, in the estimator), or the precomputed results of a clip-scored run (a box-level
-// baseline or an ensemble: train/run_scoring.h, smoothed there).
+// baseline or an ensemble: run/run_scoring.h, smoothed there).
 class FrameScorer {
  public:
   FrameScorer(LoadedModel& model, const data::Drive& drive, const BoxesFile& boxes) : config_(model.config) {

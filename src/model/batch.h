@@ -1,6 +1,6 @@
 #pragma once
 // The model's input and output: a batch of B clips, each with N (padded) objects and T frames.
-// Built by train/batch_builder from data::Clip + prepared inputs; also built by hand in tests.
+// Built by run/batch_builder from data::Clip + prepared inputs; also built by hand in tests.
 #include <torch/torch.h>
 
 namespace toi::model {
