@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/text.h"
 #include "run/ensemble_scoring.h"
 #include "run/run_folder.h"
 #include "train/run_data.h"
