@@ -4,14 +4,10 @@
 #   - with TOI_UNITY (default ON) each target compiles its sources in a few unity batches, so the
 #     headers are read once per batch instead of once per file.
 
-# toi_unity(TARGET [BATCH N]): unity batches of N sources (default TOI_UNITY_BATCH).
+# toi_unity(TARGET): unity batches of TOI_UNITY_BATCH sources, when TOI_UNITY is on.
 function(toi_unity target)
-  cmake_parse_arguments(ARG "" "BATCH" "" ${ARGN})
-  if(NOT ARG_BATCH)
-    set(ARG_BATCH ${TOI_UNITY_BATCH})
-  endif()
   if(TOI_UNITY)
-    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${ARG_BATCH})
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${TOI_UNITY_BATCH})
   endif()
 endfunction()
 

@@ -4,6 +4,7 @@
 # scores, and one score_run_clips for every kind. LibTorch (the network), no OpenCV of its own.
 toi_library(toi_run SOURCES
   run_folder.cpp
+  state_file.cpp
   batch_builder.cpp
   backbone_cache.cpp
   scoring.cpp

@@ -8,9 +8,9 @@
 #include "baselines/features.h"
 #include "core/error.h"
 #include "core/fs.h"
-#include "core/text.h"
 #include "prep/saliency.h"
 #include "run/run_folder.h"
+#include "run/state_file.h"
 
 namespace toi::run {
 namespace {
@@ -57,20 +57,8 @@ std::vector<double> saliency_scores(const ExperimentConfig& config, const std::v
   return out;
 }
 
-std::string feature_set_of(const baselines::BoxModel* model, const ExperimentConfig& config) {
-  return model ? model->feature_set() : "saliency:" + config.model.saliency_method;
-}
-
 nlohmann::json read_json(const std::string& path, const model::ModelConfig& config) {
-  if (!file_exists(path)) throw Error(path, 0, "no baseline model: train the run first (`toi train --out RUN`)");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(path, 0, std::string("not a baseline model file (expected JSON): ") + e.what());
-  }
-  if (!j.is_object() || j.value("format", "") != kBoxFormat || j.value("version", 0) != kBoxVersion)
-    throw Error(path, 0, std::string("expected a ") + kBoxFormat + " file of version " + std::to_string(kBoxVersion));
+  nlohmann::json j = read_state_file(path, kBoxFormat, kBoxVersion, "baseline model");
   const std::string kind = j.value("kind", "");
   if (kind != config.kind)
     throw Error(path, 0, "the run holds a model of kind '" + kind + "', but the config says model.kind=" + config.kind);
@@ -78,6 +66,10 @@ nlohmann::json read_json(const std::string& path, const model::ModelConfig& conf
 }
 
 }  // namespace
+
+std::string feature_set_of(const baselines::BoxModel* model, const ExperimentConfig& config) {
+  return model ? model->feature_set() : "saliency:" + config.model.saliency_method;
+}
 
 baselines::BaselineConfig learner_config(const ExperimentConfig& config) {
   baselines::BaselineConfig c = config.baseline;

@@ -21,6 +21,9 @@ namespace toi::run {
 std::unique_ptr<baselines::BoxModel> make_learner(const ExperimentConfig& config);
 baselines::BaselineConfig learner_config(const ExperimentConfig& config);
 
+// The features `model` reads ("box", "ohnbar"), or "saliency:<method>" for the saliency row.
+std::string feature_set_of(const baselines::BoxModel* model, const ExperimentConfig& config);
+
 // The feature table of `clips` that `model` reads (frame sizes from `drives`).
 baselines::FeatureTable feature_table(const baselines::BoxModel& model, const ExperimentConfig& config,
                                       const std::vector<data::Drive>& drives,

@@ -5,8 +5,8 @@
 
 #include "core/error.h"
 #include "core/fs.h"
-#include "core/text.h"
 #include "run/run_folder.h"
+#include "run/state_file.h"
 
 namespace toi::run {
 namespace {
@@ -17,15 +17,8 @@ constexpr int kQuantiles = 1001;
 
 nlohmann::json read_ensemble(const std::string& run_dir, const ExperimentConfig& config) {
   const std::string path = ensemble_path(run_dir);
-  if (!file_exists(path)) throw Error(path, 0, "no ensemble: train the run first (`toi train --out RUN`)");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(path, 0, std::string("not an ensemble file (expected JSON): ") + e.what());
-  }
-  if (!j.is_object() || j.value("format", "") != kEnsembleFormat || j.value("version", 0) != kEnsembleVersion ||
-      !j.contains("members") || !j["members"].is_array())
+  nlohmann::json j = read_state_file(path, kEnsembleFormat, kEnsembleVersion, "ensemble");
+  if (!j.contains("members") || !j["members"].is_array())
     throw Error(path, 0, std::string("expected a ") + kEnsembleFormat + " file of version " + std::to_string(kEnsembleVersion));
   if (j["members"].size() != config.model.members.size())
     throw Error(path, 0, "holds " + std::to_string(j["members"].size()) + " members, the config names " +

@@ -15,9 +15,9 @@ namespace toi::train {
 namespace {
 
 // A new fit: the run's config and split, then the learner on the training clips' features.
-std::unique_ptr<baselines::BoxModel> fit_learner(const ExperimentConfig& config, const TrainRequest& request,
-                                                 const RunData& data) {
-  atomic_write(request.run_dir + "/config.yaml", to_yaml(config));
+std::unique_ptr<baselines::BoxModel> fit_learner(const ExperimentConfig& config, const std::string& config_yaml,
+                                                 const TrainRequest& request, const RunData& data) {
+  atomic_write(request.run_dir + "/config.yaml", config_yaml);
   data::write_split(data.split, request.run_dir + "/split.txt",
                     "split of run " + config.name + " (data.split=" + config.data.split + ")");
   auto model = run::make_learner(config);
@@ -34,15 +34,16 @@ std::unique_ptr<baselines::BoxModel> fit_learner(const ExperimentConfig& config,
 
 TrainResult fit_box_baseline(const ExperimentConfig& config, const TrainRequest& request,
                              const TrainHooks& hooks) {
-  check_run_folder(request.run_dir, config, to_yaml(config), request.resume);
+  const std::string config_yaml = to_yaml(config);
+  check_run_folder(request.run_dir, config, config_yaml, request.resume);
   const bool reuse = request.resume && file_exists(run::box_model_path(request.run_dir));
   const auto start = std::chrono::steady_clock::now();
   make_dirs(request.run_dir);
 
   RunData data = load_run_data(config, request.sources, reuse ? request.run_dir + "/split.txt" : "");
-  auto model = reuse ? run::read_box_model(request.run_dir, config) : fit_learner(config, request, data);
+  auto model = reuse ? run::read_box_model(request.run_dir, config) : fit_learner(config, config_yaml, request, data);
   spdlog::info("train: baseline {} ({}) fitted on {} training clips of {} drives", config.model.kind,
-               model ? model->feature_set() : "saliency:" + config.model.saliency_method, data.train_clips.size(),
+               run::feature_set_of(model.get(), config), data.train_clips.size(),
                data.drives.size());
 
   const auto test = run::score_with(model.get(), config, data.drives, pointers(data.test_clips));

@@ -390,9 +390,11 @@ void check_run_folder(const std::string& run_dir, const ExperimentConfig& config
     throw Error(state, 0, "the run folder already holds a trained " + config.model.kind +
                               ": pass --resume to reuse it, or choose another --out");
   const std::string yaml = run_dir + "/config.yaml";
-  if (resume && file_exists(yaml) && read_file(yaml) != config_yaml)
+  if (!resume || !file_exists(yaml)) return;
+  const std::string saved = read_file(yaml);
+  if (saved != config_yaml)
     throw Error(yaml, 0, "--resume: the config differs from the run's config.yaml (" +
-                             first_difference(read_file(yaml), config_yaml) + ")");
+                             first_difference(saved, config_yaml) + ")");
 }
 
 EpochRecord fitted_record(const std::vector<eval::ScoredObject>& test, double threshold, double seconds) {
