@@ -1,2 +1,2 @@
 # tests of src/run
-toi_test(run SOURCES batch_builder_test.cpp DEPS toi_run TORCH)
+toi_test(run SOURCES batch_builder_test.cpp state_file_test.cpp DEPS toi_run TORCH)
