@@ -11,6 +11,7 @@ find_library(TOI_DNNL_LIBRARY NAMES dnnl REQUIRED)
 toi_library(toi_model TORCH
   SOURCES
     backbone.cpp
+    int8_backbone.cpp
     roi_pool.cpp
     lstm.cpp
     object_features.cpp

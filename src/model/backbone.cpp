@@ -25,6 +25,12 @@ void init_like_torchvision(torch::nn::Module& module) {
 
 torch::Tensor ConvBn::forward(const torch::Tensor& x) {
   if (bn_->is_training() || torch::GradMode::is_enabled()) return bn_->forward(conv_->forward(x));
+  const auto [weight, bias] = folded();
+  return torch::conv2d(x, weight, bias, stride_, padding_);
+}
+
+std::pair<torch::Tensor, torch::Tensor> ConvBn::folded() {
+  torch::NoGradGuard no_grad;
   TensorStamp stamp =
       tensor_stamp({&conv_->weight, &bn_->weight, &bn_->bias, &bn_->running_mean, &bn_->running_var});
   if (!weight_.defined() || stamp != stamp_) {
@@ -36,7 +42,7 @@ torch::Tensor ConvBn::forward(const torch::Tensor& x) {
     stamp_ = std::move(stamp);
     ++folds_;
   }
-  return torch::conv2d(x, weight_, bias_, stride_, padding_);
+  return {weight_, bias_};
 }
 
 BasicBlockImpl::BasicBlockImpl(int64_t in_channels, int64_t out_channels, int64_t stride)
@@ -90,6 +96,13 @@ torch::Tensor ResNet18BackboneImpl::forward(const torch::Tensor& images) {
   x = layer2_->forward(x);
   x = layer3_->forward(x);
   return layer4_->forward(x);
+}
+
+std::vector<BasicBlockImpl*> ResNet18BackboneImpl::blocks() const {
+  std::vector<BasicBlockImpl*> out;
+  for (const auto& stage : {layer1_, layer2_, layer3_, layer4_})
+    for (const auto& block : stage->children()) out.push_back(std::dynamic_pointer_cast<BasicBlockImpl>(block).get());
+  return out;
 }
 
 int64_t ResNet18BackboneImpl::folds() const {

@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "model/tensor_stamp.h"
@@ -22,6 +23,10 @@ class ConvBn {
       : conv_(std::move(conv)), bn_(std::move(bn)), stride_(stride), padding_(padding) {}
   torch::Tensor forward(const torch::Tensor& x);  // [K, in, H, W] -> [K, out, H/stride, W/stride]
   int64_t folds() const { return folds_; }       // times the folded weights were (re)computed
+  // The eval-mode folded weight [out, in, k, k] and bias [out] (computed when stale).
+  std::pair<torch::Tensor, torch::Tensor> folded();
+  int64_t stride() const { return stride_; }
+  int64_t padding() const { return padding_; }
 
  private:
   torch::nn::Conv2d conv_;
@@ -37,6 +42,10 @@ class BasicBlockImpl : public torch::nn::Module {
   BasicBlockImpl(int64_t in_channels, int64_t out_channels, int64_t stride);
   torch::Tensor forward(const torch::Tensor& x);  // [K, in, H, W] -> [K, out, H/stride, W/stride]
   int64_t folds() const;
+  // conv1+bn1, conv2+bn2 and, when the block changes shape, the downsample (nullptr otherwise).
+  ConvBn& conv_bn1() { return conv_bn_[0]; }
+  ConvBn& conv_bn2() { return conv_bn_[1]; }
+  ConvBn* downsample() { return conv_bn_.size() > 2 ? &conv_bn_[2] : nullptr; }
 
  private:
   torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr};
@@ -55,6 +64,10 @@ class ResNet18BackboneImpl : public torch::nn::Module {
   int64_t out_channels() const { return 8 * width_; }
   // Convolutions whose eval-mode BatchNorm folding was (re)computed so far (20 per weight change).
   int64_t folds() const;
+  // The graph as the int8 backbone (model/int8_backbone.h) walks it: conv1+bn1, then the 8
+  // basic blocks of layer1..layer4 in order.
+  ConvBn& stem() { return *stem_; }
+  std::vector<BasicBlockImpl*> blocks() const;
 
  private:
   int64_t width_;

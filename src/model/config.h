@@ -80,7 +80,9 @@ struct ModelConfig {
 
   // ---- execution ----
   bool channels_last = true;   // backbones in channels-last memory format (oneDNN, ~4x faster here)
-  std::string precision = "fp32";  // fp32 | bf16: autocast of the per-frame stages (backbones, LSTM input projection)
+  std::string precision = "fp32";  // fp32 | bf16: autocast of the per-frame stages (backbones, LSTM input projection) |
+                                   // int8: backbones in int8 at inference (RUN/int8_calibration.json from
+                                   // `toi calibrate`; model/int8_backbone.h), the rest fp32; training runs fp32
   std::string pretrained = ""; // torchvision resnet18 .pth loaded into every backbone (empty: random)
   int backbone_batch = 1;      // images per backbone call (measured here: one at a time is fastest)
   std::string gemm = "onednn"; // fp32 matrix products: onednn (AVX-512, ~3x OpenBLAS here) | blas (system BLAS)
@@ -130,7 +132,9 @@ struct ModelConfig {
     v.field("aux_weight", aux_weight, "Li: weight of the auxiliary ego action + trajectory loss");
     v.choice("saliency_method", saliency_method, {"spectral", "fine_grained"}, "saliency row: OpenCV static saliency method");
     v.field("channels_last", channels_last, "backbones in channels-last memory format");
-    v.choice("precision", precision, {"fp32", "bf16"}, "precision of the per-frame stages: backbones and the LSTM input projection");
+    v.choice("precision", precision, {"fp32", "bf16", "int8"},
+             "precision of the per-frame stages: backbones and the LSTM input projection (bf16), or int8 "
+             "backbones at inference (needs `toi calibrate --run RUN`)");
     v.field("pretrained", pretrained, "torchvision resnet18 .pth for every backbone (empty: random)");
     v.field("backbone_batch", backbone_batch, "images per backbone call (1 is fastest on this CPU)");
     v.choice("gemm", gemm, {"onednn", "blas"}, "fp32 matrix products: oneDNN's AVX-512 GEMM or the system BLAS (process-wide)");

@@ -2,6 +2,8 @@
 
 #include <ATen/autocast_mode.h>
 
+#include <algorithm>
+
 #include "core/error.h"
 #include "model/baselines/baseline_head.h"
 #include "model/onednn_gemm.h"
@@ -146,6 +148,32 @@ ResNet18Backbone ImportanceNetImpl::backbone(BackboneKind kind) const {
   return nullptr;
 }
 
+torch::Tensor ImportanceNetImpl::normalise(const torch::Tensor& images) {
+  torch::Tensor mean = torch::tensor({kMean[0], kMean[1], kMean[2]}).view({1, 3, 1, 1});
+  torch::Tensor std = torch::tensor({kStd[0], kStd[1], kStd[2]}).view({1, 3, 1, 1});
+  return (images.to(torch::kFloat) - mean) / std;
+}
+
+void ImportanceNetImpl::set_int8_backbones(const std::map<BackboneKind, BackboneRanges>& ranges, bool full_range) {
+  clear_int8_backbones();
+  std::array<std::shared_ptr<const Int8Backbone>, 3> made;
+  for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic}) {
+    ResNet18Backbone bb = backbone(kind);
+    if (bb.is_empty()) continue;
+    auto it = ranges.find(kind);
+    require(it != ranges.end(), "set_int8_backbones: no activation ranges for one of this config's backbones");
+    bb->eval();
+    made[static_cast<size_t>(kind)] = std::make_shared<const Int8Backbone>(*bb, it->second, full_range);
+  }
+  int8_ = std::move(made);
+}
+
+void ImportanceNetImpl::clear_int8_backbones() { int8_ = {}; }
+
+bool ImportanceNetImpl::has_int8_backbones() const {
+  return std::any_of(int8_.begin(), int8_.end(), [](const auto& p) { return p != nullptr; });
+}
+
 torch::Tensor ImportanceNetImpl::backbone_maps(BackboneKind kind, const torch::Tensor& images) {
   ResNet18Backbone bb = backbone(kind);
   require(!bb.is_empty(), "backbone_maps: this config has no such backbone");
@@ -153,15 +181,13 @@ torch::Tensor ImportanceNetImpl::backbone_maps(BackboneKind kind, const torch::T
               images.size(3) == config_.input_size,
           "backbone_maps: expected images [K, 3, " + std::to_string(config_.input_size) + ", " +
               std::to_string(config_.input_size) + "]");
-  torch::Tensor mean = torch::tensor({kMean[0], kMean[1], kMean[2]}).view({1, 3, 1, 1});
-  torch::Tensor std = torch::tensor({kStd[0], kStd[1], kStd[2]}).view({1, 3, 1, 1});
-  PrecisionScope precision(config_.precision);
+  const std::shared_ptr<const Int8Backbone>& int8 = int8_[static_cast<size_t>(kind)];
+  PrecisionScope precision(int8 ? "fp32" : config_.precision);
   std::vector<torch::Tensor> parts;
   for (int64_t s = 0; s < images.size(0); s += config_.backbone_batch) {
-    torch::Tensor x = (images.narrow(0, s, std::min<int64_t>(config_.backbone_batch, images.size(0) - s))
-                           .to(torch::kFloat) - mean) / std;
+    torch::Tensor x = normalise(images.narrow(0, s, std::min<int64_t>(config_.backbone_batch, images.size(0) - s)));
     if (config_.channels_last) x = x.contiguous(at::MemoryFormat::ChannelsLast);
-    parts.push_back(bb->forward(x).to(torch::kFloat).contiguous());
+    parts.push_back(int8 ? int8->forward(x) : bb->forward(x).to(torch::kFloat).contiguous());
   }
   if (parts.empty()) {
     const int64_t cells = config_.input_size / 32;

@@ -37,6 +37,8 @@
 // present; the base object feature is f_{o,t}, else u, else g, else h. docs/model.md has the details.
 #include <torch/torch.h>
 
+#include <array>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,6 +48,7 @@
 #include "model/config.h"
 #include "model/guidance.h"
 #include "model/head_inputs.h"
+#include "model/int8_backbone.h"
 #include "model/lstm.h"
 #include "model/object_features.h"
 #include "model/estimation.h"
@@ -66,8 +69,9 @@ class ImportanceNetImpl : public torch::nn::Module {
   ModelOutput forward(const ClipBatch& batch);
 
   // ---- stages ------------------------------------------------------------------------------
-  // images: [K, 3, S, S] in [0, 1] -> [K, C, S/32, S/32] (channels-last and bf16 per config;
-  // the result is contiguous fp32). Runs `backbone_batch` images per backbone call.
+  // images: [K, 3, S, S] in [0, 1] -> [K, C, S/32, S/32] (channels-last and bf16 per config, or
+  // the int8 copy when one is installed; the result is contiguous fp32). Runs `backbone_batch`
+  // images per backbone call.
   torch::Tensor backbone_maps(BackboneKind kind, const torch::Tensor& images);
   // maps: [M, C, h, w]; boxes: [K, 4] x1y1x2y2 input pixels; map_index: [K] int64 (which map
   // each box pools from; undefined: K == M and box k uses map k) -> [K, C, R, R].
@@ -94,6 +98,15 @@ class ImportanceNetImpl : public torch::nn::Module {
   bool computes_flow() const { return flow_; }
   bool computes_scene() const { return disg_; }
 
+  // ---- int8 backbones (model.precision int8; model/int8_backbone.h) --------------------------
+  // Installs int8 copies of the backbones made from their current weights, one per kind in
+  // `ranges` (each kind this config has must be there); backbone_maps() then runs them.
+  void set_int8_backbones(const std::map<BackboneKind, BackboneRanges>& ranges, bool full_range);
+  void clear_int8_backbones();
+  bool has_int8_backbones() const;
+  // ImageNet normalisation of images [K, 3, S, S] in [0, 1] (what a backbone sees).
+  static torch::Tensor normalise(const torch::Tensor& images);
+
   // ---- introspection -------------------------------------------------------------------------
   const ModelConfig& config() const { return config_; }
   // The backbone of a kind, or nullptr when the config does not create it.
@@ -116,6 +129,7 @@ class ImportanceNetImpl : public torch::nn::Module {
   bool scene_from_frame_ = false;  // semantic_maps := the last frame's V map (baselines)
   std::shared_ptr<BaselineHeadImpl> baseline_;
   ResNet18Backbone frame_backbone_{nullptr}, flow_backbone_{nullptr}, semantic_backbone_{nullptr};
+  std::array<std::shared_ptr<const Int8Backbone>, 3> int8_;  // per BackboneKind, when installed
   ObjectFeatureExtractor ofe_{nullptr};
   DriverIntentionSemanticsGuidance disg_module_{nullptr};
   TrafficRuleGuidance trg_{nullptr};

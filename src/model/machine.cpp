@@ -73,11 +73,16 @@ bool cpu_has_bf16_kernels() {
 #endif
 }
 
+bool cpu_has_flag(const std::string& flag) {
+  static const std::string flags = " " + cpuinfo_line("flags") + " ";
+  return flags.find(" " + flag + " ") != std::string::npos;
+}
+
 std::string cpu_description() {
   const std::string name = cpuinfo_line("model name");
   std::istringstream flags(" " + cpuinfo_line("flags") + " ");
   std::string flag, present;
-  const std::string wanted = " avx2 fma avx512f avx512bw avx512_vnni avx512_bf16 amx_bf16 ";
+  const std::string wanted = " avx2 fma avx_vnni avx512f avx512bw avx512_vnni avx512_bf16 amx_bf16 amx_int8 ";
   while (flags >> flag)
     if (wanted.find(" " + flag + " ") != std::string::npos) present += (present.empty() ? "" : ", ") + flag;
   return name.empty() ? present : name + " (" + present + ")";

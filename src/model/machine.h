@@ -9,6 +9,7 @@ struct MachineRate {
   double sgemm_gflops = 0;      // best of a 2048^3 fp32 matrix product through BLAS and oneDNN
   double conv3x3_gflops = 0;    // a 3x3 convolution, 128 -> 128 channels, 4 x 80 x 80, channels-last
   double bf16_gemm_gflops = 0;  // a 2048^3 bf16 product in oneDNN; 0 where the CPU has no bf16 kernels
+  double int8_conv3x3_gops = 0; // the 3x3 convolution in int8 (ONEDNN quantized engine); 0 when not measured
   double peak() const;          // the largest of the three
 };
 
@@ -23,5 +24,7 @@ bool cpu_has_bf16_kernels();
 // "AMD EPYC (avx2, fma, avx512f, avx512_bf16)": the model name and the vector extensions
 // present among those that decide LibTorch's speed (Linux /proc/cpuinfo; "" elsewhere).
 std::string cpu_description();
+// Whether /proc/cpuinfo lists `flag` (e.g. "avx512_vnni", "avx512_bf16"); false elsewhere.
+bool cpu_has_flag(const std::string& flag);
 
 }  // namespace toi::model

@@ -1,0 +1,192 @@
+#include "model/int8_backbone.h"
+
+#include <ATen/core/dispatch/Dispatcher.h>
+#include <ATen/native/quantized/PackedParams.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <string>
+
+#include "core/error.h"
+#include "model/machine.h"
+
+namespace toi::model {
+namespace {
+
+using Packed = c10::intrusive_ptr<ConvPackedParamsBase<2>>;
+constexpr size_t kPoints = 29;  // input, stem, 8 blocks x (conv1, conv2, output), 3 downsamples
+
+Packed prepack(const torch::Tensor& qweight, const torch::Tensor& bias, int64_t stride, int64_t padding) {
+  static auto op = c10::Dispatcher::singleton()
+                       .findSchemaOrThrow("quantized::conv2d_prepack", "")
+                       .typed<Packed(at::Tensor, c10::optional<at::Tensor>, torch::List<int64_t>,
+                                     torch::List<int64_t>, torch::List<int64_t>, int64_t)>();
+  return op.call(qweight, bias, torch::List<int64_t>({stride, stride}), torch::List<int64_t>({padding, padding}),
+                 torch::List<int64_t>({1, 1}), 1);
+}
+
+torch::Tensor add_relu(const torch::Tensor& a, const torch::Tensor& b, double scale, int64_t zero_point) {
+  static auto op = c10::Dispatcher::singleton()
+                       .findSchemaOrThrow("quantized::add_relu", "")
+                       .typed<at::Tensor(at::Tensor, at::Tensor, double, int64_t)>();
+  return op.call(a, b, scale, zero_point);
+}
+
+// u8 scale and zero point of a range: [0, hi] after a ReLU, else [min(lo, 0), max(hi, 0)].
+std::pair<double, int64_t> quantisation(const ActivationRange& r, bool relu, int64_t levels) {
+  const double lo = relu ? 0.0 : std::min(0.0f, r.lo), hi = std::max(0.0f, r.hi);
+  const double scale = std::max((hi - lo) / levels, 1e-8);
+  return {scale, std::clamp<int64_t>(std::llround(-lo / scale), 0, levels)};
+}
+
+// Per output channel symmetric s8 of a folded weight [out, in, k, k].
+torch::Tensor quantise_weight(const torch::Tensor& weight) {
+  torch::Tensor w = weight.to(torch::kFloat).contiguous();
+  torch::Tensor scales = (w.abs().amax({1, 2, 3}) / 127.0).clamp_min(1e-12).to(torch::kDouble);
+  return torch::quantize_per_channel(w, scales, torch::zeros({w.size(0)}, torch::kLong), 0, torch::kQInt8);
+}
+
+torch::Tensor folded_conv(ConvBn& c, const torch::Tensor& x) {
+  const auto [w, b] = c.folded();
+  return torch::conv2d(x, w, b, c.stride(), c.padding());
+}
+
+bool has_vnni_isa_cap() {  // ONEDNN_MAX_CPU_ISA (or DNNL_): only ISAs from AVX2_VNNI on multiply in 32 bits
+  for (const char* name : {"ONEDNN_MAX_CPU_ISA", "DNNL_MAX_CPU_ISA"}) {
+    const char* v = std::getenv(name);
+    if (!v || !*v) continue;
+    const std::string isa(v);
+    return isa.find("VNNI") != std::string::npos || isa.find("BF16") != std::string::npos ||
+           isa.find("AMX") != std::string::npos || isa == "ALL";
+  }
+  return true;
+}
+
+}  // namespace
+
+void ActivationRange::include(const torch::Tensor& x) {
+  const auto [mn, mx] = torch::aminmax(x);
+  lo = std::min(lo, mn.item<float>());
+  hi = std::max(hi, mx.item<float>());
+}
+
+void record_ranges(ResNet18BackboneImpl& backbone, const torch::Tensor& normalised, BackboneRanges& ranges) {
+  torch::NoGradGuard no_grad;
+  if (ranges.empty()) ranges.resize(kPoints);
+  if (ranges.size() != kPoints)
+    throw Error("record_ranges: expected " + std::to_string(kPoints) + " ranges, got " + std::to_string(ranges.size()));
+  size_t i = 0;
+  auto see = [&](const torch::Tensor& t) {
+    ranges[i++].include(t);
+    return t;
+  };
+  torch::Tensor x = see(normalised.to(torch::kFloat));
+  x = see(folded_conv(backbone.stem(), x).relu_());
+  x = torch::max_pool2d(x, 3, 2, 1);
+  for (BasicBlockImpl* block : backbone.blocks()) {
+    torch::Tensor a = see(folded_conv(block->conv_bn1(), x).relu_());
+    torch::Tensor y = see(folded_conv(block->conv_bn2(), a));
+    torch::Tensor identity = block->downsample() ? see(folded_conv(*block->downsample(), x)) : x;
+    x = see((y + identity).relu_());
+  }
+}
+
+bool int8_full_range() {
+  return has_vnni_isa_cap() && (cpu_has_flag("avx512_vnni") || cpu_has_flag("avx_vnni") || cpu_has_flag("amx_int8"));
+}
+
+void use_onednn_qengine() {
+  const auto& engines = at::globalContext().supportedQEngines();
+  if (std::find(engines.begin(), engines.end(), at::QEngine::ONEDNN) == engines.end())
+    throw Error("model.precision=int8: this LibTorch has no ONEDNN quantized engine (Debian's libtorch-dev 1.13 has)");
+  if (at::globalContext().qEngine() != at::QEngine::ONEDNN) at::globalContext().setQEngine(at::QEngine::ONEDNN);
+}
+
+struct Int8Backbone::Conv {
+  Packed packed;
+  double scale = 1;
+  int64_t zero_point = 0;
+  bool relu = false;
+
+  Conv(ConvBn& c, const ActivationRange& out, bool with_relu, int64_t levels) : relu(with_relu) {
+    const auto [w, b] = c.folded();
+    packed = prepack(quantise_weight(w), b.to(torch::kFloat).contiguous(), c.stride(), c.padding());
+    std::tie(scale, zero_point) = quantisation(out, relu, levels);
+  }
+  torch::Tensor run(const torch::Tensor& q) const {
+    return relu ? packed->apply_relu(q, scale, zero_point) : packed->apply(q, scale, zero_point);
+  }
+};
+
+struct Int8Backbone::Block {
+  std::unique_ptr<Conv> conv1, conv2, downsample;
+  double scale = 1;  // of the block output (add + ReLU)
+  int64_t zero_point = 0;
+};
+
+Int8Backbone::Int8Backbone(ResNet18BackboneImpl& backbone, const BackboneRanges& ranges, bool full_range)
+    : full_range_(full_range) {
+  if (ranges.size() != kPoints)
+    throw Error("int8 backbone: expected " + std::to_string(kPoints) + " activation ranges, got " +
+                std::to_string(ranges.size()) + " (recalibrate: `toi calibrate --run RUN`)");
+  use_onednn_qengine();
+  torch::NoGradGuard no_grad;
+  const int64_t levels = full_range ? 255 : 127;
+  size_t i = 0;
+  std::tie(input_scale_, input_zero_point_) = quantisation(ranges[i++], false, levels);
+  input_lo_ = std::min(0.0f, ranges[0].lo);
+  input_hi_ = std::max(0.0f, ranges[0].hi);
+  stem_ = std::make_unique<Conv>(backbone.stem(), ranges[i++], true, levels);
+  for (BasicBlockImpl* block : backbone.blocks()) {
+    Block b;
+    b.conv1 = std::make_unique<Conv>(block->conv_bn1(), ranges[i++], true, levels);
+    b.conv2 = std::make_unique<Conv>(block->conv_bn2(), ranges[i++], false, levels);
+    if (block->downsample()) b.downsample = std::make_unique<Conv>(*block->downsample(), ranges[i++], false, levels);
+    std::tie(b.scale, b.zero_point) = quantisation(ranges[i++], true, levels);
+    blocks_.push_back(std::move(b));
+  }
+}
+
+Int8Backbone::~Int8Backbone() = default;
+
+torch::Tensor Int8Backbone::forward(const torch::Tensor& normalised) const {
+  torch::NoGradGuard no_grad;
+  // Clamped to the calibrated range, so that no input level leaves the 7 bits of a CPU without VNNI.
+  torch::Tensor x = normalised.to(torch::kFloat).clamp(input_lo_, input_hi_).contiguous(at::MemoryFormat::ChannelsLast);
+  torch::Tensor q = torch::quantize_per_tensor(x, input_scale_, input_zero_point_, torch::kQUInt8);
+  q = stem_->run(q);
+  q = torch::max_pool2d(q, {3, 3}, {2, 2}, {1, 1}, {1, 1});
+  for (const Block& b : blocks_) {
+    torch::Tensor y = b.conv2->run(b.conv1->run(q));
+    torch::Tensor identity = b.downsample ? b.downsample->run(q) : q;
+    q = add_relu(y, identity, b.scale, b.zero_point);
+  }
+  return q.dequantize().contiguous();
+}
+
+double measure_int8_conv_gops(bool full_range) {
+  try {
+    use_onednn_qengine();
+  } catch (const Error&) {
+    return 0;
+  }
+  torch::NoGradGuard no_grad;
+  constexpr int64_t batch = 4, channels = 128, size = 80;
+  const int64_t levels = full_range ? 255 : 127;
+  torch::Tensor x = torch::rand({batch, channels, size, size}).contiguous(at::MemoryFormat::ChannelsLast);
+  torch::Tensor q = torch::quantize_per_tensor(x, 1.0 / levels, 0, torch::kQUInt8);
+  Packed packed = prepack(quantise_weight(torch::randn({channels, channels, 3, 3})), torch::zeros({channels}), 1, 1);
+  auto run = [&] { packed->apply_relu(q, 0.05, 0); };
+  run();
+  double best = 1e30;
+  for (int i = 0; i < 5; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    run();
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return 2.0 * batch * channels * channels * 9 * size * size / best / 1e9;
+}
+
+}  // namespace toi::model

@@ -1,0 +1,127 @@
+// int8 backbones (model/int8_backbone.h): maps within a bound of fp32 on the real torchvision
+// weights, deterministic calibration ranges, 7-bit activations, the net's int8 switch.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "core/error.h"
+#include "model/backbone.h"
+#include "model/importance_net.h"
+#include "model/int8_backbone.h"
+#include "model/weights.h"
+#include "model_test_util.h"
+#include "test_util.h"
+
+namespace toi::model {
+namespace {
+
+std::string torch_file(const std::string& name) { return test::shared("torch/" + name); }
+
+// Image-like inputs ImageNet-normalised, as a backbone sees them: [K, 3, S, S].
+torch::Tensor normalised_images(int64_t k, int64_t s, uint64_t seed) {
+  torch::manual_seed(seed);
+  torch::Tensor images = torch::rand({k, 3, s / 8, s / 8});
+  images = torch::nn::functional::interpolate(
+      images, torch::nn::functional::InterpolateFuncOptions().size(std::vector<int64_t>{s, s}).mode(torch::kBilinear).align_corners(false));
+  return ImportanceNetImpl::normalise(images.clamp(0, 1));
+}
+
+// max |int8 - fp32| / max |fp32| of the maps of `x`.
+double relative_error(ResNet18BackboneImpl& fp32, const Int8Backbone& int8, const torch::Tensor& x) {
+  torch::NoGradGuard no_grad;
+  const torch::Tensor ref = fp32.forward(x), got = int8.forward(x);
+  EXPECT_EQ(got.sizes(), ref.sizes());
+  return (got - ref).abs().max().item<double>() / ref.abs().max().item<double>();
+}
+
+double cosine(const torch::Tensor& a, const torch::Tensor& b) {
+  return torch::nn::functional::cosine_similarity(a.flatten().unsqueeze(0), b.flatten().unsqueeze(0)).item<double>();
+}
+
+class RealDataInt8Backbone : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    TOI_REQUIRE_SHARED_DATA();
+    load_torchvision_resnet18(torch_file("resnet18_w8_torchvision_names.pth"), *backbone_);
+    backbone_->eval();
+    record_ranges(*backbone_, normalised_images(16, 64, 1), ranges_);
+  }
+  ResNet18Backbone backbone_{8};
+  BackboneRanges ranges_;
+};
+
+TEST_F(RealDataInt8Backbone, MapsStayWithinTheBoundOfFp32OnHeldOutImages) {
+  const torch::Tensor held_out = normalised_images(8, 64, 2);
+  for (bool full_range : {true, false}) {
+    const Int8Backbone int8(*backbone_, ranges_, full_range);
+    const double err = relative_error(*backbone_, int8, held_out);
+    torch::NoGradGuard no_grad;
+    const double cos = cosine(int8.forward(held_out), backbone_->forward(held_out));
+    // Bound documented in docs/inference.md ("int8 backbones"): measured 0.008 (8 bit) and 0.014
+    // (7 bit) on AVX-512 VNNI; 0.014 for both under ONEDNN_MAX_CPU_ISA=AVX2.
+    EXPECT_LT(err, full_range ? 0.03 : 0.04) << "full_range " << full_range;
+    EXPECT_GT(cos, full_range ? 0.9995 : 0.999) << "full_range " << full_range;
+  }
+}
+
+TEST_F(RealDataInt8Backbone, ReproducesPyTorchLayer4OnTheForwardCheckInput) {
+  const StateDict check = read_state_dict_file(torch_file("resnet18_w8_forward_check.pt"));
+  const Int8Backbone int8(*backbone_, ranges_, int8_full_range());
+  torch::NoGradGuard no_grad;
+  const torch::Tensor got = int8.forward(check.at("input")), ref = check.at("layer4");
+  EXPECT_GT(cosine(got, ref), 0.99);
+}
+
+TEST_F(RealDataInt8Backbone, CalibrationIsDeterministicAndOrderIndependentOfBatches) {
+  BackboneRanges again, split;
+  record_ranges(*backbone_, normalised_images(16, 64, 1), again);
+  const torch::Tensor images = normalised_images(16, 64, 1);
+  record_ranges(*backbone_, images.narrow(0, 0, 7), split);
+  record_ranges(*backbone_, images.narrow(0, 7, 9), split);
+  ASSERT_EQ(again.size(), 29u);
+  for (size_t i = 0; i < ranges_.size(); ++i) {
+    EXPECT_EQ(again[i].lo, ranges_[i].lo) << i;
+    EXPECT_EQ(again[i].hi, ranges_[i].hi) << i;
+    EXPECT_NEAR(split[i].hi, ranges_[i].hi, 1e-5 * std::abs(ranges_[i].hi)) << i;
+    EXPECT_LE(ranges_[i].lo, 0.0f);
+    EXPECT_GT(ranges_[i].hi, 0.0f);
+  }
+  EXPECT_LT(ranges_[0].lo, 0.0f);  // the normalised input is signed
+  EXPECT_EQ(ranges_[1].lo, 0.0f);  // after the stem's ReLU
+}
+
+TEST(Int8Backbone, RefusesRangesOfAnotherGraph) {
+  ResNet18Backbone backbone(8);
+  backbone->eval();
+  try {
+    Int8Backbone int8(*backbone, BackboneRanges(5), true);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("toi calibrate"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Int8Backbone, NetworkSwitchesBetweenInt8AndExactFp32Maps) {
+  ModelConfig config = tiny_config();
+  torch::manual_seed(3);
+  ImportanceNet net(config);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(4);
+  const torch::Tensor images = torch::rand({3, 3, config.input_size, config.input_size});
+  const torch::Tensor fp32 = net->backbone_maps(BackboneKind::kFrame, images);
+  std::map<BackboneKind, BackboneRanges> ranges;
+  for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic})
+    if (net->backbone(kind)) record_ranges(*net->backbone(kind), ImportanceNetImpl::normalise(images), ranges[kind]);
+  net->set_int8_backbones(ranges, true);
+  ASSERT_TRUE(net->has_int8_backbones());
+  const torch::Tensor int8 = net->backbone_maps(BackboneKind::kFrame, images);
+  EXPECT_FALSE(torch::equal(int8, fp32));
+  EXPECT_GT(cosine(int8, fp32), 0.99);
+  net->clear_int8_backbones();
+  EXPECT_TRUE(torch::equal(net->backbone_maps(BackboneKind::kFrame, images), fp32));
+  ranges.erase(BackboneKind::kFlow);
+  EXPECT_THROW(net->set_int8_backbones(ranges, true), Error);
+}
+
+}  // namespace
+}  // namespace toi::model
