@@ -11,6 +11,7 @@ add_executable(toi
   cmd_model_info.cpp
   cmd_train.cpp
   cmd_eval.cpp
+  cmd_calibrate.cpp
   cmd_ablate.cpp
   cmd_cv.cpp
   cmd_detect.cpp

@@ -83,6 +83,7 @@ void add_predict_command(CLI::App& app) {
       "oxts/data, or --oxts DIR, --yaw-csv FILE, --yaw-from-video (with --calib or --focal), else 0.");
   auto opts = std::make_shared<ConfigOptions>();
   auto req = std::make_shared<infer::PredictRequest>();
+  req->precision = "auto";  // the library default is "config"
   auto run = std::make_shared<std::string>();
   auto quiet = std::make_shared<bool>(false);
   cmd->add_option("--run", *run, "run folder of `toi train` (config.yaml + checkpoint.pt); without it: random weights")
@@ -92,6 +93,12 @@ void add_predict_command(CLI::App& app) {
   cmd->add_option("--out", req->out_dir, "output folder")->capture_default_str();
   cmd->add_option("--video-out", req->video_out, "write an annotated MP4 here (mp4v)");
   cmd->add_option("--png-frame", req->png_frame, "frame written as PNG (default: the frame with the most objects)");
+  cmd->add_option("--precision", req->precision,
+                  "auto: the fastest this CPU and run support (int8 backbones when RUN holds "
+                  "int8_calibration.json from `toi calibrate`, bf16 heads where the CPU has native bf16); "
+                  "fp32: equal to the clip model; bf16; int8; config: model.precision and infer.heads_precision")
+      ->check(CLI::IsMember({"auto", "config", "fp32", "bf16", "int8"}))
+      ->capture_default_str();
   cmd->add_flag("--quiet", *quiet, "no progress bar");
   req->out_dir = "toi_predict";
   cmd->callback([opts, req, run, quiet] {

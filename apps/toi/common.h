@@ -46,6 +46,7 @@ void add_prepare_command(CLI::App& app);
 void add_model_info_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
+void add_calibrate_command(CLI::App& app);
 void add_ablate_command(CLI::App& app);
 void add_cv_command(CLI::App& app);
 void add_detect_command(CLI::App& app);

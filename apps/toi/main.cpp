@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   toi::app::add_model_info_command(app);
   toi::app::add_train_command(app);
   toi::app::add_eval_command(app);
+  toi::app::add_calibrate_command(app);
   toi::app::add_ablate_command(app);
   toi::app::add_cv_command(app);
   toi::app::add_detect_command(app);

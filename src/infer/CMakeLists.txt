@@ -10,6 +10,7 @@ toi_library(toi_infer SOURCES
   writers.cpp
   draw.cpp
   streaming_estimator.cpp
+  precision.cpp
   predict.cpp
   box_baseline_frames.cpp
   bench.cpp

@@ -1,5 +1,8 @@
 #include "infer/predict.h"
 
+#include "infer/precision.h"
+#include "run/int8_calibration.h"
+
 #include "infer/run.h"
 #include "infer/streaming_estimator.h"
 
@@ -146,7 +149,7 @@ FrameResult baseline_frame(const std::map<int, FrameResult>& results, int f) {
 }  // namespace
 
 LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& config,
-                       const std::vector<std::string>& overrides) {
+                       const std::vector<std::string>& overrides, const std::string& precision) {
   LoadedModel out;
   if (run_dir.empty()) {
     out.config = config;
@@ -154,6 +157,10 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
     if (run::is_clip_scored(out.config.model))
       throw Error("predict: a box-level baseline (model.kind=" + out.config.model.kind +
                   ") has no untrained form: give --run RUN of a trained baseline");
+    const PrecisionChoice chosen = choose_precision(precision, out.config, "");
+    if (chosen.backbones == "int8") throw Error("--precision int8 needs --run RUN (calibrated by `toi calibrate`)");
+    apply_precision(chosen, out.config);
+    out.precision = chosen.reason;
     torch::manual_seed(out.config.train.seed);
     out.net = model::ImportanceNet(out.config.model);
   } else {
@@ -173,8 +180,12 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
     out.checkpoint = run::checkpoint_path(run_dir);
     if (!file_exists(out.checkpoint))
       throw Error(out.checkpoint, 0, "not found: the run has no checkpoint yet (train it first)");
+    const PrecisionChoice chosen = choose_precision(precision, out.config, run_dir);
+    apply_precision(chosen, out.config);
+    out.precision = chosen.reason;
     out.net = model::ImportanceNet(out.config.model);
     model::load_checkpoint(out.checkpoint, *out.net);
+    run::install_backbone_precision(out.net, run_dir);
   }
   out.net->eval();
   return out;
@@ -392,7 +403,10 @@ PredictSummary predict(const PredictRequest& request, LoadedModel& model) {
 
 PredictSummary run_predict(const std::string& run_dir, const ExperimentConfig& config,
                            const std::vector<std::string>& overrides, const PredictRequest& request) {
-  LoadedModel model = load_model(run_dir, config, overrides);
+  LoadedModel model = load_model(run_dir, config, overrides, request.precision);
+  if (request.progress && !model.precision.empty())
+    spdlog::info("precision: backbones {}, heads {} ({})", model.config.model.precision,
+                 model.config.infer.heads_precision, model.precision);
   at::set_num_threads(std::max(1, model.config.train.threads));
   return predict(request, model);
 }

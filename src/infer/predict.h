@@ -41,6 +41,7 @@ struct PredictRequest {
   int png_frame = -1;         // frame written as PNG (-1: the frame with the most objects)
   bool progress = true;       // progress bar on stderr
   bool keep_results = false;  // return every frame's result in PredictSummary::results
+  std::string precision = "config";  // infer/precision.h: auto | config | fp32 | bf16 | int8 (`toi predict`: auto)
 };
 
 struct PredictSummary {

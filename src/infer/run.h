@@ -15,6 +15,7 @@ struct LoadedModel {
   model::ImportanceNet net{nullptr};
   std::string checkpoint;  // the loaded file; empty when randomly initialised
   std::string run_dir;     // the run folder (empty when randomly initialised)
+  std::string precision;   // what load_model chose and why (infer/precision.h)
   bool box_baseline = false;  // config.model.kind is a box-level baseline or an ensemble: no
                               // network (net is null); RUN/model.json or RUN/ensemble.json scores
                               // the boxes, a drive at once (box_baseline_frames.h)
@@ -25,8 +26,10 @@ struct LoadedModel {
 // `overrides` ("section.key=value") applied, weights loaded strictly. Empty run_dir: `config`
 // as given, weights randomly initialised from train.seed (for tests and benchmarks).
 // Throws toi::Error naming the missing or mismatched file.
+// precision: infer/precision.h (`config` keeps the config's; `auto` picks the fastest the run and
+// CPU support); int8 installs RUN/int8_calibration.json's backbones.
 LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& config,
-                       const std::vector<std::string>& overrides = {});
+                       const std::vector<std::string>& overrides = {}, const std::string& precision = "config");
 
 // The body of `toi predict` with a loaded model (predict.h).
 PredictSummary predict(const PredictRequest& request, LoadedModel& model);

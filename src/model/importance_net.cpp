@@ -157,6 +157,7 @@ torch::Tensor ImportanceNetImpl::normalise(const torch::Tensor& images) {
 void ImportanceNetImpl::set_int8_backbones(const std::map<BackboneKind, BackboneRanges>& ranges, bool full_range) {
   clear_int8_backbones();
   std::array<std::shared_ptr<const Int8Backbone>, 3> made;
+  std::string signature = full_range ? "levels=255" : "levels=127";
   for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic}) {
     ResNet18Backbone bb = backbone(kind);
     if (bb.is_empty()) continue;
@@ -164,11 +165,17 @@ void ImportanceNetImpl::set_int8_backbones(const std::map<BackboneKind, Backbone
     require(it != ranges.end(), "set_int8_backbones: no activation ranges for one of this config's backbones");
     bb->eval();
     made[static_cast<size_t>(kind)] = std::make_shared<const Int8Backbone>(*bb, it->second, full_range);
+    signature += "\n" + std::to_string(static_cast<int>(kind));
+    for (const auto& r : it->second) signature += " " + std::to_string(r.lo) + "," + std::to_string(r.hi);
   }
   int8_ = std::move(made);
+  int8_signature_ = std::move(signature);
 }
 
-void ImportanceNetImpl::clear_int8_backbones() { int8_ = {}; }
+void ImportanceNetImpl::clear_int8_backbones() {
+  int8_ = {};
+  int8_signature_.clear();
+}
 
 bool ImportanceNetImpl::has_int8_backbones() const {
   return std::any_of(int8_.begin(), int8_.end(), [](const auto& p) { return p != nullptr; });

@@ -104,6 +104,9 @@ class ImportanceNetImpl : public torch::nn::Module {
   void set_int8_backbones(const std::map<BackboneKind, BackboneRanges>& ranges, bool full_range);
   void clear_int8_backbones();
   bool has_int8_backbones() const;
+  // What the installed int8 backbones were made from (ranges, activation levels): part of the
+  // frozen-map cache key; "" without int8 backbones.
+  const std::string& int8_signature() const { return int8_signature_; }
   // ImageNet normalisation of images [K, 3, S, S] in [0, 1] (what a backbone sees).
   static torch::Tensor normalise(const torch::Tensor& images);
 
@@ -130,6 +133,7 @@ class ImportanceNetImpl : public torch::nn::Module {
   std::shared_ptr<BaselineHeadImpl> baseline_;
   ResNet18Backbone frame_backbone_{nullptr}, flow_backbone_{nullptr}, semantic_backbone_{nullptr};
   std::array<std::shared_ptr<const Int8Backbone>, 3> int8_;  // per BackboneKind, when installed
+  std::string int8_signature_;
   ObjectFeatureExtractor ofe_{nullptr};
   DriverIntentionSemanticsGuidance disg_module_{nullptr};
   TrafficRuleGuidance trg_{nullptr};

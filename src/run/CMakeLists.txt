@@ -7,6 +7,7 @@ toi_library(toi_run SOURCES
   state_file.cpp
   batch_builder.cpp
   backbone_cache.cpp
+  int8_calibration.cpp
   scoring.cpp
   box_scoring.cpp
   ensemble_scoring.cpp

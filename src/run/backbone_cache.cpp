@@ -35,14 +35,9 @@ std::string tensor_bytes_hash(const torch::Tensor& t) {
                                     c.numel() * c.element_size()));
 }
 
-}  // namespace
-
-std::string backbone_weights_hash(const model::ImportanceNet& net) {
-  const auto& cfg = net->config();
-  std::string digest = "input_size=" + std::to_string(cfg.input_size) +
-                       " width=" + std::to_string(cfg.backbone_width) +
-                       " precision=" + cfg.precision +
-                       " channels_last=" + std::to_string(cfg.channels_last) + "\n";
+// The backbones' parameters and buffers, one line per kind (hashed below).
+std::string backbone_parameters_digest(const model::ImportanceNet& net) {
+  std::string digest;
   for (auto kind : {model::BackboneKind::kFrame, model::BackboneKind::kFlow,
                     model::BackboneKind::kSemantic}) {
     auto bb = net->backbone(kind);
@@ -52,6 +47,23 @@ std::string backbone_weights_hash(const model::ImportanceNet& net) {
     for (const auto& b : bb->named_buffers()) digest += " " + b.key() + ":" + tensor_bytes_hash(b.value());
     digest += "\n";
   }
+  return digest;
+}
+
+}  // namespace
+
+std::string backbone_parameters_hash(const model::ImportanceNet& net) {
+  return fnv1a_hex(backbone_parameters_digest(net));
+}
+
+std::string backbone_weights_hash(const model::ImportanceNet& net) {
+  const auto& cfg = net->config();
+  std::string digest = "input_size=" + std::to_string(cfg.input_size) +
+                       " width=" + std::to_string(cfg.backbone_width) +
+                       " precision=" + cfg.precision +
+                       " channels_last=" + std::to_string(cfg.channels_last) + "\n";
+  digest += backbone_parameters_digest(net);
+  if (net->has_int8_backbones()) digest += "int8 " + net->int8_signature() + "\n";
   return fnv1a_hex(digest);
 }
 

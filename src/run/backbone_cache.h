@@ -76,9 +76,11 @@ class BackboneMapCache {
   BackboneCacheStats stats_;
 };
 
-// FNV-1a over every parameter and buffer of the model's backbones (hex): identifies the weights
-// that produced a cached map.
+// FNV-1a (hex) over the backbones' input size, width, precision, memory format, every parameter
+// and buffer, and the installed int8 backbones' signature: identifies what produced a cached map.
 std::string backbone_weights_hash(const model::ImportanceNet& net);
+// FNV-1a (hex) over the backbones' parameters and buffers alone (what an int8 calibration binds to).
+std::string backbone_parameters_hash(const model::ImportanceNet& net);
 
 // fp16 map files (the disk format above). write: atomic; read: mmap, validated, -> fp32 copy.
 void write_map_file(const std::string& path, const torch::Tensor& map);  // map: [C, h, w]

@@ -11,6 +11,7 @@
 #include "run/batch_builder.h"
 #include "run/box_scoring.h"
 #include "run/ensemble_scoring.h"
+#include "run/int8_calibration.h"
 #include "run/run_folder.h"
 #include "run/scoring.h"
 
@@ -40,6 +41,7 @@ std::vector<eval::ScoredObject> score_network(const ExperimentConfig& config, co
   if (!file_exists(ckpt)) throw Error(ckpt, 0, "no checkpoint: train the run first (`toi train --out RUN`)");
   model::ImportanceNet net(config.model);
   model::load_checkpoint(ckpt, *net);
+  install_backbone_precision(net, run_dir);  // int8 backbones when model.precision is int8
   net->eval();
   BatchBuilder builder(config.model, drives, options.cache);
   const InputNeeds needs = input_needs(net);

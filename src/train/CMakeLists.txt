@@ -10,6 +10,7 @@ toi_library(toi_train SOURCES
   ensemble_run.cpp
   pr_plot.cpp
   evaluate_run.cpp
+  calibrate.cpp
   ablate.cpp
   cross_validation.cpp
   DEPS toi_run toi_baselines toi_model toi_prep toi_data toi_eval toi_config toi_core ${OpenCV_LIBS}
