@@ -26,11 +26,18 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--objects", bench->objects, "objects per frame (N), repeatable")->capture_default_str();
   cmd->add_option("--warmup", bench->warmup, "warm-up pushes / clip forwards")->capture_default_str();
   cmd->add_option("--repetitions", bench->clip_repetitions, "measured clip forwards per N")->capture_default_str();
+  bench->precisions = {"all"};
+  cmd->add_option("--precision", bench->precisions,
+                  "fp32 | bf16 | int8 | all (those this CPU runs) | config (model.precision and infer.heads_precision); "
+                  "repeatable, run side by side on the same weights")
+      ->capture_default_str();
   cmd->add_option("--out", *out, "also write the JSON to this file");
   cmd->add_flag("--quiet", *quiet, "no progress bars");
   cmd->callback([opts, bench, json, out, quiet] {
     const ExperimentConfig config = opts->resolve();
-    const auto report = infer::run_bench(config, *bench, !*quiet);
+    infer::BenchOptions options = *bench;
+    if (options.precisions == std::vector<std::string>{"config"}) options.precisions.clear();
+    const auto report = infer::run_bench(config, options, !*quiet);
     const std::string text = infer::bench_json(report);
     if (!out->empty()) atomic_write(*out, text);
     std::cout << (*json ? text : infer::bench_table(report));

@@ -2,6 +2,9 @@
 
 #include "infer/streaming_estimator.h"
 
+#include "infer/precision.h"
+#include "model/int8_backbone.h"
+
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -10,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <map>
 
 #include "core/error.h"
 #include "core/process.h"
@@ -209,40 +213,102 @@ std::string source_commit() {
 
 }  // namespace
 
-BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& options, bool progress) {
-  if (options.frames < 1 || options.clip_repetitions < 1 || options.warmup < 0)
-    throw Error("bench: expected frames >= 1, clip repetitions >= 1, warm-up >= 0");
-  at::set_num_threads(std::max(1, config.train.threads));
-  BenchReport report;
-  report.input_size = config.model.input_size;
-  report.clip_length = config.data.clip_length;
-  report.backbone_width = config.model.backbone_width;
-  report.threads = at::get_num_threads();
-  report.precision = config.model.precision;
-  report.heads_precision = config.infer.heads_precision;
-  report.flow_method = config.prep.flow.method;
-  report.lanes_source = "detect";
-  report.cpu = model::cpu_description();
-  report.commit = source_commit();
-  const bool bf16 = config.model.precision == "bf16" || config.infer.heads_precision == "bf16";
-  report.machine = model::measure_machine_rate(bf16);
+namespace {
 
+// One precision of the benchmark: the config it runs (model.precision, infer.heads_precision)
+// and whether the backbones run in int8.
+struct PrecisionRun {
+  std::string label;
+  ExperimentConfig config;
+  bool int8 = false;
+};
+
+std::vector<PrecisionRun> precision_runs(const ExperimentConfig& config, const std::vector<std::string>& asked,
+                                         std::vector<std::string>& skipped) {
+  if (asked.empty()) {
+    PrecisionRun run{"config", config, config.model.precision == "int8"};
+    if (run.int8) run.config.model.precision = "fp32";
+    return {run};
+  }
+  std::vector<std::string> labels;
+  for (const auto& a : asked) {
+    if (a == "all") labels.insert(labels.end(), {"fp32", "bf16", "int8"});
+    else if (a == "fp32" || a == "bf16" || a == "int8") labels.push_back(a);
+    else throw Error("bench: precision '" + a + "' (expected fp32 | bf16 | int8 | all)");
+  }
+  std::vector<PrecisionRun> runs;
+  for (const auto& label : labels) {
+    if (std::any_of(runs.begin(), runs.end(), [&](const PrecisionRun& r) { return r.label == label; })) continue;
+    PrecisionRun run{label, config, label == "int8"};
+    run.config.model.precision = label == "bf16" ? "bf16" : "fp32";
+    run.config.infer.heads_precision = label == "bf16" || (label == "int8" && cpu_has_native_bf16()) ? "bf16" : "fp32";
+    if (label == "bf16" && !model::cpu_has_bf16_kernels()) {
+      skipped.push_back("bf16: no AVX-512 here, LibTorch's bf16 falls back to reference kernels (minutes a frame)");
+      continue;
+    }
+    if (label == "int8" && (config.model.image_free || !model::onednn_qengine_available())) {
+      skipped.push_back(config.model.image_free ? "int8: an image-free model has no backbones"
+                                                : "int8: this LibTorch has no ONEDNN quantized engine");
+      continue;
+    }
+    runs.push_back(run);
+  }
+  return runs;
+}
+
+// int8 backbones for `net`, calibrated on the first T frames of `stream` (V, M, G as the
+// streaming estimator makes them) through the fp32 graph.
+void install_int8_from_stream(model::ImportanceNet& net, const PrecisionRun& run, const prep::PrepConfig& prep,
+                              const SyntheticStream& stream) {
+  InferConfig fp32 = run.config.infer;
+  fp32.heads_precision = "fp32";
+  StreamingEstimator estimator(net, run.config.data, prep, fp32);
+  std::map<model::BackboneKind, std::vector<torch::Tensor>> images;
+  for (int f = 0; f < run.config.data.clip_length; ++f) {
+    StreamFrame in;
+    in.rgb = stream.rgb(f);
+    in.objects = stream.boxes(f);
+    in.semantic = stream.semantic(f);
+    estimator.push(in);
+    images[model::BackboneKind::kFrame].push_back(image_tensor(estimator.last_frame_image()));
+    images[model::BackboneKind::kFlow].push_back(image_tensor(estimator.last_flow_image()));
+    images[model::BackboneKind::kSemantic].push_back(image_tensor(in.semantic));
+  }
+  std::map<model::BackboneKind, model::BackboneRanges> ranges;
+  for (auto& [kind, list] : images) {
+    model::ResNet18Backbone bb = net->backbone(kind);
+    if (bb.is_empty()) continue;
+    torch::Tensor x = model::ImportanceNetImpl::normalise(torch::stack(list));
+    if (run.config.model.channels_last) x = x.contiguous(at::MemoryFormat::ChannelsLast);
+    model::record_ranges(*bb, x, ranges[kind]);
+  }
+  net->set_int8_backbones(ranges, model::int8_full_range());
+}
+
+// One precision, every N.
+void bench_precision(const PrecisionRun& run, const BenchOptions& options, bool progress, BenchReport& report) {
+  const ExperimentConfig& config = run.config;
   torch::manual_seed(config.train.seed);
   model::ImportanceNet net(config.model);
   net->eval();
-  for (const auto& p : net->parameters()) report.parameters += p.numel();
+  if (report.parameters == 0)
+    for (const auto& p : net->parameters()) report.parameters += p.numel();
   const int T = config.data.clip_length, S = config.model.input_size;
   prep::PrepConfig prep = config.prep;
   prep.lanes = "detect";
-
   for (int n : options.objects) {
     if (n < 1) throw Error("bench: expected at least one object, got " + std::to_string(n));
     const SyntheticStream stream(options.width, options.height, n, S);
+    if (run.int8 && !net->has_int8_backbones()) install_int8_from_stream(net, run, prep, stream);
     StreamingEstimator estimator(net, config.data, prep, config.infer);
-    ProgressBar bar("bench N=" + std::to_string(n),
+    ProgressBar bar("bench " + run.label + " N=" + std::to_string(n),
                     T + 2 * options.warmup + options.frames + options.clip_repetitions, "steps", progress);
     const StreamedDrive d = stream_frames(estimator, stream, options, T, bar);
     BenchResult r;
+    r.precision = run.label;
+    r.backbone_precision = run.int8 ? "int8" : config.model.precision;
+    r.heads_precision = config.infer.heads_precision;
+    r.int8_full_range = model::int8_full_range();
     r.objects = n;
     r.stream_ms = spread_of(d.total_ms);
     r.stages = median_stages(d.stages, n);
@@ -259,6 +325,42 @@ BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& option
                                 std::abs(static_cast<double>(d.last.objects[o].score) - scores[o].item<double>()));
     report.results.push_back(r);
   }
+}
+
+}  // namespace
+
+std::string cpu_class() {
+  if (model::cpu_has_flag("avx512f")) {
+    const bool vnni = model::cpu_has_flag("avx512_vnni"), bf16 = model::cpu_has_flag("avx512_bf16");
+    return std::string("avx512") + (vnni ? "-vnni" : "") + (bf16 ? "-bf16" : "");
+  }
+  return model::cpu_has_flag("avx2") ? "avx2" : "other";
+}
+
+BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& options, bool progress) {
+  if (options.frames < 1 || options.clip_repetitions < 1 || options.warmup < 0)
+    throw Error("bench: expected frames >= 1, clip repetitions >= 1, warm-up >= 0");
+  at::set_num_threads(std::max(1, config.train.threads));
+  BenchReport report;
+  report.input_size = config.model.input_size;
+  report.clip_length = config.data.clip_length;
+  report.backbone_width = config.model.backbone_width;
+  report.threads = at::get_num_threads();
+  report.precision = config.model.precision;
+  report.heads_precision = config.infer.heads_precision;
+  report.flow_method = config.prep.flow.method;
+  report.lanes_source = "detect";
+  report.cpu = model::cpu_description();
+  report.cpu_class = cpu_class();
+  report.commit = source_commit();
+  const std::vector<PrecisionRun> runs = precision_runs(config, options.precisions, report.skipped);
+  const bool bf16 = std::any_of(runs.begin(), runs.end(), [](const PrecisionRun& r) {
+    return r.config.model.precision == "bf16" || r.config.infer.heads_precision == "bf16";
+  });
+  report.machine = model::measure_machine_rate(bf16);
+  if (std::any_of(runs.begin(), runs.end(), [](const PrecisionRun& r) { return r.int8; }))
+    report.machine.int8_conv3x3_gops = model::measure_int8_conv_gops(model::int8_full_range());
+  for (const PrecisionRun& run : runs) bench_precision(run, options, progress, report);
   return report;
 }
 
@@ -267,7 +369,7 @@ namespace {
 // GFLOP and GFLOP/s of the stages that do arithmetic, one row per N.
 std::string stage_rate_table(const BenchReport& rep) {
   std::string out = "\nstreaming, GFLOP per new frame and GFLOP/s achieved (machine peak above):\n";
-  out += "   N | V backbone    | M backbone    | G backbone    | LSTM proj     | heads         | clip from scratch\n";
+  out += "prec    N | V backbone    | M backbone    | G backbone    | LSTM proj     | heads         | per new frame | clip from scratch\n";
   char line[512];
   auto cell = [](double flops, double ms) {
     char c[64];
@@ -277,10 +379,11 @@ std::string stage_rate_table(const BenchReport& rep) {
   for (const auto& r : rep.results) {
     const auto& s = r.stages;
     const auto& f = r.flops;
-    std::snprintf(line, sizeof line, "%4d | %s | %s | %s | %s | %s | %s\n", r.objects,
+    std::snprintf(line, sizeof line, "%-6s %2d | %s | %s | %s | %s | %s | %s | %s\n", r.precision.c_str(), r.objects,
                   cell(f.frame_backbone, s.frame_backbone_ms).c_str(), cell(f.flow_backbone, s.flow_backbone_ms).c_str(),
                   cell(f.semantic_backbone, s.semantic_backbone_ms).c_str(), cell(f.lstm, s.lstm_ms).c_str(),
-                  cell(f.heads, s.heads_ms).c_str(), cell(f.clip, r.clip_ms.median).c_str());
+                  cell(f.heads, s.heads_ms).c_str(), cell(f.per_frame(), r.stream_ms.median).c_str(),
+                  cell(f.clip, r.clip_ms.median).c_str());
     out += line;
   }
   return out;
@@ -297,25 +400,31 @@ std::string bench_table(const BenchReport& rep) {
                 rep.input_size, rep.clip_length, rep.backbone_width, rep.parameters / 1e6, rep.threads,
                 rep.precision.c_str(), rep.heads_precision.c_str(), rep.flow_method.c_str(), rep.lanes_source.c_str());
   out += line;
-  std::snprintf(line, sizeof line, "CPU %s, commit %s; measured here: SGEMM %.0f GFLOP/s, 3x3 convolution %.0f GFLOP/s, bf16 GEMM %s\n\n",
-                rep.cpu.c_str(), rep.commit.c_str(), rep.machine.sgemm_gflops, rep.machine.conv3x3_gflops,
+  std::snprintf(line, sizeof line, "CPU %s [class %s], commit %s; measured here: SGEMM %.0f GFLOP/s, 3x3 convolution %.0f GFLOP/s, bf16 GEMM %s, int8 3x3 convolution %s\n",
+                rep.cpu.c_str(), rep.cpu_class.c_str(), rep.commit.c_str(), rep.machine.sgemm_gflops, rep.machine.conv3x3_gflops,
                 rep.machine.bf16_gemm_gflops > 0 ? (std::to_string(static_cast<int>(rep.machine.bf16_gemm_gflops)) + " GFLOP/s").c_str()
-                                                 : "not measured (fp32 run, or no bf16 kernels on this CPU)");
+                                                 : "not measured (fp32 run, or no bf16 kernels on this CPU)",
+                rep.machine.int8_conv3x3_gops > 0 ? (std::to_string(static_cast<int>(rep.machine.int8_conv3x3_gops)) + " GOP/s").c_str()
+                                                  : "not measured");
   out += line;
-  out += "   N | clip ms (median [min, max]) | clip+new inputs ms | stream ms/frame (median [p25, p75]) |   FPS | speed-up | max |diff|\n";
-  out += "-----|-----------------------------|--------------------|-------------------------------------|-------|----------|----------\n";
+  for (const auto& s : rep.skipped) out += "skipped " + s + "\n";
+  out += "\n";
+  out += "prec    N | backbones heads | clip ms (median [min, max]) | clip+new inputs ms | stream ms/frame (median [p25, p75]) |   FPS | speed-up | max |diff|\n";
+  out += "----------|-----------------|-----------------------------|--------------------|-------------------------------------|-------|----------|----------\n";
   for (const auto& r : rep.results) {
-    std::snprintf(line, sizeof line, "%4d | %8.1f [%7.1f, %7.1f]    | %18.1f | %8.1f [%7.1f, %7.1f]            | %5.1f | %7.1fx | %.2e\n",
-                  r.objects, r.clip_ms.median, r.clip_ms.min, r.clip_ms.max, r.clip_e2e_ms, r.stream_ms.median,
+    std::snprintf(line, sizeof line, "%-6s %2d | %-9s %-5s | %8.1f [%7.1f, %7.1f]    | %18.1f | %8.1f [%7.1f, %7.1f]            | %5.1f | %7.1fx | %.2e\n",
+                  r.precision.c_str(), r.objects,
+                  (r.backbone_precision == "int8" && !r.int8_full_range ? std::string("int8(7b)") : r.backbone_precision).c_str(),
+                  r.heads_precision.c_str(), r.clip_ms.median, r.clip_ms.min, r.clip_ms.max, r.clip_e2e_ms, r.stream_ms.median,
                   r.stream_ms.p25, r.stream_ms.p75, 1000.0 / r.stream_ms.median, r.speedup, r.max_abs_diff);
     out += line;
   }
   out += "\nstreaming, per stage (median ms per new frame):\n";
-  out += "   N |  resize |   flow |  lanes | V backbone | M backbone | G backbone |   clip |   ROI |  LSTM proj | gather |  heads | ROI computed\n";
+  out += "prec    N |  resize |   flow |  lanes | V backbone | M backbone | G backbone |   clip |   ROI |  LSTM proj | gather |  heads | ROI computed\n";
   for (const auto& r : rep.results) {
     const auto& s = r.stages;
-    std::snprintf(line, sizeof line, "%4d | %7.1f | %6.1f | %6.1f | %10.1f | %10.1f | %10.1f | %6.1f | %5.1f | %10.1f | %6.1f | %6.1f | %d\n",
-                  r.objects, s.resize_ms, s.flow_ms, s.lanes_ms, s.frame_backbone_ms, s.flow_backbone_ms,
+    std::snprintf(line, sizeof line, "%-6s %2d | %7.1f | %6.1f | %6.1f | %10.1f | %10.1f | %10.1f | %6.1f | %5.1f | %10.1f | %6.1f | %6.1f | %d\n",
+                  r.precision.c_str(), r.objects, s.resize_ms, s.flow_ms, s.lanes_ms, s.frame_backbone_ms, s.flow_backbone_ms,
                   s.semantic_backbone_ms, s.clip_ms, s.roi_ms, s.lstm_ms, s.gather_ms, s.heads_ms, s.roi_computed);
     out += line;
   }
@@ -331,7 +440,12 @@ std::string bench_json(const BenchReport& rep) {
   json results = json::array();
   for (const auto& r : rep.results) {
     const auto& s = r.stages;
-    results.push_back({{"objects", r.objects},
+    results.push_back({{"precision", r.precision},
+                       {"backbone_precision", r.backbone_precision},
+                       {"heads_precision", r.heads_precision},
+                       {"int8_activations", r.backbone_precision == "int8" ? (r.int8_full_range ? "8-bit" : "7-bit") : ""},
+                       {"objects", r.objects},
+                       {"gflop_per_frame", r.flops.per_frame() / 1e9},
                        {"clip_ms", r.clip_ms.median},
                        {"clip_ms_spread", spread(r.clip_ms)},
                        {"clip_e2e_ms", r.clip_e2e_ms},
@@ -365,7 +479,11 @@ std::string bench_json(const BenchReport& rep) {
   const auto& m = rep.machine;
   json doc{{"commit", rep.commit},
            {"cpu", rep.cpu},
-           {"machine_gflops", {{"sgemm", m.sgemm_gflops}, {"conv3x3", m.conv3x3_gflops}, {"bf16_gemm", m.bf16_gemm_gflops}}},
+           {"cpu_class", rep.cpu_class},
+           {"skipped", rep.skipped},
+           {"machine_gflops",
+            {{"sgemm", m.sgemm_gflops}, {"conv3x3", m.conv3x3_gflops}, {"bf16_gemm", m.bf16_gemm_gflops},
+             {"int8_conv3x3", m.int8_conv3x3_gops}}},
            {"results", results},
            {"config",
             {{"input_size", rep.input_size},

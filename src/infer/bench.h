@@ -18,6 +18,11 @@ namespace toi::infer {
 
 struct BenchOptions {
   std::vector<int> objects{5, 10};  // N values
+  // Precisions run side by side, each on the same random weights: fp32 (everything), bf16
+  // (backbones, LSTM projection and heads), int8 (int8 backbones calibrated on the stream's own
+  // first T frames; heads bf16 where the CPU has native bf16, else fp32), all (those this CPU
+  // runs). Empty: the config's model.precision and infer.heads_precision, as given.
+  std::vector<std::string> precisions;
   int frames = 10;             // streaming frames measured (after the ring buffer is full)
   int warmup = 2;              // warm-up pushes / clip forwards before measuring
   int clip_repetitions = 3;    // measured clip forwards per N
@@ -37,9 +42,13 @@ struct StageFlops {
   double lstm = 0;   // layer-1 input projections of the new frame's N boxes, both streams
   double heads = 0;  // everything after the per-frame stages (attentions, DISG, LSTM recurrence, TRG, OIE)
   double clip = 0;   // ImportanceNet::forward on the whole clip
+  double per_frame() const { return frame_backbone + flow_backbone + semantic_backbone + lstm + heads; }
 };
 
 struct BenchResult {
+  std::string precision;       // the label run (fp32 | bf16 | int8 | config)
+  std::string backbone_precision, heads_precision;  // what it ran: fp32 | bf16 | int8; fp32 | bf16
+  bool int8_full_range = true; // int8: 8-bit activations (VNNI) or 7-bit
   int objects = 0;
   Spread clip_ms;              // forward on a prepared clip (the paper's ms/clip)
   double clip_e2e_ms = 0;      // clip_ms median + the new frame's flow, lanes and resize
@@ -56,11 +65,16 @@ struct BenchReport {
   std::string precision, heads_precision, flow_method, lanes_source;
   int64_t parameters = 0;
   std::string cpu, commit;     // model::cpu_description(); `git describe` of the source tree
+  std::string cpu_class;       // avx512-vnni-bf16 | avx512-vnni | avx512 | avx2 | other (cpu_class())
+  std::vector<std::string> skipped;  // precisions asked for that this CPU or LibTorch cannot run, with why
   model::MachineRate machine;  // measured in this process before the runs
 };
 
 // Runs the benchmark with `config` (model, data.clip_length, prep, infer); random weights.
 BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& options, bool progress = true);
+
+// The CPU class the targets of docs/inference.md are given for, from /proc/cpuinfo.
+std::string cpu_class();
 
 std::string bench_table(const BenchReport& report);  // human-readable table
 std::string bench_json(const BenchReport& report);   // {"results": [...], "config": {...}}

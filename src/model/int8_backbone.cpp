@@ -97,9 +97,13 @@ bool int8_full_range() {
   return has_vnni_isa_cap() && (cpu_has_flag("avx512_vnni") || cpu_has_flag("avx_vnni") || cpu_has_flag("amx_int8"));
 }
 
-void use_onednn_qengine() {
+bool onednn_qengine_available() {
   const auto& engines = at::globalContext().supportedQEngines();
-  if (std::find(engines.begin(), engines.end(), at::QEngine::ONEDNN) == engines.end())
+  return std::find(engines.begin(), engines.end(), at::QEngine::ONEDNN) != engines.end();
+}
+
+void use_onednn_qengine() {
+  if (!onednn_qengine_available())
     throw Error("model.precision=int8: this LibTorch has no ONEDNN quantized engine (Debian's libtorch-dev 1.13 has)");
   if (at::globalContext().qEngine() != at::QEngine::ONEDNN) at::globalContext().setQEngine(at::QEngine::ONEDNN);
 }

@@ -41,6 +41,7 @@ bool int8_full_range();
 
 // Throws toi::Error when this LibTorch has no ONEDNN quantized engine; selects it otherwise.
 void use_onednn_qengine();
+bool onednn_qengine_available();
 
 class Int8Backbone {
  public:
