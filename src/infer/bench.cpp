@@ -194,7 +194,7 @@ model::ModelOutput clip_from_scratch(model::ImportanceNet& net, const StreamedDr
 // FLOPs of each streaming stage for one new frame with N new boxes, and of the whole clip.
 StageFlops stage_flops(const model::ModelConfig& c, int clip_length, int objects) {
   StageFlops f;
-  for (const auto& [part, flops] : model::flops_per_clip(c, clip_length, objects)) {
+  for (const auto& [part, flops] : model::flops_per_clip(c, clip_length, objects, /*inference=*/true)) {
     f.clip += flops;
     if (part == "lstm_projection") f.lstm = flops / clip_length;  // the new frame's N boxes
     else if (part != "backbones") f.heads += flops;

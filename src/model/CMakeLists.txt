@@ -16,6 +16,7 @@ toi_library(toi_model TORCH
     lstm.cpp
     object_features.cpp
     guidance.cpp
+    folded_spatial.cpp
     estimation.cpp
     importance_net.cpp
     weights.cpp

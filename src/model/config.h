@@ -80,6 +80,8 @@ struct ModelConfig {
 
   // ---- execution ----
   bool channels_last = true;   // backbones in channels-last memory format (oneDNN, ~4x faster here)
+  bool fold_heads = true;      // inference (eval mode, no grad): the spatial path's output projections
+                               // folded into DISG's query and the OIE linear (model/folded_spatial.h)
   std::string precision = "fp32";  // fp32 | bf16: autocast of the per-frame stages (backbones, LSTM input projection) |
                                    // int8: backbones in int8 at inference (RUN/int8_calibration.json from
                                    // `toi calibrate`; model/int8_backbone.h), the rest fp32; training runs fp32
@@ -132,6 +134,7 @@ struct ModelConfig {
     v.field("aux_weight", aux_weight, "Li: weight of the auxiliary ego action + trajectory loss");
     v.choice("saliency_method", saliency_method, {"spectral", "fine_grained"}, "saliency row: OpenCV static saliency method");
     v.field("channels_last", channels_last, "backbones in channels-last memory format");
+    v.field("fold_heads", fold_heads, "inference: fold the spatial path's output projections into DISG's query and the OIE linear");
     v.choice("precision", precision, {"fp32", "bf16", "int8"},
              "precision of the per-frame stages: backbones and the LSTM input projection (bf16), or int8 "
              "backbones at inference (needs `toi calibrate --run RUN`)");

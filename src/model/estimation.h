@@ -16,6 +16,8 @@ class ObjectImportanceEstimationImpl : public torch::nn::Module {
   torch::Tensor spatial_embedding(const torch::Tensor& f_ois);
   // z: [B, N, H] the summed object feature -> logits [B, N, 2] = MLP(H -> 128 -> 2)(z).
   torch::Tensor forward(const torch::Tensor& z);
+  torch::nn::Linear spatial_linear() const { return spatial_linear_; }
+  torch::nn::LayerNorm spatial_norm() const { return spatial_norm_; }
 
  private:
   torch::nn::Linear spatial_linear_{nullptr};  // Linear(2C*R*R, H)

@@ -25,6 +25,28 @@ torch::Tensor intention_mask(const torch::Tensor& intention, int64_t h, int64_t 
   return masks.index_select(0, which).unsqueeze(1).expand({intention.size(0), h, w}).contiguous();
 }
 
+torch::Tensor attention_heads(torch::nn::MultiheadAttention attention, const torch::Tensor& q, const torch::Tensor& k,
+                              const torch::Tensor& v) {
+  namespace F = torch::nn::functional;
+  const int64_t e = q.size(2), heads = attention->options.num_heads(), head_dim = e / heads;
+  const int64_t lq = q.size(0), n = q.size(1);
+  auto heads_first = [&](const torch::Tensor& x) {  // [L, V, E] -> [V*heads, L, hd]
+    return x.contiguous().view({x.size(0), n * heads, head_dim}).transpose(0, 1);
+  };
+  torch::Tensor weights = F::softmax(torch::bmm(heads_first(q), heads_first(k).transpose(1, 2)), -1);
+  weights = F::dropout(weights, F::DropoutFuncOptions().p(attention->options.dropout()).training(attention->is_training()));
+  torch::Tensor out = torch::bmm(weights, heads_first(v));  // [V*heads, Lq, hd]
+  return out.transpose(0, 1).contiguous().view({lq, n, e});
+}
+
+std::vector<torch::Tensor> scene_keys_values(torch::nn::MultiheadAttention attention, const torch::Tensor& kv,
+                                             const torch::Tensor& clip_index) {
+  const int64_t e = attention->options.embed_dim();
+  return torch::nn::functional::linear(kv, attention->in_proj_weight.slice(0, e), attention->in_proj_bias.slice(0, e))
+      .index_select(1, clip_index)
+      .chunk(2, -1);
+}
+
 namespace {
 
 // torch::nn::MultiheadAttention (LibTorch 1.13's multi_head_attention_forward, same operations
@@ -35,20 +57,12 @@ namespace {
 torch::Tensor shared_scene_attention(torch::nn::MultiheadAttention attention, const torch::Tensor& q,
                                      const torch::Tensor& kv, const torch::Tensor& clip_index) {
   namespace F = torch::nn::functional;
-  const int64_t e = q.size(2), heads = attention->options.num_heads(), head_dim = e / heads;
-  const int64_t lq = q.size(0), v = q.size(1), lk = kv.size(0);
+  const int64_t e = q.size(2), head_dim = e / attention->options.num_heads();
   const torch::Tensor& w = attention->in_proj_weight;
   const torch::Tensor& b = attention->in_proj_bias;
   torch::Tensor query = F::linear(q, w.slice(0, 0, e), b.slice(0, 0, e)) * (1.0 / std::sqrt(head_dim));
-  auto key_value = F::linear(kv, w.slice(0, e), b.slice(0, e))  // [Lk, B, 2E], once per clip
-                       .index_select(1, clip_index).chunk(2, -1);  // 2 x [Lk, V, E]
-  auto heads_first = [&](const torch::Tensor& x, int64_t len) {   // [L, V, E] -> [V*heads, L, hd]
-    return x.contiguous().view({len, v * heads, head_dim}).transpose(0, 1);
-  };
-  torch::Tensor weights = F::softmax(torch::bmm(heads_first(query, lq), heads_first(key_value[0], lk).transpose(1, 2)), -1);
-  weights = F::dropout(weights, F::DropoutFuncOptions().p(attention->options.dropout()).training(attention->is_training()));
-  torch::Tensor out = torch::bmm(weights, heads_first(key_value[1], lk));  // [V*heads, Lq, hd]
-  out = out.transpose(0, 1).contiguous().view({lq, v, e});
+  const auto key_value = scene_keys_values(attention, kv, clip_index);  // 2 x [Lk, V, E]
+  torch::Tensor out = attention_heads(attention, query, key_value[0], key_value[1]);
   return F::linear(out, attention->out_proj->weight, attention->out_proj->bias);
 }
 
@@ -65,15 +79,19 @@ DriverIntentionSemanticsGuidanceImpl::DriverIntentionSemanticsGuidanceImpl(const
 torch::Tensor DriverIntentionSemanticsGuidanceImpl::forward(const torch::Tensor& f_os, const torch::Tensor& scene_maps,
                                                             const torch::Tensor& yaw_rate,
                                                             const torch::Tensor& clip_index) {
+  torch::Tensor q = f_os.transpose(0, 1);  // [R*R, V, 2C]
+  return shared_scene_attention(attention_, q, scene_tokens(scene_maps, yaw_rate), clip_index).transpose(0, 1) + f_os;
+}
+
+torch::Tensor DriverIntentionSemanticsGuidanceImpl::scene_tokens(const torch::Tensor& scene_maps,
+                                                                 const torch::Tensor& yaw_rate) {
   torch::Tensor fs = project_->forward(scene_maps);  // f_s: [B, 2C, h, w]
   if (config_.use_intention) {
     torch::Tensor m = intention_mask(intention_class(yaw_rate, config_.beta), fs.size(2), fs.size(3),
                                      config_.mask_a, config_.mask_b);
     fs = fs * m.to(fs.device(), fs.scalar_type()).unsqueeze(1);  // f_{i-s}
   }
-  torch::Tensor kv = fs.flatten(2).permute({2, 0, 1});  // [h*w, B, 2C]
-  torch::Tensor q = f_os.transpose(0, 1);                 // [R*R, V, 2C]
-  return shared_scene_attention(attention_, q, kv, clip_index).transpose(0, 1) + f_os;
+  return fs.flatten(2).permute({2, 0, 1});  // [h*w, B, 2C]
 }
 
 torch::Tensor lanes_relative_to_objects(const torch::Tensor& lanes, const torch::Tensor& lane_valid,

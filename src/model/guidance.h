@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <string>
+#include <vector>
 
 #include "model/config.h"
 
@@ -25,6 +26,9 @@ class DriverIntentionSemanticsGuidanceImpl : public torch::nn::Module {
   // = MHCA(query f_{o,s}, key/value f_{i-s} = conv1x1(scene) * m) + f_{o,s}.
   torch::Tensor forward(const torch::Tensor& f_os, const torch::Tensor& scene_maps,
                         const torch::Tensor& yaw_rate, const torch::Tensor& clip_index);
+  // f_{i-s} as attention tokens: scene_maps [B, C, h, w], yaw_rate [B] -> [h*w, B, 2C].
+  torch::Tensor scene_tokens(const torch::Tensor& scene_maps, const torch::Tensor& yaw_rate);
+  torch::nn::MultiheadAttention attention() const { return attention_; }
 
  private:
   ModelConfig config_;
@@ -32,6 +36,16 @@ class DriverIntentionSemanticsGuidanceImpl : public torch::nn::Module {
   torch::nn::MultiheadAttention attention_{nullptr};     // MHCA(2C, 8)
 };
 TORCH_MODULE(DriverIntentionSemanticsGuidance);
+
+// Multi-head attention up to (not including) its output projection, on projected inputs:
+// q [Lq, V, E] already scaled by 1 / sqrt(E / heads), k / v [Lk, V, E] -> [Lq, V, E] (the heads'
+// outputs concatenated); dropout as the module's options and mode say.
+torch::Tensor attention_heads(torch::nn::MultiheadAttention attention, const torch::Tensor& q, const torch::Tensor& k,
+                              const torch::Tensor& v);
+// The scene's keys and values, projected once per clip and gathered per object:
+// kv [Lk, B, E], clip_index [V] -> 2 x [Lk, V, E].
+std::vector<torch::Tensor> scene_keys_values(torch::nn::MultiheadAttention attention, const torch::Tensor& kv,
+                                             const torch::Tensor& clip_index);
 
 // L relative to each object's bottom-centre at the last frame: lanes [B, L, P, 2] (x, y) / S,
 // lane_valid [B, L], boxes_last [B, N, 4] input px -> [B, N, L*P*2]; missing lanes stay 0.

@@ -297,7 +297,12 @@ ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
   torch::Tensor valid_f = valid.unsqueeze(2).to(torch::kFloat);
 
   torch::Tensor u, temporal, g;  // [B, N, H] each when present
-  if (spatial_) {
+  if (spatial_ && folds_spatial()) {
+    u = scatter_valid(folded_->embedding(*ofe_, disg_ ? disg_module_.get() : nullptr, *oie_,
+                                         pack_valid(in.frame_roi_mean, flat_valid), pack_valid(in.flow_roi_mean, flat_valid),
+                                         in.semantic_maps, in.yaw_rate, clip_index),
+                      valid);
+  } else if (spatial_) {
     torch::Tensor f_os = ofe_->spatial(pack_valid(in.frame_roi_mean, flat_valid), pack_valid(in.flow_roi_mean, flat_valid));
     torch::Tensor f_ois = disg_ ? disg_module_->forward(f_os, in.semantic_maps, in.yaw_rate, clip_index) : f_os;
     u = scatter_valid(oie_->spatial_embedding(f_ois), valid);
@@ -336,6 +341,10 @@ ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
 }
 
 ModelOutput ImportanceNetImpl::forward(const ClipBatch& batch) { return heads(prepare(batch)); }
+
+bool ImportanceNetImpl::folds_spatial() const {
+  return config_.fold_heads && spatial_ && !baseline_ && !is_training() && !torch::GradMode::is_enabled();
+}
 
 torch::Device device_of(const ModelConfig& config, int local_rank) {
   if (config.device == "cpu") return torch::kCPU;

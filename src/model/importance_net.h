@@ -52,6 +52,7 @@
 #include "model/lstm.h"
 #include "model/object_features.h"
 #include "model/estimation.h"
+#include "model/folded_spatial.h"
 
 namespace toi::model {
 
@@ -97,6 +98,8 @@ class ImportanceNetImpl : public torch::nn::Module {
   bool computes_projection() const { return temporal_; }
   bool computes_flow() const { return flow_; }
   bool computes_scene() const { return disg_; }
+  // Whether heads() now runs the folded spatial path (model.fold_heads, eval mode, no grad).
+  bool folds_spatial() const;
 
   // ---- int8 backbones (model.precision int8; model/int8_backbone.h) --------------------------
   // Installs int8 copies of the backbones made from their current weights, one per kind in
@@ -144,6 +147,7 @@ class ImportanceNetImpl : public torch::nn::Module {
   std::vector<ObjectImportanceEstimation> member_oies_;
   EgoEncoder ego_encoder_{nullptr};
   ObjectImportanceEstimation oie_{nullptr};
+  std::shared_ptr<FoldedSpatialPath> folded_ = std::make_shared<FoldedSpatialPath>();  // inference only
 };
 TORCH_MODULE(ImportanceNet);
 

@@ -28,7 +28,7 @@ double resnet18_macs(int64_t w, int64_t s) {
   return macs;
 }
 
-std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& c, int64_t t, int64_t n) {
+std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& c, int64_t t, int64_t n, bool inference) {
   if (is_table2_kind(c.kind)) {
     const BaselineNeeds needs = baseline_needs(c);
     const double images = needs.images() ? (needs.flow ? 2.0 : 1.0) * t : 0.0;
@@ -46,13 +46,17 @@ std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& c,
   auto add = [&](const char* name, double macs) { parts.emplace_back(name, 2.0 * macs); };
   const double images = (spatial || temporal ? 2.0 * t : 0.0) + (disg && c.use_semantics ? 1.0 : 0.0);
   add("backbones", images * resnet18_macs(c.backbone_width, c.input_size));
-  if (spatial) add("spatial_attention", n * attention_macs(cells, cells, 2 * ch));
+  // Folded (model/folded_spatial.h): no output projection of the spatial attention nor of DISG's,
+  // and the OIE linear reads [a_d, a_s] (twice the inputs with DISG).
+  const bool folded = inference && c.fold_heads && spatial && !is_table2_kind(c.kind);
+  const double e = 2 * ch, out_proj = cells * e * e;
+  if (spatial) add("spatial_attention", n * (attention_macs(cells, cells, e) - (folded ? out_proj : 0.0)));
   if (disg) {
     // 1x1 conv and the key / value projections once per clip; queries, scores and output per object.
-    const double e = 2 * ch;
-    add("disg", ch * e * map_cells + 2 * map_cells * e * e + n * (2 * cells * e * e + 2 * cells * map_cells * e));
+    add("disg", ch * e * map_cells + 2 * map_cells * e * e +
+                    n * (2 * cells * e * e + 2 * cells * map_cells * e - (folded ? out_proj : 0.0)));
   }
-  if (spatial) add("oie_spatial_linear", n * 2 * ch * cells * h);
+  if (spatial) add("oie_spatial_linear", n * (folded && disg ? 2.0 : 1.0) * e * cells * h);
   if (temporal) {
     add("lstm_projection", 2.0 * n * t * ch * cells * 4 * h);
     add("lstm_recurrence", 2.0 * n * t * (4 * h * h * (2 * c.lstm_layers - 1)));

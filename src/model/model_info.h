@@ -24,8 +24,10 @@ struct ModelInfo {
 ModelInfo describe_model(const ModelConfig& config, int64_t clip_length, int64_t objects);
 
 // FLOPs (2 x multiply-adds of convolutions, matrix products and attention) of one clip.
+// inference: as eval mode without grad runs it (model.fold_heads: the spatial path folded,
+// model/folded_spatial.h); else as training runs it.
 std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& config, int64_t clip_length,
-                                                           int64_t objects);
+                                                           int64_t objects, bool inference = false);
 // Multiply-adds of one ResNet18 (no avgpool / fc) image of size S x S at stage-1 width w.
 double resnet18_macs(int64_t width, int64_t size);
 

@@ -25,6 +25,7 @@ class ObjectFeatureExtractorImpl : public torch::nn::Module {
                          const torch::Tensor& valid);
 
   Lstm frame_lstm() const { return frame_lstm_; }
+  torch::nn::MultiheadAttention spatial_attention() const { return spatial_attention_; }
   Lstm flow_lstm() const { return flow_lstm_; }
 
  private:

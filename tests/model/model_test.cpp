@@ -564,3 +564,44 @@ TEST(AblationConfigs, EveryRowLoadsAndRuns) {
 
 }  // namespace
 }  // namespace toi::model
+
+namespace toi::model {
+namespace {
+
+// model/folded_spatial.h: at inference the spatial path's output projections are folded into
+// DISG's query and the OIE linear; scores stay those of the unfolded path (grad recorded).
+TEST(FoldedSpatialPath, EqualsTheUnfoldedHeadsAndRefoldsWhenWeightsChange) {
+  for (bool disg : {true, false}) {
+    ModelConfig config = test::tiny_config();
+    config.use_disg = disg;
+    torch::manual_seed(11);
+    ImportanceNet net(config);
+    net->eval();
+    const ClipBatch batch = test::random_batch(config, 2, 4, test::tiny_clip_length(), {3, 2});
+    const HeadInputs in = [&] {
+      torch::NoGradGuard no_grad;
+      return net->prepare(batch);
+    }();
+    const torch::Tensor unfolded = net->heads(in).scores.detach();  // grad mode on: the unfolded path
+    EXPECT_FALSE(net->folds_spatial());
+    torch::NoGradGuard no_grad;
+    ASSERT_TRUE(net->folds_spatial());
+    const torch::Tensor folded = net->heads(in).scores;
+    EXPECT_LT((folded - unfolded).abs().max().item<double>(), 1e-5) << "disg " << disg;
+    EXPECT_FALSE(torch::equal(folded, torch::zeros_like(folded)));
+    // A weight change (as an optimiser step makes) refolds: still equal.
+    for (auto& p : net->named_parameters())
+      if (p.key().find("spatial_attention.out_proj.weight") != std::string::npos) p.value().add_(torch::randn_like(p.value()) * 0.2);
+    const torch::Tensor folded2 = net->heads(in).scores;
+    torch::Tensor unfolded2;
+    {
+      torch::AutoGradMode grad(true);
+      unfolded2 = net->heads(in).scores.detach();
+    }
+    EXPECT_FALSE(torch::allclose(folded2, folded));
+    EXPECT_LT((folded2 - unfolded2).abs().max().item<double>(), 1e-5) << "disg " << disg;
+  }
+}
+
+}  // namespace
+}  // namespace toi::model

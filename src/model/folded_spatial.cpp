@@ -1,0 +1,77 @@
+#include "model/folded_spatial.h"
+
+#include <cmath>
+
+#include "model/fp32_ops.h"
+
+namespace toi::model {
+namespace {
+
+namespace F = torch::nn::functional;
+
+double query_scaling(const torch::nn::MultiheadAttention& a) {
+  return 1.0 / std::sqrt(static_cast<double>(a->options.embed_dim() / a->options.num_heads()));
+}
+
+// [R*R, V, E] heads' outputs -> [V, E*R*R] in the OIE's (channel, cell) order.
+torch::Tensor channel_major(const torch::Tensor& x) { return x.permute({1, 2, 0}).flatten(1); }
+
+}  // namespace
+
+void FoldedSpatialPath::refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
+                               ObjectImportanceEstimationImpl& oie) {
+  torch::NoGradGuard no_grad;
+  const auto sa = ofe.spatial_attention();
+  const torch::Tensor& wu = oie.spatial_linear()->weight;  // [H, E*R*R]
+  const auto dtype = wu.scalar_type();
+  const int64_t e = sa->options.embed_dim(), h = wu.size(0), cells = wu.size(1) / e;
+  const torch::Tensor w3 = wu.to(torch::kFloat).view({h, e, cells}).permute({0, 2, 1});  // [H, R*R, E]
+  auto fold = [&](const torch::Tensor& wo) {  // W_u,c W_o for every cell c -> [H, E*R*R]
+    return torch::matmul(w3, wo.to(torch::kFloat)).permute({0, 2, 1}).reshape({h, e * cells});
+  };
+  const torch::Tensor wo_s = sa->out_proj->weight, bo_s = sa->out_proj->bias.to(torch::kFloat);
+  torch::Tensor out_bias = bo_s;
+  if (disg) {
+    const auto da = disg->attention();
+    const torch::Tensor wq = da->in_proj_weight.slice(0, 0, e).to(torch::kFloat);
+    query_weight_ = wq.matmul(wo_s.to(torch::kFloat)).to(dtype);
+    query_bias_ = (wq.matmul(bo_s) + da->in_proj_bias.slice(0, 0, e).to(torch::kFloat)).to(dtype);
+    oie_weight_ = torch::cat({fold(da->out_proj->weight), fold(wo_s)}, 1).to(dtype).contiguous();
+    out_bias = out_bias + da->out_proj->bias.to(torch::kFloat);
+  } else {
+    oie_weight_ = fold(wo_s).to(dtype).contiguous();
+  }
+  oie_bias_ = (oie.spatial_linear()->bias.to(torch::kFloat) + w3.sum(1).matmul(out_bias)).to(dtype);
+  ++folds_;
+}
+
+torch::Tensor FoldedSpatialPath::embedding(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
+                                           ObjectImportanceEstimationImpl& oie, const torch::Tensor& frame_roi_mean,
+                                           const torch::Tensor& flow_roi_mean, const torch::Tensor& semantic_maps,
+                                           const torch::Tensor& yaw_rate, const torch::Tensor& clip_index) {
+  const auto sa = ofe.spatial_attention();
+  TensorStamp stamp = tensor_stamp({&sa->out_proj->weight, &sa->out_proj->bias, &oie.spatial_linear()->weight,
+                                     &oie.spatial_linear()->bias});
+  if (disg) {
+    const auto da = disg->attention();
+    const TensorStamp d = tensor_stamp({&da->in_proj_weight, &da->in_proj_bias, &da->out_proj->weight, &da->out_proj->bias});
+    stamp.insert(stamp.end(), d.begin(), d.end());
+  }
+  if (!oie_weight_.defined() || stamp != stamp_) {
+    refold(ofe, disg, oie);
+    stamp_ = std::move(stamp);
+  }
+  torch::Tensor x = torch::cat({frame_roi_mean, flow_roi_mean}, 1).flatten(2).permute({2, 0, 1});  // [R*R, V, 2C]
+  auto qkv = F::linear(x, sa->in_proj_weight, sa->in_proj_bias).chunk(3, -1);
+  torch::Tensor a_s = attention_heads(sa, qkv[0] * query_scaling(sa), qkv[1], qkv[2]);  // [R*R, V, 2C]
+  torch::Tensor inputs = channel_major(a_s);                                             // [V, 2C*R*R]
+  if (disg) {
+    const auto da = disg->attention();
+    const auto kv = scene_keys_values(da, disg->scene_tokens(semantic_maps, yaw_rate), clip_index);
+    torch::Tensor q = F::linear(a_s, query_weight_, query_bias_) * query_scaling(da);
+    inputs = torch::cat({channel_major(attention_heads(da, q, kv[0], kv[1])), inputs}, 1);  // [V, 2 * 2C*R*R]
+  }
+  return torch::relu(layer_norm_fp32(oie.spatial_norm(), F::linear(inputs, oie_weight_, oie_bias_)));
+}
+
+}  // namespace toi::model

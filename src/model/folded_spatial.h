@@ -1,0 +1,44 @@
+#pragma once
+// The spatial path of ImportanceNet at inference (eval mode, no grad recorded), with its linear
+// maps folded together. Unfolded, every object pays three 100 x 1024 x 1024 products after the
+// spatial attention: its output projection W_o^s, DISG's query projection W_q, DISG's output
+// projection W_o^d, then the OIE Linear(2C*R*R, H) W_u. Since
+//   f_os = W_o^s a_s + b_o^s                      (a_s: the spatial heads' outputs, [R*R, 2C])
+//   f_ois = W_o^d a_d + b_o^d + f_os              (a_d: DISG's heads' outputs)
+//   q_d = W_q f_os + b_q = (W_q W_o^s) a_s + (W_q b_o^s + b_q)
+//   W_u vec(f_ois) = Σ_c (W_u,c W_o^d) a_d[c] + Σ_c (W_u,c W_o^s) a_s[c] + W_u vec(b_o^d + b_o^s)
+// the folded path computes q_d with one product of the same size and u with one Linear over
+// [a_d, a_s] (2 x 2C*R*R inputs), so that two 100 x 1024 x 1024 products an object disappear
+// (at paper size 0.37 GFLOP an object, 3.7 GFLOP a frame at N = 10). The folded weights are
+// computed in fp32 (stored in the weights' dtype) and cached until a weight changes.
+// Results equal the unfolded path within fp32 rounding (tested to 1e-5).
+#include <torch/torch.h>
+
+#include "model/estimation.h"
+#include "model/guidance.h"
+#include "model/object_features.h"
+#include "model/tensor_stamp.h"
+
+namespace toi::model {
+
+class FoldedSpatialPath {
+ public:
+  // frame_roi_mean, flow_roi_mean: [V, C, R, R]; semantic_maps: [B, C, h, w]; yaw_rate: [B];
+  // clip_index: [V] (disg null: no DISG) -> u [V, H] = oie.spatial_embedding(f_ois).
+  torch::Tensor embedding(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
+                          ObjectImportanceEstimationImpl& oie, const torch::Tensor& frame_roi_mean,
+                          const torch::Tensor& flow_roi_mean, const torch::Tensor& semantic_maps,
+                          const torch::Tensor& yaw_rate, const torch::Tensor& clip_index);
+  int64_t folds() const { return folds_; }  // times the folded weights were (re)computed
+
+ private:
+  void refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
+              ObjectImportanceEstimationImpl& oie);
+
+  torch::Tensor query_weight_, query_bias_;  // W_q W_o^s [2C, 2C], W_q b_o^s + b_q (with DISG)
+  torch::Tensor oie_weight_, oie_bias_;      // [H, k * 2C*R*R] over [a_d, a_s] (k = 2) or a_s (k = 1)
+  TensorStamp stamp_;
+  int64_t folds_ = 0;
+};
+
+}  // namespace toi::model
