@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <map>
+#include <set>
 
 #include "core/error.h"
 #include "data/dataset.h"
@@ -146,6 +147,18 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
   }
   times_.total_ms = ms_since(start);
   return result;
+}
+
+size_t StreamingEstimator::cached_rois() const {
+  size_t n = 0;
+  for (const auto& slot : ring_) n += slot.rois.size();
+  return n;
+}
+
+size_t StreamingEstimator::tracks_held() const {
+  std::set<int> ids;
+  for (const auto& r : history_.rows) ids.insert(r.obj_id);
+  return ids.size();
 }
 
 void StreamingEstimator::smooth(FrameResult& result) {

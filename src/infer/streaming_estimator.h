@@ -82,6 +82,11 @@ class StreamingEstimator {
   const cv::Mat& last_frame_image() const { return last_v_; }
   const cv::Mat& last_flow_image() const { return last_m_; }
   const prep::FrameLanes& last_lanes() const { return last_lanes_; }
+  // The cached state: (frame, box) ROI features held in the ring buffer, and the tracks whose
+  // boxes the history still holds (a track that ended leaves both within T frames, and is
+  // computed afresh when it returns).
+  size_t cached_rois() const;
+  size_t tracks_held() const;
   // Whether the model needs a semantic image G per frame.
   bool needs_semantic() const { return needs_semantic_; }
 

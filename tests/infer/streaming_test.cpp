@@ -176,6 +176,33 @@ TEST(StreamingEstimator, NewFrameReusesCachedRoiFeatures) {
   EXPECT_EQ(stream.frames_pushed(), 0);
 }
 
+// A track that ends leaves no cached state once its frames leave the window (ROI features and
+// history), and when it returns its ROI features are computed afresh, T of them (its first box
+// stands for the clip frames before it), while the other track still costs one box a frame.
+TEST(StreamingEstimator, DropsTheStateOfAnEndedTrackAndRebuildsItWhenItReturns) {
+  ExperimentConfig config = test::tiny_config();
+  model::ImportanceNet net(config.model);
+  StreamingEstimator stream(net, config.data, config.prep, config.infer);
+  const int T = config.data.clip_length, back = 2 * T + 3;
+  for (int f = 0; f <= back; ++f) {
+    StreamFrame in;
+    in.objects = {{1, {10.f + f, 10, 40.f + f, 30}, -1}};
+    if (f < 3 || f == back) in.objects.push_back({2, {60.f + (f == back ? 7 : 0), 20, 90, 50}, -1});
+    in.rgb = test::drive_frame(f, in.objects);
+    in.semantic = semantic_image(f, in.objects, config.model.input_size);
+    const FrameResult r = stream.push(in);
+    if (f == back - 1) {
+      EXPECT_EQ(stream.cached_rois(), static_cast<size_t>(T)) << "only track 1's box in each of the T slots";
+      EXPECT_EQ(stream.tracks_held(), 1u) << "track 2's rows pruned from the history";
+    }
+    if (f == back) {
+      EXPECT_EQ(stream.last_times().roi_computed, T + 1) << "track 2 afresh (T) + track 1's new box";
+      EXPECT_EQ(stream.tracks_held(), 2u);
+      EXPECT_EQ(r.objects.size(), 2u);
+    }
+  }
+}
+
 // model.smooth: the estimator smooths each track's score over its own past exactly as the batch
 // smoother (eval/smoothing.h) does to the unsmoothed stream of the same weights.
 TEST(StreamingEstimator, SmoothsEachTrackOverItsPastAsTheBatchSmootherDoes) {
