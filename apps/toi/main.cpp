@@ -7,10 +7,12 @@
 
 #include "common.h"
 #include "core/error.h"
+#include "core/process.h"
 
 int main(int argc, char** argv) {
   // Log lines go to stderr, so that what a command prints (tables, --json) is stdout alone.
   spdlog::set_default_logger(spdlog::stderr_color_mt("toi"));
+  toi::keep_freed_memory();  // core/process.h: MB-sized activations without page faults
   CLI::App app{
       "toi: on-road object importance estimation with multi-fold top-down guidance\n"
       "(driver intention, semantic context, traffic rules). Run `toi <command> --help`."};

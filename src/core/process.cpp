@@ -2,6 +2,10 @@
 
 #include <cstdio>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 namespace toi {
 
 std::string command_output(const std::string& command) {
@@ -13,6 +17,16 @@ std::string command_output(const std::string& command) {
   }
   while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
   return out;
+}
+
+bool keep_freed_memory() {
+#if defined(__GLIBC__)
+  const bool trim = mallopt(M_TRIM_THRESHOLD, 2000000000) == 1;   // never give the heap top back
+  const bool mmap = mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024) == 1;  // glibc's largest heap block
+  return trim && mmap;
+#else
+  return false;
+#endif
 }
 
 }  // namespace toi

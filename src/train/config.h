@@ -32,6 +32,8 @@ struct TrainConfig {
   double focal_alpha = 0.25;       // focal loss alpha (weight of the positive class)
   std::string backbone_mode = "finetune";  // finetune | frozen
   std::string feature_cache = "memory";    // frozen mode: memory | disk (fp16, memory-mapped)
+  std::string autocast = "fp32";   // fp32 | bf16: each step's forward under CPU bf16 autocast (frozen mode,
+                                   // CPUs with AVX-512; weights, gradients, optimiser and loss stay fp32)
   int feature_cache_mb = 4096;     // in-memory backbone maps (fp32), LRU bound in MiB; 0 = unbounded
   std::string feature_cache_dir;   // disk cache root (empty: RUN/backbone_maps)
   int checkpoint_every = 50;       // also checkpoint every this many steps within an epoch (0: off)
@@ -53,6 +55,8 @@ struct TrainConfig {
     v.field("focal_alpha", focal_alpha, "focal loss alpha");
     v.choice("backbone_mode", backbone_mode, {"finetune", "frozen"}, "train backbones end to end, or freeze and cache their maps");
     v.choice("feature_cache", feature_cache, {"memory", "disk"}, "frozen mode: where backbone maps are cached");
+    v.choice("autocast", autocast, {"fp32", "bf16"},
+             "forward of each step under bf16 autocast (frozen mode, CPUs with AVX-512; fp32 weights, loss and updates)");
     v.field("feature_cache_mb", feature_cache_mb, "in-memory backbone maps, LRU bound (MiB; 0 = unbounded)");
     v.field("feature_cache_dir", feature_cache_dir, "disk cache of backbone maps (empty: RUN/backbone_maps)");
     v.field("checkpoint_every", checkpoint_every, "checkpoint every this many steps within an epoch (0 = only per epoch)");

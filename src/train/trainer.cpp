@@ -26,6 +26,7 @@
 #include "run/batch_builder.h"
 #include "train/distributed.h"
 #include "train/loss.h"
+#include "model/machine.h"
 #include "run/run_folder.h"
 #include "run/scoring.h"
 
@@ -332,6 +333,24 @@ std::pair<size_t, size_t> shard_of(size_t n, const WorldInfo& world) {
   return {first, first + base + (r < extra ? 1 : 0)};
 }
 
+// The step's forward, under bf16 autocast with train.autocast=bf16 (the loss then reads fp32
+// logits, so that BCE and focal terms are computed as in fp32 training).
+model::ModelOutput autocast_forward(const StepContext& ctx, const run::TrainBatch& batch) {
+  model::ModelOutput output;
+  {
+    model::PrecisionScope autocast(ctx.tc.autocast);
+    output = ctx.net->forward(batch.inputs);
+  }
+  if (ctx.tc.autocast == "fp32") return output;
+  auto fp32 = [](torch::Tensor& t) {
+    if (t.defined()) t = t.to(torch::kFloat);
+  };
+  fp32(output.logits);
+  fp32(output.member_logits);
+  fp32(output.aux_loss);
+  return output;
+}
+
 // Forward and backward of this rank's share of the global batch `clips`; data-parallel, the
 // gradients and loss terms are then summed over the ranks. Afterwards every parameter's grad is
 // the global batch's gradient, on every rank.
@@ -355,7 +374,7 @@ StepLoss batch_gradients(const StepContext& ctx, const std::vector<const data::C
     run::TrainBatch batch = ctx.builder.build(mine, ctx.frozen_maps ? run::InputNeeds{} : ctx.needs);
     if (ctx.frozen_maps) ctx.frozen_maps->fill(batch, mine, ctx.needs);
     batch.to(ctx.device);
-    const model::ModelOutput output = ctx.net->forward(batch.inputs);
+    model::ModelOutput output = autocast_forward(ctx, batch);
     LossTerms loss = training_loss(output, batch, ctx.tc, parallel ? objects : 0);
     // Auxiliary supervision of a baseline (Li: ego action and trajectory), already weighted;
     // data-parallel, each rank's share counts by its part of the global batch.
@@ -540,6 +559,9 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   model::ImportanceNet net(config.model);
   net->to(device);
   const bool frozen = tc.backbone_mode == "frozen";
+  if (tc.autocast == "bf16" && (!frozen || !model::cpu_has_bf16_kernels()))
+    throw Error("train.autocast=bf16 needs train.backbone_mode=frozen and a CPU with AVX-512 (this one has " +
+                std::string(model::cpu_has_bf16_kernels() ? "it; the backbones are not frozen" : "no AVX-512") + ")");
   std::vector<torch::Tensor> params;
   for (auto& p : net->named_parameters()) {
     if (frozen && is_backbone_param(p.key())) {
