@@ -2,7 +2,8 @@
 // step, beside this machine's measured peak (a large SGEMM, 2 threads):
 //   BM_TrainStep/frozen    one SGD step (forward + BCE/focal loss + backward + update) on B clips
 //                          whose backbone maps come from the frozen-map cache (steady state:
-//                          every frame's map already computed)
+//                          every frame's map already computed); bf16:1 with the forward under
+//                          bf16 autocast (train.autocast=bf16)
 //   BM_TrainStep/finetune  the same, end to end through the three ResNet18 backbones
 //   BM_FrozenMapsPerFrame  computing one frame's maps once (V and M backbones, no grad): the
 //                          one-off cost frozen mode pays per frame of the data set
@@ -40,6 +41,7 @@
 
 #include "bench_context.h"
 #include "config/experiment.h"
+#include "core/process.h"
 #include "model/importance_net.h"
 #include "model/machine.h"
 #include "model/model_info.h"
@@ -96,10 +98,17 @@ ClipBatch random_batch(const toi::model::ModelConfig& c, int64_t b, int64_t t, i
 
 bool is_backbone(const std::string& name) { return name.find("backbone.") != std::string::npos; }
 
-// args: frozen (1) or finetune (0), clips per step B.
+// args: frozen (1) or finetune (0), clips per step B, bf16 autocast of the forward (1) or fp32 (0;
+// train.autocast, as the trainer runs it: the loss reads fp32 logits).
 void train_step(benchmark::State& state, const char* file) {
+  toi::keep_freed_memory();  // as the toi process runs (core/process.h)
   const toi::ExperimentConfig config = config_of(file);
   const bool frozen = state.range(0) == 1;
+  const std::string autocast = state.range(2) == 1 ? "bf16" : "fp32";
+  if (autocast == "bf16" && !toi::model::cpu_has_bf16_kernels()) {
+    state.SkipWithError("bf16 autocast: no AVX-512 on this CPU");
+    return;
+  }
   const int64_t b = state.range(1), t = config.data.clip_length;
   torch::manual_seed(0);
   ImportanceNet net(config.model);
@@ -121,8 +130,12 @@ void train_step(benchmark::State& state, const char* file) {
   const ClipBatch batch = random_batch(config.model, b, t, kObjects, frozen);
   const auto labels = (torch::rand({b, kObjects}) < 0.3).to(torch::kFloat);
   auto step = [&] {
-    const auto out = net->forward(batch);
-    const auto loss = toi::train::importance_loss(out.logits, labels, batch.valid,
+    torch::Tensor logits;
+    {
+      toi::model::PrecisionScope scope(autocast);
+      logits = net->forward(batch).logits;
+    }
+    const auto loss = toi::train::importance_loss(logits.to(torch::kFloat), labels, batch.valid,
                                                   config.train.focal_gamma, config.train.focal_alpha);
     sgd.zero_grad();
     loss.total.backward();
@@ -143,10 +156,10 @@ void train_step(benchmark::State& state, const char* file) {
 
 void BM_TrainStepPaper(benchmark::State& state) { train_step(state, "paper.yaml"); }
 // Finetune at paper size with B = 8 needs tens of GB of activations: measured at B = 1 and 2.
-BENCHMARK(BM_TrainStepPaper)->ArgNames({"frozen", "clips"})->Args({1, 8})->Args({0, 1})->Args({0, 2})
+BENCHMARK(BM_TrainStepPaper)->ArgNames({"frozen", "clips", "bf16"})->Args({1, 8, 0})->Args({1, 8, 1})->Args({0, 1, 0})->Args({0, 2, 0})
     ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 void BM_TrainStepTiny(benchmark::State& state) { train_step(state, "tiny.yaml"); }
-BENCHMARK(BM_TrainStepTiny)->ArgNames({"frozen", "clips"})->Args({1, 8})->Args({0, 8})
+BENCHMARK(BM_TrainStepTiny)->ArgNames({"frozen", "clips", "bf16"})->Args({1, 8, 0})->Args({0, 8, 0})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // One frame's V and M maps (the per-frame cost the frozen cache pays once).
