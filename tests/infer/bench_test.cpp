@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/error.h"
 #include "infer/bench.h"
 #include "model/model_info.h"
 #include "stream_fixture.h"
@@ -45,6 +46,32 @@ TEST(Bench, ReportsMachineRateStageFlopsAndStreamingEqualsTheClip) {
   EXPECT_GT(doc.at("results")[0].at("stages_gflop").at("heads").get<double>(), 0.0);
   const std::string table = bench_table(report);
   EXPECT_NE(table.find("GFLOP/s achieved"), std::string::npos) << table;
+}
+
+// Precisions side by side on the same weights: int8 backbones (calibrated on the stream) keep the
+// streaming scores equal to the clip model's in int8, and the report says what ran.
+TEST(Bench, RunsPrecisionsSideBySide) {
+  ExperimentConfig config = test::tiny_config();
+  BenchOptions options;
+  options.objects = {2};
+  options.frames = 1;
+  options.warmup = 0;
+  options.clip_repetitions = 1;
+  options.width = 320;
+  options.height = 120;
+  options.precisions = {"fp32", "int8", "fp32"};
+  const BenchReport report = run_bench(config, options, /*progress=*/false);
+  ASSERT_EQ(report.results.size(), 2u);
+  EXPECT_EQ(report.results[0].precision, "fp32");
+  EXPECT_EQ(report.results[0].backbone_precision, "fp32");
+  EXPECT_EQ(report.results[1].backbone_precision, "int8");
+  EXPECT_LT(report.results[1].max_abs_diff, 5e-2);
+  EXPECT_GT(report.machine.int8_conv3x3_gops, 1.0);
+  EXPECT_FALSE(report.cpu_class.empty());
+  const auto doc = nlohmann::json::parse(bench_json(report));
+  EXPECT_EQ(doc.at("results")[1].at("precision").get<std::string>(), "int8");
+  EXPECT_GT(doc.at("results")[0].at("gflop_per_frame").get<double>(), 0.0);
+  EXPECT_THROW(run_bench(config, [&] { auto o = options; o.precisions = {"fp64"}; return o; }(), false), Error);
 }
 
 }  // namespace

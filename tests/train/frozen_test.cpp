@@ -3,6 +3,7 @@
 // the fp16 disk cache round-trips, training in both backbone modes runs end to end, and two
 // data-parallel ranks keep a disk cache each and end where one process ends.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <memory>
@@ -19,7 +20,10 @@
 #include "test_util.h"
 #include "run/backbone_cache.h"
 #include "run/batch_builder.h"
+#include "train/calibrate.h"
 #include "train/evaluate_run.h"
+#include "run/int8_calibration.h"
+#include "model/machine.h"
 #include "train/run_data.h"
 #include "run/scoring.h"
 #include "train/trainer.h"
@@ -179,6 +183,70 @@ TEST_F(Frozen, TrainsAndEvaluatesInBothBackboneModes) {
     EXPECT_NE(json.find("\"per_rule\""), std::string::npos);
     EXPECT_NE(read_file(scored.out_dir + "/report.md").find("## Per rule"), std::string::npos);
   }
+}
+
+// toi calibrate (train/calibrate.h): the int8 calibration of a trained frozen run is
+// deterministic, bound to its weights, and its int8 scores stay close to fp32; training with
+// train.autocast=bf16 (where the CPU has AVX-512) runs and learns the same task.
+TEST_F(Frozen, CalibratesInt8BackbonesAndScoresCloseToFp32) {
+  ExperimentConfig config = *config_;
+  config.train.backbone_mode = "frozen";
+  config.train.epochs = 1;
+  config.train.batch_size = 4;
+  config.train.autocast = model::cpu_has_bf16_kernels() ? "bf16" : "fp32";
+  TrainRequest request;
+  request.sources = sources();
+  request.run_dir = *dir_ / "run_int8";
+  TrainHooks hooks;
+  hooks.progress = false;
+  hooks.handle_signals = false;
+  const auto trained = run_training(config, request, hooks);
+  EXPECT_TRUE(std::isfinite(trained.history.at(0).train_loss));
+
+  CalibrateRequest calibrate;
+  calibrate.run_dir = request.run_dir;
+  calibrate.sources = sources();
+  calibrate.frames = 6;
+  calibrate.check = "test";
+  const ExperimentConfig run = run_config(request.run_dir, {});
+  const CalibrateSummary first = calibrate_run(run, calibrate);
+  const std::string bytes = read_file(first.path);
+  calibrate.check.clear();
+  calibrate_run(run, calibrate);
+  EXPECT_EQ(read_file(first.path), bytes) << "calibration is deterministic";
+  EXPECT_EQ(first.backbones, 3);
+  EXPECT_EQ(first.images, 6);
+  ASSERT_TRUE(first.check.has_value());
+  EXPECT_GT(first.check->objects, 0);
+  EXPECT_LT(first.check->max_score_deviation, 0.1) << check_json(*first.check);
+  EXPECT_LT(std::abs(first.check->ap_int8 - first.check->ap_fp32), 0.05) << check_json(*first.check);
+  EXPECT_LE(first.check->difference_ci.lo, first.check->ap_int8 - first.check->ap_fp32);
+
+  // Scored in int8 through `toi eval --set model.precision=int8`.
+  EvalRequest eval;
+  eval.run_dir = request.run_dir;
+  eval.sources = sources();
+  eval.progress = false;
+  eval.write_outputs = false;
+  const auto int8 = evaluate_run(run_config(request.run_dir, {"model.precision=int8"}), eval);
+  EXPECT_NEAR(int8.evaluation.overall.ap, first.check->ap_int8, 1e-12);
+
+  // A calibration of other weights is refused, as is a missing one.
+  auto j = nlohmann::json::parse(bytes);
+  j["backbone_parameters"] = "0000000000000000";
+  atomic_write(first.path, j.dump());
+  auto message = [&] {
+    try {
+      evaluate_run(run_config(request.run_dir, {"model.precision=int8"}), eval);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message().find("recalibrate"), std::string::npos) << message();
+  std::filesystem::remove(first.path);
+  EXPECT_NE(message().find("toi calibrate"), std::string::npos) << message();
+  EXPECT_NE(message().find("int8_calibration.json"), std::string::npos) << message();
 }
 
 TEST_F(Frozen, TwoRanksKeepADiskCacheEachAndEndWithTheWeightsOfOneRank) {

@@ -1,0 +1,51 @@
+// infer/precision.h: what `toi predict --precision` resolves to on this CPU and run folder.
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/fs.h"
+#include "infer/precision.h"
+#include "model/int8_backbone.h"
+#include "run/int8_calibration.h"
+#include "stream_fixture.h"
+#include "test_util.h"
+
+namespace toi::infer {
+namespace {
+
+TEST(Precision, ExplicitChoicesAndConfigAreKept) {
+  ExperimentConfig config = test::tiny_config();
+  config.model.precision = "bf16";
+  config.infer.heads_precision = "fp32";
+  PrecisionChoice c = choose_precision("config", config, "");
+  EXPECT_EQ(c.backbones, "bf16");
+  EXPECT_EQ(c.heads, "fp32");
+  c = choose_precision("fp32", config, "");
+  EXPECT_EQ(c.backbones, "fp32");
+  EXPECT_EQ(c.heads, "fp32");
+  c = choose_precision("int8", config, "");
+  EXPECT_EQ(c.backbones, "int8");
+  apply_precision(c, config);
+  EXPECT_EQ(config.model.precision, "int8");
+  EXPECT_THROW(choose_precision("fp16", config, ""), Error);
+  config.model.image_free = true;
+  EXPECT_THROW(choose_precision("int8", config, ""), Error);
+}
+
+TEST(Precision, AutoTakesInt8OnlyForACalibratedRunAndBf16HeadsOnNativeBf16) {
+  const ExperimentConfig config = test::tiny_config();
+  ::toi::test::TempDir folder;
+  PrecisionChoice c = choose_precision("auto", config, folder.str());
+  EXPECT_EQ(c.backbones, cpu_has_native_bf16() ? "bf16" : "fp32") << c.reason;
+  EXPECT_EQ(c.heads, cpu_has_native_bf16() ? "bf16" : "fp32") << c.reason;
+  EXPECT_NE(c.reason.find("int8_calibration.json"), std::string::npos) << c.reason;
+  atomic_write(run::calibration_path(folder.str()), "{}");
+  c = choose_precision("auto", config, folder.str());
+  EXPECT_EQ(c.backbones, "int8") << c.reason;
+  EXPECT_NE(c.reason.find(model::int8_full_range() ? "8-bit" : "7-bit"), std::string::npos) << c.reason;
+  ExperimentConfig image_free = config;
+  image_free.model.image_free = true;
+  EXPECT_NE(choose_precision("auto", image_free, folder.str()).backbones, "int8");
+}
+
+}  // namespace
+}  // namespace toi::infer
