@@ -203,8 +203,10 @@ class Streaming(unittest.TestCase):
         cls.boxes = os.path.join(d, "annotations", "toi", "0001.txt")
         cls.semantic_dir = os.path.join(d, "semantic")
         cls.overrides = [f"prep.semantic=png:{cls.semantic_dir}", "train.threads=1"]
+        # --precision config: the library's precision (the CLI's default, auto, may pick bf16 heads)
         run_toi("predict", "--config", TINY, "--raw", cls.drive, "--boxes", cls.boxes, "--out",
-                os.path.join(d, "predict"), "--quiet", *sum([["--set", o] for o in cls.overrides], []))
+                os.path.join(d, "predict"), "--quiet", "--precision", "config",
+                *sum([["--set", o] for o in cls.overrides], []))
         with open(os.path.join(d, "predict", "predictions.jsonl")) as f:
             cls.expected = {(r["frame"], r["obj_id"]): r["score"] for r in map(json.loads, f)}
 
