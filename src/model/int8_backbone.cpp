@@ -4,7 +4,6 @@
 #include <ATen/native/quantized/PackedParams.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -182,15 +181,7 @@ double measure_int8_conv_gops(bool full_range) {
   torch::Tensor x = torch::rand({batch, channels, size, size}).contiguous(at::MemoryFormat::ChannelsLast);
   torch::Tensor q = torch::quantize_per_tensor(x, 1.0 / levels, 0, torch::kQUInt8);
   Packed packed = prepack(quantise_weight(torch::randn({channels, channels, 3, 3})), torch::zeros({channels}), 1, 1);
-  auto run = [&] { packed->apply_relu(q, 0.05, 0); };
-  run();
-  double best = 1e30;
-  for (int i = 0; i < 5; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    run();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return 2.0 * batch * channels * channels * 9 * size * size / best / 1e9;
+  return best_gflops([&] { packed->apply_relu(q, 0.05, 0); }, 2.0 * batch * channels * channels * 9 * size * size);
 }
 
 }  // namespace toi::model

@@ -15,18 +15,6 @@ namespace {
 constexpr int64_t kGemm = 2048;
 constexpr int64_t kConvBatch = 4, kConvChannels = 128, kConvSize = 80;
 
-template <class F>
-double best_gflops(F f, double flops) {
-  f();
-  double best = 1e30;
-  for (int i = 0; i < 5; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return flops / best / 1e9;
-}
-
 std::string cpuinfo_line(const std::string& key) {
   std::ifstream in("/proc/cpuinfo");
   std::string line;
@@ -39,6 +27,17 @@ std::string cpuinfo_line(const std::string& key) {
 }
 
 }  // namespace
+
+double best_gflops(const std::function<void()>& f, double flops) {
+  f();
+  double best = 1e30;
+  for (int i = 0; i < 5; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return flops / best / 1e9;
+}
 
 double MachineRate::peak() const { return std::max({sgemm_gflops, conv3x3_gflops, bf16_gemm_gflops}); }
 

@@ -1,6 +1,7 @@
 #pragma once
 // What this CPU can do, measured in process: the rates a benchmark's stages are held against
 // (`toi bench`, bench/model_bench, bench/train_bench), and whether bf16 has fast kernels here.
+#include <functional>
 #include <string>
 
 namespace toi::model {
@@ -12,6 +13,10 @@ struct MachineRate {
   double int8_conv3x3_gops = 0; // the 3x3 convolution in int8 (ONEDNN quantized engine); 0 when not measured
   double peak() const;          // the largest of the three
 };
+
+// GFLOP/s (or GOP/s) of `f`, which does `flops` operations: the best of 5 timed calls after one
+// warm-up call, at the current number of threads.
+double best_gflops(const std::function<void()>& f, double flops);
 
 // Best of 5 timed calls after a warm-up, at the current number of threads; restores the GEMM
 // backend. About 1 s (fp32 only) to 2 s.

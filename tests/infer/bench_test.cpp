@@ -12,15 +12,21 @@
 namespace toi::infer {
 namespace {
 
-TEST(Bench, ReportsMachineRateStageFlopsAndStreamingEqualsTheClip) {
-  ExperimentConfig config = test::tiny_config();
+// A quick benchmark: N objects, `frames` measured frames, no warm-up, small frames.
+BenchOptions quick_options(int objects, int frames) {
   BenchOptions options;
-  options.objects = {3};
-  options.frames = 2;
+  options.objects = {objects};
+  options.frames = frames;
   options.warmup = 0;
   options.clip_repetitions = 1;
   options.width = 320;
   options.height = 120;
+  return options;
+}
+
+TEST(Bench, ReportsMachineRateStageFlopsAndStreamingEqualsTheClip) {
+  ExperimentConfig config = test::tiny_config();
+  const BenchOptions options = quick_options(3, 2);
   const BenchReport report = run_bench(config, options, /*progress=*/false);
   ASSERT_EQ(report.results.size(), 1u);
   const BenchResult& r = report.results[0];
@@ -52,13 +58,7 @@ TEST(Bench, ReportsMachineRateStageFlopsAndStreamingEqualsTheClip) {
 // streaming scores equal to the clip model's in int8, and the report says what ran.
 TEST(Bench, RunsPrecisionsSideBySide) {
   ExperimentConfig config = test::tiny_config();
-  BenchOptions options;
-  options.objects = {2};
-  options.frames = 1;
-  options.warmup = 0;
-  options.clip_repetitions = 1;
-  options.width = 320;
-  options.height = 120;
+  BenchOptions options = quick_options(2, 1);
   options.precisions = {"fp32", "int8", "fp32"};
   const BenchReport report = run_bench(config, options, /*progress=*/false);
   ASSERT_EQ(report.results.size(), 2u);
