@@ -6,7 +6,8 @@
 //   int8    int8 backbones (RUN/int8_calibration.json), fp32 heads
 //   auto    the fastest this CPU and run support: int8 backbones when the run is calibrated
 //           (else bf16 where the CPU has native bf16, else fp32), bf16 heads where the CPU has
-//           native bf16 (AVX512-BF16 or AMX), else fp32
+//           native bf16 (AVX512-BF16 or AMX), else fp32; bf16 only from backbone_width 32 on
+//           (below, fp32 is faster: measured at 1/8 width)
 #include <string>
 
 #include "config/experiment.h"

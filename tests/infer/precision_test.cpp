@@ -32,9 +32,13 @@ TEST(Precision, ExplicitChoicesAndConfigAreKept) {
 }
 
 TEST(Precision, AutoTakesInt8OnlyForACalibratedRunAndBf16HeadsOnNativeBf16) {
-  const ExperimentConfig config = test::tiny_config();
+  ExperimentConfig config = test::tiny_config();
   ::toi::test::TempDir folder;
   PrecisionChoice c = choose_precision("auto", config, folder.str());
+  EXPECT_EQ(c.backbones, "fp32") << "1/8 width: too small for bf16 to pay; " << c.reason;
+  EXPECT_EQ(c.heads, "fp32") << c.reason;
+  config.model.backbone_width = 64;
+  c = choose_precision("auto", config, folder.str());
   EXPECT_EQ(c.backbones, cpu_has_native_bf16() ? "bf16" : "fp32") << c.reason;
   EXPECT_EQ(c.heads, cpu_has_native_bf16() ? "bf16" : "fp32") << c.reason;
   EXPECT_NE(c.reason.find("int8_calibration.json"), std::string::npos) << c.reason;
