@@ -86,7 +86,8 @@ struct ModelConfig {
                                    // int8: backbones in int8 at inference (RUN/int8_calibration.json from
                                    // `toi calibrate`; model/int8_backbone.h), the rest fp32; training runs fp32
   std::string pretrained = ""; // torchvision resnet18 .pth loaded into every backbone (empty: random)
-  int backbone_batch = 1;      // images per backbone call (measured here: one at a time is fastest)
+  int backbone_batch = 8;      // images per backbone call (a clip's 16 frames in two calls; measured: the fp32
+                               // paper-size clip 834-871 ms at 1, 725-748 at 8; streaming passes one image anyway)
   std::string gemm = "onednn"; // fp32 matrix products: onednn (AVX-512, ~3x OpenBLAS here) | blas (system BLAS)
   std::string device = "cpu";  // cpu | cuda (needs a CUDA build of LibTorch; refused otherwise)
 
@@ -139,7 +140,7 @@ struct ModelConfig {
              "precision of the per-frame stages: backbones and the LSTM input projection (bf16), or int8 "
              "backbones at inference (needs `toi calibrate --run RUN`)");
     v.field("pretrained", pretrained, "torchvision resnet18 .pth for every backbone (empty: random)");
-    v.field("backbone_batch", backbone_batch, "images per backbone call (1 is fastest on this CPU)");
+    v.field("backbone_batch", backbone_batch, "images per backbone call (8: a clip's frames in batches)");
     v.choice("gemm", gemm, {"onednn", "blas"}, "fp32 matrix products: oneDNN's AVX-512 GEMM or the system BLAS (process-wide)");
     v.choice("device", device, {"cpu", "cuda"}, "where the network runs (cuda: a CUDA build of LibTorch)");
   }
