@@ -3,6 +3,7 @@
 #include <ATen/autocast_mode.h>
 
 #include <algorithm>
+#include <cstdio>
 
 #include "core/error.h"
 #include "model/baselines/baseline_head.h"
@@ -166,7 +167,11 @@ void ImportanceNetImpl::set_int8_backbones(const std::map<BackboneKind, Backbone
     bb->eval();
     made[static_cast<size_t>(kind)] = std::make_shared<const Int8Backbone>(*bb, it->second, full_range);
     signature += "\n" + std::to_string(static_cast<int>(kind));
-    for (const auto& r : it->second) signature += " " + std::to_string(r.lo) + "," + std::to_string(r.hi);
+    char exact[64];  // hex floats: two calibrations that differ in any bit key different map caches
+    for (const auto& r : it->second) {
+      std::snprintf(exact, sizeof exact, " %a,%a", static_cast<double>(r.lo), static_cast<double>(r.hi));
+      signature += exact;
+    }
   }
   int8_ = std::move(made);
   int8_signature_ = std::move(signature);

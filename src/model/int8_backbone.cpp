@@ -33,9 +33,15 @@ torch::Tensor add_relu(const torch::Tensor& a, const torch::Tensor& b, double sc
   return op.call(a, b, scale, zero_point);
 }
 
-// u8 scale and zero point of a range: [0, hi] after a ReLU, else [min(lo, 0), max(hi, 0)].
+// The interval a range is quantised over: [0, hi] after a ReLU, else [min(lo, 0), max(hi, 0)].
+std::pair<float, float> quantised_interval(const ActivationRange& r, bool relu) {
+  return {relu ? 0.0f : std::min(0.0f, r.lo), std::max(0.0f, r.hi)};
+}
+
+// u8 scale and zero point of a range over its quantised interval.
 std::pair<double, int64_t> quantisation(const ActivationRange& r, bool relu, int64_t levels) {
-  const double lo = relu ? 0.0 : std::min(0.0f, r.lo), hi = std::max(0.0f, r.hi);
+  const auto [lo_f, hi_f] = quantised_interval(r, relu);
+  const double lo = lo_f, hi = hi_f;
   const double scale = std::max((hi - lo) / levels, 1e-8);
   return {scale, std::clamp<int64_t>(std::llround(-lo / scale), 0, levels)};
 }
@@ -138,9 +144,8 @@ Int8Backbone::Int8Backbone(ResNet18BackboneImpl& backbone, const BackboneRanges&
   torch::NoGradGuard no_grad;
   const int64_t levels = full_range ? 255 : 127;
   size_t i = 0;
+  std::tie(input_lo_, input_hi_) = quantised_interval(ranges[0], false);
   std::tie(input_scale_, input_zero_point_) = quantisation(ranges[i++], false, levels);
-  input_lo_ = std::min(0.0f, ranges[0].lo);
-  input_hi_ = std::max(0.0f, ranges[0].hi);
   stem_ = std::make_unique<Conv>(backbone.stem(), ranges[i++], true, levels);
   for (BasicBlockImpl* block : backbone.blocks()) {
     Block b;

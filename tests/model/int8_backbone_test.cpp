@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cmath>
+
 #include "core/error.h"
 #include "model/backbone.h"
 #include "model/importance_net.h"
@@ -117,7 +119,14 @@ TEST(Int8Backbone, NetworkSwitchesBetweenInt8AndExactFp32Maps) {
   const torch::Tensor int8 = net->backbone_maps(BackboneKind::kFrame, images);
   EXPECT_FALSE(torch::equal(int8, fp32));
   EXPECT_GT(cosine(int8, fp32), 0.99);
+  // The signature (part of the frozen-map cache key) tells apart ranges that differ in one bit.
+  const std::string signature = net->int8_signature();
+  auto nudged = ranges;
+  nudged[BackboneKind::kFrame][5].hi = std::nextafter(nudged[BackboneKind::kFrame][5].hi, 1e9f);
+  net->set_int8_backbones(nudged, true);
+  EXPECT_NE(net->int8_signature(), signature);
   net->clear_int8_backbones();
+  EXPECT_TRUE(net->int8_signature().empty());
   EXPECT_TRUE(torch::equal(net->backbone_maps(BackboneKind::kFrame, images), fp32));
   ranges.erase(BackboneKind::kFlow);
   EXPECT_THROW(net->set_int8_backbones(ranges, true), Error);
