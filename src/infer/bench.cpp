@@ -241,7 +241,9 @@ std::vector<PrecisionRun> precision_runs(const ExperimentConfig& config, const s
     if (std::any_of(runs.begin(), runs.end(), [&](const PrecisionRun& r) { return r.label == label; })) continue;
     PrecisionRun run{label, config, label == "int8"};
     run.config.model.precision = label == "bf16" ? "bf16" : "fp32";
-    run.config.infer.heads_precision = label == "bf16" || (label == "int8" && cpu_has_native_bf16()) ? "bf16" : "fp32";
+    run.config.infer.heads_precision = label == "bf16"   ? "bf16"
+                                       : label == "int8" ? choose_precision("auto", config, "").heads
+                                                         : "fp32";
     if (label == "bf16" && !model::cpu_has_bf16_kernels()) {
       skipped.push_back("bf16: no AVX-512 here, LibTorch's bf16 falls back to reference kernels (minutes a frame)");
       continue;
@@ -275,13 +277,8 @@ void install_int8_from_stream(model::ImportanceNet& net, const PrecisionRun& run
     images[model::BackboneKind::kSemantic].push_back(image_tensor(in.semantic));
   }
   std::map<model::BackboneKind, model::BackboneRanges> ranges;
-  for (auto& [kind, list] : images) {
-    model::ResNet18Backbone bb = net->backbone(kind);
-    if (bb.is_empty()) continue;
-    torch::Tensor x = model::ImportanceNetImpl::normalise(torch::stack(list));
-    if (run.config.model.channels_last) x = x.contiguous(at::MemoryFormat::ChannelsLast);
-    model::record_ranges(*bb, x, ranges[kind]);
-  }
+  for (auto& [kind, list] : images)
+    if (!net->backbone(kind).is_empty()) net->record_backbone_ranges(kind, torch::stack(list), ranges[kind]);
   net->set_int8_backbones(ranges, model::int8_full_range());
 }
 

@@ -20,7 +20,8 @@ struct BenchOptions {
   std::vector<int> objects{5, 10};  // N values
   // Precisions run side by side, each on the same random weights: fp32 (everything), bf16
   // (backbones, LSTM projection and heads), int8 (int8 backbones calibrated on the stream's own
-  // first T frames; heads bf16 where the CPU has native bf16, else fp32), all (those this CPU
+  // first T frames; heads as `toi predict --precision auto` picks them: bf16 on a native-bf16 CPU
+  // from backbone_width 32, else fp32), all (those this CPU
   // runs). Empty: the config's model.precision and infer.heads_precision, as given.
   std::vector<std::string> precisions;
   int frames = 10;             // streaming frames measured (after the ring buffer is full)

@@ -19,8 +19,6 @@ constexpr int kBf16MinWidth = 32;
 
 }  // namespace
 
-bool cpu_has_native_bf16() { return model::cpu_has_flag("avx512_bf16") || model::cpu_has_flag("amx_bf16"); }
-
 PrecisionChoice choose_precision(const std::string& choice, const ExperimentConfig& config, const std::string& run_dir) {
   PrecisionChoice c;
   const bool backbones = has_backbones(config.model);
@@ -37,7 +35,7 @@ PrecisionChoice choose_precision(const std::string& choice, const ExperimentConf
     c.reason = "--precision int8";
   } else if (choice == "auto") {
     const bool calibrated = backbones && !run_dir.empty() && file_exists(run::calibration_path(run_dir));
-    const bool bf16 = cpu_has_native_bf16() && config.model.backbone_width >= kBf16MinWidth;
+    const bool bf16 = model::cpu_has_native_bf16() && config.model.backbone_width >= kBf16MinWidth;
     c.backbones = calibrated ? "int8" : bf16 ? "bf16" : "fp32";
     c.heads = bf16 ? "bf16" : "fp32";
     c.reason = std::string("auto: ") +
@@ -45,7 +43,7 @@ PrecisionChoice choose_precision(const std::string& choice, const ExperimentConf
                                  (model::int8_full_range() ? "8-bit activations" : "7-bit activations: no VNNI") + ")"
                            : std::string(backbones ? "no RUN/int8_calibration.json" : "no backbones")) +
                (bf16                    ? ", native bf16 on this CPU"
-                : cpu_has_native_bf16() ? ", fp32: the model is too small for bf16 to pay (backbone_width < 32)"
+                : model::cpu_has_native_bf16() ? ", fp32: the model is too small for bf16 to pay (backbone_width < 32)"
                                         : ", no native bf16 on this CPU");
   } else {
     throw Error("--precision '" + choice + "': expected auto | config | fp32 | bf16 | int8");

@@ -28,7 +28,4 @@ PrecisionChoice choose_precision(const std::string& choice, const ExperimentConf
 // Writes the choice into config.model.precision and config.infer.heads_precision.
 void apply_precision(const PrecisionChoice& choice, ExperimentConfig& config);
 
-// Whether this CPU runs bf16 natively (AVX512-BF16 or AMX-BF16), not merely emulated on AVX-512.
-bool cpu_has_native_bf16();
-
 }  // namespace toi::infer

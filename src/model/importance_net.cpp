@@ -177,6 +177,14 @@ void ImportanceNetImpl::set_int8_backbones(const std::map<BackboneKind, Backbone
   int8_signature_ = std::move(signature);
 }
 
+void ImportanceNetImpl::record_backbone_ranges(BackboneKind kind, const torch::Tensor& images, BackboneRanges& ranges) {
+  ResNet18Backbone bb = backbone(kind);
+  require(!bb.is_empty(), "record_backbone_ranges: this config has no such backbone");
+  torch::Tensor x = normalise(images);
+  if (config_.channels_last) x = x.contiguous(at::MemoryFormat::ChannelsLast);
+  record_ranges(*bb, x, ranges);
+}
+
 void ImportanceNetImpl::clear_int8_backbones() {
   int8_ = {};
   int8_signature_.clear();

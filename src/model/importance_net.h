@@ -110,6 +110,9 @@ class ImportanceNetImpl : public torch::nn::Module {
   // What the installed int8 backbones were made from (ranges, activation levels): part of the
   // frozen-map cache key; "" without int8 backbones.
   const std::string& int8_signature() const { return int8_signature_; }
+  // Widens `ranges` by the activations of the `kind` backbone's fp32 graph on images
+  // [K, 3, S, S] in [0, 1], normalised and laid out as backbone_maps() feeds them (calibration).
+  void record_backbone_ranges(BackboneKind kind, const torch::Tensor& images, BackboneRanges& ranges);
   // ImageNet normalisation of images [K, 3, S, S] in [0, 1] (what a backbone sees).
   static torch::Tensor normalise(const torch::Tensor& images);
 

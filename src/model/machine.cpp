@@ -77,6 +77,8 @@ bool cpu_has_flag(const std::string& flag) {
   return flags.find(" " + flag + " ") != std::string::npos;
 }
 
+bool cpu_has_native_bf16() { return cpu_has_flag("avx512_bf16") || cpu_has_flag("amx_bf16"); }
+
 std::string cpu_description() {
   const std::string name = cpuinfo_line("model name");
   std::istringstream flags(" " + cpuinfo_line("flags") + " ");

@@ -26,6 +26,9 @@ MachineRate measure_machine_rate(bool with_bf16);
 // (BW, VL, DQ; native bf16 arithmetic needs AVX512-BF16 or AMX); elsewhere they fall back to
 // reference kernels tens of times slower than fp32 (a paper-size frame: minutes).
 bool cpu_has_bf16_kernels();
+// Whether this CPU computes in bf16 natively (AVX512-BF16 or AMX-BF16), not merely through
+// AVX-512 conversions: where bf16 is faster than fp32 (infer/precision.h's auto choice).
+bool cpu_has_native_bf16();
 // "AMD EPYC (avx2, fma, avx512f, avx512_bf16)": the model name and the vector extensions
 // present among those that decide LibTorch's speed (Linux /proc/cpuinfo; "" elsewhere).
 std::string cpu_description();

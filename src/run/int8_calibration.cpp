@@ -22,17 +22,15 @@ const std::vector<std::pair<model::BackboneKind, const char*>>& kinds() {
   return k;
 }
 
-// Ranges of one backbone over the images of `frames`.
-model::BackboneRanges ranges_of(model::ResNet18BackboneImpl& backbone, model::BackboneKind kind, const BatchBuilder& builder,
-                                const std::vector<std::pair<std::string, int>>& frames, bool channels_last) {
+// Ranges of one backbone over the images of `frames`, kBatch images a call.
+model::BackboneRanges ranges_of(model::ImportanceNet& net, model::BackboneKind kind, const BatchBuilder& builder,
+                                const std::vector<std::pair<std::string, int>>& frames) {
   model::BackboneRanges ranges;
   for (size_t s = 0; s < frames.size(); s += kBatch) {
     std::vector<torch::Tensor> images;
     for (size_t i = s; i < std::min(frames.size(), s + kBatch); ++i)
       images.push_back(builder.image(frames[i].first, frames[i].second, kind));
-    torch::Tensor x = model::ImportanceNetImpl::normalise(torch::stack(images));
-    if (channels_last) x = x.contiguous(at::MemoryFormat::ChannelsLast);
-    model::record_ranges(backbone, x, ranges);
+    net->record_backbone_ranges(kind, torch::stack(images), ranges);
   }
   return ranges;
 }
@@ -50,8 +48,7 @@ Int8Calibration calibrate_backbones(model::ImportanceNet& net, const BatchBuilde
   c.backbone_parameters = backbone_parameters_hash(net);
   c.frames = frames;
   for (const auto& [kind, name] : kinds()) {
-    model::ResNet18Backbone bb = net->backbone(kind);
-    if (!bb.is_empty()) c.ranges[kind] = ranges_of(*bb, kind, builder, frames, net->config().channels_last);
+    if (!net->backbone(kind).is_empty()) c.ranges[kind] = ranges_of(net, kind, builder, frames);
   }
   if (c.ranges.empty()) throw Error("toi calibrate: this model has no backbones (image-free or box-level): nothing to calibrate");
   return c;

@@ -5,6 +5,7 @@
 #include "core/fs.h"
 #include "infer/precision.h"
 #include "model/int8_backbone.h"
+#include "model/machine.h"
 #include "run/int8_calibration.h"
 #include "stream_fixture.h"
 #include "test_util.h"
@@ -39,8 +40,8 @@ TEST(Precision, AutoTakesInt8OnlyForACalibratedRunAndBf16HeadsOnNativeBf16) {
   EXPECT_EQ(c.heads, "fp32") << c.reason;
   config.model.backbone_width = 64;
   c = choose_precision("auto", config, folder.str());
-  EXPECT_EQ(c.backbones, cpu_has_native_bf16() ? "bf16" : "fp32") << c.reason;
-  EXPECT_EQ(c.heads, cpu_has_native_bf16() ? "bf16" : "fp32") << c.reason;
+  EXPECT_EQ(c.backbones, model::cpu_has_native_bf16() ? "bf16" : "fp32") << c.reason;
+  EXPECT_EQ(c.heads, model::cpu_has_native_bf16() ? "bf16" : "fp32") << c.reason;
   EXPECT_NE(c.reason.find("int8_calibration.json"), std::string::npos) << c.reason;
   atomic_write(run::calibration_path(folder.str()), "{}");
   c = choose_precision("auto", config, folder.str());
