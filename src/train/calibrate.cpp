@@ -11,7 +11,6 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "eval/bootstrap.h"
-#include "eval/metrics.h"
 #include "model/importance_net.h"
 #include "model/int8_backbone.h"
 #include "model/weights.h"
@@ -43,24 +42,25 @@ CheckResult check_int8(const ExperimentConfig& config, const CalibrateRequest& r
   eval_request.sources = request.sources;
   eval_request.split = request.check;
   eval_request.write_outputs = false;
-  auto score_split = [&](const ExperimentConfig& c, const EvalRequest& e) { return evaluate_run(c, e).objects; };
   CheckResult r;
   r.split = request.check;
   r.full_range = model::int8_full_range();
   ExperimentConfig fp32 = config, int8 = config;
   fp32.model.precision = "fp32";
   int8.model.precision = "int8";
-  const auto a = score_split(fp32, eval_request), b = score_split(int8, eval_request);
+  const EvalRunResult scored_fp32 = evaluate_run(fp32, eval_request), scored_int8 = evaluate_run(int8, eval_request);
+  const auto& a = scored_fp32.objects;
+  const auto& b = scored_int8.objects;
   std::vector<double> deviation;
   for (size_t i = 0; i < a.size(); ++i) deviation.push_back(std::abs(a[i].score - b[i].score));
   r.objects = static_cast<int64_t>(a.size());
-  r.ap_fp32 = eval::evaluate(a, config.eval.threshold).overall.ap;
-  r.ap_int8 = eval::evaluate(b, config.eval.threshold).overall.ap;
+  r.ap_fp32 = scored_fp32.evaluation.overall.ap;
+  r.ap_int8 = scored_int8.evaluation.overall.ap;
+  r.drives = static_cast<int>(scored_fp32.drives.size());
   eval::BootstrapOptions options;
   options.resamples = std::max(1000, config.eval.bootstrap);
   options.seed = static_cast<uint64_t>(config.eval.bootstrap_seed);
   r.difference_ci = eval::bootstrap_ap_difference_ci(b, a, options);
-  r.drives = static_cast<int>(eval::evaluate(a, config.eval.threshold).per_drive.size());
   r.max_score_deviation = *std::max_element(deviation.begin(), deviation.end());
   r.p99_score_deviation = eval::percentile(deviation, 0.99);
   r.mean_score_deviation = std::accumulate(deviation.begin(), deviation.end(), 0.0) / deviation.size();
