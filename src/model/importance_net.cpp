@@ -140,6 +140,15 @@ void ImportanceNetImpl::fit_box_statistics(const torch::Tensor& x) {
   for (auto& e : member_encoders_) e->fit(x);
 }
 
+const char* backbone_kind_name(BackboneKind kind) {
+  switch (kind) {
+    case BackboneKind::kFrame: return "frame";
+    case BackboneKind::kFlow: return "flow";
+    case BackboneKind::kSemantic: return "semantic";
+  }
+  return "unknown";
+}
+
 ResNet18Backbone ImportanceNetImpl::backbone(BackboneKind kind) const {
   switch (kind) {
     case BackboneKind::kFrame: return frame_backbone_;

@@ -57,6 +57,8 @@
 namespace toi::model {
 
 enum class BackboneKind { kFrame, kFlow, kSemantic };  // N_V on V, N_M on M, N_G on G
+// "frame" | "flow" | "semantic": the name of a kind in file paths and files (map cache, calibration).
+const char* backbone_kind_name(BackboneKind kind);
 enum class Stream { kFrame, kFlow };                   // the two temporal LSTM streams
 
 class BaselineHeadImpl;  // model/baselines/baseline_head.h

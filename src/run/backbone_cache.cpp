@@ -20,14 +20,7 @@ constexpr char kMagic[8] = {'T', 'O', 'I', 'M', 'A', 'P', '1', '\0'};
 constexpr size_t kHeaderBytes = sizeof(kMagic) + 3 * sizeof(int32_t);
 constexpr int64_t kComputeChunk = 64;  // images per backbone_maps call (bounds peak memory)
 
-const char* kind_name(int kind) {
-  switch (static_cast<model::BackboneKind>(kind)) {
-    case model::BackboneKind::kFrame: return "frame";
-    case model::BackboneKind::kFlow: return "flow";
-    case model::BackboneKind::kSemantic: return "semantic";
-  }
-  return "unknown";
-}
+const char* kind_name(int kind) { return model::backbone_kind_name(static_cast<model::BackboneKind>(kind)); }
 
 std::string tensor_bytes_hash(const torch::Tensor& t) {
   const auto c = t.detach().to(torch::kCPU).contiguous();

@@ -15,12 +15,8 @@ constexpr const char* kFormat = "toi-int8-calibration";
 constexpr int kVersion = 1;
 constexpr size_t kBatch = 16;  // images per fp32 backbone call while recording
 
-const std::vector<std::pair<model::BackboneKind, const char*>>& kinds() {
-  static const std::vector<std::pair<model::BackboneKind, const char*>> k = {
-      {model::BackboneKind::kFrame, "frame"}, {model::BackboneKind::kFlow, "flow"},
-      {model::BackboneKind::kSemantic, "semantic"}};
-  return k;
-}
+constexpr model::BackboneKind kKinds[] = {model::BackboneKind::kFrame, model::BackboneKind::kFlow,
+                                          model::BackboneKind::kSemantic};
 
 // Ranges of one backbone over the images of `frames`, kBatch images a call.
 model::BackboneRanges ranges_of(model::ImportanceNet& net, model::BackboneKind kind, const BatchBuilder& builder,
@@ -47,9 +43,8 @@ Int8Calibration calibrate_backbones(model::ImportanceNet& net, const BatchBuilde
   Int8Calibration c;
   c.backbone_parameters = backbone_parameters_hash(net);
   c.frames = frames;
-  for (const auto& [kind, name] : kinds()) {
+  for (auto kind : kKinds)
     if (!net->backbone(kind).is_empty()) c.ranges[kind] = ranges_of(net, kind, builder, frames);
-  }
   if (c.ranges.empty()) throw Error("toi calibrate: this model has no backbones (image-free or box-level): nothing to calibrate");
   return c;
 }
@@ -62,12 +57,12 @@ void write_calibration(const std::string& path, const Int8Calibration& c) {
   j["images"] = c.frames.size();
   j["frames"] = nlohmann::json::array();
   for (const auto& [drive, frame] : c.frames) j["frames"].push_back({drive, frame});
-  for (const auto& [kind, name] : kinds()) {
+  for (auto kind : kKinds) {
     auto it = c.ranges.find(kind);
     if (it == c.ranges.end()) continue;
     nlohmann::json points = nlohmann::json::array();
     for (const auto& r : it->second) points.push_back({r.lo, r.hi});
-    j["ranges"][name] = points;
+    j["ranges"][model::backbone_kind_name(kind)] = points;
   }
   atomic_write(path, j.dump(1) + "\n");
 }
@@ -80,7 +75,8 @@ Int8Calibration read_calibration(const std::string& path) {
   try {
     c.backbone_parameters = j.at("backbone_parameters").get<std::string>();
     for (const auto& f : j.at("frames")) c.frames.emplace_back(f.at(0).get<std::string>(), f.at(1).get<int>());
-    for (const auto& [kind, name] : kinds()) {
+    for (auto kind : kKinds) {
+      const char* name = model::backbone_kind_name(kind);
       if (!j.at("ranges").contains(name)) continue;
       model::BackboneRanges ranges;
       for (const auto& p : j.at("ranges").at(name)) ranges.push_back({p.at(0).get<float>(), p.at(1).get<float>()});
