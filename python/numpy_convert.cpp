@@ -16,12 +16,17 @@ std::string shape_text(const py::array& a) {
   return out + "]";
 }
 
-// The array behind `h`, or a toi::Error naming `what` and `layout`.
+// The array behind `h`: a numpy array as it is, any other array-like (a list, a tuple, nested
+// lists) through numpy.asarray, as numpy and scikit-learn take them; a toi::Error naming `what`
+// and `layout` when numpy cannot make an array of it.
 py::array as_array(const py::handle& h, const char* what, const char* layout) {
-  if (!py::isinstance<py::array>(h))
-    throw Error(std::string(what) + ": expected a numpy array " + layout + ", got " +
-                std::string(py::str(h.get_type().attr("__name__"))));
-  return py::reinterpret_borrow<py::array>(h);
+  if (py::isinstance<py::array>(h)) return py::reinterpret_borrow<py::array>(h);
+  try {
+    return py::module_::import("numpy").attr("asarray")(h);
+  } catch (const py::error_already_set& e) {
+    throw Error(std::string(what) + ": expected an array-like " + layout + ", got " +
+                std::string(py::str(h.get_type().attr("__name__"))) + " (" + e.what() + ")");
+  }
 }
 
 void check_kind(const py::array& a, const std::string& kinds, int itemsize, const char* what, const char* layout) {
@@ -85,7 +90,7 @@ template py::array_t<uint8_t> checked<uint8_t>(const py::handle&, const char*, c
 
 py::array_t<double> checked_floats(const py::handle& h, const char* what, const char* layout, std::vector<long> shape) {
   const py::array a = as_array(h, what, layout);
-  check_kind(a, "f", 0, what, layout);
+  check_kind(a, "fiub", 0, what, layout);  // integers are exact floats (a list of 0 / 1 scores)
   check_shape(a, shape, what, layout);
   return converted<double>(a);
 }

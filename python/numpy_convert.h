@@ -13,13 +13,14 @@ namespace toi::python {
 
 namespace py = pybind11;
 
-// `what` must have numpy's dtype `T` exactly (no silent cast) and `ndim` dimensions; sizes of
+// `what` (a numpy array, or any array-like numpy.asarray takes: a list, a tuple, nested lists)
+// must have numpy's dtype `T` exactly (no silent cast) and `ndim` dimensions; sizes of
 // `shape` that are >= 0 must match. Throws toi::Error "rgb: expected uint8 [H, W, 3], got
 // float64 [375, 1242, 3]" otherwise. `layout` describes the expected shape in the message.
 template <class T>
 py::array_t<T> checked(const py::handle& array, const char* what, const char* layout, std::vector<long> shape);
 
-// Same, for any floating dtype (float32 or float64), converted to float64.
+// Same, for any real dtype (float32, float64, integers, bool), converted to float64.
 py::array_t<double> checked_floats(const py::handle& array, const char* what, const char* layout,
                                    std::vector<long> shape);
 // Same, for any integer or bool dtype, converted to int64.

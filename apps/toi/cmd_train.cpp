@@ -60,15 +60,16 @@ void add_train_command(CLI::App& app) {
                   "(docs/training.md)")
       ->check(CLI::Range(1, 256));
   cmd->callback([opts, data, cache, out, resume, quiet, nproc] {
-    if (*nproc > 1) {
-      const int code = train::launch_local_ranks(*nproc, rank_command_line(), std::chrono::seconds(15));
-      if (code != 0) throw CLI::RuntimeError(code);
-      return;
-    }
     ExperimentConfig config = (*resume && opts->config_file.empty())
                                   ? train::run_config(*out, opts->overrides)
                                   : opts->resolve();
     data->apply(config);
+    if (*nproc > 1) {
+      train::check_data_parallel(config, *nproc);  // once, before any rank starts
+      const int code = train::launch_local_ranks(*nproc, rank_command_line(), std::chrono::seconds(15));
+      if (code != 0) throw CLI::RuntimeError(code);
+      return;
+    }
     train::TrainRequest request;
     request.sources = {data->annotations_dir, data->raw_dir, *cache};
     request.run_dir = *out;

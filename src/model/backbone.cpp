@@ -23,8 +23,33 @@ void init_like_torchvision(torch::nn::Module& module) {
 
 }  // namespace
 
+bool strided_pointwise_is_faulty(int64_t in_channels, int64_t kernel, int64_t stride) {
+  constexpr int64_t kWidestChannelBlock = 16;  // AVX-512's; AVX2's 8 is covered by it
+  return kernel == 1 && stride > 1 && in_channels < kWidestChannelBlock;
+}
+
+ConvBn::ConvBn(torch::nn::Conv2d conv, torch::nn::BatchNorm2d bn, int64_t stride, int64_t padding)
+    : conv_(std::move(conv)), bn_(std::move(bn)), stride_(stride), padding_(padding) {
+  const auto& o = conv_->options;
+  subsample_for_weight_grad_ =
+      padding == 0 && strided_pointwise_is_faulty(o.in_channels(), (*o.kernel_size())[0], stride);
+}
+
+torch::Tensor ConvBn::convolve(const torch::Tensor& x) {
+  if (!subsample_for_weight_grad_ || !torch::GradMode::is_enabled() || !conv_->weight.requires_grad())
+    return conv_->forward(x);
+  // A strided 1x1 convolution is the stride-1 one of the input's every stride-th pixel: the same
+  // products and sums, but oneDNN then needs no unit-stride copy of its own (the faulty one).
+  using torch::indexing::None;
+  using torch::indexing::Slice;
+  torch::Tensor picked = x.index({Slice(), Slice(), Slice(None, None, stride_), Slice(None, None, stride_)})
+                             .contiguous(x.suggest_memory_format());  // [K, in, H/stride, W/stride]
+  const int64_t unit_stride = 1, no_padding = 0;
+  return torch::conv2d(picked, conv_->weight, torch::Tensor(), unit_stride, no_padding);
+}
+
 torch::Tensor ConvBn::forward(const torch::Tensor& x) {
-  if (bn_->is_training() || torch::GradMode::is_enabled()) return bn_->forward(conv_->forward(x));
+  if (bn_->is_training() || torch::GradMode::is_enabled()) return bn_->forward(convolve(x));
   const auto [weight, bias] = folded();
   return torch::conv2d(x, weight, bias, stride_, padding_);
 }

@@ -19,23 +19,37 @@ namespace toi::model {
 // BatchNorm tensor changes (data pointer or version counter).
 class ConvBn {
  public:
-  ConvBn(torch::nn::Conv2d conv, torch::nn::BatchNorm2d bn, int64_t stride, int64_t padding)
-      : conv_(std::move(conv)), bn_(std::move(bn)), stride_(stride), padding_(padding) {}
+  ConvBn(torch::nn::Conv2d conv, torch::nn::BatchNorm2d bn, int64_t stride, int64_t padding);
   torch::Tensor forward(const torch::Tensor& x);  // [K, in, H, W] -> [K, out, H/stride, W/stride]
   int64_t folds() const { return folds_; }       // times the folded weights were (re)computed
   // The eval-mode folded weight [out, in, k, k] and bias [out] (computed when stale).
   std::pair<torch::Tensor, torch::Tensor> folded();
   int64_t stride() const { return stride_; }
   int64_t padding() const { return padding_; }
+  // Whether this convolution, when its weight gradient is computed, runs as a subsampling and a
+  // stride-1 convolution instead of one strided call (see strided_pointwise_is_faulty).
+  bool subsamples_for_weight_grad() const { return subsample_for_weight_grad_; }
 
  private:
+  torch::Tensor convolve(const torch::Tensor& x);  // the convolution alone, unfolded
+
   torch::nn::Conv2d conv_;
   torch::nn::BatchNorm2d bn_;
   int64_t stride_, padding_;
   torch::Tensor weight_, bias_;  // folded
   TensorStamp stamp_;            // of the five tensors the folded weights were made from
   int64_t folds_ = 0;
+  bool subsample_for_weight_grad_ = false;
 };
+
+// oneDNN 2.6.3 (Debian's libdnnl2, which LibTorch 1.13 calls for channels-last convolutions)
+// writes past the end of its scratchpad in the backward-weights pass of a 1x1 convolution with
+// stride > 1 on a channels-last input with fewer input channels than its channel block (16 on
+// AVX-512, 8 on AVX2): its "reduce to unit stride" copy of the input is booked at `in_channels`
+// floats a pixel but addressed at the block's 16 (jit_avx512_common_1x1_convolution.cpp, `rp.ws
+// = ... + sp * jcp.ic_block`). The heap is corrupted (docs/reliability.md has the reproduction
+// and the measured overrun). True for the shapes that reach it on either ISA.
+bool strided_pointwise_is_faulty(int64_t in_channels, int64_t kernel, int64_t stride);
 
 class BasicBlockImpl : public torch::nn::Module {
  public:

@@ -59,9 +59,6 @@ std::vector<eval::ScoredObject> test_scores(const ExperimentConfig& config, cons
 
 TrainResult fit_ensemble(const ExperimentConfig& config, const TrainRequest& request, const TrainHooks& hooks) {
   run::check_ensemble_config(config);
-  if (request.world.distributed())
-    throw Error("train: an ensemble trains its members one after another in one process; train a "
-                "network member data-parallel on its own (`toi train --config MEMBER --nproc N`)");
   const std::string config_yaml = to_yaml(config);
   check_run_folder(request.run_dir, config, config_yaml, request.resume);
   const auto start = std::chrono::steady_clock::now();

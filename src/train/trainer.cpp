@@ -521,8 +521,19 @@ void log_all_reduce(const TrainResult& r) {
 
 }  // namespace
 
+void check_data_parallel(const ExperimentConfig& config, int world_size) {
+  if (world_size <= 1) return;
+  if (run::is_ensemble(config.model))
+    throw Error("train: an ensemble trains its members one after another in one process; train a "
+                "network member data-parallel on its own (`toi train --config MEMBER --nproc N`)");
+  if (run::is_box_baseline(config.model))
+    throw Error("train: the box-level baseline " + config.model.kind +
+                " is fitted in one process and has no data-parallel training; drop --nproc (or WORLD_SIZE)");
+}
+
 TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
                          const TrainHooks& hooks) {
+  check_data_parallel(config, request.world.size);
   if (run::is_ensemble(config.model)) return fit_ensemble(config, request, hooks);
   if (run::is_box_baseline(config.model)) return fit_box_baseline(config, request, hooks);
   const TrainConfig& tc = config.train;

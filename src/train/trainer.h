@@ -83,6 +83,11 @@ struct TrainResult {
 TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
                          const TrainHooks& hooks = {});
 
+// Refuses, before any rank starts, a data-parallel run (`world_size` > 1) of a model kind that
+// trains in one process: an ensemble (its members one after another) or a box-level baseline
+// (XGBoost, logistic regression, ...). Throws toi::Error naming the kind and what to do instead.
+void check_data_parallel(const ExperimentConfig& config, int world_size);
+
 // Learning rate of optimiser step `step` (0-based) of `total` (cosine: lr/2 (1 + cos(pi s/T))).
 double learning_rate(const TrainConfig& config, int64_t step, int64_t total);
 

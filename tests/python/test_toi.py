@@ -178,7 +178,8 @@ class BadInput(unittest.TestCase):
             (lambda: toi.read_toi("/nonexistent/0001.txt"), "/nonexistent/0001.txt"),
             (lambda: toi.load_run("/nonexistent/run"), "/nonexistent/run/config.yaml"),
             (lambda: toi.average_precision(np.array([0.1, 0.2]), np.array([0, 2])), "expected 0 or 1"),
-            (lambda: toi.average_precision([0.1], [1]), "expected a numpy array"),
+            (lambda: toi.average_precision([[0.1], [0.2, 0.3]], [1, 0]), "scores: expected an array-like float [n]"),
+            (lambda: toi.average_precision(["a", "b"], [1, 0]), "scores: expected float [n], got <U1 [2]"),
         ]
         for call, needle in cases:
             with self.assertRaises(toi.Error) as ctx:
@@ -188,6 +189,45 @@ class BadInput(unittest.TestCase):
         out = est.push(rgb, boxes, np.array([1, 2]), 3.0)  # still works after the errors
         self.assertEqual(out["track_id"].tolist(), [1, 2])
         self.assertEqual(out["intention"], "left")
+
+
+class ArrayLikes(unittest.TestCase):
+    """Every array argument takes what numpy and scikit-learn take: lists, tuples, nested lists,
+    integer scores, with the same result as numpy arrays (as a user calls them)."""
+
+    def test_metrics_take_lists_tuples_and_integer_scores(self):
+        from sklearn.metrics import average_precision_score
+
+        scores, labels = [0.9, 0.1, 0.8, 0.3], [1, 0, 1, 0]
+        expected = toi.average_precision(np.array(scores), np.array(labels))
+        self.assertEqual(toi.average_precision(scores, labels), expected)
+        self.assertEqual(toi.average_precision(tuple(scores), tuple(labels)), expected)
+        self.assertEqual(toi.average_precision(scores, [True, False, True, False]), expected)
+        self.assertAlmostEqual(toi.average_precision([1, 0, 1, 0], [1, 0, 0, 1]),
+                               average_precision_score([1, 0, 0, 1], [1, 0, 1, 0]), places=12)
+        self.assertEqual(toi.f1_accuracy(scores, labels), toi.f1_accuracy(np.array(scores), np.array(labels)))
+        drives = ["a", "a", "b", "b"]
+        self.assertEqual(toi.bootstrap_ci(scores, labels, drives, resamples=50),
+                         toi.bootstrap_ci(np.array(scores), np.array(labels), drives, resamples=50))
+        other = [0.2, 0.4, 0.9, 0.1]
+        self.assertEqual(toi.bootstrap_difference_ci(scores, other, labels, drives, resamples=50),
+                         toi.bootstrap_difference_ci(np.array(scores), np.array(other), np.array(labels), drives,
+                                                     resamples=50))
+
+    def test_streaming_and_tracking_take_nested_lists(self):
+        model = toi.init_model(TINY, ["model.use_semantics=false", "train.threads=1"])
+        rgb = np.zeros((96, 160, 3), np.uint8)
+        boxes = [[10, 10, 40, 40], [50.5, 10, 80, 40]]
+        a = toi.StreamingEstimator(model).push(rgb, boxes, [1, 2], 1.0)
+        b = toi.StreamingEstimator(model).push(rgb, np.array(boxes, np.float32), np.array([1, 2]), 1.0)
+        self.assertEqual(a["score"].tolist(), b["score"].tolist())
+        t1, t2 = toi.Tracker(), toi.Tracker()
+        for shift in range(3):
+            moved = [[x1 + shift, y1, x2 + shift, y2] for x1, y1, x2, y2 in boxes]
+            la = t1.update(moved, [0.9, 0.8])
+            lb = t2.update(np.array(moved), np.array([0.9, 0.8]))
+        self.assertEqual(la["track_id"].tolist(), lb["track_id"].tolist())
+        self.assertEqual(len(la["track_id"]), 2)
 
 
 class Streaming(unittest.TestCase):

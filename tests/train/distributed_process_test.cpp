@@ -161,5 +161,24 @@ TEST_F(DistributedProcess, RanksWithDifferentConfigsRefuseToTrain) {
   EXPECT_FALSE(file_exists(tmp_ / "mixed/checkpoint.pt"));
 }
 
+// `toi train --nproc 2` of a kind that trains in one process (configs/boxes.yaml, an ensemble;
+// an XGBoost baseline) is refused once, before any rank starts: no rank output, no run folder.
+TEST_F(DistributedProcess, OneProcessKindsAreRefusedOnceBeforeRanksStart) {
+  for (const std::string file : {"boxes.yaml", "baselines/xgboost.yaml"}) {
+    const std::string run = tmp_ / ("refused_" + std::to_string(file.size()));
+    const int status = run_toi({"train", "--config", std::string(TOI_SOURCE_DIR) + "/configs/" + file,
+                                "--annotations", tmp_ / "ann", "--out", run, "--nproc", "2", "--quiet"},
+                               {}, "", tmp_ / "refused.log");
+    const std::string log = read_file(tmp_ / "refused.log");
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << file << ": " << status << "\n" << log;
+    const std::string what = file == "boxes.yaml" ? "an ensemble trains its members" : "has no data-parallel training";
+    const size_t first = log.find(what);
+    EXPECT_NE(first, std::string::npos) << file << ": " << log;
+    EXPECT_EQ(log.find(what, first + 1), std::string::npos) << file << ": printed more than once\n" << log;
+    EXPECT_EQ(log.find("rank"), std::string::npos) << file << ": a rank started\n" << log;
+    EXPECT_FALSE(std::filesystem::exists(run)) << file;
+  }
+}
+
 }  // namespace
 }  // namespace toi::train

@@ -81,11 +81,12 @@ inline ExperimentConfig tiny_image_config() {
 
 // A real pipeline at `config`'s sizes: `toi synth` (2 drives x 10 frames, seed 3) into DIR/synth,
 // then `toi prepare` (its lanes and semantic maps) into DIR/cache. Returns the sources to train on.
-inline train::DataSources prepared_synth_set(const std::string& dir, const ExperimentConfig& config) {
+inline train::DataSources prepared_synth_set(const std::string& dir, const ExperimentConfig& config, int drives = 2,
+                                             int frames = 10, int seed = 3) {
   synth::SynthConfig synth = config.synth;
-  synth.drives = 2;
-  synth.frames = 10;
-  synth.seed = 3;
+  synth.drives = drives;
+  synth.frames = frames;
+  synth.seed = seed;
   synth.threads = 1;
   synth::GenerateOptions quiet_synth;
   quiet_synth.progress = false;
