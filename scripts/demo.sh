@@ -12,6 +12,7 @@ OUT="${TOI_DEMO_DIR:-$ROOT/demo}"
 DRIVES="${TOI_DEMO_DRIVES:-12}"    # synthetic drives (the last two are the test drives)
 FRAMES="${TOI_DEMO_FRAMES:-150}"   # frames per drive, 10 FPS
 EPOCHS="${TOI_DEMO_EPOCHS:-10}"
+read -r -a EXTRA_SET <<< "${TOI_DEMO_SET:-}"  # extra KEY=VALUE overrides of the training, e.g. train.threads=1
 # configs/demo.yaml: the testbed model (128 x 128 inputs, frozen 1/8-width backbones whose maps
 # are computed once per frame, AdamW at 1e-3) plus the box-geometry stream (beyond the paper).
 
@@ -38,7 +39,8 @@ echo "== 2/6 toi prepare: optical flow (DIS), semantic maps and lanes from the s
 
 echo "== 3/6 toi train: configs/demo.yaml, drives $prev and $last held out =="
 "$TOI" train --config "$CONFIG" --raw "$RAW" --annotations "$ANN" --cache "$OUT/cache" \
-  --out "$OUT/run" --set data.split=drives --set "data.test_drives=$prev,$last" --set "train.epochs=$EPOCHS"
+  --out "$OUT/run" --set data.split=drives --set "data.test_drives=$prev,$last" --set "train.epochs=$EPOCHS" \
+  "${EXTRA_SET[@]/#/--set=}"
 
 echo "== 4/6 toi eval: held-out drives =="
 "$TOI" eval --run "$OUT/run" --raw "$RAW" --annotations "$ANN" --cache "$OUT/cache"

@@ -20,6 +20,9 @@ void add_ablate_command(CLI::App& app) {
   cmd->add_option("--table", request->table, "paper table: 2 (baselines), 3, 4, 5, 6 or 7")
       ->required()
       ->check(CLI::Range(2, 7));
+  cmd->add_option("--rows", request->rows,
+                  "only these rows (1-based, repeatable; default: every row); the others stay blank in the table")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--seeds", request->seeds,
                   "K > 1: train every row with K seeds (train.seed + 0..K-1) into ROW/seed<S>/; mean (± std)")
       ->check(CLI::PositiveNumber)

@@ -43,10 +43,12 @@ ExperimentConfig ConfigOptions::resolve() const {
   for (const auto& o : overrides) apply_override(config, o);
   const bool bf16 = config.model.precision == "bf16" || config.infer.heads_precision == "bf16";
   if (bf16 && !model::cpu_has_bf16_kernels())
-    spdlog::warn("bf16 requested (model.precision={}, infer.heads_precision={}) on a CPU without AVX-512 ({}): "
+    spdlog::warn("bf16 requested (model.precision={}, infer.heads_precision={}) on a CPU without AVX-512 ({}), or with "
+                 "oneDNN capped below it (ONEDNN_MAX_CPU_ISA={}): "
                  "LibTorch 1.13 has no fast bf16 kernels here and falls back to reference code tens of times "
                  "slower than fp32; use fp32 (configs/paper.yaml) on this machine",
-                 config.model.precision, config.infer.heads_precision, model::cpu_description());
+                 config.model.precision, config.infer.heads_precision, model::cpu_description(),
+                 model::onednn_isa_cap().empty() ? "unset" : model::onednn_isa_cap());
   return config;
 }
 

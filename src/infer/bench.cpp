@@ -245,7 +245,10 @@ std::vector<PrecisionRun> precision_runs(const ExperimentConfig& config, const s
                                        : label == "int8" ? choose_precision("auto", config, "").heads
                                                          : "fp32";
     if (label == "bf16" && !model::cpu_has_bf16_kernels()) {
-      skipped.push_back("bf16: no AVX-512 here, LibTorch's bf16 falls back to reference kernels (minutes a frame)");
+      skipped.push_back(model::onednn_isa_cap().empty()
+                            ? "bf16: no AVX-512 here, LibTorch's bf16 falls back to reference kernels (minutes a frame)"
+                            : "bf16: oneDNN is capped at ONEDNN_MAX_CPU_ISA=" + model::onednn_isa_cap() +
+                                  ", below AVX-512, where it has no bf16 kernels");
       continue;
     }
     if (label == "int8" && (config.model.image_free || !model::onednn_qengine_available())) {
@@ -327,11 +330,13 @@ void bench_precision(const PrecisionRun& run, const BenchOptions& options, bool 
 }  // namespace
 
 std::string cpu_class() {
+  // Under ONEDNN_MAX_CPU_ISA the class says what oneDNN was allowed, beside what the CPU has.
+  const std::string cap = model::onednn_isa_cap(), capped = cap.empty() ? "" : " (oneDNN capped at " + cap + ")";
   if (model::cpu_has_flag("avx512f")) {
     const bool vnni = model::cpu_has_flag("avx512_vnni"), bf16 = model::cpu_has_flag("avx512_bf16");
-    return std::string("avx512") + (vnni ? "-vnni" : "") + (bf16 ? "-bf16" : "");
+    return std::string("avx512") + (vnni ? "-vnni" : "") + (bf16 ? "-bf16" : "") + capped;
   }
-  return model::cpu_has_flag("avx2") ? "avx2" : "other";
+  return (model::cpu_has_flag("avx2") ? "avx2" : "other") + capped;
 }
 
 BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& options, bool progress) {

@@ -58,15 +58,10 @@ torch::Tensor folded_conv(ConvBn& c, const torch::Tensor& x) {
   return torch::conv2d(x, w, b, c.stride(), c.padding());
 }
 
-bool has_vnni_isa_cap() {  // ONEDNN_MAX_CPU_ISA (or DNNL_): only ISAs from AVX2_VNNI on multiply in 32 bits
-  for (const char* name : {"ONEDNN_MAX_CPU_ISA", "DNNL_MAX_CPU_ISA"}) {
-    const char* v = std::getenv(name);
-    if (!v || !*v) continue;
-    const std::string isa(v);
-    return isa.find("VNNI") != std::string::npos || isa.find("BF16") != std::string::npos ||
-           isa.find("AMX") != std::string::npos || isa == "ALL";
-  }
-  return true;
+bool has_vnni_isa_cap() {  // only ISAs from AVX2_VNNI on multiply in 32 bits
+  const std::string isa = onednn_isa_cap();
+  return isa.empty() || isa.find("VNNI") != std::string::npos || isa.find("BF16") != std::string::npos ||
+         isa.find("FP16") != std::string::npos || isa.find("AMX") != std::string::npos || isa == "ALL";
 }
 
 }  // namespace

@@ -3,7 +3,9 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -63,10 +65,28 @@ MachineRate measure_machine_rate(bool with_bf16) {
   return rate;
 }
 
+std::string onednn_isa_cap() {
+  for (const char* name : {"ONEDNN_MAX_CPU_ISA", "DNNL_MAX_CPU_ISA"}) {
+    const char* v = std::getenv(name);
+    if (!v || !*v) continue;
+    std::string isa(v);
+    for (char& c : isa) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    return isa;
+  }
+  return "";
+}
+
+namespace {
+// Whether the cap lets oneDNN use AVX-512 (every oneDNN AVX-512 ISA name starts AVX512_CORE).
+bool cap_allows_avx512(const std::string& cap) {
+  return cap.empty() || cap == "ALL" || cap.rfind("AVX512_CORE", 0) == 0;
+}
+}  // namespace
+
 bool cpu_has_bf16_kernels() {
 #if defined(__x86_64__) && defined(__GNUC__)
   return __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
-         __builtin_cpu_supports("avx512dq");
+         __builtin_cpu_supports("avx512dq") && cap_allows_avx512(onednn_isa_cap());
 #else
   return false;
 #endif
@@ -77,7 +97,12 @@ bool cpu_has_flag(const std::string& flag) {
   return flags.find(" " + flag + " ") != std::string::npos;
 }
 
-bool cpu_has_native_bf16() { return cpu_has_flag("avx512_bf16") || cpu_has_flag("amx_bf16"); }
+bool cpu_has_native_bf16() {
+  const std::string cap = onednn_isa_cap();
+  const bool allowed = cap.empty() || cap == "ALL" || cap == "AVX512_CORE_BF16" || cap == "AVX512_CORE_FP16" ||
+                       cap.find("AMX") != std::string::npos;
+  return allowed && (cpu_has_flag("avx512_bf16") || cpu_has_flag("amx_bf16"));
+}
 
 std::string cpu_description() {
   const std::string name = cpuinfo_line("model name");

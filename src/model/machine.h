@@ -22,12 +22,17 @@ double best_gflops(const std::function<void()>& f, double flops);
 // backend. About 1 s (fp32 only) to 2 s.
 MachineRate measure_machine_rate(bool with_bf16);
 
+// The ISA oneDNN is capped at: ONEDNN_MAX_CPU_ISA (or DNNL_MAX_CPU_ISA) upper-cased, e.g.
+// "AVX2", "AVX512_CORE_VNNI"; "" when neither is set (no cap). oneDNN reads it once, at start.
+std::string onednn_isa_cap();
 // LibTorch 1.13 runs bf16 convolutions and matrix products in oneDNN only on CPUs with AVX-512
-// (BW, VL, DQ; native bf16 arithmetic needs AVX512-BF16 or AMX); elsewhere they fall back to
+// (BW, VL, DQ; native bf16 arithmetic needs AVX512-BF16 or AMX), and only when oneDNN is not
+// capped below AVX-512 (onednn_isa_cap: under ONEDNN_MAX_CPU_ISA=AVX2 a bf16 convolution fails
+// with "could not create a primitive descriptor iterator"); elsewhere they fall back to
 // reference kernels tens of times slower than fp32 (a paper-size frame: minutes).
 bool cpu_has_bf16_kernels();
-// Whether this CPU computes in bf16 natively (AVX512-BF16 or AMX-BF16), not merely through
-// AVX-512 conversions: where bf16 is faster than fp32 (infer/precision.h's auto choice).
+// Whether this CPU computes in bf16 natively (AVX512-BF16 or AMX-BF16) and oneDNN may use it,
+// not merely through AVX-512 conversions: where bf16 is faster than fp32 (infer/precision.h).
 bool cpu_has_native_bf16();
 // "AMD EPYC (avx2, fma, avx512f, avx512_bf16)": the model name and the vector extensions
 // present among those that decide LibTorch's speed (Linux /proc/cpuinfo; "" elsewhere).

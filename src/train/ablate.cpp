@@ -186,7 +186,7 @@ std::string seed_statistics(const std::vector<eval::SeededRow>& rows, const Expe
   atomic_write(out_dir + "/" + table + "_seeds.json", j.dump(2) + "\n");
   return "\n\nEvery row over its seeds on the same test drives: mean ± std of the AP, its 95 % CI by a "
          "bootstrap over drives and seeds (" + std::to_string(options.resamples) + " resamples), the paired "
-         "difference to row 1 with its CI (drives and seed indices drawn once for both rows), and on synthetic "
+         "difference to row 1 (the first row run, with --rows) with its CI (drives and seed indices drawn once for both rows), and on synthetic "
          "sets the seed-mean AP of each rule group (eval/per_rule.h).\n\n" +
          eval::seeded_table(rows, stats) + rule_difference_section(rows, rule_diffs, full);
 }
@@ -312,7 +312,8 @@ std::string format_table2(const std::vector<AblationRow>& rows, size_t seeds) {
     } else {
       for (int i = 0; i < 7; ++i) c.push_back(i == 6 ? "(SOD rows)" : "-");
     }
-    if (k < rows.size()) our_cells(c, rows[k]);
+    for (const auto& r : rows)
+      if (r.index == k) our_cells(c, r);
     cells.push_back(c);
   }
   return "Table 2: comparison with baselines (figures in %; ours: mean ± std over " + std::to_string(seeds) +
@@ -323,8 +324,8 @@ std::string table2_json(const std::vector<AblationRow>& rows) {
   nlohmann::ordered_json j = nlohmann::ordered_json::array();
   for (size_t k = 0; k < rows.size(); ++k) {
     nlohmann::ordered_json r;
-    r["row"] = k + 1;
-    r["method"] = table2_rows()[k].label;
+    r["row"] = rows[k].index + 1;
+    r["method"] = table2_rows()[rows[k].index].label;
     r["config"] = rows[k].config_file;
     for (const char* key : {"ap", "f1", "accuracy"}) r[key] = nlohmann::ordered_json::array();
     for (const auto& m : rows[k].seeds) {
@@ -341,18 +342,23 @@ std::string table2_json(const std::vector<AblationRow>& rows) {
 
 }  // namespace
 
-std::vector<std::string> ablation_row_files(int table, const std::string& ablation_dir) {
+std::vector<std::string> ablation_row_files(int table, const std::string& ablation_dir, const std::vector<int>& only) {
   const size_t rows = row_count(table);
+  for (int k : only)
+    if (k < 1 || static_cast<size_t>(k) > rows)
+      throw Error("ablate: --rows " + std::to_string(k) + ": Table " + std::to_string(table) + " has rows 1-" +
+                  std::to_string(rows));
   std::vector<std::string> files;
   for (size_t k = 1; k <= rows; ++k) {
+    const bool wanted = only.empty() || std::find(only.begin(), only.end(), static_cast<int>(k)) != only.end();
     const std::string path = ablation_dir + "/table" + std::to_string(table) + "_row" +
                              std::to_string(k) + ".yaml";
-    if (!file_exists(path))
+    if (wanted && !file_exists(path))
       throw Error(path, 0,
                   "missing: Table " + std::to_string(table) + " has " +
                       std::to_string(rows) + " rows, each a config file table" +
                       std::to_string(table) + "_row<K>.yaml in " + ablation_dir);
-    files.push_back(path);
+    files.push_back(wanted ? path : "");
   }
   return files;
 }
@@ -360,18 +366,19 @@ std::vector<std::string> ablation_row_files(int table, const std::string& ablati
 AblateResult run_ablation(const AblateRequest& request) {
   if (request.out_dir.empty()) throw Error("ablate: an output folder (--out) is required");
   if (request.seeds < 1) throw Error("ablate: --seeds must be >= 1");
-  const auto files = ablation_row_files(request.table, request.ablation_dir);
+  const auto files = ablation_row_files(request.table, request.ablation_dir, request.rows);
   make_dirs(request.out_dir);
   AblateResult result;
   std::vector<eval::SeededRow> seeded_rows;
   const std::string table = "table" + std::to_string(request.table);
   for (size_t k = 0; k < files.size(); ++k) {
+    if (files[k].empty()) continue;  // not among --rows
     ExperimentConfig config = row_config(request.base_config, files[k], request.overrides);
     // One folder of frozen maps for all rows (keyed by the backbones' weights).
     if (config.train.feature_cache_dir.empty()) config.train.feature_cache_dir = request.out_dir + "/backbone_maps";
     const std::string row_dir = request.out_dir + "/" + table + "_row" + std::to_string(k + 1);
     const int seeds = seeds_of(config, request.seeds);
-    AblationRow row{files[k], row_dir, {}, {}, kNaN};
+    AblationRow row{k, files[k], row_dir, {}, {}, kNaN};
     eval::SeededRow& seeded_row = seeded_rows.emplace_back();
     seeded_row.label = "#" + std::to_string(k + 1);
     for (int s = 0; s < seeds; ++s) {
@@ -400,11 +407,11 @@ AblateResult run_ablation(const AblateRequest& request) {
     result.table = format_table2(result.rows, static_cast<size_t>(request.seeds));
     atomic_write(request.out_dir + "/table2.json", table2_json(result.rows));
   } else {
-    std::vector<std::optional<eval::Metrics>> ours;
-    for (const auto& r : result.rows) ours.emplace_back(r.test);
+    std::vector<std::optional<eval::Metrics>> ours(files.size());
+    for (const auto& r : result.rows) ours[r.index] = r.test;
     result.table = eval::format_ablation_table(eval::paper_ablation_table(request.table), ours);
   }
-  result.table += seed_statistics(seeded_rows, row_config(request.base_config, files[0], request.overrides),
+  result.table += seed_statistics(seeded_rows, row_config(request.base_config, result.rows[0].config_file, request.overrides),
                                   request.out_dir, table, request.table != 7);
   atomic_write(request.out_dir + "/" + table + ".md", result.table);
   return result;

@@ -22,6 +22,7 @@ struct AblateRequest {
   std::vector<std::string> overrides;  // --set, applied on top of every row (e.g. tiny sizes)
   DataSources sources;
   std::string out_dir;      // OUT
+  std::vector<int> rows;    // the rows to run, 1-based (empty: every row); the others are left blank
   int seeds = 1;            // K > 1: every row with train.seed + 0 .. K-1 into OUT/table<N>_row<R>/seed<S>/
                             // (deterministic kinds once); tables report the mean (Table 2: mean ± std)
   // Table 2's speed column: each row's forward time per clip (random weights and inputs, `toi
@@ -35,6 +36,7 @@ struct AblateRequest {
 };
 
 struct AblationRow {
+  size_t index = 0;         // 0-based row of the table
   std::string config_file;
   std::string run_dir;
   eval::Metrics test;       // on the test split of the row's run (seeds > 1: AP, F1, Acc are the means)
@@ -47,8 +49,10 @@ struct AblateResult {
   std::string table;        // the formatted table (also written to OUT/table<N>.md)
 };
 
-// The row config files of a table, in order; throws toi::Error naming the first missing one.
-std::vector<std::string> ablation_row_files(int table, const std::string& ablation_dir);
+// The row config files of a table, in order (only `rows`, 1-based, when given: the others are
+// empty strings); throws toi::Error naming the first missing one, or a row the table lacks.
+std::vector<std::string> ablation_row_files(int table, const std::string& ablation_dir,
+                                            const std::vector<int>& rows = {});
 
 AblateResult run_ablation(const AblateRequest& request);
 

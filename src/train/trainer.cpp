@@ -572,7 +572,8 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   const bool frozen = tc.backbone_mode == "frozen";
   if (tc.autocast == "bf16" && (!frozen || !model::cpu_has_bf16_kernels()))
     throw Error("train.autocast=bf16 needs train.backbone_mode=frozen and a CPU with AVX-512 (this one has " +
-                std::string(model::cpu_has_bf16_kernels() ? "it; the backbones are not frozen" : "no AVX-512") + ")");
+                std::string(model::cpu_has_bf16_kernels() ? "it; the backbones are not frozen"
+                                                         : "no AVX-512, or oneDNN capped below it by ONEDNN_MAX_CPU_ISA") + ")");
   std::vector<torch::Tensor> params;
   for (auto& p : net->named_parameters()) {
     if (frozen && is_backbone_param(p.key())) {

@@ -1,6 +1,9 @@
 // infer/precision.h: what `toi predict --precision` resolves to on this CPU and run folder.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <string>
+
 #include "core/error.h"
 #include "core/fs.h"
 #include "infer/precision.h"
@@ -50,6 +53,28 @@ TEST(Precision, AutoTakesInt8OnlyForACalibratedRunAndBf16HeadsOnNativeBf16) {
   ExperimentConfig image_free = config;
   image_free.model.image_free = true;
   EXPECT_NE(choose_precision("auto", image_free, folder.str()).backbones, "int8");
+}
+
+// Under ONEDNN_MAX_CPU_ISA below AVX-512 (how CI runs the AVX2 kernels on an AVX-512 machine)
+// oneDNN has no bf16 kernels: bf16 is not offered (`toi bench` failed there with "could not
+// create a primitive descriptor iterator"), and auto keeps fp32. The cap is read as oneDNN reads
+// it, so this process's own oneDNN is unaffected by the setenv (it read the variable at start).
+TEST(Precision, AnIsaCapBelowAvx512RulesOutBf16) {
+  const char* before = std::getenv("ONEDNN_MAX_CPU_ISA");
+  const std::string saved = before ? before : "";
+  setenv("ONEDNN_MAX_CPU_ISA", "avx2", 1);
+  EXPECT_EQ(model::onednn_isa_cap(), "AVX2");
+  EXPECT_FALSE(model::cpu_has_bf16_kernels());
+  EXPECT_FALSE(model::cpu_has_native_bf16());
+  ExperimentConfig config = test::tiny_config();
+  config.model.backbone_width = 64;
+  ::toi::test::TempDir folder;
+  EXPECT_EQ(choose_precision("auto", config, folder.str()).heads, "fp32");
+  setenv("ONEDNN_MAX_CPU_ISA", "AVX512_CORE_BF16", 1);
+  EXPECT_EQ(model::cpu_has_bf16_kernels(), model::cpu_has_flag("avx512bw"));
+  EXPECT_EQ(model::cpu_has_native_bf16(), model::cpu_has_flag("avx512_bf16") || model::cpu_has_flag("amx_bf16"));
+  if (before) setenv("ONEDNN_MAX_CPU_ISA", saved.c_str(), 1);
+  else unsetenv("ONEDNN_MAX_CPU_ISA");
 }
 
 }  // namespace

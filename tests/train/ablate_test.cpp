@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/experiment.h"
+#include "core/error.h"
 #include "core/fs.h"
 #include "core/text.h"
 #include "test_util.h"
@@ -67,6 +68,41 @@ TEST(Ablate, SeedsGiveMeansCisPairedDifferencesAndRuleColumnsAndResume) {
     EXPECT_TRUE(file_exists(dir / ("out/table5_row1" + seed + "/checkpoint.pt")));
   }
   EXPECT_NEAR(table5.rows[2].test.ap, first.rows[2].test.ap, 1e-9);
+}
+
+// --rows: only the rows asked for train; the table keeps its layout with the others blank; a row
+// the table lacks is a clear error before anything trains.
+TEST(Ablate, RowsRunsOnlyTheChosenRows) {
+  at::set_num_threads(2);
+  test::TempDir dir;
+  ExperimentConfig config = test::tiny_image_config();
+  config.data.test_drives = {"0002"};
+  config.train.epochs = 1;
+  config.eval.bootstrap = 20;
+  config.eval.pr_curve = false;
+  const DataSources sources = test::prepared_synth_set(dir.str(), config);
+  atomic_write(dir / "base.yaml", to_yaml(config));
+  AblateRequest request;
+  request.table = 3;
+  request.rows = {2};
+  request.ablation_dir = std::string(TOI_SOURCE_DIR) + "/configs/ablation";
+  request.base_config = dir / "base.yaml";
+  request.sources = sources;
+  request.out_dir = dir / "out";
+  request.progress = false;
+  const AblateResult result = run_ablation(request);
+  ASSERT_EQ(result.rows.size(), 1u);
+  EXPECT_EQ(result.rows[0].index, 1u);
+  EXPECT_TRUE(file_exists(dir / "out/table3_row2/checkpoint.pt"));
+  EXPECT_FALSE(file_exists(dir / "out/table3_row1"));
+  EXPECT_TRUE(file_exists(dir / "out/table3.md"));
+  request.rows = {9};
+  try {
+    run_ablation(request);
+    FAIL() << "row 9 of Table 3 accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("Table 3 has rows 1-4"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
