@@ -14,3 +14,7 @@ target_link_libraries(synth_bench PRIVATE toi_synth benchmark::benchmark toi_war
 add_executable(track_bench track_bench.cpp)
 target_link_libraries(track_bench PRIVATE toi_track benchmark::benchmark toi_warnings)
 target_compile_definitions(track_bench PRIVATE TOI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_executable(detect_bench detect_bench.cpp)
+target_link_libraries(detect_bench PRIVATE toi_infer toi_detect toi_config benchmark::benchmark toi_warnings)
+target_compile_definitions(detect_bench PRIVATE TOI_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TOI_SHARED_DATA_DIR="${TOI_SHARED_DATA_DIR}")
+toi_use_torch(detect_bench)

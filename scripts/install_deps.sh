@@ -16,6 +16,8 @@ PACKAGES=(
   zlib1g-dev
   pybind11-dev python3-dev python3-numpy  # the `toi` Python module (python/)
   python3-sklearn                    # reference metrics in tests/python
+  python3-opencv                     # the reference YOLOX decode of tests/detect (cv2.dnn)
+  python3-onnx                       # tests/detect/make_yolo_fixture.py writes the ONNX fixtures
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

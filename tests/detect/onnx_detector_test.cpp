@@ -5,6 +5,7 @@
 
 #include <opencv2/dnn.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -144,15 +145,24 @@ TEST(Letterbox, TallFramePadsLeftAndRightAndSmallFramesAreEnlarged) {
 
 // ---- decoding (pure, over a constructed tensor) -----------------------------------------------
 
-class Decode : public testing::TestWithParam<Layout> {};
+// The fixtures' 10 candidates fit no real export's count (auto refuses them, OutputLayout
+// below), so these tests name the layout.
+class Decode : public testing::TestWithParam<Layout> {
+ protected:
+  static DetectConfig config() {
+    DetectConfig c;
+    c.layout = GetParam() == Layout::kYolov5 ? "yolov5" : "yolov8";
+    return c;
+  }
+};
 
 TEST_P(Decode, KeepsRoadUsersAboveThresholdClipsAndSuppressesWithinEachClass) {
-  const auto got = decode_output(raw_tensor(kCandidates, GetParam()), hd_letterbox(), DetectConfig{}, 3, "m.onnx");
+  const auto got = decode_output(raw_tensor(kCandidates, GetParam()), hd_letterbox(), config(), 3, "m.onnx");
   expect_detections(got, kExpected, 3);
 }
 
 TEST_P(Decode, ClassAgnosticNmsAlsoSuppressesTheTruckUnderTheCar) {
-  DetectConfig config;
+  DetectConfig config = Decode::config();
   config.class_wise_nms = false;
   std::vector<Expected> want = kExpected;
   want.erase(want.begin() + 1);
@@ -160,7 +170,7 @@ TEST_P(Decode, ClassAgnosticNmsAlsoSuppressesTheTruckUnderTheCar) {
 }
 
 TEST_P(Decode, ThresholdClassesAndMaxDetectionsComeFromTheConfig) {
-  DetectConfig config;
+  DetectConfig config = Decode::config();
   config.score_threshold = 0.1;  // the 0.2 person now stays: frame (1180, 260, 1220, 380)
   auto got = decode_output(raw_tensor(kCandidates, GetParam()), hd_letterbox(), config, 0, "m");
   ASSERT_EQ(got.size(), kExpected.size() + 1);
@@ -168,12 +178,12 @@ TEST_P(Decode, ThresholdClassesAndMaxDetectionsComeFromTheConfig) {
   EXPECT_EQ(got.back().box.x1, 1180);
   EXPECT_EQ(got.back().box.y2, 380);
 
-  config = DetectConfig{};
+  config = Decode::config();
   config.max_detections = 2;
   got = decode_output(raw_tensor(kCandidates, GetParam()), hd_letterbox(), config, 0, "m");
   expect_detections(got, {kExpected[0], kExpected[1]}, 0);
 
-  config = DetectConfig{};
+  config = Decode::config();
   config.classes = {"truck", "dog"};  // the dog is kept once asked for, the cars are not
   got = decode_output(raw_tensor(kCandidates, GetParam()), hd_letterbox(), config, 0, "m");
   ASSERT_EQ(got.size(), 2u);
@@ -186,31 +196,85 @@ TEST_P(Decode, MapsBackToATallFrame) {
   letterbox(cv::Mat(640, 320, CV_8UC3), 640, &lb);
   const std::vector<RawCandidate> one = {{300, 100, 40, 20, 1.0f, {{kCar, 0.5f}}},
                                          {100, 100, 40, 20, 1.0f, {{kCar, 0.9f}}}};  // in the padding
-  expect_detections(decode_output(raw_tensor(one, GetParam()), lb, DetectConfig{}, 1, "m"),
+  expect_detections(decode_output(raw_tensor(one, GetParam()), lb, config(), 1, "m"),
                     {{"car", 0.5f, 120, 90, 160, 110}}, 1);
 }
 
 INSTANTIATE_TEST_SUITE_P(Layouts, Decode, testing::Values(Layout::kYolov5, Layout::kYolov8),
                          [](const auto& info) { return info.param == Layout::kYolov5 ? "yolov5" : "yolov8"; });
 
-TEST(OutputLayout, AutoDetectsBothAndRefusesOtherShapesNamingThem) {
-  EXPECT_EQ(output_layout(raw_tensor(kCandidates, Layout::kYolov5), "auto", "m"), Layout::kYolov5);
-  EXPECT_EQ(output_layout(raw_tensor(kCandidates, Layout::kYolov8), "auto", "m"), Layout::kYolov8);
-
-  const std::string wrong = error_of([] { output_layout(raw_tensor(kCandidates, Layout::kYolov5), "yolov8", "m.onnx"); });
-  EXPECT_NE(wrong.find("m.onnx: detector output [1, 10, 85] is not the yolov8 layout"), std::string::npos) << wrong;
-  EXPECT_NE(wrong.find("[1, N, 85] (yolov5) or [1, 84, N] (yolov8)"), std::string::npos) << wrong;
-
-  const int sizes[] = {1, 84, 85};  // fits both: N = 85 yolov8 candidates or N = 84 yolov5 ones
-  const cv::Mat both(3, sizes, CV_32F, cv::Scalar(0));
-  EXPECT_NE(error_of([&] { output_layout(both, "auto", "m"); }).find("set detect.layout"), std::string::npos);
-  EXPECT_EQ(output_layout(both, "yolov5", "m"), Layout::kYolov5);
-
-  const int flat[] = {10, 85};
-  const std::string two_d = error_of([&] { output_layout(cv::Mat(2, flat, CV_32F), "auto", "m"); });
-  EXPECT_NE(two_d.find("[10, 85] has neither layout"), std::string::npos) << two_d;
+// A zero tensor of shape [1, a, b].
+cv::Mat zeros3(int a, int b) {
+  const int sizes[] = {1, a, b};
+  return cv::Mat(3, sizes, CV_32F, cv::Scalar(0));
 }
 
+TEST(OutputLayout, AutoTellsTheThreeFamiliesApartByCandidateCountAndRefusesTheRest) {
+  EXPECT_EQ(grid_cells(640), 8400);
+  EXPECT_EQ(grid_cells(416), 3549);
+  EXPECT_EQ(grid_cells(64), 84);
+  // At 416: YOLOX has one row per grid cell, YOLOv5 three (anchors), YOLOv8 a column per cell.
+  EXPECT_EQ(output_layout(zeros3(3549, 85), "auto", "m", 416), Layout::kYolox);
+  EXPECT_EQ(output_layout(zeros3(3 * 3549, 85), "auto", "m", 416), Layout::kYolov5);
+  EXPECT_EQ(output_layout(zeros3(84, 3549), "auto", "m", 416), Layout::kYolov8);
+  // The YOLOX export read at a wrong input size: its rows fit no count there.
+  const std::string wrong_size = error_of([] { output_layout(zeros3(3549, 85), "auto", "x.onnx", 640); });
+  EXPECT_NE(wrong_size.find("x.onnx: detector output [1, 3549, 85] has 3549 candidates, which fits no layout at this "
+                            "input size (is detect.input_size the export's imgsz?)"),
+            std::string::npos)
+      << wrong_size;
+  EXPECT_NE(wrong_size.find("[1, 25200, 85] (yolov5), [1, 84, 8400] (yolov8) or [1, 8400, 85] (yolox)"),
+            std::string::npos)
+      << wrong_size;
+  // The fixtures' 10 candidates: refused by auto, taken when the layout is named.
+  EXPECT_NE(error_of([] { output_layout(raw_tensor(kCandidates, Layout::kYolov5), "auto", "m", 640); })
+                .find("has 10 candidates"),
+            std::string::npos);
+  EXPECT_EQ(output_layout(raw_tensor(kCandidates, Layout::kYolov5), "yolov5", "m", 640), Layout::kYolov5);
+  EXPECT_EQ(output_layout(raw_tensor(kCandidates, Layout::kYolov8), "yolov8", "m", 640), Layout::kYolov8);
+
+  const std::string wrong = error_of([] { output_layout(raw_tensor(kCandidates, Layout::kYolov5), "yolov8", "m.onnx", 640); });
+  EXPECT_NE(wrong.find("m.onnx: detector output [1, 10, 85] is not the yolov8 layout"), std::string::npos) << wrong;
+  // yolox needs one row per cell, as its decoding reads the cell from the row.
+  EXPECT_NE(error_of([] { output_layout(zeros3(3548, 85), "yolox", "m", 416); }).find("is not the yolox layout"),
+            std::string::npos);
+
+  const int flat[] = {10, 85};
+  const std::string two_d = error_of([&] { output_layout(cv::Mat(2, flat, CV_32F), "auto", "m", 640); });
+  EXPECT_NE(two_d.find("[10, 85] has no known layout"), std::string::npos) << two_d;
+}
+
+// YOLOX rows hold grid offsets: centre = (cell + d) x stride, size = exp(log size) x stride, and
+// the score objectness x class. Rows of the 416 grid: 52 x 52 at stride 8 (rows 0-2703), 26 x 26
+// at 16 (2704-3379), 13 x 13 at 32 (3380-3548). Exact to the box on a 1242 x 375 frame (scale
+// 416 / 1242, top-left placement: no padding offset).
+TEST(DecodeYolox, RowsAreDecodedFromTheirGridCell) {
+  cv::Mat out = zeros3(3549, 85);
+  float* d = out.ptr<float>();
+  const auto set = [&](int row, float dx, float dy, float lw, float lh, float obj, int cls, float score) {
+    float* r = d + static_cast<size_t>(row) * 85;
+    r[0] = dx, r[1] = dy, r[2] = lw, r[3] = lh, r[4] = obj, r[5 + cls] = score;
+  };
+  // stride 8, cell (x 10, y 5): centre (84, 44), size exp(ln 4) x 8 = 32 by exp(ln 2) x 8 = 16
+  set(5 * 52 + 10, 0.5f, 0.5f, std::log(4.f), std::log(2.f), 0.9f, kCar, 0.8f);
+  // stride 16, cell (3, 2): centre (56, 40), 16 x 16
+  set(2704 + 2 * 26 + 3, 0.5f, 0.5f, 0.f, 0.f, 1.0f, kPerson, 0.5f);
+  // stride 32, cell (12, 0): centre (400, 16), 64 x 32; score 0.2 x 0.9 below 0.25
+  set(3380 + 12, 0.5f, 0.5f, std::log(2.f), 0.f, 0.2f, kTruck, 0.9f);
+  Letterbox lb;
+  const cv::Mat input = letterbox(cv::Mat(375, 1242, CV_8UC3, cv::Scalar(1, 2, 3)), 416, &lb, Placement::kTopLeft);
+  EXPECT_EQ(lb.pad_x, 0);
+  EXPECT_EQ(lb.pad_y, 0);
+  EXPECT_EQ(input.at<cv::Vec3b>(124, 0), cv::Vec3b(1, 2, 3));  // int(375 x 416 / 1242) = 125 rows of image
+  EXPECT_EQ(input.at<cv::Vec3b>(125, 0), cv::Vec3b(114, 114, 114));
+  EXPECT_EQ(input.at<cv::Vec3b>(0, 415), cv::Vec3b(1, 2, 3));
+  DetectConfig config;
+  config.input_size = 416;
+  const auto got = decode_output(out, lb, config, 2, "yolox.onnx");
+  const auto px = [&](double v) { return static_cast<float>(v / lb.scale); };  // input -> frame pixels
+  expect_detections(got, {{"car", 0.72f, px(68), px(36), px(100), px(52)}, {"person", 0.5f, px(48), px(32), px(64), px(48)}},
+                    2);
+}
 // ---- the ONNX fixtures through OpenCV's DNN module --------------------------------------------
 
 struct Fixture {
@@ -230,8 +294,15 @@ TEST_P(OnnxFixture, NetworkOutputsExactlyTheCandidateTable) {
   EXPECT_EQ(cv::norm(out.reshape(1, 1), want.reshape(1, 1), cv::NORM_INF), 0.0);
 }
 
+DetectConfig fixture_config(Layout layout) {
+  DetectConfig c;
+  c.layout = layout == Layout::kYolov5 ? "yolov5" : "yolov8";  // 10 candidates: auto refuses them
+  return c;
+}
+
 TEST_P(OnnxFixture, DetectsOnANonSquareFrame) {
-  OnnxDetector detector(kFixtures + GetParam().file, DetectConfig{});
+  OnnxDetector detector(kFixtures + GetParam().file, fixture_config(GetParam().layout));
+  EXPECT_EQ(detector.layout(), GetParam().layout);
   const cv::Mat frame(720, 1280, CV_8UC3, cv::Scalar(90, 120, 150));
   expect_detections(detector.detect(frame, 7), kExpected, 7);
   expect_detections(detector.detect(frame, 8, PixelOrder::kRgb), kExpected, 8);
@@ -240,8 +311,7 @@ TEST_P(OnnxFixture, DetectsOnANonSquareFrame) {
 TEST_P(OnnxFixture, AForcedLayoutThatDoesNotFitIsAnError) {
   DetectConfig config;
   config.layout = GetParam().layout == Layout::kYolov5 ? "yolov8" : "yolov5";
-  OnnxDetector detector(kFixtures + GetParam().file, config);
-  const std::string what = error_of([&] { detector.detect(cv::Mat(720, 1280, CV_8UC3), 0); });
+  const std::string what = error_of([&] { OnnxDetector(kFixtures + GetParam().file, config); });  // at load
   EXPECT_NE(what.find(GetParam().file + ": detector output"), std::string::npos) << what;
   EXPECT_NE(what.find("is not the " + config.layout + " layout"), std::string::npos) << what;
 }
@@ -251,11 +321,10 @@ INSTANTIATE_TEST_SUITE_P(Layouts, OnnxFixture,
                                          Fixture{"yolov8_tiny.onnx", Layout::kYolov8}),
                          [](const auto& info) { return info.param.layout == Layout::kYolov5 ? "yolov5" : "yolov8"; });
 
-TEST(OnnxDetector, OutputOfNeitherLayoutNamesTheModelAndTheShape) {
-  OnnxDetector detector(kFixtures + "bad_layout.onnx", DetectConfig{});
-  const std::string what = error_of([&] { detector.detect(cv::Mat(375, 1242, CV_8UC3), 0); });
-  EXPECT_NE(what.find("bad_layout.onnx: detector output [1, 6, 7] has neither layout; expected [1, N, 85] (yolov5) "
-                      "or [1, 84, N] (yolov8)"),
+TEST(OnnxDetector, OutputOfNoLayoutNamesTheModelAndTheShapeAtLoad) {
+  const std::string what = error_of([&] { OnnxDetector(kFixtures + "bad_layout.onnx", DetectConfig{}); });
+  EXPECT_NE(what.find("bad_layout.onnx: detector output [1, 6, 7] has no known layout; expected [1, 25200, 85] "
+                      "(yolov5), [1, 84, 8400] (yolov8) or [1, 8400, 85] (yolox) at detect.input_size 640"),
             std::string::npos)
       << what;
 }
@@ -292,6 +361,8 @@ TEST(DetectConfig, KeysAreSettableAndChoicesChecked) {
   apply_override(config, "detect.layout=yolov8");
   EXPECT_DOUBLE_EQ(config.detect.score_threshold, 0.4);
   EXPECT_EQ(config.detect.layout, "yolov8");
+  apply_override(config, "detect.layout=yolox");
+  EXPECT_EQ(config.detect.layout, "yolox");
   EXPECT_THROW(apply_override(config, "detect.layout=yolov7"), Error);
   EXPECT_EQ(config.detect.classes, DetectConfig{}.classes);
   apply_override(config, "detect.classes=car,truck");

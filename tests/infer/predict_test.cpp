@@ -322,6 +322,7 @@ TEST(Predict, DetectorRunsOverTheFramesThenTracksAndScores) {
   req.detector_model = std::string(TOI_SOURCE_DIR) + "/tests/detect/fixtures/yolov8_tiny.onnx";
   ExperimentConfig c = predict_config(tmp);
   c.detect.score_threshold = 0.1;
+  c.detect.layout = "yolov8";  // the fixture's 10 candidates fit no real export's count: auto refuses them
   const auto s = run_predict("", c, {}, req);
   ASSERT_FALSE(s.detections.empty());
   const auto dets = data::parse_mot_detections(read_file(s.detections), s.detections);

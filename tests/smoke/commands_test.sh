@@ -114,12 +114,18 @@ step predict_detections "$TOI" predict --run "$WORK/run_finetune" --raw "$DRIVE"
   --detections "$SYN/detections/0003.txt" --truth "$ANN/0003.txt" --out "$WORK/predict_detections" "${PREP[@]}" --quiet
 expect predict_detections "$WORK/predict_detections/predictions.jsonl" "$WORK/predict_detections/tracks.txt"
 step predict_detector "$TOI" predict --run "$WORK/run_finetune" --raw "$DRIVE" \
-  --detector "$SRC/tests/detect/fixtures/yolov5_tiny.onnx" --out "$WORK/predict_detector" "${PREP[@]}" --quiet
+  --detector "$SRC/tests/detect/fixtures/yolov5_tiny.onnx" --set detect.layout=yolov5 \
+  --out "$WORK/predict_detector" "${PREP[@]}" --quiet
 expect predict_detector "$WORK/predict_detector/predictions.jsonl"
 
-step detect "$TOI" detect --detector "$SRC/tests/detect/fixtures/yolov8_tiny.onnx" --raw "$DRIVE" \
-  --out "$WORK/det.txt" --quiet
+# The test fixtures' 10 candidates fit no real export's count, so their layout is named.
+step detect "$TOI" detect --detector "$SRC/tests/detect/fixtures/yolov8_tiny.onnx" --set detect.layout=yolov8 \
+  --raw "$DRIVE" --out "$WORK/det.txt" --quiet
 expect detect "$WORK/det.txt"
+# A run that finds nothing says so, with the likely causes.
+step detect_nothing "$TOI" detect --detector "$SRC/tests/detect/fixtures/yolov8_tiny.onnx" --set detect.layout=yolov8 \
+  --set detect.score_threshold=1 --raw "$DRIVE" --out "$WORK/det_none.txt" --quiet
+expect_in detect_nothing "$WORK/detect_nothing.log" "found no road user in any of the 24 frames"
 step track "$TOI" track --detections "$SYN/detections/0003.txt" --out "$WORK/tracks.txt"
 expect track "$WORK/tracks.txt"
 step track_eval "$TOI" track-eval --gt "$ANN/0003.txt" --gt-format toi --tracks "$WORK/tracks.txt" --json
