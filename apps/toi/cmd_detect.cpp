@@ -1,4 +1,4 @@
-// `toi detect`: runs an ONNX object detector (YOLOv5 / YOLOv8 export) over every frame of a drive
+// `toi detect`: runs an ONNX object detector (YOLOv5 / YOLOv8 / YOLOX export) over every frame of a drive
 // and writes the road users it finds as MOT det.txt rows, the input of `toi track`.
 #include <cstdio>
 #include <map>
@@ -54,14 +54,16 @@ void add_detect_command(CLI::App& app) {
       "detect",
       "Run an object detector over every frame of one drive and write MOT det.txt rows\n"
       "(frame from 1, id -1, left, top, width, height, score), the input of `toi track`.\n"
-      "The detector is a COCO-trained YOLOv5 or YOLOv8 exported to ONNX (docs/inference.md), run\n"
+      "The detector is a COCO-trained YOLOv5, YOLOv8 or YOLOX exported to ONNX (docs/inference.md), run\n"
       "through OpenCV's DNN module: letterboxed to detect.input_size, boxes mapped back to the frame,\n"
       "only the road-user classes of detect.classes kept (person bicycle car motorcycle bus truck),\n"
       "score >= detect.score_threshold, class-wise NMS at detect.nms_iou. Frames: a video file\n"
       "(--video) or a KITTI raw drive folder (--raw). Example:\n"
-      "  toi detect --detector yolov8s.onnx --video drive.mp4 --out det.txt --set detect.score_threshold=0.3");
+      "  toi detect --detector yolov8s.onnx --video drive.mp4 --out det.txt --set detect.score_threshold=0.3\n"
+      "  toi detect --detector yolox_nano.onnx --raw DRIVE --out det.txt --set detect.input_size=416");
   auto args = std::make_shared<DetectArgs>();
-  cmd->add_option("--detector", args->detector, "ONNX detector (YOLOv5 [1, N, 85] or YOLOv8 [1, 84, N] output)")
+  cmd->add_option("--detector", args->detector,
+                  "ONNX detector (YOLOv5 [1, 3 x cells, 85], YOLOv8 [1, 84, cells] or YOLOX [1, cells, 85] output)")
       ->required()
       ->check(CLI::ExistingFile);
   auto* video = cmd->add_option("--video", args->video, "input video (MP4, AVI, MKV; frame f = the f-th decoded frame from 0)")

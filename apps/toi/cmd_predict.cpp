@@ -29,7 +29,7 @@ void add_input_options(CLI::App& cmd, infer::PredictRequest& req) {
       ->check(CLI::IsMember({"mot", "kitti"}))
       ->capture_default_str();
   cmd.add_option("--detector", req.detector_model,
-                 "an ONNX detector (YOLOv5 / YOLOv8 export, detect.*; docs/inference.md) run over the frames\n"
+                 "an ONNX detector (YOLOv5 / YOLOv8 / YOLOX export, detect.*; docs/inference.md) run over the frames\n"
                  "first, instead of --boxes or --detections; its boxes are tracked, OUT/detections.txt kept")
       ->check(CLI::ExistingFile);
   cmd.add_option("--truth", req.truth_file,

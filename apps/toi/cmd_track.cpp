@@ -70,7 +70,7 @@ void add_track_command(CLI::App& app) {
       ->check(CLI::IsMember({"mot", "kitti"}))
       ->capture_default_str();
   cmd->add_option("--detector", args->detector,
-                  "instead of --detections: an ONNX detector (YOLOv5 / YOLOv8, detect.*) run over --video or --raw")
+                  "instead of --detections: an ONNX detector (YOLOv5 / YOLOv8 / YOLOX, detect.*) run over --video or --raw")
       ->check(CLI::ExistingFile);
   cmd->add_option("--video", args->video, "frames of --detector: a video file")->check(CLI::ExistingFile);
   cmd->add_option("--raw", args->raw, "frames of --detector: a KITTI raw drive folder")->check(CLI::ExistingDirectory);
