@@ -14,6 +14,7 @@ toi_library(toi_infer SOURCES
   predict.cpp
   box_baseline_frames.cpp
   bench.cpp
+  camera_motion.cpp
   DEPS toi_detect toi_track toi_eval toi_run toi_model toi_prep toi_prep_torch toi_config toi_data toi_core opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
        nlohmann_json::nlohmann_json spdlog::spdlog
   TORCH)

@@ -99,6 +99,31 @@ YawMeasurement YawFromVideo::push(const cv::Mat& rgb, const std::vector<data::Bo
   return m;
 }
 
+std::optional<cv::Matx23d> BackgroundMotion::push(const cv::Mat& rgb, const std::vector<data::Box>& objects) {
+  if (rgb.empty() || rgb.type() != CV_8UC3) throw Error("camera motion: expected a CV_8UC3 RGB frame");
+  cv::Mat gray;
+  cv::cvtColor(rgb, gray, cv::COLOR_RGB2GRAY);
+  std::optional<cv::Matx23d> motion;
+  if (!previous_gray_.empty() && gray.size() == previous_gray_.size()) {
+    std::vector<cv::Point2f> p0, p1;
+    track_corners(previous_gray_, gray, previous_mask_, config_, p0, p1);
+    if (static_cast<int>(p0.size()) >= config_.min_inliers) {
+      const double threshold = config_.ransac_px + config_.ransac_per_motion * median_motion(p0, p1);
+      std::vector<uchar> inliers;
+      const cv::Mat a = cv::estimateAffinePartial2D(p0, p1, inliers, cv::RANSAC, std::max(threshold, 1.0));
+      const int kept = static_cast<int>(std::count(inliers.begin(), inliers.end(), uchar{1}));
+      if (!a.empty() && kept >= config_.min_inliers) {
+        const cv::Matx23d m(a);
+        const double scale = std::sqrt(std::fabs(m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0)));
+        if (scale > 0.8 && scale < 1.25) motion = m;
+      }
+    }
+  }
+  previous_gray_ = gray;
+  previous_mask_ = background_mask(gray.size(), objects, config_.object_margin_px);
+  return motion;
+}
+
 std::vector<double> smooth_yaw_rates(const std::vector<YawMeasurement>& measurements, int smooth_frames) {
   const int n = static_cast<int>(measurements.size());
   std::vector<int> known;

@@ -54,6 +54,25 @@ class YawFromVideo {
   cv::Mat previous_mask_;  // CV_8U: 255 where corners may be taken
 };
 
+// The background's image motion between consecutive frames as a partial affine map (rotation,
+// uniform scale, translation: x_t = A x_{t-1} + b), for the tracker's camera-motion compensation
+// (BoT-SORT's global motion compensation): steps 1-2 above (corners outside the object boxes,
+// tracked forward and back), then estimateAffinePartial2D with RANSAC (ego.ransac_px +
+// ego.ransac_per_motion x the median motion). Fewer than ego.min_inliers inliers, or a map whose
+// scale leaves [0.8, 1.25]: no estimate (the tracker then assumes a still camera).
+class BackgroundMotion {
+ public:
+  explicit BackgroundMotion(const EgoMotionConfig& config) : config_(config) {}
+  // Pushes the next frame ([H, W] CV_8UC3 RGB) with its object boxes; returns the map from the
+  // previous frame to this one (2 x 3, CV_64F), or nothing (the first frame, a failed estimate).
+  std::optional<cv::Matx23d> push(const cv::Mat& rgb, const std::vector<data::Box>& objects);
+
+ private:
+  EgoMotionConfig config_;
+  cv::Mat previous_gray_;
+  cv::Mat previous_mask_;
+};
+
 // Per-frame yaw rates (deg/s) from the per-pair measurements of a whole drive
 // (measurements[t] = pair (t-1, t); measurements[0] is the first frame's, without estimate).
 // Throws toi::Error when no pair has an estimate (e.g. a featureless video).

@@ -3,6 +3,7 @@
 #include "prep/ego_motion.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include <map>
 
@@ -51,6 +52,31 @@ TEST(YawFromVideo, RefusesBadCameraAndFrames) {
   EXPECT_FALSE(y.push(cv::Mat(96, 160, CV_8UC3, cv::Scalar(9, 9, 9)), {}).yaw_rate_deg_s);  // first frame
   EXPECT_THROW(y.push(cv::Mat(96, 160, CV_8UC1), {}), Error);
   EXPECT_THROW(y.push(cv::Mat(90, 160, CV_8UC3, cv::Scalar(9, 9, 9)), {}), Error);
+}
+
+// A textured frame shifted by a known amount: the background map is that shift; a moving object
+// masked by its box does not pull the estimate; a featureless frame gives no estimate.
+TEST(BackgroundMotion, RecoversAKnownShiftAndIgnoresMaskedObjects) {
+  cv::Mat texture(240, 400, CV_8UC3);
+  cv::randu(texture, cv::Scalar::all(0), cv::Scalar::all(255));
+  cv::GaussianBlur(texture, texture, cv::Size(5, 5), 1.5);
+  const cv::Matx23d shift(1, 0, 6.0, 0, 1, -3.0);
+  cv::Mat moved;
+  cv::warpAffine(texture, moved, cv::Mat(shift), texture.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  const data::Box object{150, 80, 230, 160};
+  moved(cv::Rect(150, 80, 80, 80)).setTo(cv::Scalar(200, 30, 30));  // something moving on its own
+  BackgroundMotion estimate({});
+  EXPECT_FALSE(estimate.push(texture, {object}));  // the first frame
+  const auto m = estimate.push(moved, {object});
+  ASSERT_TRUE(m);
+  EXPECT_NEAR((*m)(0, 2), 6.0, 0.2);
+  EXPECT_NEAR((*m)(1, 2), -3.0, 0.2);
+  EXPECT_NEAR((*m)(0, 0), 1.0, 0.01);
+  EXPECT_NEAR((*m)(0, 1), 0.0, 0.01);
+  BackgroundMotion flat({});
+  flat.push(cv::Mat(240, 400, CV_8UC3, cv::Scalar(9, 9, 9)), {});
+  EXPECT_FALSE(flat.push(cv::Mat(240, 400, CV_8UC3, cv::Scalar(9, 9, 9)), {}));
+  EXPECT_THROW(flat.push(cv::Mat(240, 400, CV_8UC1), {}), Error);
 }
 
 // One generated drive: its frames' yaw from the video (objects masked by their annotated boxes)
