@@ -13,10 +13,10 @@ mkdir -p "$OUT"
 VARIANTS=(
   "same1||"
   "same2||"
-  "same3||"
-  "threads1||train.threads=1"
   "onednn_avx2|ONEDNN_MAX_CPU_ISA=AVX2|"
+  "threads1||train.threads=1"
   "all_avx2|ONEDNN_MAX_CPU_ISA=AVX2 ATEN_CPU_CAPABILITY=avx2 OPENCV_CPU_DISABLE=AVX512_SKX,AVX512_COMMON,AVX512_KNL,AVX512_KNM,AVX512_CNL,AVX512_CLX,AVX512_ICL|"
+  "same3||"
 )
 ap_of() {  # the pooled test AP of a demo folder, in %
   /usr/bin/python3 -c 'import json,sys; print("%.2f" % (100 * json.load(open(sys.argv[1]))["ap"]))' \

@@ -8,6 +8,7 @@
 #include "core/fs.h"
 #include "core/text.h"
 #include "data/parsers.h"
+#include "infer/camera_motion.h"
 #include "infer/detect_frames.h"
 #include "track/tracker.h"
 
@@ -32,11 +33,28 @@ std::vector<data::Detection> read_detections(const TrackArgs& args, const Experi
   return infer::detect_frames(frames, args.detector, config.detect, !args.quiet);
 }
 
+// The camera's motion per frame (track.camera_motion), from the frames of --raw / --video.
+std::vector<track::CameraMotion> camera_motions(const TrackArgs& args, const ExperimentConfig& config,
+                                                const std::vector<data::Detection>& dets) {
+  const std::string& mode = config.track.camera_motion;
+  if (mode == "none") return {};
+  if (args.video.empty() == args.raw.empty())
+    throw Error("track: track.camera_motion=" + mode + " needs the frames: --raw KITTI_DRIVE_FOLDER or --video FILE");
+  infer::FrameSource frames =
+      args.video.empty() ? infer::FrameSource::open_folder(args.raw) : infer::FrameSource::open_video(args.video);
+  if (mode == "frames") return infer::background_motions(frames, dets, config.prep.ego, !args.quiet);
+  if (!frames.has_oxts)
+    throw Error("track: track.camera_motion=yaw needs the yaw rates: a KITTI drive folder with oxts/data (--raw)");
+  return infer::yaw_motions(frames.drive.yaw_rate_deg_s, frames.fps,
+                            infer::focal_or_kitti(config.track.focal_px, frames.drive.image_width));
+}
+
 void run_track(const TrackArgs& args) {
   const ExperimentConfig config = args.config.resolve();
   const auto dets = read_detections(args, config);
+  const auto motions = camera_motions(args, config, dets);
   const auto start = std::chrono::steady_clock::now();
-  const auto rows = track::track_detections(dets, config.track);
+  const auto rows = track::track_detections(dets, config.track, motions);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   atomic_write(args.out, track::mot_track_rows(rows));
   std::set<int> ids;
@@ -72,8 +90,11 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--detector", args->detector,
                   "instead of --detections: an ONNX detector (YOLOv5 / YOLOv8 / YOLOX, detect.*) run over --video or --raw")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--video", args->video, "frames of --detector: a video file")->check(CLI::ExistingFile);
-  cmd->add_option("--raw", args->raw, "frames of --detector: a KITTI raw drive folder")->check(CLI::ExistingDirectory);
+  cmd->add_option("--video", args->video, "frames of --detector, or of track.camera_motion=frames: a video file")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--raw", args->raw,
+                  "frames of --detector, or of track.camera_motion=frames|yaw (its oxts/data): a KITTI raw drive folder")
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--out", args->out, "tracks file to write (MOTChallenge rows, written atomically)")->required();
   cmd->add_flag("--quiet", args->quiet, "no progress bar (--detector)");
   cmd->callback([args] { run_track(*args); });

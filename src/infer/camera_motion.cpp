@@ -29,6 +29,11 @@ std::vector<track::CameraMotion> background_motions(FrameSource& frames, const s
   return motions;
 }
 
+double focal_or_kitti(double focal_px, int image_width) {
+  constexpr double kKittiFocal = 721.5377, kKittiWidth = 1242;
+  return focal_px > 0 ? focal_px : kKittiFocal * image_width / kKittiWidth;
+}
+
 std::vector<track::CameraMotion> yaw_motions(const std::vector<double>& yaw_rate_deg_s, double fps, double focal_px) {
   std::vector<track::CameraMotion> motions;
   motions.reserve(yaw_rate_deg_s.size());

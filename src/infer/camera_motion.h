@@ -19,6 +19,10 @@ namespace toi::infer {
 std::vector<track::CameraMotion> background_motions(FrameSource& frames, const std::vector<data::Detection>& detections,
                                                     const prep::EgoMotionConfig& config, bool progress);
 
+// The focal length yaw motion uses: `focal_px` when > 0, else KITTI's (P_rect_02: 721.5377 px at
+// 1242 px wide) scaled to `image_width`.
+double focal_or_kitti(double focal_px, int image_width);
+
 // motions[f]: the turn of frame f's yaw rate over one frame (track::yaw_motion).
 std::vector<track::CameraMotion> yaw_motions(const std::vector<double>& yaw_rate_deg_s, double fps, double focal_px);
 

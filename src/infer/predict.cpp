@@ -27,6 +27,7 @@
 #include "infer/box_baseline_frames.h"
 #include "run/run_scoring.h"
 #include "infer/boxes_file.h"
+#include "infer/camera_motion.h"
 #include "infer/detect_frames.h"
 #include "infer/draw.h"
 #include "infer/drive_folder.h"
@@ -203,6 +204,29 @@ struct PredictInputs {
   std::vector<data::MotRow> tracks;         // ... and what the tracker made of them
 };
 
+// The detections of each frame as a boxes file without ids (what the yaw estimate masks).
+BoxesFile detection_boxes(const std::vector<data::Detection>& detections) {
+  BoxesFile boxes;
+  boxes.format = "detections";
+  for (const auto& d : detections) {
+    boxes.frames[d.frame].push_back({-1, d.box, -1});
+    boxes.last_frame = std::max(boxes.last_frame, d.frame);
+  }
+  return boxes;
+}
+
+// The camera's motion per frame for the tracker (track.camera_motion): none; from the frames'
+// background outside the detections; or from the yaw rates of the request's yaw source.
+std::vector<track::CameraMotion> camera_motions(const PredictRequest& request, const ExperimentConfig& config,
+                                                PredictInputs& in) {
+  const std::string& mode = config.track.camera_motion;
+  if (mode == "frames") return background_motions(in.frames, in.detections, config.prep.ego, request.progress);
+  if (mode != "yaw") return {};
+  const YawRates yaw = resolve_yaw_rates(request.yaw, in.frames, detection_boxes(in.detections), config.prep.ego,
+                                         config.model.beta, request.progress);
+  return yaw_motions(yaw.deg_s, in.frames.fps, focal_or_kitti(config.track.focal_px, in.frames.drive.image_width));
+}
+
 // The boxes to score: a file of tracks, or the tracks the online tracker makes of detections
 // (a file of them, or an ONNX detector run over the frames first).
 BoxesFile open_boxes(const PredictRequest& request, const ExperimentConfig& config, PredictInputs& in) {
@@ -216,7 +240,7 @@ BoxesFile open_boxes(const PredictRequest& request, const ExperimentConfig& conf
                       ? data::parse_detections(read_file(request.detections_file), request.detections_file,
                                                request.detections_format)
                       : detect_frames(in.frames, request.detector_model, config.detect, request.progress);
-  in.tracks = track::track_detections(in.detections, config.track);
+  in.tracks = track::track_detections(in.detections, config.track, camera_motions(request, config, in));
   return boxes_from_tracks(origin, in.tracks);
 }
 

@@ -59,4 +59,14 @@ void warp_state(KalmanState& state, const CameraMotion& m) {
   state.covariance = multiply(multiply(map, state.covariance), transpose(map));
 }
 
+data::Box warp_box(const data::Box& box, const CameraMotion& m) {
+  if (m.identity()) return box;
+  const double scale = std::sqrt(std::fabs(m.a11 * m.a22 - m.a12 * m.a21));
+  const double cx = (box.x1 + box.x2) / 2.0, cy = (box.y1 + box.y2) / 2.0;
+  const double x = m.a11 * cx + m.a12 * cy + m.tx, y = m.a21 * cx + m.a22 * cy + m.ty;
+  const double hw = box.width() * scale / 2, hh = box.height() * scale / 2;
+  return data::Box{static_cast<float>(x - hw), static_cast<float>(y - hh), static_cast<float>(x + hw),
+                   static_cast<float>(y + hh)};
+}
+
 }  // namespace toi::track

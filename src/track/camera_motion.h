@@ -25,5 +25,7 @@ CameraMotion yaw_motion(double yaw_rate_deg_s, double fps, double focal_px);
 // (the velocity by its linear part), the height and its velocity scaled by the map's scale
 // sqrt(|det|), the aspect kept; the covariance transformed alike (P <- M P M^T).
 void warp_state(KalmanState& state, const CameraMotion& motion);
+// A box through the map: its centre mapped, its width and height scaled by sqrt(|det|).
+data::Box warp_box(const data::Box& box, const CameraMotion& motion);
 
 }  // namespace toi::track

@@ -22,6 +22,11 @@ struct TrackConfig {
   bool fuse_score = true;      // association cost 1 - IoU x score (ByteTrack's MOT17 setting)
   std::string report_box = "detection";  // detection (the matched box) | filtered (the Kalman state)
   bool class_aware = true;     // a track never takes a detection of another type (when both have one)
+  // The camera's own motion, compensated before each frame's association where the frames are
+  // given (track/camera_motion.h): none | frames (the background's affine motion, BoT-SORT's) |
+  // yaw (the ego car's yaw rate as the horizontal shift it causes).
+  std::string camera_motion = "none";
+  double focal_px = 0;         // yaw: the lens's focal length in pixels; 0: KITTI's (721.5 at 1242 px wide)
 
   template <class V>
   void visit(V& v) {
@@ -37,6 +42,10 @@ struct TrackConfig {
     v.choice("report_box", report_box, {"filtered", "detection"},
              "box reported for a matched track: the Kalman state after the update, or the detection itself");
     v.field("class_aware", class_aware, "a track never takes a detection of another type (when both have one)");
+    v.choice("camera_motion", camera_motion, {"none", "frames", "yaw"},
+             "camera motion compensated before association where frames are given: none, frames (background "
+             "affine motion, BoT-SORT's), yaw (the ego yaw rate's horizontal image shift)");
+    v.field("focal_px", focal_px, "camera_motion=yaw: focal length in pixels (0: KITTI's, scaled to the frame width)");
   }
 };
 

@@ -32,6 +32,14 @@ Tracker::Tracker(TrackConfig config)
   if (config_.max_lost < 0) throw Error("track.max_lost must be >= 0");
 }
 
+void Tracker::compensate(const CameraMotion& motion) {
+  if (motion.identity()) return;
+  for (Track& t : tracks_) {
+    warp_state(t.state, motion);
+    t.detection = warp_box(t.detection, motion);
+  }
+}
+
 void Tracker::reset() {
   tracks_.clear();
   frame_ = 0;
@@ -161,14 +169,21 @@ std::vector<TrackedObject> Tracker::report() const {
 
 std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& detections,
                                            const TrackConfig& config) {
+  return track_detections(detections, config, {});
+}
+
+std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& detections, const TrackConfig& config,
+                                           const std::vector<CameraMotion>& motions) {
   Tracker tracker(config);
   std::vector<data::MotRow> rows;
   int last = -1;
   for (const auto& d : detections) last = std::max(last, d.frame);
   std::vector<std::vector<data::Detection>> by_frame(static_cast<size_t>(last + 1));
   for (const auto& d : detections) by_frame[d.frame].push_back(d);
-  for (int f = 0; f <= last; ++f)
+  for (int f = 0; f <= last; ++f) {
+    if (static_cast<size_t>(f) < motions.size()) tracker.compensate(motions[f]);
     for (const auto& o : tracker.update(by_frame[f])) rows.push_back({f, o.track_id, o.box, o.score});
+  }
   return rows;
 }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "data/types.h"
+#include "track/camera_motion.h"
 #include "track/config.h"
 #include "track/kalman.h"
 
@@ -51,6 +52,10 @@ class Tracker {
   // frames without detections, so that lost tracks age.
   std::vector<TrackedObject> update(const std::vector<data::Detection>& detections);
 
+  // Moves every track by the camera's motion from the previous frame to the next one (call it
+  // before that frame's update): its filter and its last observed box (track/camera_motion.h).
+  void compensate(const CameraMotion& motion);
+
   // Forgets every track; ids start again at 1.
   void reset();
 
@@ -78,6 +83,10 @@ class Tracker {
 // MOT rows (0-based frames, track ids, conf = the detection score).
 std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& detections,
                                            const TrackConfig& config);
+// The same with the camera's motion: motions[f] (frame f-1 -> f) moves every track before frame
+// f's association (Tracker::compensate); frames past the end of `motions` count as still.
+std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& detections, const TrackConfig& config,
+                                           const std::vector<CameraMotion>& motions);
 
 // MOTChallenge rows `frame,id,left,top,width,height,conf,-1,-1,-1` (frames from 1; a conf of 0,
 // which MOTChallenge readers take for "ignore this row", is written as 0.000001).

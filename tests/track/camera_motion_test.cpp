@@ -2,9 +2,13 @@
 // shift of the ego car's turn.
 #include "track/camera_motion.h"
 
+#include "track/tracker.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
+#include <vector>
 
 namespace toi::track {
 namespace {
@@ -51,6 +55,32 @@ TEST(CameraMotion, ATurnToTheLeftMovesTheSceneRight) {
   EXPECT_LT(yaw_motion(-10, 10, 721).tx, 0);
   EXPECT_TRUE(yaw_motion(10, 0, 721).identity());
   EXPECT_TRUE(yaw_motion(0, 10, 721).identity());
+}
+
+// A pan: a still object drifts 30 px a frame across the image while the camera turns, by more
+// than its 40 px box can overlap. Compensated, the tracker keeps one id; not compensated, the
+// jump (the filter's velocity starts at 0) breaks the track.
+TEST(CameraMotion, CompensatedPanKeepsOneIdWhereTheRawTrackerBreaks) {
+  TrackConfig config;
+  config.min_hits = 1;
+  std::vector<data::Detection> dets;
+  std::vector<CameraMotion> motions;
+  for (int f = 0; f < 12; ++f) {
+    const float x = 100.0f + 30.0f * f;
+    dets.push_back({f, data::Box{x, 100, x + 40, 180}, 0.9, "car"});
+    CameraMotion m;
+    m.tx = f == 0 ? 0 : 30;
+    motions.push_back(m);
+  }
+  auto ids = [](const std::vector<data::MotRow>& rows) {
+    std::set<int> out;
+    for (const auto& r : rows) out.insert(r.track_id);
+    return out;
+  };
+  const auto compensated = track_detections(dets, config, motions);
+  EXPECT_EQ(compensated.size(), 12u);
+  EXPECT_EQ(ids(compensated).size(), 1u);
+  EXPECT_GT(ids(track_detections(dets, config)).size(), 1u);
 }
 
 }  // namespace
