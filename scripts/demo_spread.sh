@@ -2,8 +2,8 @@
 # How reproducible the demo's held-out AP is (README "Status", docs/training.md): runs the main
 # job (scripts/demo.sh) several times on this machine, as is and with what differs between
 # machines forced (oneDNN's ISA, ATen's vector kernels, OpenCV's dispatch, the thread count), and
-# prints, per run, the test AP and whether the prepared inputs and the test scores are
-# byte-identical to the first run's. Resumable: a variant whose folder has its eval is not rerun.
+# prints, per run, the test AP and whether the prepared inputs (flow, semantic maps) and the
+# test scores are byte-identical to the first run's. Resumable: a variant whose folder has its eval is not rerun.
 #   scripts/demo_spread.sh [OUT_DIR]      (default ./demo_spread; about 3.5 minutes a run)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -23,6 +23,18 @@ ap_of() {  # the pooled test AP of a demo folder, in %
     "$1/run/eval/metrics.json"
 }
 hash_of() { md5sum "$1" | cut -c1-12; }
+inputs_of() {  # the content hashes of the prepared flow and semantic maps the manifest records
+  /usr/bin/python3 - "$1" <<'PY' | md5sum | cut -c1-12
+import json, sys
+def walk(x, path):  # lanes.json records its source folder's path, which differs between runs
+    if isinstance(x, dict):
+        if isinstance(x.get("hash"), str) and not path.endswith("lanes.json"):
+            print(path, x["hash"])
+        for k, v in sorted(x.items()):
+            walk(v, path + "/" + k)
+walk(json.load(open(sys.argv[1]))["files"], "")
+PY
+}
 printf '%-12s %-8s %-14s %-14s %s\n' run "test AP" "inputs" "test scores" environment
 first=""
 for v in "${VARIANTS[@]}"; do
@@ -32,8 +44,7 @@ for v in "${VARIANTS[@]}"; do
     # shellcheck disable=SC2086
     env $env TOI_DEMO_DIR="$dir" TOI_DEMO_SET="$set" bash "$ROOT/scripts/demo.sh" > "$OUT/$name.log" 2>&1
   fi
-  # the content hashes of every prepared file (flow, semantic maps, lanes) the manifest records
-  inputs=$(grep -o '"hash": "[^"]*"' "$dir/cache/manifest.json" | md5sum | cut -c1-12)
+  inputs=$(inputs_of "$dir/cache/manifest.json")
   weights=$(hash_of "$dir/run/eval/scores.csv")  # every test object's score (the checkpoint holds wall times)
   if [ -z "$first" ]; then first="$inputs $weights"; fi
   read -r fi fw <<< "$first"

@@ -128,6 +128,11 @@ step detect_nothing "$TOI" detect --detector "$SRC/tests/detect/fixtures/yolov8_
 expect_in detect_nothing "$WORK/detect_nothing.log" "found no road user in any of the 24 frames"
 step track "$TOI" track --detections "$SYN/detections/0003.txt" --out "$WORK/tracks.txt"
 expect track "$WORK/tracks.txt"
+for motion in frames yaw; do  # camera-motion compensation from the drive's frames / its OXTS yaw rate
+  step "track_$motion" "$TOI" track --detections "$SYN/detections/0003.txt" --raw "$DRIVE" \
+    --set "track.camera_motion=$motion" --out "$WORK/tracks_$motion.txt" --quiet
+  expect "track_$motion" "$WORK/tracks_$motion.txt"
+done
 step track_eval "$TOI" track-eval --gt "$ANN/0003.txt" --gt-format toi --tracks "$WORK/tracks.txt" --json
 expect_in track_eval "$WORK/track_eval.log" '"MOTA"'
 
