@@ -95,9 +95,14 @@ void add_train_command(CLI::App& app) {
               << " steps): " << result.checkpoint << "\n";
     if (!result.history.empty() && result.history.back().evaluated) {
       const auto& m = result.history.back().test;
-      std::cout << "test: AP " << eval::format_percent(m.ap) << "  F1 "
-                << eval::format_percent(m.f1) << "  Acc " << eval::format_percent(m.accuracy)
-                << "  (" << m.objects << " objects)\n";
+      const bool frame_split = config.data.split == "frames" && config.data.split_file.empty();
+      std::cout << "test (" << (frame_split ? "frame split" : "held-out drives") << "): AP "
+                << eval::format_percent(m.ap) << "  F1 " << eval::format_percent(m.f1) << "  Acc "
+                << eval::format_percent(m.accuracy) << "  (" << m.objects << " objects)\n";
+      if (frame_split)
+        spdlog::warn("train: data.split=frames (the paper's random frame split): the test frames sit between "
+                     "training frames of the same drives, so this figure does not measure how the model does on "
+                     "a drive it never saw; for that, data.split=drives or `toi cv` (docs/training.md)");
     }
   });
 }
