@@ -349,5 +349,27 @@ TEST(RealDataMot, SortOnKitti17AndEthSunnydayReproducesThePublishedTable) {
   expect_published(eth, {77.5, 81.9, 30, 11, 16, 3, 319, 418, 22, 54, 59.1, 74.4, 72.4});
 }
 
+// Venice-2 (30 fps, a crowded square) is the third sequence SORT published a row for (its
+// README); IDF1 32.4 by the same identity matching.
+TEST(RealDataMot, SortOnVenice2ReproducesThePublishedRow) {
+  TOI_REQUIRE_SHARED_DATA();
+  const MotMetrics venice = evaluate_real_sequence("Venice-2");
+  std::cout << mot_table({venice});
+  expect_published(venice, {42.5, 64.8, 26, 7, 9, 10, 1650, 4109, 57, 106, 18.6, 73.4, 32.4});
+}
+
+// SORT published no row for ETH-Bahnhof, PETS09-S2L1 and ADL-Rundle-6: these are sort.txt scored
+// by the devkit's rules, the table of ../shared/data/README.md.
+TEST(RealDataMot, SortOnTheOtherThreeSequencesMatchesTheDataReadme) {
+  TOI_REQUIRE_SHARED_DATA();
+  const MotMetrics bahnhof = evaluate_real_sequence("ETH-Bahnhof");
+  const MotMetrics pets = evaluate_real_sequence("PETS09-S2L1");
+  const MotMetrics adl = evaluate_real_sequence("ADL-Rundle-6");
+  std::cout << mot_table({bahnhof, pets, adl});
+  expect_published(bahnhof, {64.9, 77.4, 171, 51, 63, 57, 1024, 1903, 67, 159, 44.7, 74.3, 60.9});
+  expect_published(pets, {75.0, 87.4, 19, 8, 11, 0, 485, 1119, 102, 190, 61.9, 67.7, 35.1});
+  expect_published(adl, {57.5, 76.2, 24, 7, 15, 2, 898, 2128, 75, 98, 38.1, 74.9, 43.4});
+}
+
 }  // namespace
 }  // namespace toi::eval
