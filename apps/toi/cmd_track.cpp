@@ -9,6 +9,7 @@
 #include "core/text.h"
 #include "data/parsers.h"
 #include "infer/detect_frames.h"
+#include "track/seqinfo.h"
 #include "track/tracker.h"
 
 namespace toi::app {
@@ -17,8 +18,28 @@ namespace {
 struct TrackArgs {
   ConfigOptions config;
   std::string detections, format = "mot", detector, video, raw, out;
+  double fps = 0;       // --fps; 0: track.fps, else seqinfo.ini, else 10
+  int interpolate = 0;  // --interpolate N: offline gap filling of up to N frames
   bool quiet = false;
 };
+
+// The frame rate the tracker counts seconds in: --fps, else track.fps, else the seqinfo.ini
+// beside a MOT det.txt (<seq>/det/det.txt -> <seq>/seqinfo.ini), else 10. Says which.
+track::TrackConfig with_frame_rate(const TrackArgs& args, track::TrackConfig config) {
+  std::string source = "track.fps";
+  if (args.fps > 0) {
+    config.fps = args.fps, source = "--fps";
+  } else if (!(config.fps > 0) && !args.detections.empty() && args.format == "mot") {
+    if (const auto ini = track::seqinfo_beside(args.detections))
+      config.fps = track::parse_seqinfo_fps(read_file(*ini), *ini), source = *ini;
+  }
+  if (!(config.fps > 0)) source = "default";
+  config.fps = track::tracking_fps(config);
+  if (!args.quiet)
+    std::printf("frame rate %.4g (%s): tracks survive %d frames unmatched\n", config.fps, source.c_str(),
+                track::max_lost_frames(config));
+  return config;
+}
 
 // The tracker's input: a detections file, or an ONNX detector run over a video or drive folder.
 std::vector<data::Detection> read_detections(const TrackArgs& args, const ExperimentConfig& config) {
@@ -36,8 +57,12 @@ void run_track(const TrackArgs& args) {
   const ExperimentConfig config = args.config.resolve();
   const auto dets = read_detections(args, config);
   const auto start = std::chrono::steady_clock::now();
-  const auto rows = track::track_detections(dets, config.track);
+  const auto online = track::track_detections(dets, with_frame_rate(args, config.track));
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const auto rows = args.interpolate > 0 ? track::interpolate_gaps(online, args.interpolate) : online;
+  if (args.interpolate > 0)
+    std::printf("--interpolate %d: %zu boxes filled in track gaps (offline)\n", args.interpolate,
+                rows.size() - online.size());
   atomic_write(args.out, track::mot_track_rows(rows));
   std::set<int> ids;
   int frames = 0;
@@ -58,7 +83,7 @@ void add_track_command(CLI::App& app) {
       "`toi predict --boxes FILE --format mot` scores and `toi track-eval` compares with a ground truth.\n"
       "A track is reported from its track.min_hits-th frame with a hit, and only at frames it was matched.\n"
       "Examples:\n"
-      "  toi track --detections det.txt --out tracks.txt --set track.max_lost=20\n"
+      "  toi track --detections det.txt --out tracks.txt --set track.max_lost_s=2 --fps 30\n"
       "  toi track --detector yolov8s.onnx --video drive.mp4 --out tracks.txt");
   auto args = std::make_shared<TrackArgs>();
   args->config.add_to(*cmd);
@@ -75,7 +100,15 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--video", args->video, "frames of --detector: a video file")->check(CLI::ExistingFile);
   cmd->add_option("--raw", args->raw, "frames of --detector: a KITTI raw drive folder")->check(CLI::ExistingDirectory);
   cmd->add_option("--out", args->out, "tracks file to write (MOTChallenge rows, written atomically)")->required();
-  cmd->add_flag("--quiet", args->quiet, "no progress bar (--detector)");
+  cmd->add_option("--fps", args->fps,
+                  "frame rate of the stream, for the per-second track.* settings (track.max_lost_s); default:\n"
+                  "track.fps, else frameRate of the seqinfo.ini beside a MOT <seq>/det/det.txt, else 10")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--interpolate", args->interpolate,
+                  "offline step after tracking: fill a track's gaps of up to N frames with linearly\n"
+                  "interpolated boxes (0: off; the online output is what a stream would get)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--quiet", args->quiet, "no progress bar (--detector), no frame-rate line");
   cmd->callback([args] { run_track(*args); });
 }
 

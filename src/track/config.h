@@ -1,9 +1,10 @@
 #pragma once
 // Config of the online multi-object tracker (`toi track`, `toi predict --detections`): ByteTrack's
 // two-stage association (Zhang et al., ECCV 2022) over a constant-velocity Kalman filter per
-// track. The defaults were chosen on MOT15 KITTI-17 and ETH-Sunnyday (public detections) together
-// with the simulated detections of synthetic training drives (docs/tracking.md: the grid, the
-// figures, and the drives that check them).
+// track, with OC-SORT's observation-centric steps (Cao et al., CVPR 2023) as options. The defaults
+// were chosen by leave-one-sequence-out over six MOT15 sequences (public detections) and checked on
+// the simulated detections of synthetic drives (docs/tracking.md: the grid, the figures, and the
+// command that reproduces them).
 #include <string>
 
 #include "core/config_fields.h"
@@ -18,7 +19,14 @@ struct TrackConfig {
   double low_match_iou = 0.3;  // second association (low-score detections): IoU >= this
   double tentative_match_iou = 0.3;  // a tentative track vs the high detections left over
   int min_hits = 4;            // a new track is confirmed (reported) after this many frames with a hit
-  int max_lost = 30;           // frames a confirmed track survives without a hit before it ends
+  int refind_hits = 1;         // a lost track matched again is reported from its refind_hits-th hit in a row
+  int max_lost = 30;           // frames a confirmed track survives unmatched (when max_lost_s <= 0)
+  double max_lost_s = 3.0;     // seconds a confirmed track survives unmatched (x fps, rounded); <= 0: max_lost
+  double fps = 0;              // the stream's frame rate; <= 0: seqinfo.ini / --fps (toi track), else 10
+  bool oc_reupdate = false;    // OC-SORT ORU: a track found again re-runs its filter over the gap
+  bool oc_recovery = false;    // OC-SORT OCR: unmatched tracks' last observed box vs the high dets left
+  double oc_direction_weight = 0;  // OC-SORT OCM: weight of the motion-direction term in the first association
+  int oc_direction_delta = 3;  // OCM: a track's direction is from its observation this many frames back
   bool fuse_score = true;      // association cost 1 - IoU x score (ByteTrack's MOT17 setting)
   std::string report_box = "detection";  // detection (the matched box) | filtered (the Kalman state)
   bool class_aware = true;     // a track never takes a detection of another type (when both have one)
@@ -32,7 +40,25 @@ struct TrackConfig {
     v.field("low_match_iou", low_match_iou, "second association (low-score detections): IoU >= this");
     v.field("tentative_match_iou", tentative_match_iou, "tentative tracks vs the high detections left over: IoU >= this");
     v.field("min_hits", min_hits, "frames with a hit before a new track is confirmed and reported");
-    v.field("max_lost", max_lost, "frames a confirmed track survives unmatched before it ends");
+    v.field("refind_hits", refind_hits,
+            "a lost track matched again keeps its id but is reported only from its refind_hits-th frame with a "
+            "hit in a row (1: at once); filters flickering false positives a lost track picks up");
+    v.field("max_lost", max_lost, "frames a confirmed track survives unmatched before it ends (used when max_lost_s <= 0)");
+    v.field("max_lost_s", max_lost_s,
+            "seconds a confirmed track survives unmatched (round(max_lost_s x fps) frames); <= 0: track.max_lost frames");
+    v.field("fps", fps,
+            "frame rate of the stream; <= 0: toi track's --fps, else seqinfo.ini beside a MOT det/det.txt, else 10");
+    v.field("oc_reupdate", oc_reupdate,
+            "OC-SORT observation-centric re-update: a lost track matched again re-runs its Kalman filter over the gap "
+            "on boxes interpolated between its last observation and the new one");
+    v.field("oc_recovery", oc_recovery,
+            "OC-SORT observation-centric recovery: confirmed tracks still unmatched vs the high detections left, by "
+            "IoU (>= match_iou) with the track's last observed box instead of its prediction");
+    v.field("oc_direction_weight", oc_direction_weight,
+            "OC-SORT observation-centric momentum: first-association cost minus weight x score x (pi/2 - angle) / pi, "
+            "angle between the track's observed direction and the direction to the detection; 0: off");
+    v.field("oc_direction_delta", oc_direction_delta,
+            "frames back of the observation a track's direction (oc_direction_weight) is measured from");
     v.field("fuse_score", fuse_score, "first association cost 1 - IoU x score instead of 1 - IoU");
     v.choice("report_box", report_box, {"filtered", "detection"},
              "box reported for a matched track: the Kalman state after the update, or the detection itself");

@@ -1,8 +1,10 @@
 #include "track/tracker.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 
 #include "core/assignment.h"
 #include "core/box_iou.h"
@@ -19,7 +21,37 @@ std::vector<int> indices_where(size_t n, Keep keep) {
   return out;
 }
 
+data::Box lerp_box(const data::Box& a, const data::Box& b, double t) {
+  auto mix = [t](float u, float v) { return static_cast<float>(u + (v - u) * t); };
+  return data::Box{mix(a.x1, b.x1), mix(a.y1, b.y1), mix(a.x2, b.x2), mix(a.y2, b.y2)};
+}
+
+// Unit vector from the centre of a to the centre of b; false when they share a centre.
+bool centre_direction(const data::Box& a, const data::Box& b, std::array<double, 2>& out) {
+  const double dx = (b.x1 + b.x2 - a.x1 - a.x2) / 2.0, dy = (b.y1 + b.y2 - a.y1 - a.y2) / 2.0;
+  const double norm = std::hypot(dx, dy);
+  if (!(norm > 1e-6)) return false;
+  out = {dx / norm, dy / norm};
+  return true;
+}
+
+// OC-SORT's k_previous_obs: the observation delta frames before `frame`, or the nearest later one
+// (the oldest kept when none is that old).
+const data::Box* previous_observation(const Track& t, int frame, int delta) {
+  if (t.observations.empty()) return nullptr;
+  for (const auto& [f, box] : t.observations)
+    if (f >= frame - delta) return &box;
+  return &t.observations.back().second;
+}
+
 }  // namespace
+
+double tracking_fps(const TrackConfig& config) { return config.fps > 0 ? config.fps : 10.0; }
+
+int max_lost_frames(const TrackConfig& config) {
+  if (!(config.max_lost_s > 0)) return config.max_lost;
+  return static_cast<int>(std::lround(config.max_lost_s * tracking_fps(config)));
+}
 
 double iou(const data::Box& a, const data::Box& b) {
   return box_iou_xyxy(a.x1, a.y1, a.x2, a.y2, b.x1, b.y1, b.x2, b.y2);
@@ -30,6 +62,9 @@ Tracker::Tracker(TrackConfig config)
   if (!(config_.low_score <= config_.high_score)) throw Error("track.low_score must be <= track.high_score");
   if (config_.min_hits < 1) throw Error("track.min_hits must be >= 1");
   if (config_.max_lost < 0) throw Error("track.max_lost must be >= 0");
+  if (config_.refind_hits < 1) throw Error("track.refind_hits must be >= 1");
+  if (config_.oc_direction_delta < 1) throw Error("track.oc_direction_delta must be >= 1");
+  max_lost_frames_ = max_lost_frames(config_);
 }
 
 void Tracker::reset() {
@@ -56,7 +91,9 @@ std::vector<TrackedObject> Tracker::update(const std::vector<data::Detection>& d
   };
   // 3. First association: the confirmed tracks (tracked and lost) against the high detections.
   const auto confirmed = indices_where(tracks_.size(), [&](int i) { return tracks_[i].status != TrackStatus::kTentative; });
-  const Matches first = associate(confirmed, dets, high, config_.match_iou, config_.fuse_score);
+  const Against first_against =
+      config_.oc_direction_weight != 0 ? Against::kPredictionAndDirection : Against::kPrediction;
+  const Matches first = associate(confirmed, dets, high, config_.match_iou, config_.fuse_score, first_against);
   take(first);
   // 4. Second association: tracks still tracked but unmatched against the low detections.
   const auto unmatched_tracked = indices_where(tracks_.size(), [&](int i) {
@@ -64,12 +101,16 @@ std::vector<TrackedObject> Tracker::update(const std::vector<data::Detection>& d
   });
   const Matches second = associate(unmatched_tracked, dets, low, config_.low_match_iou, false);
   take(second);
+  // 4b. OC-SORT's recovery: confirmed tracks still unmatched, by their last observed box, against
+  // the high detections left (a track that drifted while lost is found where it was last seen).
+  const Matches recovered = config_.oc_recovery ? recover(dets, track_hit, det_used) : Matches{};
+  take(recovered);
   // 5. Tentative tracks against the high detections left over.
   const auto tentative = indices_where(tracks_.size(), [&](int i) { return tracks_[i].status == TrackStatus::kTentative; });
   const auto high_left = indices_where(dets.size(), [&](int i) { return dets[i].score >= config_.high_score && !det_used[i]; });
   const Matches third = associate(tentative, dets, high_left, config_.tentative_match_iou, config_.fuse_score);
   take(third);
-  for (const Matches* m : {&first, &second, &third})
+  for (const Matches* m : {&first, &second, &recovered, &third})
     for (auto [t, d] : *m) apply_hit(tracks_[t], dets[d]);
   // 6. Tracks without a match age, and end when tentative or lost too long.
   retire_tracks(track_hit);
@@ -78,31 +119,68 @@ std::vector<TrackedObject> Tracker::update(const std::vector<data::Detection>& d
   return report();
 }
 
+// Confirmed tracks still unmatched against the high detections still free, by IoU (>= match_iou)
+// with each track's last observed box.
+Tracker::Matches Tracker::recover(const std::vector<data::Detection>& dets, const std::vector<char>& track_hit,
+                                  const std::vector<char>& det_used) const {
+  const auto unmatched = indices_where(tracks_.size(), [&](int i) {
+    return tracks_[i].status != TrackStatus::kTentative && !track_hit[i];
+  });
+  const auto high_free = indices_where(dets.size(), [&](int i) { return dets[i].score >= config_.high_score && !det_used[i]; });
+  return associate(unmatched, dets, high_free, config_.match_iou, false, Against::kLastObservation);
+}
+
 // Optimal assignment of tracks (rows) to detections (columns) by cost 1 - IoU (1 - IoU x score
-// when fused), pairs with IoU below min_iou excluded: the most pairs, then the least cost.
+// when fused; minus OC-SORT's direction term with kPredictionAndDirection), pairs with IoU below
+// min_iou excluded: the most pairs, then the least cost. The IoU is with the track's predicted box,
+// or with its last observed one (kLastObservation).
 Tracker::Matches Tracker::associate(const std::vector<int>& track_rows, const std::vector<data::Detection>& dets,
-                                    const std::vector<int>& det_cols, double min_iou, bool fuse_score) const {
+                                    const std::vector<int>& det_cols, double min_iou, bool fuse_score,
+                                    Against against) const {
   const int rows = static_cast<int>(track_rows.size()), cols = static_cast<int>(det_cols.size());
   std::vector<double> cost(static_cast<size_t>(rows) * cols, std::numeric_limits<double>::infinity());
   for (int r = 0; r < rows; ++r) {
     const Track& t = tracks_[track_rows[r]];
-    const data::Box predicted = state_box(t.state);
+    const data::Box reference = against == Against::kLastObservation ? t.detection : state_box(t.state);
     for (int c = 0; c < cols; ++c) {
       const data::Detection& d = dets[det_cols[c]];
       if (config_.class_aware && !t.type.empty() && !d.type.empty() && t.type != d.type) continue;
-      const double overlap = iou(predicted, d.box);
+      const double overlap = iou(reference, d.box);
       if (overlap < min_iou || overlap <= 0) continue;
-      cost[static_cast<size_t>(r) * cols + c] = 1.0 - (fuse_score ? overlap * d.score : overlap);
+      double pair_cost = 1.0 - (fuse_score ? overlap * d.score : overlap);
+      if (against == Against::kPredictionAndDirection) pair_cost -= direction_bonus(t, d);
+      cost[static_cast<size_t>(r) * cols + c] = pair_cost;
     }
   }
   Matches matches;
-  for (auto [r, c] : max_matching_min_cost(cost, rows, cols, 1.0)) matches.emplace_back(track_rows[r], det_cols[c]);
+  const double max_cost = 1.0 + std::fabs(config_.oc_direction_weight);  // every gated pair is admissible
+  for (auto [r, c] : max_matching_min_cost(cost, rows, cols, max_cost)) matches.emplace_back(track_rows[r], det_cols[c]);
   return matches;
 }
 
+// OC-SORT's momentum term: weight x score x (pi/2 - angle) / pi, the angle between the track's
+// observed direction and the direction from its observation oc_direction_delta frames back to
+// the detection; in [-weight/2, weight/2] x score, 0 for a track without a direction yet.
+double Tracker::direction_bonus(const Track& t, const data::Detection& d) const {
+  if (!t.has_direction) return 0;
+  const data::Box* from = previous_observation(t, frame_, config_.oc_direction_delta);
+  std::array<double, 2> to_detection{};
+  if (from == nullptr || !centre_direction(*from, d.box, to_detection)) return 0;
+  const double cosine = std::clamp(t.direction[0] * to_detection[0] + t.direction[1] * to_detection[1], -1.0, 1.0);
+  const double pi = std::acos(-1.0);
+  return config_.oc_direction_weight * d.score * (pi / 2 - std::acos(cosine)) / pi;
+}
+
 void Tracker::apply_hit(Track& t, const data::Detection& d) {
-  kalman_update(t.state, d.box);
+  if (config_.oc_reupdate && t.frames_unmatched > 0 && t.status != TrackStatus::kTentative)
+    reupdate_over_gap(t, d.box);
+  else
+    kalman_update(t.state, d.box);
+  t.observed_state = t.state;
+  remember_observation(t, d.box);
   ++t.hits;
+  t.streak = t.frames_unmatched > 0 ? 1 : t.streak + 1;
+  if (t.frames_unmatched > 0 && t.status == TrackStatus::kLost) t.found_again = true;
   t.frames_unmatched = 0;
   t.score = d.score;
   t.detection = d.box;
@@ -114,6 +192,32 @@ void Tracker::apply_hit(Track& t, const data::Detection& d) {
   }
 }
 
+// OC-SORT's re-update: back to the filter of the last match, then one predict and update per
+// frame of the gap on boxes linearly interpolated from the last observation to `box`, and the
+// update with `box` itself: the velocity learns the motion over the gap instead of the drift.
+void Tracker::reupdate_over_gap(Track& t, const data::Box& box) const {
+  const int gap = t.frames_unmatched;  // frames without a match before this one
+  t.state = t.observed_state;
+  for (int k = 1; k <= gap; ++k) {
+    kalman_predict(t.state);
+    kalman_update(t.state, lerp_box(t.detection, box, static_cast<double>(k) / (gap + 1)));
+  }
+  kalman_predict(t.state);
+  kalman_update(t.state, box);
+}
+
+// Keeps the observations OC-SORT's direction needs (the last oc_direction_delta + 1 frames) and
+// the direction from the one oc_direction_delta frames back to this one.
+void Tracker::remember_observation(Track& t, const data::Box& box) const {
+  const int delta = config_.oc_direction_delta;
+  if (const data::Box* from = previous_observation(t, frame_, delta)) {
+    std::array<double, 2> dir{};
+    if (centre_direction(*from, box, dir)) t.direction = dir, t.has_direction = true;
+  }
+  t.observations.emplace_back(frame_, box);
+  while (t.observations.size() > 1 && t.observations.front().first < frame_ - delta) t.observations.erase(t.observations.begin());
+}
+
 void Tracker::retire_tracks(const std::vector<char>& hit) {
   std::vector<Track> kept;
   kept.reserve(tracks_.size());
@@ -123,7 +227,7 @@ void Tracker::retire_tracks(const std::vector<char>& hit) {
       ++t.frames_unmatched;
       if (t.status == TrackStatus::kTentative) continue;  // a birth must be confirmed without gaps
       t.status = TrackStatus::kLost;
-      if (t.frames_unmatched > config_.max_lost) continue;
+      if (t.frames_unmatched > max_lost_frames_) continue;
     }
     kept.push_back(std::move(t));
   }
@@ -137,9 +241,12 @@ void Tracker::start_tracks(const std::vector<data::Detection>& dets, const std::
     Track t;
     t.state = kalman_initiate(d.box);
     t.hits = 1;
+    t.streak = 1;
     t.score = d.score;
     t.type = d.type;
     t.detection = d.box;
+    t.observed_state = t.state;
+    t.observations.emplace_back(frame_, d.box);
     // Confirmed at once when one hit suffices, or on the stream's first frame (as ByteTrack:
     // nothing is there yet that a first-frame box could be a duplicate of).
     if (config_.min_hits <= 1 || frame_ == 1) {
@@ -153,7 +260,8 @@ void Tracker::start_tracks(const std::vector<data::Detection>& dets, const std::
 std::vector<TrackedObject> Tracker::report() const {
   std::vector<TrackedObject> out;
   for (const Track& t : tracks_)
-    if (t.status == TrackStatus::kTracked && t.frames_unmatched == 0)
+    if (t.status == TrackStatus::kTracked && t.frames_unmatched == 0 &&
+        (!t.found_again || t.streak >= config_.refind_hits))
       out.push_back({t.id, report_detection_ ? t.detection : state_box(t.state), t.score, t.type});
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.track_id < b.track_id; });
   return out;
@@ -170,6 +278,29 @@ std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& d
   for (int f = 0; f <= last; ++f)
     for (const auto& o : tracker.update(by_frame[f])) rows.push_back({f, o.track_id, o.box, o.score});
   return rows;
+}
+
+std::vector<data::MotRow> interpolate_gaps(std::vector<data::MotRow> rows, int max_gap) {
+  auto by_id_frame = [](const data::MotRow& a, const data::MotRow& b) {
+    return a.track_id != b.track_id ? a.track_id < b.track_id : a.frame < b.frame;
+  };
+  std::sort(rows.begin(), rows.end(), by_id_frame);
+  std::vector<data::MotRow> out;
+  out.reserve(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    if (i > 0 && rows[i].track_id == rows[i - 1].track_id) {
+      const data::MotRow &a = rows[i - 1], &b = rows[i];
+      const int gap = b.frame - a.frame - 1;
+      for (int k = 1; gap <= max_gap && k <= gap; ++k)
+        out.push_back({a.frame + k, a.track_id, lerp_box(a.box, b.box, static_cast<double>(k) / (gap + 1)),
+                       std::min(a.conf, b.conf)});
+    }
+    out.push_back(rows[i]);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const data::MotRow& a, const data::MotRow& b) {
+    return a.frame != b.frame ? a.frame < b.frame : a.track_id < b.track_id;
+  });
+  return out;
 }
 
 std::string mot_track_rows(const std::vector<data::MotRow>& rows) {

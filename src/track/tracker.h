@@ -7,6 +7,7 @@
 // left over; births from the rest; ends of tracks lost too long. Ids come from the tracker
 // instance (1, 2, ... in order of confirmation), so two streams never share a counter.
 // Standard library only (core's assignment, data's box types).
+#include <array>
 #include <string>
 #include <utility>
 #include <vector>
@@ -35,9 +36,15 @@ struct Track {
   TrackStatus status = TrackStatus::kTentative;
   int hits = 0;               // frames with a matched detection
   int frames_unmatched = 0;   // frames since the last match
+  int streak = 0;             // frames with a hit in a row, up to this one
+  bool found_again = false;   // matched again after being lost (track.refind_hits applies)
   double score = 0;
   std::string type;
-  data::Box detection;        // the last matched detection's box
+  data::Box detection;        // the last matched detection's box (its last observation)
+  KalmanState observed_state;  // the filter right after the last match (track.oc_reupdate restarts here)
+  std::vector<std::pair<int, data::Box>> observations;  // (frame, box) of the last matches, newest last
+  std::array<double, 2> direction{};  // unit vector of the observed motion (track.oc_direction_weight)
+  bool has_direction = false;
 };
 
 double iou(const data::Box& a, const data::Box& b);
@@ -59,25 +66,45 @@ class Tracker {
 
  private:
   using Matches = std::vector<std::pair<int, int>>;  // (track index, detection index)
+  // How a track's box is compared with the detections in one association.
+  enum class Against { kPrediction, kPredictionAndDirection, kLastObservation };
   Matches associate(const std::vector<int>& track_rows, const std::vector<data::Detection>& dets,
-                    const std::vector<int>& det_cols, double min_iou, bool fuse_score) const;
+                    const std::vector<int>& det_cols, double min_iou, bool fuse_score,
+                    Against against = Against::kPrediction) const;
+  Matches recover(const std::vector<data::Detection>& dets, const std::vector<char>& track_hit,
+                  const std::vector<char>& det_used) const;
+  double direction_bonus(const Track& track, const data::Detection& detection) const;
   void apply_hit(Track& track, const data::Detection& detection);
+  void reupdate_over_gap(Track& track, const data::Box& box) const;
+  void remember_observation(Track& track, const data::Box& box) const;
   void retire_tracks(const std::vector<char>& hit);
   void start_tracks(const std::vector<data::Detection>& dets, const std::vector<int>& unmatched);
   std::vector<TrackedObject> report() const;
 
   TrackConfig config_;
   bool report_detection_ = false;  // track.report_box == "detection"
+  int max_lost_frames_ = 0;        // track.max_lost_s x the frame rate, or track.max_lost
   std::vector<Track> tracks_;
   int frame_ = 0;    // frames consumed
   int next_id_ = 1;
 };
+
+// The frame rate a config tracks at: track.fps when > 0, else 10 (KITTI's).
+double tracking_fps(const TrackConfig& config);
+// Frames a confirmed track survives unmatched: round(max_lost_s x fps) when max_lost_s > 0, else
+// track.max_lost.
+int max_lost_frames(const TrackConfig& config);
 
 // Runs a fresh tracker over a whole file of detections (data::parse_detections), frame by frame
 // from frame 0 to the last one (frames without detections included), as a stream would. Returns
 // MOT rows (0-based frames, track ids, conf = the detection score).
 std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& detections,
                                            const TrackConfig& config);
+
+// Offline step after tracking: a track's gaps of up to max_gap frames filled with boxes linearly
+// interpolated between the matches on either side (conf = the lower of the two scores). Rows come
+// back sorted by frame, then id; max_gap <= 0 returns them unchanged (sorted).
+std::vector<data::MotRow> interpolate_gaps(std::vector<data::MotRow> rows, int max_gap);
 
 // MOTChallenge rows `frame,id,left,top,width,height,conf,-1,-1,-1` (frames from 1; a conf of 0,
 // which MOTChallenge readers take for "ignore this row", is written as 0.000001).

@@ -1,2 +1,2 @@
 # tests of src/track (the real-data test scores the tracker with eval's MOTChallenge metrics)
-toi_test(track SOURCES kalman_test.cpp tracker_test.cpp tracker_realdata_test.cpp DEPS toi_track toi_eval toi_data toi_core)
+toi_test(track SOURCES kalman_test.cpp seqinfo_test.cpp tracker_test.cpp tracker_realdata_test.cpp DEPS toi_track toi_eval toi_data toi_core)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <set>
 
@@ -91,6 +92,7 @@ TEST(Tracker, AConstructedSceneWithACrossingAnOcclusionAndALowScoreBox) {
 TEST(Tracker, LostTracksEndAfterMaxLostFrames) {
   TrackConfig c;
   c.max_lost = 3;
+  c.max_lost_s = 0;  // frames, not seconds
   c.min_hits = 2;
   Tracker t(c);
   t.update({det(0, 0, 20, 40, 0.9)});
@@ -143,6 +145,108 @@ TEST(Tracker, RefusesInconsistentConfig) {
   c.low_score = 0.9;
   c.high_score = 0.5;
   EXPECT_THROW(Tracker{c}, toi::Error);
+}
+
+TEST(Tracker, MaxLostInSecondsScalesWithTheFrameRate) {
+  TrackConfig c;
+  c.max_lost_s = 1.5;
+  c.fps = 30;
+  EXPECT_EQ(max_lost_frames(c), 45);
+  c.fps = 0;  // unknown: KITTI's 10
+  EXPECT_EQ(max_lost_frames(c), 15);
+  c.max_lost_s = 0;  // the old rule: track.max_lost frames at any rate
+  c.max_lost = 7;
+  c.fps = 30;
+  EXPECT_EQ(max_lost_frames(c), 7);
+  // And the tracker keeps a lost track that long: 0.2 s at 20 fps = 4 frames.
+  TrackConfig short_life;
+  short_life.min_hits = 1;
+  short_life.max_lost_s = 0.2;
+  short_life.fps = 20;
+  Tracker t(short_life);
+  t.update({det(0, 0, 20, 40, 0.9)});
+  for (int k = 0; k < 4; ++k) t.update({});
+  EXPECT_EQ(t.tracks().size(), 1u);
+  t.update({});
+  EXPECT_TRUE(t.tracks().empty());
+}
+
+// An object walks right 10 px a frame, then stops while it is hidden 5 frames: the prediction
+// runs on 50 px past it (no overlap with a 20 px box). Matching against the prediction starts a
+// new track; OC-SORT's recovery (the last observed box) gives it back its id.
+TEST(Tracker, ObservationCentricRecoveryFindsAStoppedObjectWhereItWasLastSeen) {
+  auto run = [](bool recovery) {
+    TrackConfig c;
+    c.min_hits = 1;
+    c.oc_recovery = recovery;
+    Tracker t(c);
+    std::set<int> ids;
+    for (int f = 0; f < 10; ++f)
+      for (const auto& o : t.update({det(10.0f * f, 0, 20, 40, 0.9)})) ids.insert(o.track_id);
+    for (int f = 0; f < 5; ++f) t.update({});
+    for (int f = 0; f < 3; ++f)
+      for (const auto& o : t.update({det(90, 0, 20, 40, 0.9)})) ids.insert(o.track_id);
+    return ids.size();
+  };
+  EXPECT_EQ(run(false), 2u);
+  EXPECT_EQ(run(true), 1u);
+}
+
+// An object walks right 5 px a frame, then 1 px a frame while hidden 6 frames; the box is wide,
+// so the drifted prediction still overlaps. OC-SORT's re-update learns the velocity from the
+// boxes interpolated over the gap: after the match the filter's velocity is nearer the new 1 px.
+TEST(Tracker, ObservationCentricReupdateLearnsTheMotionOverTheGap) {
+  auto velocity_after_gap = [](bool reupdate) {
+    TrackConfig c;
+    c.min_hits = 1;
+    c.match_iou = 0.2;
+    c.oc_reupdate = reupdate;
+    Tracker t(c);
+    float x = 0;
+    for (int f = 0; f < 15; ++f, x += 5) t.update({det(x, 0, 100, 100, 0.9)});
+    for (int f = 0; f < 6; ++f) t.update({}), x += 1;
+    t.update({det(x, 0, 100, 100, 0.9)});
+    EXPECT_EQ(t.tracks().size(), 1u);
+    return t.tracks()[0].state.mean[4];
+  };
+  const double plain = velocity_after_gap(false), oru = velocity_after_gap(true);
+  EXPECT_LT(std::fabs(oru - 1.0), std::fabs(plain - 1.0)) << "plain " << plain << ", re-update " << oru;
+  EXPECT_LT(oru, 5.0);  // below the 5 px a frame of before the gap
+}
+
+// A track walking right meets two boxes: B (5 px below the prediction) overlaps it a little more
+// than A (6 px ahead, along the motion). By IoU alone the track takes B; with OC-SORT's direction
+// term (weight 2) it takes A.
+TEST(Tracker, ObservationCentricDirectionPrefersTheBoxAlongTheMotion) {
+  auto taken_x = [](double weight) {
+    TrackConfig c;
+    c.min_hits = 1;
+    c.fuse_score = false;
+    c.oc_direction_weight = weight;
+    Tracker t(c);
+    for (int f = 0; f < 12; ++f) t.update({det(10.0f * f, 100, 40, 40, 0.9)});
+    const float predicted = 120;
+    t.update({det(predicted + 6, 100, 40, 40, 0.9), det(predicted, 105, 40, 40, 0.9)});
+    for (const auto& tr : t.tracks())
+      if (tr.id == 1) return tr.detection.x1;
+    return -1.0f;
+  };
+  EXPECT_FLOAT_EQ(taken_x(0), 120);
+  EXPECT_FLOAT_EQ(taken_x(2), 126);
+}
+
+TEST(Tracker, InterpolateFillsShortGapsOnly) {
+  std::vector<data::MotRow> rows = {{0, 1, data::Box{0, 0, 10, 10}, 0.9}, {3, 1, data::Box{30, 0, 40, 10}, 0.6},
+                                    {10, 1, data::Box{30, 0, 40, 10}, 0.9}, {1, 2, data::Box{5, 5, 9, 9}, 0.5}};
+  const auto out = interpolate_gaps(rows, 2);
+  ASSERT_EQ(out.size(), 6u);  // frames 1 and 2 of track 1 filled; its 6-frame gap is not
+  EXPECT_EQ(out[1].frame, 1);
+  EXPECT_EQ(out[1].track_id, 1);
+  EXPECT_FLOAT_EQ(out[1].box.x1, 10);
+  EXPECT_DOUBLE_EQ(out[1].conf, 0.6);
+  EXPECT_EQ(out[2].track_id, 2);  // sorted by frame, then id
+  EXPECT_FLOAT_EQ(out[3].box.x2, 30);
+  EXPECT_EQ(interpolate_gaps(rows, 0).size(), rows.size());
 }
 
 }  // namespace

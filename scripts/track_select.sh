@@ -1,0 +1,176 @@
+#!/usr/bin/env bash
+# Leave-one-sequence-out (LOSO) choice of the tracker's defaults on the six MOT15 sequences
+# (docs/tracking.md). Runs `toi track` at every point of a grid of track.* keys on every
+# sequence's public detections (the frame rate from its seqinfo.ini), scores each point with
+# `toi track-eval --json`, then, for each held-out sequence, picks the point with the highest
+# summed MOTA over the other five (tie: summed IDF1) and scores it on the held-out one; last, the
+# point chosen on all six (the defaults) and the OC-SORT ablation (the same LOSO with the grid
+# restricted to each mechanism off / on). Prints markdown tables; every score is kept in
+# OUT/scores.tsv, so a rerun with the same OUT only runs the points not scored yet.
+#
+#   scripts/track_select.sh [--toi BUILD/apps/toi/toi] [--data ../shared/data/mot15] [--out DIR]
+#                           [--jobs 2] [--quick]
+#
+# --quick: a 12-point grid (a smoke test of the procedure, not the defaults' search).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+TOI="$ROOT/build/apps/toi/toi"
+DATA="$ROOT/../shared/data/mot15"
+OUT="${TMPDIR:-/tmp}/toi_track_select"
+JOBS=2
+QUICK=0
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --toi) TOI="$2"; shift 2 ;;
+    --data) DATA="$2"; shift 2 ;;
+    --out) OUT="$2"; shift 2 ;;
+    --jobs) JOBS="$2"; shift 2 ;;
+    --quick) QUICK=1; shift ;;
+    *) echo "track_select.sh: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+done
+SEQS=(KITTI-17 ETH-Sunnyday ETH-Bahnhof PETS09-S2L1 ADL-Rundle-6 Venice-2)
+[[ -x "$TOI" ]] || { echo "track_select.sh: no toi binary at $TOI (--toi)" >&2; exit 2; }
+for s in "${SEQS[@]}"; do [[ -f "$DATA/$s/det/det.txt" ]] || { echo "track_select.sh: no $DATA/$s/det/det.txt" >&2; exit 2; }; done
+mkdir -p "$OUT"
+
+# The grid: one line per point, its track.* overrides separated by spaces. The OC-SORT
+# mechanisms enter one at a time and all together (none, re-update, recovery, direction, all).
+grid() {
+  local mh sc ml rh rb oc
+  local mhs=(3 5) scs=("0.4 0.6" "0.6 0.6" "0.6 0.8") mls=(0.5 2) rhs=(1 3) rbs=(detection filtered)
+  local ocs=("false false 0" "true false 0" "false true 0" "false false 0.2" "true true 0.2")
+  if [[ $QUICK == 1 ]]; then mhs=(3 5); scs=("0.4 0.6"); mls=(0.5 2); rhs=(1 3); rbs=(filtered); ocs=("false false 0"); fi
+  for mh in "${mhs[@]}"; do for sc in "${scs[@]}"; do for ml in "${mls[@]}"; do for rh in "${rhs[@]}"; do
+    for rb in "${rbs[@]}"; do for oc in "${ocs[@]}"; do
+      set -- $sc $oc
+      echo "track.min_hits=$mh track.high_score=$1 track.new_track_score=$2 track.max_lost_s=$ml" \
+           "track.refind_hits=$rh track.report_box=$rb track.oc_reupdate=$3 track.oc_recovery=$4" \
+           "track.oc_direction_weight=$5"
+    done; done
+  done; done; done; done
+}
+
+# Scores one point on the six sequences: a line "point<TAB>sequence<TAB>MOTA<TAB>IDF1<TAB>FN<TAB>
+# FP<TAB>IDs<TAB>gt_boxes<TAB>track_boxes<TAB>IDTP" per sequence.
+score_point() {
+  local point="$1" dir sets=() gts=() tracks=() s
+  dir="$OUT/runs/$(echo "$point" | md5sum | cut -c1-12)"
+  mkdir -p "$dir"
+  for s in $point; do sets+=(--set "$s"); done
+  for s in "${SEQS[@]}"; do
+    "$TOI" track --quiet --detections "$DATA/$s/det/det.txt" --out "$dir/$s.txt" "${sets[@]}" >/dev/null
+    gts+=(--gt "$DATA/$s/gt/gt.txt"); tracks+=(--tracks "$dir/$s.txt")
+  done
+  "$TOI" track-eval "${gts[@]}" "${tracks[@]}" --json >"$dir/eval.json"
+  /usr/bin/python3 - "$point" "$dir/eval.json" <<'EOF'
+import json, sys
+point, path = sys.argv[1], sys.argv[2]
+for s in json.load(open(path))["sequences"]:
+    print("\t".join([point, s["name"]] + [str(s[k]) for k in
+          ("MOTA", "IDF1", "FN", "FP", "IDs", "gt_boxes", "track_boxes", "IDTP")]))
+EOF
+  rm -rf "$dir"
+}
+export -f score_point
+export TOI DATA OUT
+export SEQS_LIST="${SEQS[*]}"
+
+# SORT's own output (sort.txt), scored by the same `toi track-eval`.
+gts=(); sorts=()
+for s in "${SEQS[@]}"; do gts+=(--gt "$DATA/$s/gt/gt.txt"); sorts+=(--tracks "$DATA/$s/sort.txt"); done
+"$TOI" track-eval "${gts[@]}" "${sorts[@]}" --json >"$OUT/sort.json"
+/usr/bin/python3 - SORT "$OUT/sort.json" >"$OUT/sort.tsv" <<'EOF'
+import json, sys
+point, path = sys.argv[1], sys.argv[2]
+for s in json.load(open(path))["sequences"]:
+    print("\t".join([point, s["name"]] + [str(s[k]) for k in
+          ("MOTA", "IDF1", "FN", "FP", "IDs", "gt_boxes", "track_boxes", "IDTP")]))
+EOF
+
+touch "$OUT/scores.tsv"
+todo="$OUT/todo.txt"
+grid | while read -r p; do grep -qF "$p	" "$OUT/scores.tsv" || echo "$p"; done >"$todo"
+echo "[track_select] $(grid | wc -l) grid points, $(wc -l <"$todo") to score, $JOBS at a time -> $OUT/scores.tsv" >&2
+# SEQS is an array, which export cannot carry: rebuild it in each worker.
+xargs -a "$todo" -d '\n' -P "$JOBS" -I{} bash -c 'SEQS=($SEQS_LIST); score_point "$1"' _ {} >>"$OUT/scores.tsv"
+
+grid >"$OUT/grid.txt"
+/usr/bin/python3 - "$OUT/scores.tsv" "$OUT/grid.txt" "$DATA" <<'EOF'
+import sys
+from collections import defaultdict
+
+scores_path, grid_path, data = sys.argv[1:4]
+SEQS = ["KITTI-17", "ETH-Sunnyday", "ETH-Bahnhof", "PETS09-S2L1", "ADL-Rundle-6", "Venice-2"]
+grid = [l.rstrip("\n") for l in open(grid_path) if l.strip()]
+rows = defaultdict(dict)  # point -> sequence -> counts
+for line in open(scores_path):
+    f = line.rstrip("\n").split("\t")
+    if len(f) != 10: continue
+    rows[f[0]][f[1]] = {"MOTA": float(f[2]), "IDF1": float(f[3]), "FN": int(f[4]), "FP": int(f[5]),
+                        "IDs": int(f[6]), "gt": int(f[7]), "trk": int(f[8]), "IDTP": int(f[9])}
+points = [p for p in grid if all(s in rows[p] for s in SEQS)]
+
+def overall(cs):  # the devkit's overall row: counts summed, ratios recomputed
+    gt = sum(c["gt"] for c in cs); trk = sum(c["trk"] for c in cs)
+    mota = 100 * (1 - sum(c["FN"] + c["FP"] + c["IDs"] for c in cs) / gt)
+    return {"MOTA": mota, "IDF1": 100 * 2 * sum(c["IDTP"] for c in cs) / (gt + trk)}
+
+def best(candidates, on):  # highest summed MOTA over `on`, tie: summed IDF1
+    return max(candidates, key=lambda p: (round(sum(rows[p][s]["MOTA"] for s in on), 6),
+                                          round(sum(rows[p][s]["IDF1"] for s in on), 6)))
+
+def sort_scores():  # SORT's own output, scored by `toi track-eval` earlier in this script
+    out = {}
+    for line in open(scores_path.replace("scores.tsv", "sort.tsv")):
+        f = line.rstrip("\n").split("\t")
+        out[f[1]] = {"MOTA": float(f[2]), "IDF1": float(f[3]), "FN": int(f[4]), "FP": int(f[5]),
+                     "IDs": int(f[6]), "gt": int(f[7]), "trk": int(f[8]), "IDTP": int(f[9])}
+    return out
+
+def short(p):
+    return " ".join(kv.replace("track.", "") for kv in p.split())
+
+def loso(candidates):
+    return {held: best(candidates, [s for s in SEQS if s != held]) for held in SEQS}
+
+sort = sort_scores()
+def table(title, chosen_of):
+    print(f"\n### {title}\n")
+    print("| sequence | chosen point | toi MOTA | SORT MOTA | toi IDF1 | SORT IDF1 |")
+    print("|---|---|---|---|---|---|")
+    for s in SEQS:
+        c, o = rows[chosen_of[s]][s], sort[s]
+        mark = lambda a, b: f"**{a:.1f}**" if a > b else f"{a:.1f}"
+        print(f"| {s} | `{short(chosen_of[s])}` | {mark(c['MOTA'], o['MOTA'])} | {o['MOTA']:.1f} | "
+              f"{mark(c['IDF1'], o['IDF1'])} | {o['IDF1']:.1f} |")
+    ours = overall([rows[chosen_of[s]][s] for s in SEQS]); theirs = overall([sort[s] for s in SEQS])
+    print(f"| OVERALL | | {ours['MOTA']:.1f} | {theirs['MOTA']:.1f} | {ours['IDF1']:.1f} | {theirs['IDF1']:.1f} |")
+
+print(f"{len(points)} grid points scored on all six sequences")
+table("Leave-one-sequence-out: chosen on the other five, scored on the held-out one", loso(points))
+final = best(points, SEQS)
+table("Final defaults: chosen on all six", {s: final for s in SEQS})
+print(f"\nfinal point: `{final}`")
+
+print("\n### OC-SORT ablation: LOSO overall with the grid restricted to each mechanism setting\n")
+print("| OC-SORT mechanisms | LOSO MOTA | LOSO IDF1 | folds won vs SORT (MOTA / IDF1) |")
+print("|---|---|---|---|")
+def has(p, kv): return kv in p.split()
+variants = [
+    ("none", lambda p: has(p, "track.oc_reupdate=false") and has(p, "track.oc_recovery=false") and has(p, "track.oc_direction_weight=0")),
+    ("re-update (oc_reupdate) only", lambda p: has(p, "track.oc_reupdate=true") and has(p, "track.oc_recovery=false") and has(p, "track.oc_direction_weight=0")),
+    ("recovery (oc_recovery) only", lambda p: has(p, "track.oc_reupdate=false") and has(p, "track.oc_recovery=true") and has(p, "track.oc_direction_weight=0")),
+    ("direction (oc_direction_weight 0.2) only", lambda p: has(p, "track.oc_reupdate=false") and has(p, "track.oc_recovery=false") and has(p, "track.oc_direction_weight=0.2")),
+    ("all three", lambda p: has(p, "track.oc_reupdate=true") and has(p, "track.oc_recovery=true") and has(p, "track.oc_direction_weight=0.2")),
+    ("free (the LOSO table above)", lambda p: True),
+]
+for name, keep in variants:
+    cand = [p for p in points if keep(p)]
+    if not cand: print(f"| {name} | - | - | - |"); continue
+    chosen = loso(cand)
+    o = overall([rows[chosen[s]][s] for s in SEQS])
+    wm = sum(rows[chosen[s]][s]["MOTA"] > sort[s]["MOTA"] for s in SEQS)
+    wi = sum(rows[chosen[s]][s]["IDF1"] > sort[s]["IDF1"] for s in SEQS)
+    print(f"| {name} | {o['MOTA']:.1f} | {o['IDF1']:.1f} | {wm} / {wi} of 6 |")
+EOF
