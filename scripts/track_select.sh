@@ -9,7 +9,13 @@
 # OUT/scores.tsv, so a rerun with the same OUT only runs the points not scored yet.
 #
 #   scripts/track_select.sh [--toi BUILD/apps/toi/toi] [--data ../shared/data/mot15] [--out DIR]
-#                           [--jobs 2] [--quick]
+#                           [--jobs 2] [--quick] [--synth SYNTH_DIR]
+#
+# --synth: the output of `toi synth --drives 12 --frames 150 --seed 1` (detections/, annotations/toi/).
+# A point is then admissible only if, on the simulated detections of the training drives
+# 0001-0010, it beats ByteTrack's own values (min_hits 2, high 0.6, new 0.7, match 0.2, low match
+# 0.5, filtered boxes) in MOTA and IDF1; each choice takes the best admissible point (scored lazily,
+# best first). Drives 0011-0012 are never looked at here (docs/tracking.md checks them).
 #
 # --quick: a 12-point grid (a smoke test of the procedure, not the defaults' search).
 set -euo pipefail
@@ -19,6 +25,7 @@ DATA="$ROOT/../shared/data/mot15"
 OUT="${TMPDIR:-/tmp}/toi_track_select"
 JOBS=2
 QUICK=0
+SYNTH=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --toi) TOI="$2"; shift 2 ;;
@@ -26,6 +33,7 @@ while [[ $# -gt 0 ]]; do
     --out) OUT="$2"; shift 2 ;;
     --jobs) JOBS="$2"; shift 2 ;;
     --quick) QUICK=1; shift ;;
+    --synth) SYNTH="$2"; shift 2 ;;
     *) echo "track_select.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -96,11 +104,36 @@ echo "[track_select] $(grid | wc -l) grid points, $(wc -l <"$todo") to score, $J
 xargs -a "$todo" -d '\n' -P "$JOBS" -I{} bash -c 'SEQS=($SEQS_LIST); score_point "$1"' _ {} >>"$OUT/scores.tsv"
 
 grid >"$OUT/grid.txt"
-/usr/bin/python3 - "$OUT/scores.tsv" "$OUT/grid.txt" "$DATA" <<'EOF'
-import sys
+/usr/bin/python3 - "$OUT/scores.tsv" "$OUT/grid.txt" "$DATA" "$TOI" "$SYNTH" "$OUT" <<'EOF'
+import json, os, subprocess, sys
 from collections import defaultdict
 
-scores_path, grid_path, data = sys.argv[1:4]
+scores_path, grid_path, data, toi, synth, out_dir = sys.argv[1:7]
+SYNTH_DRIVES = [f"{d:04d}" for d in range(1, 11)]  # the demo's training drives; 0011-0012 are the check
+BYTETRACK = ("track.min_hits=2 track.high_score=0.6 track.new_track_score=0.7 track.match_iou=0.2 "
+             "track.low_match_iou=0.5 track.report_box=filtered")
+synth_cache_path = os.path.join(out_dir, "synth.json")
+synth_cache = json.load(open(synth_cache_path)) if os.path.exists(synth_cache_path) else {}
+
+def synth_score(point):  # overall MOTA, IDF1 on the synthetic training drives
+    if point not in synth_cache:
+        gts, tracks = [], []
+        for d in SYNTH_DRIVES:
+            t = os.path.join(out_dir, f"synth_{d}.txt")
+            sets = [a for kv in point.split() for a in ("--set", kv)]
+            subprocess.run([toi, "track", "--quiet", "--detections", f"{synth}/detections/{d}.txt", "--out", t] + sets,
+                           check=True, stdout=subprocess.DEVNULL)
+            gts += ["--gt", f"{synth}/annotations/toi/{d}.txt"]; tracks += ["--tracks", t]
+        j = json.loads(subprocess.run([toi, "track-eval", "--gt-format", "toi", "--json"] + gts + tracks,
+                                      check=True, capture_output=True, text=True).stdout)
+        synth_cache[point] = [j["overall"]["MOTA"], j["overall"]["IDF1"]]
+        json.dump(synth_cache, open(synth_cache_path, "w"), indent=0)
+    return synth_cache[point]
+
+def admissible(point):
+    if not synth: return True
+    m, i = synth_score(point); bm, bi = synth_score(BYTETRACK)
+    return m > bm and i > bi
 SEQS = ["KITTI-17", "ETH-Sunnyday", "ETH-Bahnhof", "PETS09-S2L1", "ADL-Rundle-6", "Venice-2"]
 grid = [l.rstrip("\n") for l in open(grid_path) if l.strip()]
 rows = defaultdict(dict)  # point -> sequence -> counts
@@ -116,9 +149,10 @@ def overall(cs):  # the devkit's overall row: counts summed, ratios recomputed
     mota = 100 * (1 - sum(c["FN"] + c["FP"] + c["IDs"] for c in cs) / gt)
     return {"MOTA": mota, "IDF1": 100 * 2 * sum(c["IDTP"] for c in cs) / (gt + trk)}
 
-def best(candidates, on):  # highest summed MOTA over `on`, tie: summed IDF1
-    return max(candidates, key=lambda p: (round(sum(rows[p][s]["MOTA"] for s in on), 6),
-                                          round(sum(rows[p][s]["IDF1"] for s in on), 6)))
+def best(candidates, on):  # the admissible point of highest summed MOTA over `on`, tie: summed IDF1
+    ranked = sorted(candidates, key=lambda p: (round(sum(rows[p][s]["MOTA"] for s in on), 6),
+                                               round(sum(rows[p][s]["IDF1"] for s in on), 6)), reverse=True)
+    return next(p for p in ranked if admissible(p))
 
 def sort_scores():  # SORT's own output, scored by `toi track-eval` earlier in this script
     out = {}
@@ -152,6 +186,9 @@ table("Leave-one-sequence-out: chosen on the other five, scored on the held-out 
 final = best(points, SEQS)
 table("Final defaults: chosen on all six", {s: final for s in SEQS})
 print(f"\nfinal point: `{final}`")
+if synth:
+    m, i = synth_score(final); bm, bi = synth_score(BYTETRACK)
+    print(f"synthetic training drives 0001-0010: final point MOTA {m:.1f} IDF1 {i:.1f}; ByteTrack's own values {bm:.1f} / {bi:.1f}")
 
 print("\n### OC-SORT ablation: LOSO overall with the grid restricted to each mechanism setting\n")
 print("| OC-SORT mechanisms | LOSO MOTA | LOSO IDF1 | folds won vs SORT (MOTA / IDF1) |")

@@ -14,21 +14,21 @@ namespace toi::track {
 struct TrackConfig {
   double high_score = 0.4;     // detections >= this enter the first association
   double low_score = 0.1;      // [low_score, high_score): the second association only; below: dropped
-  double new_track_score = 0.4;  // an unmatched high detection starts a track when >= this
+  double new_track_score = 0.6;  // an unmatched high detection starts a track when >= this
   double match_iou = 0.3;      // first association: a pair needs IoU >= this
   double low_match_iou = 0.3;  // second association (low-score detections): IoU >= this
   double tentative_match_iou = 0.3;  // a tentative track vs the high detections left over
-  int min_hits = 4;            // a new track is confirmed (reported) after this many frames with a hit
+  int min_hits = 5;            // a new track is confirmed (reported) after this many frames with a hit
   int refind_hits = 1;         // a lost track matched again is reported from its refind_hits-th hit in a row
   int max_lost = 30;           // frames a confirmed track survives unmatched (when max_lost_s <= 0)
-  double max_lost_s = 3.0;     // seconds a confirmed track survives unmatched (x fps, rounded); <= 0: max_lost
-  double fps = 0;              // the stream's frame rate; <= 0: seqinfo.ini / --fps (toi track), else 10
+  double max_lost_s = 0.5;     // seconds a confirmed track survives unmatched (x fps, rounded); <= 0: max_lost
+  double fps = 0;              // the stream's frame rate; <= 0: toi track's --fps / seqinfo.ini, else 10
   bool oc_reupdate = false;    // OC-SORT ORU: a track found again re-runs its filter over the gap
   bool oc_recovery = false;    // OC-SORT OCR: unmatched tracks' last observed box vs the high dets left
-  double oc_direction_weight = 0;  // OC-SORT OCM: weight of the motion-direction term in the first association
+  double oc_direction_weight = 0.2;  // OC-SORT OCM: weight of the motion-direction term in the first association
   int oc_direction_delta = 3;  // OCM: a track's direction is from its observation this many frames back
   bool fuse_score = true;      // association cost 1 - IoU x score (ByteTrack's MOT17 setting)
-  std::string report_box = "detection";  // detection (the matched box) | filtered (the Kalman state)
+  std::string report_box = "filtered";  // filtered (the Kalman state) | detection (the matched box)
   bool class_aware = true;     // a track never takes a detection of another type (when both have one)
 
   template <class V>
@@ -47,7 +47,8 @@ struct TrackConfig {
     v.field("max_lost_s", max_lost_s,
             "seconds a confirmed track survives unmatched (round(max_lost_s x fps) frames); <= 0: track.max_lost frames");
     v.field("fps", fps,
-            "frame rate of the stream; <= 0: toi track's --fps, else seqinfo.ini beside a MOT det/det.txt, else 10");
+            "frame rate of the stream (toi track's --fps overrides it); <= 0: toi track reads the seqinfo.ini beside a MOT "
+            "<seq>/det/det.txt, else 10");
     v.field("oc_reupdate", oc_reupdate,
             "OC-SORT observation-centric re-update: a lost track matched again re-runs its Kalman filter over the gap "
             "on boxes interpolated between its last observation and the new one");

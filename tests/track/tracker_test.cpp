@@ -200,6 +200,7 @@ TEST(Tracker, ObservationCentricReupdateLearnsTheMotionOverTheGap) {
     TrackConfig c;
     c.min_hits = 1;
     c.match_iou = 0.2;
+    c.max_lost_s = 1;  // the 6-frame gap must not end the track
     c.oc_reupdate = reupdate;
     Tracker t(c);
     float x = 0;
