@@ -240,7 +240,9 @@ BoxesFile open_boxes(const PredictRequest& request, const ExperimentConfig& conf
                       ? data::parse_detections(read_file(request.detections_file), request.detections_file,
                                                request.detections_format)
                       : detect_frames(in.frames, request.detector_model, config.detect, request.progress);
-  in.tracks = track::track_detections(in.detections, config.track, camera_motions(request, config, in));
+  track::TrackConfig tracking = config.track;
+  if (!(tracking.fps > 0)) tracking.fps = in.frames.fps;  // the per-second keys at the frames' own rate
+  in.tracks = track::track_detections(in.detections, tracking, camera_motions(request, config, in));
   return boxes_from_tracks(origin, in.tracks);
 }
 
