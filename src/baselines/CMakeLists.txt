@@ -11,4 +11,5 @@ toi_library(toi_baselines SOURCES
   ohnbar.cpp
   mlp.cpp
   xgboost_model.cpp
+  cues.cpp
   DEPS toi_data toi_core nlohmann_json::nlohmann_json toi_xgboost)

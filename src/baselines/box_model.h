@@ -24,6 +24,13 @@ class BoxModel {
   virtual void fit(const FeatureTable& train) = 0;
   // [rows] in [0, 1]; throws toi::Error if not fitted / wrong columns.
   virtual std::vector<double> score(const FeatureTable& x) const = 0;
+  // Exact per-feature contributions to the log-odds margin, [rows, cols + 1] row-major with the
+  // bias last, where the learner has them (XGBoost's TreeSHAP); empty for the others (reasons
+  // then come from baselines/cues.h's cue_shapley).
+  virtual std::vector<float> margin_contributions(const FeatureTable& x) const {
+    (void)x;
+    return {};
+  }
   // Everything needed to score again: {"kind", "feature_set", "feature_names", ...}.
   virtual nlohmann::json save() const = 0;
   // Throws toi::Error on a state of another kind, other feature names or a malformed state.

@@ -17,6 +17,9 @@ namespace {
 const char* const kSaveConfig = R"({"format": "json"})";
 const char* const kPredictConfig =
     R"({"type": 0, "training": false, "iteration_begin": 0, "iteration_end": 0, "strict_shape": false})";
+// type 2: per-feature contributions (TreeSHAP), the bias in the last column.
+const char* const kContribsConfig =
+    R"({"type": 2, "training": false, "iteration_begin": 0, "iteration_end": 0, "strict_shape": false})";
 
 void check(int rc, const char* call) {
   if (rc != 0)
@@ -120,6 +123,24 @@ std::vector<double> XgboostModel::score(const FeatureTable& x) const {
                 "prediction of shape " + std::to_string(dim) + "-d (expected [" +
                     std::to_string(x.rows()) + "])");
   return std::vector<double>(out, out + x.rows());
+}
+
+std::vector<float> XgboostModel::margin_contributions(const FeatureTable& x) const {
+  detail::check_fitted(booster_ != nullptr, kind());
+  detail::check_columns(x, names_, kind());
+  if (x.rows() == 0) return {};
+  const DMatrix dmat = make_dmatrix(x);
+  const bst_ulong* shape = nullptr;
+  bst_ulong dim = 0;
+  const float* out = nullptr;
+  check(XGBoosterPredictFromDMatrix(booster_.get(), dmat.get(), kContribsConfig, &shape, &dim, &out),
+        "XGBoosterPredictFromDMatrix (contributions)");
+  const auto width = static_cast<bst_ulong>(names_.size() + 1);
+  if (dim != 2 || shape[0] != static_cast<bst_ulong>(x.rows()) || shape[1] != width)
+    throw Error("baselines::xgboost", 0,
+                "contributions of shape " + std::to_string(dim) + "-d (expected [" + std::to_string(x.rows()) +
+                    ", " + std::to_string(width) + "])");
+  return std::vector<float>(out, out + x.rows() * static_cast<int64_t>(width));
 }
 
 nlohmann::json XgboostModel::save() const {

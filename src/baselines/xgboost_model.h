@@ -22,6 +22,8 @@ class XgboostModel : public BoxModel {
   bool needs_fit() const override { return true; }
   void fit(const FeatureTable& train) override;
   std::vector<double> score(const FeatureTable& x) const override;
+  // pred_contribs: [rows, cols + 1], each row summing to the margin logit(score).
+  std::vector<float> margin_contributions(const FeatureTable& x) const override;
   // head + {"params": {...} (for reading), "model_json": XGBoost's JSON model, as text}
   nlohmann::json save() const override;
   void load(const nlohmann::json& state) override;

@@ -12,5 +12,6 @@ toi_library(toi_run SOURCES
   box_scoring.cpp
   ensemble_scoring.cpp
   run_scoring.cpp
+  explain.cpp
   DEPS toi_baselines toi_model toi_prep toi_data toi_eval toi_config toi_core
        nlohmann_json::nlohmann_json TORCH)

@@ -33,19 +33,6 @@ std::vector<double> quantiles_of(const nlohmann::json& member, const std::string
   return q;
 }
 
-// Object i's combined score from the members' scores of it.
-double combine(const std::string& how, const std::vector<std::vector<eval::ScoredObject>>& scored,
-               const std::vector<std::vector<double>>& quantiles, size_t i) {
-  const double n = static_cast<double>(scored.size());
-  double sum = 0;
-  for (size_t k = 0; k < scored.size(); ++k)
-    sum += how == "mean" ? scored[k][i].score : quantile_cdf(quantiles[k], scored[k][i].score);
-  if (how == "mean") return sum / n;
-  double back = 0;
-  for (const auto& q : quantiles) back += quantile_inverse(q, sum / n);
-  return back / n;
-}
-
 }  // namespace
 
 void check_ensemble_config(const ExperimentConfig& config) {
@@ -89,18 +76,38 @@ std::vector<eval::ScoredObject> score_ensemble(const ExperimentConfig& config, c
                                                const std::vector<data::Drive>& drives,
                                                const std::vector<const data::Clip*>& clips,
                                                const RunScoringOptions& options) {
-  check_ensemble_config(config);
-  const nlohmann::json j = read_ensemble(run_dir, config);
+  const std::vector<std::vector<double>> quantiles = ensemble_quantiles(config, run_dir);
   std::vector<std::vector<eval::ScoredObject>> scored;
-  std::vector<std::vector<double>> quantiles;
-  for (size_t k = 0; k < j["members"].size(); ++k) {
+  for (size_t k = 0; k < quantiles.size(); ++k) {
     const std::string dir = member_dir(run_dir, k);
     scored.push_back(score_run_clips(load_config(dir + "/config.yaml"), dir, drives, clips, options));
-    quantiles.push_back(quantiles_of(j["members"][k], ensemble_path(run_dir)));
   }
   std::vector<eval::ScoredObject> out = scored.front();
-  for (size_t i = 0; i < out.size(); ++i) out[i].score = combine(config.model.combine, scored, quantiles, i);
+  std::vector<double> member_scores(scored.size());
+  for (size_t i = 0; i < out.size(); ++i) {
+    for (size_t k = 0; k < scored.size(); ++k) member_scores[k] = scored[k][i].score;
+    out[i].score = combine_member_scores(config.model.combine, member_scores, quantiles);
+  }
   return out;
+}
+
+std::vector<std::vector<double>> ensemble_quantiles(const ExperimentConfig& config, const std::string& run_dir) {
+  check_ensemble_config(config);
+  const nlohmann::json j = read_ensemble(run_dir, config);
+  std::vector<std::vector<double>> quantiles;
+  for (const auto& member : j["members"]) quantiles.push_back(quantiles_of(member, ensemble_path(run_dir)));
+  return quantiles;
+}
+
+double combine_member_scores(const std::string& how, const std::vector<double>& scores,
+                             const std::vector<std::vector<double>>& quantiles) {
+  const double n = static_cast<double>(scores.size());
+  double sum = 0;
+  for (size_t k = 0; k < scores.size(); ++k) sum += how == "mean" ? scores[k] : quantile_cdf(quantiles[k], scores[k]);
+  if (how == "mean") return sum / n;
+  double back = 0;
+  for (const auto& q : quantiles) back += quantile_inverse(q, sum / n);
+  return back / n;
 }
 
 std::vector<double> score_quantiles(std::vector<double> scores) {

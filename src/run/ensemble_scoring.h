@@ -43,6 +43,13 @@ std::vector<eval::ScoredObject> score_ensemble(const ExperimentConfig& config, c
                                                const std::vector<const data::Clip*>& clips,
                                                const RunScoringOptions& options);
 
+// The members' training-score quantiles, as RUN/ensemble.json holds them (read and checked).
+std::vector<std::vector<double>> ensemble_quantiles(const ExperimentConfig& config, const std::string& run_dir);
+
+// One object's combined score from its members' scores of it (model.combine: mean | rank_mean).
+double combine_member_scores(const std::string& how, const std::vector<double>& scores,
+                             const std::vector<std::vector<double>>& quantiles);
+
 // Exposed for tests: 1001 quantiles of `scores` (any order; not empty), the CDF they define
 // (piecewise linear, 0 below the first and 1 above the last) and its inverse.
 std::vector<double> score_quantiles(std::vector<double> scores);

@@ -8,6 +8,7 @@
 #include "core/fs.h"
 #include "data/split.h"
 #include "run/box_scoring.h"
+#include "run/explain.h"
 #include "run/run_folder.h"
 #include "train/run_data.h"
 
@@ -27,6 +28,7 @@ std::unique_ptr<baselines::BoxModel> fit_learner(const ExperimentConfig& config,
     model->fit(run::feature_table(*model, config, data.drives, train_clips));
   }
   run::write_box_model(request.run_dir, config, model.get());
+  if (model) run::write_cue_reference(request.run_dir, config, data.drives, train_clips);
   return model;
 }
 

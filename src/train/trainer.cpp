@@ -24,6 +24,7 @@
 #include "train/baseline_run.h"
 #include "train/ensemble_run.h"
 #include "run/batch_builder.h"
+#include "run/explain.h"
 #include "train/distributed.h"
 #include "train/loss.h"
 #include "model/machine.h"
@@ -618,6 +619,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
 
   run::BatchBuilder builder(config.model, data.drives, data.cache.get());
   if (!request.resume) fit_box_statistics(net, builder, data.train_clips);
+  if (!request.resume && lead) run::write_cue_reference(request.run_dir, config, data.drives, pointers(data.train_clips));
   const run::InputNeeds needs = run::input_needs(net);
   if ((needs.frames || needs.semantic) && !data.cache)
     throw Error("train: this model reads images; give --cache DIR (made by `toi prepare`), or "

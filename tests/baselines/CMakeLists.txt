@@ -6,4 +6,5 @@ toi_test(baselines SOURCES
   mlp_test.cpp
   xgboost_test.cpp
   box_model_test.cpp
+  cues_test.cpp
   DEPS toi_baselines toi_eval nlohmann_json::nlohmann_json)

@@ -1,0 +1,200 @@
+#include "run/explain.h"
+
+#include <nlohmann/json.hpp>
+
+#include <map>
+#include <memory>
+
+#include "core/error.h"
+#include "core/fs.h"
+#include "model/importance_net.h"
+#include "model/weights.h"
+#include "run/box_scoring.h"
+#include "run/ensemble_scoring.h"
+#include "run/run_folder.h"
+#include "run/state_file.h"
+
+namespace toi::run {
+namespace {
+
+constexpr const char* kReferenceFormat = "toi-cue-reference";
+constexpr int kReferenceVersion = 1;
+
+std::string reference_path(const std::string& run_dir) { return run_dir + "/cue_reference.json"; }
+
+bool is_box_network(const model::ModelConfig& m) {
+  return m.kind == "importance_net" && m.image_free && m.box_features > 0 && !m.use_geometry && !m.use_trg;
+}
+
+std::vector<ExperimentConfig> member_configs(const ExperimentConfig& config, const std::string& run_dir) {
+  std::vector<ExperimentConfig> out;
+  for (size_t k = 0; k < config.model.members.size(); ++k)
+    out.push_back(run_dir.empty() ? member_config(config, k) : load_config(member_dir(run_dir, k) + "/config.yaml"));
+  return out;
+}
+
+// The feature options the model reads its "box" rows with (the network: the defaults, as
+// BatchBuilder; a baseline: its own baseline section).
+baselines::BaselineConfig feature_config(const ExperimentConfig& config) {
+  if (is_box_baseline(config.model)) return learner_config(config);
+  return baselines::BaselineConfig{};
+}
+
+std::function<baselines::FrameSize(const std::string&)> frame_sizes(const std::vector<data::Drive>& drives) {
+  std::map<std::string, baselines::FrameSize> sizes;
+  for (const auto& d : drives) sizes[d.id] = {d.image_width, d.image_height};
+  return [sizes](const std::string& id) {
+    const auto it = sizes.find(id);
+    if (it == sizes.end()) throw Error("explain: a clip of drive " + id + " that was not loaded");
+    return it->second;
+  };
+}
+
+// The image-free network of RUN/checkpoint.pt scoring rows as one-object clips.
+baselines::RowScorer network_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
+  const std::string ckpt = checkpoint_path(run_dir);
+  if (!file_exists(ckpt)) throw Error(ckpt, 0, "no checkpoint: train the run first (`toi train --out RUN`)");
+  auto net = std::make_shared<model::ImportanceNet>(config.model);
+  model::load_checkpoint(ckpt, **net);
+  (*net)->eval();
+  const int64_t t = config.data.clip_length;
+  return [net, t](const baselines::FeatureTable& rows, const std::vector<double>& yaw) {
+    torch::NoGradGuard no_grad;
+    const int64_t r = rows.rows(), f = rows.cols();
+    model::ClipBatch b;
+    b.box_features = torch::from_blob(const_cast<float*>(rows.x.data()), {r, 1, f}, torch::kFloat).clone();
+    b.boxes = torch::zeros({r, 1, t, 4});
+    b.valid = torch::ones({r, 1}, torch::kBool);
+    b.yaw_rate = torch::tensor(std::vector<float>(yaw.begin(), yaw.end()));
+    const torch::Tensor s = (*net)->forward(b).scores.select(1, 0).to(torch::kDouble).contiguous();  // [r]
+    return std::vector<double>(s.data_ptr<double>(), s.data_ptr<double>() + r);
+  };
+}
+
+baselines::RowScorer ensemble_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
+  const auto quantiles = std::make_shared<std::vector<std::vector<double>>>(ensemble_quantiles(config, run_dir));
+  std::vector<baselines::RowScorer> members;
+  for (size_t k = 0; k < quantiles->size(); ++k) {
+    const std::string dir = member_dir(run_dir, k);
+    members.push_back(run_row_scorer(load_config(dir + "/config.yaml"), dir));
+  }
+  const std::string how = config.model.combine;
+  return [members, quantiles, how](const baselines::FeatureTable& rows, const std::vector<double>& yaw) {
+    std::vector<std::vector<double>> scored;
+    for (const auto& m : members) scored.push_back(m(rows, yaw));
+    std::vector<double> out(static_cast<size_t>(rows.rows())), one(members.size());
+    for (size_t i = 0; i < out.size(); ++i) {
+      for (size_t k = 0; k < members.size(); ++k) one[k] = scored[k][i];
+      out[i] = combine_member_scores(how, one, *quantiles);
+    }
+    return out;
+  };
+}
+
+// Where an explainable run keeps its reference: its own folder, or (ensembles) member 1's.
+std::string reference_dir(const ExperimentConfig& config, const std::string& run_dir) {
+  return is_ensemble(config.model) ? member_dir(run_dir, 0) : run_dir;
+}
+
+}  // namespace
+
+std::string explain_unsupported(const ExperimentConfig& config, const std::string& run_dir) {
+  const model::ModelConfig& m = config.model;
+  if (is_ensemble(m)) {
+    const auto members = member_configs(config, run_dir);
+    for (const auto& member : members) {
+      const std::string why = explain_unsupported(member, "");
+      if (!why.empty()) return "ensemble member " + member.name + ": " + why;
+      if (feature_config(member).motion_window != feature_config(members.front()).motion_window)
+        return "the ensemble's members read the box features with different motion windows";
+    }
+    return "";
+  }
+  if (is_box_baseline(m)) {
+    if (m.kind == "saliency") return "the saliency row scores pixels, not box features";
+    if (m.kind == "ohnbar") return "Ohn-Bar's model reads its own attribute features, not the box cues";
+    return "";
+  }
+  if (is_box_network(m)) return "";
+  return "the network reads " + std::string(m.image_free ? "box trajectories or lanes" : "images") +
+         "; reasons are given for models of the box features (model.image_free with box_features, no "
+         "geometry, no TRG), box baselines and their ensembles";
+}
+
+void write_cue_reference(const std::string& run_dir, const ExperimentConfig& config,
+                         const std::vector<data::Drive>& drives, const std::vector<const data::Clip*>& train_clips) {
+  if (is_ensemble(config.model) || train_clips.empty()) return;
+  const bool reads_box = is_box_baseline(config.model) ? explain_unsupported(config, run_dir).empty()
+                                                       : config.model.box_features > 0;
+  if (!reads_box) return;
+  const ExplainedRows rows = explained_rows(config, run_dir, drives, train_clips);
+  const baselines::CueReference r = baselines::cue_reference(rows.table, rows.yaw_rate_deg_s);
+  nlohmann::ordered_json j;
+  j["format"] = kReferenceFormat;
+  j["version"] = kReferenceVersion;
+  j["feature_names"] = r.feature_names;
+  j["means"] = r.means;
+  j["yaw_rate_deg_s"] = r.yaw_rate_deg_s;
+  j["objects"] = r.objects;
+  atomic_write(reference_path(run_dir), j.dump() + "\n");
+}
+
+baselines::CueReference read_cue_reference(const std::string& run_dir) {
+  const std::string path = reference_path(run_dir);
+  if (!file_exists(path))
+    throw Error(path, 0, "no cue reference (training writes it since reasons exist): retrain the run to explain its scores");
+  const nlohmann::json j = read_state_file(path, kReferenceFormat, kReferenceVersion, "cue reference");
+  baselines::CueReference r;
+  try {
+    r.feature_names = j.at("feature_names").get<std::vector<std::string>>();
+    r.means = j.at("means").get<std::vector<double>>();
+    r.yaw_rate_deg_s = j.at("yaw_rate_deg_s").get<double>();
+    r.objects = j.at("objects").get<int64_t>();
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path, 0, std::string("expected feature_names, means, yaw_rate_deg_s and objects: ") + e.what());
+  }
+  if (r.means.size() != r.feature_names.size())
+    throw Error(path, 0, std::to_string(r.means.size()) + " means for " + std::to_string(r.feature_names.size()) + " features");
+  return r;
+}
+
+baselines::RowScorer run_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
+  const std::string why = explain_unsupported(config, run_dir);
+  if (!why.empty()) throw Error(run_dir, 0, "no reasons for this run: " + why);
+  if (is_ensemble(config.model)) return ensemble_row_scorer(config, run_dir);
+  if (is_box_network(config.model)) return network_row_scorer(config, run_dir);
+  std::shared_ptr<baselines::BoxModel> model = read_box_model(run_dir, config);
+  return [model](const baselines::FeatureTable& rows, const std::vector<double>&) { return model->score(rows); };
+}
+
+ExplainedRows explained_rows(const ExperimentConfig& config, const std::string& run_dir,
+                             const std::vector<data::Drive>& drives, const std::vector<const data::Clip*>& clips) {
+  const baselines::BaselineConfig features =
+      feature_config(is_ensemble(config.model) ? member_configs(config, run_dir).front() : config);
+  ExplainedRows out;
+  out.table = baselines::feature_table(clips, frame_sizes(drives), "box", features);
+  for (const auto* c : clips) out.yaw_rate_deg_s.insert(out.yaw_rate_deg_s.end(), c->objects.size(), c->yaw_rate_deg_s);
+  return out;
+}
+
+RunExplanation explain_run_clips(const ExperimentConfig& config, const std::string& run_dir,
+                                 const std::vector<data::Drive>& drives,
+                                 const std::vector<const data::Clip*>& clips) {
+  const std::string why = explain_unsupported(config, run_dir);
+  if (!why.empty()) throw Error(run_dir, 0, "no reasons for this run: " + why);
+  const ExplainedRows rows = explained_rows(config, run_dir, drives, clips);
+  RunExplanation out;
+  if (config.model.kind == "xgboost") {
+    const auto model = read_box_model(run_dir, config);
+    out.method = "tree_shap";
+    out.objects = baselines::grouped_contributions(model->margin_contributions(rows.table), rows.table.rows(),
+                                                   rows.table.names);
+    return out;
+  }
+  out.method = "cue_shapley";
+  out.objects = baselines::cue_shapley(rows.table, rows.yaw_rate_deg_s, read_cue_reference(reference_dir(config, run_dir)),
+                                       run_row_scorer(config, run_dir));
+  return out;
+}
+
+}  // namespace toi::run
