@@ -57,6 +57,15 @@ int64_t parameter_count(const Model& m) {
 }
 
 // Python-side inputs of one push, checked, as the estimator's StreamFrame.
+// Objects' contributions as float [N, K] (NaN where an object has none).
+py::array_t<float> contribution_matrix(const std::vector<infer::ObjectScore>& objects, size_t k) {
+  py::array_t<float> out({static_cast<py::ssize_t>(objects.size()), static_cast<py::ssize_t>(k)});
+  float* p = out.mutable_data();
+  for (const auto& o : objects)
+    for (size_t j = 0; j < k; ++j) *p++ = j < o.contributions.size() ? o.contributions[j] : NAN;
+  return out;
+}
+
 class Estimator {
  public:
   explicit Estimator(const Model& model) : model_(model) {
@@ -65,7 +74,7 @@ class Estimator {
       throw Error("StreamingEstimator: model.kind=" + m.config.model.kind +
                   " is a box-level baseline (no network to stream): use predict_drive");
     set_threads(m.config);
-    estimator_ = std::make_unique<infer::StreamingEstimator>(m.net, m.config.data, m.config.prep, m.config.infer);
+    estimator_ = infer::make_estimator(m);
   }
 
   py::dict push(const py::handle& rgb, const py::handle& boxes, const py::handle& track_ids, double yaw_rate,
@@ -107,6 +116,7 @@ class Estimator {
     d["frame_backbone_ms"] = t.frame_backbone_ms, d["flow_backbone_ms"] = t.flow_backbone_ms;
     d["semantic_backbone_ms"] = t.semantic_backbone_ms, d["clip_ms"] = t.clip_ms, d["roi_ms"] = t.roi_ms;
     d["lstm_ms"] = t.lstm_ms, d["gather_ms"] = t.gather_ms, d["heads_ms"] = t.heads_ms;
+    d["reasons_ms"] = t.reasons_ms;
     d["total_ms"] = t.total_ms, d["objects"] = t.objects;
     return d;
   }
@@ -167,6 +177,11 @@ class Estimator {
     d["gate_p"] = column(gate_p);
     d["gate_pc"] = column(gate_pc);
     d["skipped_tracks"] = column(std::vector<int64_t>(r.skipped_tracks.begin(), r.skipped_tracks.end()));
+    std::vector<std::string> reason;
+    for (const auto& o : r.objects) reason.push_back(o.reason);
+    d["reason"] = string_column(reason);
+    d["reason_names"] = r.reason_names;
+    d["contributions"] = contribution_matrix(r.objects, r.reason_names.size());
     return d;
   }
 
@@ -175,7 +190,8 @@ class Estimator {
   std::mutex mutex_;
 };
 
-// Every (frame, object) of a predict run as numpy columns: the JSONL fields.
+// Every (frame, object) of a predict run as numpy columns: the JSONL fields, with each
+// contribution as a column contrib_<name> (docs/reasons.md).
 py::dict prediction_columns(const std::vector<infer::FrameResult>& frames) {
   std::vector<int64_t> frame, obj_id, label;
   std::vector<float> x1, y1, x2, y2, score, gate_p, gate_pc;
@@ -199,6 +215,18 @@ py::dict prediction_columns(const std::vector<infer::FrameResult>& frames) {
   d["intention"] = string_column(intention);
   d["yaw_rate_deg_s"] = column(yaw);
   d["label"] = column(label);
+  std::vector<std::string> reason;
+  std::vector<std::string> names;
+  for (const auto& f : frames)
+    if (names.empty()) names = f.reason_names;
+  std::vector<std::vector<float>> contrib(names.size());
+  for (const auto& f : frames)
+    for (const auto& o : f.objects) {
+      reason.push_back(o.reason);
+      for (size_t k = 0; k < names.size(); ++k) contrib[k].push_back(k < o.contributions.size() ? o.contributions[k] : NAN);
+    }
+  d["reason"] = string_column(reason);
+  for (size_t k = 0; k < names.size(); ++k) d[py::str("contrib_" + names[k])] = column(contrib[k]);
   return d;
 }
 

@@ -11,4 +11,5 @@ toi_library(toi_eval SOURCES
   mot_metrics.cpp
   box_matching.cpp
   smoothing.cpp
+  reasons.cpp
   DEPS toi_core)

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "data/dataset.h"
+#include "run/explain.h"
 #include "run/run_scoring.h"
 
 namespace toi::infer {
@@ -31,6 +32,9 @@ std::map<int, FrameResult> box_baseline_frames(const ExperimentConfig& config,
   std::vector<const data::Clip*> pointers;
   for (const auto& c : clips) pointers.push_back(&c);
   const auto scored = run::score_run_clips(config, run_dir, {drive}, pointers);
+  run::RunExplanation reasons;  // infer.reasons, for the kinds that have them (run/explain.h)
+  if (config.infer.reasons && run::explain_unsupported(config, run_dir).empty())
+    reasons = run::explain_run_clips(config, run_dir, {drive}, pointers);
 
   std::map<int, FrameResult> out;
   size_t next = 0;
@@ -39,12 +43,18 @@ std::map<int, FrameResult> box_baseline_frames(const ExperimentConfig& config,
     r.frame = c.end_frame;
     r.yaw_rate_deg_s = c.yaw_rate_deg_s;
     r.intention = intention_of(c.yaw_rate_deg_s, config.model.beta);
+    r.reason_names = reasons.names;
     for (const auto& o : c.objects) {
       ObjectScore s;
       s.track_id = o.obj_id;
       s.box = o.boxes.back();
-      s.score = static_cast<float>(scored.at(next++).score);
+      s.score = static_cast<float>(scored.at(next).score);
       s.important = s.score >= config.eval.threshold;
+      if (!reasons.objects.empty()) {
+        if (s.important) s.reason = reasons.reasons.at(next);
+        for (double v : reasons.objects.at(next).cues) s.contributions.push_back(static_cast<float>(v));
+      }
+      ++next;
       for (const auto& b : boxes.at(c.end_frame))
         if (b.track_id == o.obj_id) s.label = b.label;
       r.objects.push_back(s);

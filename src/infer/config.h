@@ -12,6 +12,7 @@ struct InferConfig {
   bool draw_lanes = true;    // draw the lanes used by the model
   std::string heads_precision = "fp32";  // fp32 | bf16: per-object heads on a bf16 copy of the weights
                                          // (bf16 is faster, no longer equal to the fp32 clip model)
+  bool reasons = true;       // a reason with every important object (docs/reasons.md)
 
   template <class V>
   void visit(V& v) {
@@ -20,6 +21,7 @@ struct InferConfig {
     v.field("draw_lanes", draw_lanes, "draw the lanes");
     v.choice("heads_precision", heads_precision, {"fp32", "bf16"},
              "per-object heads in fp32 (equal to the clip model) or bf16 autocast (faster)");
+    v.field("reasons", reasons, "give each important object its reason: top cue or guidance factor (docs/reasons.md)");
   }
 };
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 #include "core/error.h"
 #include "core/fs.h"
@@ -55,6 +56,16 @@ int legend_item(cv::Mat& img, int x, int y, const cv::Scalar& colour, const std:
   return x + 14 + cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, 0.42, 1, &baseline).width + 12;
 }
 
+// The short tag of a reason beside the score ("" for none): the label stays one line.
+const char* reason_tag(const std::string& reason) {
+  static const std::map<std::string, const char*> tags = {
+      {"distance", "near"},   {"path", "path"},          {"closing", "closing"}, {"lateral", "lateral"},
+      {"turn", "turn"},       {"age", "tracked"},        {"scene", "crowd"},     {"intention", "intent"},
+      {"semantic", "context"}, {"traffic_rule", "rule"}, {"bottom_up", "motion"}};
+  const auto it = tags.find(reason);
+  return it == tags.end() ? reason.c_str() : it->second;
+}
+
 // Under the frame number: what the box colours and corner tags mean.
 void draw_legend(cv::Mat& img, bool with_truth) {
   int x = 8 + legend_item(img, 8, 40, kImportantColour, "predicted important") - 8;
@@ -96,8 +107,9 @@ cv::Mat draw_frame(const cv::Mat& bgr, const FrameResult& result, const std::vec
     if (known) draw_truth_tag(img, r, o.label);
     with_truth |= known;
     const char* miss = !known || o.label == static_cast<int>(o.important) ? "" : o.label == 1 ? " FN" : " FP";
-    char buf[48];
-    std::snprintf(buf, sizeof buf, "%d: %.2f%s", o.track_id, o.score, miss);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%d: %.2f%s%s%s", o.track_id, o.score, o.reason.empty() ? "" : " ",
+                  reason_tag(o.reason), miss);
     put_label(img, buf, {r.x, std::max(12, r.y - 4)}, colour, 0.45);
   }
   draw_intention(img, result.intention, result.yaw_rate_deg_s);

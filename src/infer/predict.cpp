@@ -25,6 +25,7 @@
 #include "eval/box_matching.h"
 #include "track/tracker.h"
 #include "infer/box_baseline_frames.h"
+#include "run/explain.h"
 #include "run/run_scoring.h"
 #include "infer/boxes_file.h"
 #include "infer/camera_motion.h"
@@ -187,9 +188,16 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
     out.net = model::ImportanceNet(out.config.model);
     model::load_checkpoint(out.checkpoint, *out.net);
     run::install_backbone_precision(out.net, run_dir);
+    if (file_exists(run_dir + "/cue_reference.json")) out.cue_reference = run::read_cue_reference(run_dir);
   }
   out.net->eval();
   return out;
+}
+
+std::unique_ptr<StreamingEstimator> make_estimator(const LoadedModel& model) {
+  auto estimator = std::make_unique<StreamingEstimator>(model.net, model.config.data, model.config.prep, model.config.infer);
+  if (model.cue_reference) estimator->set_cue_reference(*model.cue_reference);
+  return estimator;
 }
 
 namespace {
@@ -282,7 +290,7 @@ class FrameScorer {
       baseline_ = box_baseline_frames(config_, model.run_dir, drive, boxes);
       return;
     }
-    estimator_ = std::make_unique<StreamingEstimator>(model.net, config_.data, config_.prep, config_.infer);
+    estimator_ = make_estimator(model);
     if (estimator_->needs_semantic()) semantic_ = std::make_unique<SemanticSource>(config_.prep, drive);
   }
 

@@ -16,6 +16,11 @@ struct ObjectScore {
   float gate_p = -1;       // TRG gate probability p; -1 when the model has no weighting gate
   float gate_pc = -1;      // p_c applied: 1 (kept) or alpha (penalised); -1 when unused
   int label = -1;          // label given with the box (TOI files), -1 when none
+  // Reasons (run/explain.h, docs/reasons.md; infer.reasons): the top cue or guidance factor of
+  // the model's own score (before model.smooth), "" when the object is not scored important or
+  // the model has none; and every contribution, named by FrameResult::reason_names (log-odds).
+  std::string reason;
+  std::vector<float> contributions;
 };
 
 struct FrameResult {
@@ -25,6 +30,7 @@ struct FrameResult {
   std::vector<ObjectScore> objects;  // in track-id order
   std::vector<int> skipped_tracks;   // degenerate boxes dropped by data.degenerate = skip
   std::vector<data::Lane> lanes;     // the lanes L was made of, pixels of the original frame
+  std::vector<std::string> reason_names;  // what ObjectScore::contributions are of (empty: no reasons)
 };
 
 // Wall-clock milliseconds of the stages of the last push().
@@ -38,6 +44,7 @@ struct StageTimes {
   double lstm_ms = 0;          // LSTM layer-1 input projections of those ROI features
   double gather_ms = 0;        // cached features -> the clip's T-means and [N, T, 4H] projections
   double heads_ms = 0;         // ImportanceNet::heads (attention, LSTM recurrence, DISG, TRG, OIE)
+  double reasons_ms = 0;       // infer.reasons: the guidance passes or the cue Shapley values
   double total_ms = 0;         // the whole push()
   int objects = 0;             // objects scored
   int roi_computed = 0;        // (frame, box) ROI features computed in this push

@@ -1,10 +1,14 @@
 #pragma once
 // A model ready for inference: a `toi train` run folder or a randomly initialised model.
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "config/experiment.h"
+#include "baselines/cues.h"
 #include "infer/predict.h"
+#include "infer/streaming_estimator.h"
 #include "model/importance_net.h"
 
 namespace toi::infer {
@@ -19,7 +23,12 @@ struct LoadedModel {
   bool box_baseline = false;  // config.model.kind is a box-level baseline or an ensemble: no
                               // network (net is null); RUN/model.json or RUN/ensemble.json scores
                               // the boxes, a drive at once (box_baseline_frames.h)
+  std::optional<baselines::CueReference> cue_reference;  // RUN/cue_reference.json of a network
+                                                         // run that has one (its reasons read it)
 };
+
+// A streaming estimator of the loaded network, with its cue reference when it has one.
+std::unique_ptr<StreamingEstimator> make_estimator(const LoadedModel& model);
 
 // run_dir: a `toi train` folder (RUN/config.yaml + RUN/checkpoint.pt, or RUN/model.json for a
 // box-level baseline): its config with

@@ -1,6 +1,7 @@
 #include "infer/streaming_estimator.h"
 
 #include "eval/smoothing.h"
+#include "run/explain.h"
 
 #include <algorithm>
 #include <chrono>
@@ -143,7 +144,10 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
       gather_features(*clip, heads_in);
     }
     score_objects(*clip, in, heads_in, result);
+    explain_objects(*clip, heads_in, result);
     smooth(result);
+    for (auto& o : result.objects)
+      if (!o.important) o.reason.clear();
   }
   times_.total_ms = ms_since(start);
   return result;
@@ -159,6 +163,48 @@ size_t StreamingEstimator::tracks_held() const {
   std::set<int> ids;
   for (const auto& r : history_.rows) ids.insert(r.obj_id);
   return ids.size();
+}
+
+void StreamingEstimator::explain_objects(const data::Clip& clip, const model::HeadInputs& heads_in,
+                                         FrameResult& result) {
+  times_.reasons_ms = 0;
+  if (!infer_.reasons || result.objects.empty()) return;
+  const auto t0 = Clock::now();
+  const std::vector<model::Guidance> factors = net_->guidance_factors();
+  std::vector<baselines::CueAttribution> attributions;
+  std::vector<std::string> reasons;
+  if (!factors.empty()) {  // guidance_ablation
+    result.reason_names = run::guidance_names(net_);
+    std::vector<std::vector<double>> without;
+    for (auto g : factors) {
+      model::PrecisionScope precision(infer_.heads_precision);
+      const auto s = (heads_net_.is_empty() ? net_ : heads_net_)->heads(heads_in, g).scores.to(torch::kDouble)[0];
+      without.emplace_back(s.data_ptr<double>(), s.data_ptr<double>() + s.size(0));
+    }
+    std::vector<double> off(factors.size());
+    for (size_t o = 0; o < result.objects.size(); ++o) {
+      for (size_t k = 0; k < factors.size(); ++k) off[k] = without[k][o];
+      reasons.emplace_back();
+      attributions.push_back(run::guidance_attribution(result.objects[o].score, off, result.reason_names, reasons.back()));
+    }
+  } else if (cue_reference_ && net_->has_box_features() && heads_in.box_features.defined()) {  // cue_shapley
+    if (!row_scorer_) row_scorer_ = run::network_row_scorer(net_, data_.clip_length);
+    baselines::FeatureTable rows;
+    rows.names = cue_reference_->feature_names;
+    const torch::Tensor x = heads_in.box_features[0].to(torch::kFloat).contiguous();  // [N, F]
+    rows.x.assign(x.data_ptr<float>(), x.data_ptr<float>() + x.numel());
+    rows.labels.assign(result.objects.size(), 0);
+    attributions = baselines::cue_shapley(rows, std::vector<double>(result.objects.size(), clip.yaw_rate_deg_s),
+                                          *cue_reference_, row_scorer_);
+    result.reason_names = baselines::cue_names();
+    for (const auto& a : attributions) reasons.push_back(baselines::top_cue(a));
+  }
+  for (size_t o = 0; o < attributions.size(); ++o) {
+    ObjectScore& s = result.objects[o];
+    s.reason = reasons[o];  // kept only where the smoothed score is important (push)
+    for (double v : attributions[o].cues) s.contributions.push_back(static_cast<float>(v));
+  }
+  times_.reasons_ms = ms_since(t0);
 }
 
 void StreamingEstimator::smooth(FrameResult& result) {

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "data/config.h"
+#include "baselines/cues.h"
 #include "data/types.h"
 #include "infer/boxes_file.h"
 #include "infer/config.h"
@@ -89,6 +90,10 @@ class StreamingEstimator {
   size_t tracks_held() const;
   // Whether the model needs a semantic image G per frame.
   bool needs_semantic() const { return needs_semantic_; }
+  // Reasons of an image-free network on box features (cue_shapley, run/explain.h) read this
+  // reference (RUN/cue_reference.json); a network with guidance needs none. infer.reasons=false:
+  // no reasons at all.
+  void set_cue_reference(baselines::CueReference reference) { cue_reference_ = std::move(reference); }
 
  private:
   struct CachedRoi {
@@ -119,6 +124,8 @@ class StreamingEstimator {
   void score_objects(const data::Clip& clip, const StreamFrame& in, const model::HeadInputs& heads_in,
                      FrameResult& result);  // heads -> scores, gate
 
+  // infer.reasons: each object's contributions and, when important, its reason (before smoothing).
+  void explain_objects(const data::Clip& clip, const model::HeadInputs& heads_in, FrameResult& result);
   void smooth(FrameResult& result);  // model.smooth over each track's past
 
   model::ImportanceNet net_;
@@ -140,6 +147,8 @@ class StreamingEstimator {
   cv::Mat last_v_, last_m_;
   prep::FrameLanes last_lanes_;
   StageTimes times_;
+  std::optional<baselines::CueReference> cue_reference_;
+  baselines::RowScorer row_scorer_;  // the net on box-feature rows (box networks with a reference)
 };
 
 // [S, S] CV_8UC3 RGB -> [3, S, S] float in [0, 1] (train's image conversion).

@@ -21,6 +21,15 @@ std::string number(double v) {
   return buf;
 }
 
+// What the contributions of these frames are of (the first frame that names them; one model
+// writes them all).
+const std::vector<std::string>& reason_names(const std::vector<FrameResult>& frames) {
+  static const std::vector<std::string> none;
+  for (const auto& f : frames)
+    if (!f.reason_names.empty()) return f.reason_names;
+  return none;
+}
+
 }  // namespace
 
 std::string to_jsonl(const std::vector<FrameResult>& frames) {
@@ -38,6 +47,13 @@ std::string to_jsonl(const std::vector<FrameResult>& frames) {
       j["intention"] = intention_name(f.intention);
       j["yaw_rate_deg_s"] = f.yaw_rate_deg_s;
       j["label"] = o.label < 0 ? nlohmann::json() : nlohmann::json(o.label);
+      j["reason"] = o.reason.empty() ? nlohmann::json() : nlohmann::json(o.reason);
+      if (!o.contributions.empty()) {
+        nlohmann::json c = nlohmann::json::object();
+        for (size_t k = 0; k < o.contributions.size() && k < f.reason_names.size(); ++k)
+          c[f.reason_names[k]] = o.contributions[k];
+        j["contributions"] = c;
+      }
       out += j.dump();
       out += '\n';
     }
@@ -45,14 +61,19 @@ std::string to_jsonl(const std::vector<FrameResult>& frames) {
 }
 
 std::string to_csv(const std::vector<FrameResult>& frames) {
-  std::string out = "frame,obj_id,x1,y1,x2,y2,score,important,gate_p,gate_pc,intention,yaw_rate_deg_s,label\n";
+  const std::vector<std::string>& names = reason_names(frames);
+  std::string out = "frame,obj_id,x1,y1,x2,y2,score,important,gate_p,gate_pc,intention,yaw_rate_deg_s,label,reason";
+  for (const auto& n : names) out += ",contrib_" + n;
+  out += "\n";
   for (const auto& f : frames)
     for (const auto& o : f.objects) {
       out += std::to_string(f.frame) + "," + std::to_string(o.track_id) + "," + number(o.box.x1) + "," +
              number(o.box.y1) + "," + number(o.box.x2) + "," + number(o.box.y2) + "," + number(o.score) +
              "," + (o.important ? "1" : "0") + "," + (o.gate_p < 0 ? "" : number(o.gate_p)) + "," +
              (o.gate_pc < 0 ? "" : number(o.gate_pc)) + "," + intention_name(f.intention) + "," +
-             number(f.yaw_rate_deg_s) + "," + (o.label < 0 ? "" : std::to_string(o.label)) + "\n";
+             number(f.yaw_rate_deg_s) + "," + (o.label < 0 ? "" : std::to_string(o.label)) + "," + o.reason;
+      for (size_t k = 0; k < names.size(); ++k) out += "," + (k < o.contributions.size() ? number(o.contributions[k]) : "");
+      out += "\n";
     }
   return out;
 }

@@ -86,7 +86,7 @@ torch::Tensor DriverIntentionSemanticsGuidanceImpl::forward(const torch::Tensor&
 torch::Tensor DriverIntentionSemanticsGuidanceImpl::scene_tokens(const torch::Tensor& scene_maps,
                                                                  const torch::Tensor& yaw_rate) {
   torch::Tensor fs = project_->forward(scene_maps);  // f_s: [B, 2C, h, w]
-  if (config_.use_intention) {
+  if (config_.use_intention && !intention_off_) {
     torch::Tensor m = intention_mask(intention_class(yaw_rate, config_.beta), fs.size(2), fs.size(3),
                                      config_.mask_a, config_.mask_b);
     fs = fs * m.to(fs.device(), fs.scalar_type()).unsqueeze(1);  // f_{i-s}

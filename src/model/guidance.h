@@ -29,9 +29,12 @@ class DriverIntentionSemanticsGuidanceImpl : public torch::nn::Module {
   // f_{i-s} as attention tokens: scene_maps [B, C, h, w], yaw_rate [B] -> [h*w, B, 2C].
   torch::Tensor scene_tokens(const torch::Tensor& scene_maps, const torch::Tensor& yaw_rate);
   torch::nn::MultiheadAttention attention() const { return attention_; }
+  // Reasons (run/explain.h): m = 1 everywhere while set, as use_intention=false, at inference.
+  void set_intention_off(bool off) { intention_off_ = off; }
 
  private:
   ModelConfig config_;
+  bool intention_off_ = false;
   torch::nn::Conv2d project_{nullptr};                   // 1x1 conv C -> 2C
   torch::nn::MultiheadAttention attention_{nullptr};     // MHCA(2C, 8)
 };

@@ -304,7 +304,38 @@ HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {
   return in;
 }
 
-ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
+const char* guidance_name(Guidance g) {
+  switch (g) {
+    case Guidance::kIntention: return "intention";
+    case Guidance::kSemantics: return "semantic";
+    case Guidance::kTrafficRule: return "traffic_rule";
+    default: return "none";
+  }
+}
+
+std::vector<Guidance> ImportanceNetImpl::guidance_factors() const {
+  std::vector<Guidance> out;
+  if (baseline_) return out;
+  if (disg_ && config_.use_intention) out.push_back(Guidance::kIntention);
+  if (disg_ && config_.use_semantics) out.push_back(Guidance::kSemantics);
+  if (trg_) out.push_back(Guidance::kTrafficRule);
+  return out;
+}
+
+ModelOutput ImportanceNetImpl::heads(const HeadInputs& in, Guidance off) {
+  if (off == Guidance::kSemantics && in.semantic_maps.defined()) {
+    HeadInputs without = in;
+    without.semantic_maps = torch::zeros_like(in.semantic_maps);
+    return heads(without);
+  }
+  if (off == Guidance::kIntention && disg_module_) {
+    struct Restore {
+      DriverIntentionSemanticsGuidanceImpl* disg;
+      ~Restore() { disg->set_intention_off(false); }
+    } restore{disg_module_.get()};
+    disg_module_->set_intention_off(true);
+    return heads(in);
+  }
   if (baseline_) {
     torch::Tensor h;  // [B, N, H] hand-feature embedding (Ohn-Bar's attributes)
     if (box_encoder_) h = box_encoder_->forward(in.box_features) * in.valid.unsqueeze(2).to(torch::kFloat);
@@ -339,7 +370,7 @@ ModelOutput ImportanceNetImpl::heads(const HeadInputs& in) {
 
   ModelOutput out;
   torch::Tensor z = base;
-  if (trg_) {
+  if (trg_ && off != Guidance::kTrafficRule) {
     require(in.lanes.defined() && in.lane_valid.defined(), "TRG needs lanes and lane_valid");
     torch::Tensor lanes_rel = lanes_relative_to_objects(in.lanes.to(torch::kFloat), in.lane_valid,
                                                         in.boxes.select(2, t - 1), config_.input_size);

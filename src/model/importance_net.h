@@ -60,6 +60,13 @@ enum class BackboneKind { kFrame, kFlow, kSemantic };  // N_V on V, N_M on M, N_
 // "frame" | "flow" | "semantic": the name of a kind in file paths and files (map cache, calibration).
 const char* backbone_kind_name(BackboneKind kind);
 enum class Stream { kFrame, kFlow };                   // the two temporal LSTM streams
+// A top-down guidance factor switched off for one heads() pass (the reasons of run/explain.h):
+//   kIntention    the intention mask m = 1 everywhere (as use_intention=false)
+//   kSemantics    DISG reads an all-zero scene map instead of N_G(G)
+//   kTrafficRule  f_{o-l} := f_{o,t}, TRG skipped (as use_trg=false)
+enum class Guidance { kNone, kIntention, kSemantics, kTrafficRule };
+// "intention" | "semantic" | "traffic_rule" ("none" for kNone): the reason's name.
+const char* guidance_name(Guidance g);
 
 class BaselineHeadImpl;  // model/baselines/baseline_head.h
 
@@ -82,8 +89,11 @@ class ImportanceNetImpl : public torch::nn::Module {
                              const torch::Tensor& map_index = {}) const;
   // roi: [K, C * R * R] flattened ROI features -> [K, 4H] = W_ih_l0 x + b_ih_l0 of that stream.
   torch::Tensor lstm_input_projection(Stream stream, const torch::Tensor& roi);
-  // Everything after the per-frame stages -> ModelOutput ([B, N] scores, 0 at padding).
-  ModelOutput heads(const HeadInputs& inputs);
+  // Everything after the per-frame stages -> ModelOutput ([B, N] scores, 0 at padding); `off`:
+  // one guidance factor switched off for this pass (inference only; none for the baselines).
+  ModelOutput heads(const HeadInputs& inputs, Guidance off = Guidance::kNone);
+  // The guidance factors this config has (each one heads() can switch off), in enum order.
+  std::vector<Guidance> guidance_factors() const;
   // The per-frame stages of forward() applied to a whole batch.
   HeadInputs prepare(const ClipBatch& batch);
 

@@ -12,6 +12,8 @@
 #include "run/box_scoring.h"
 #include "run/ensemble_scoring.h"
 #include "run/run_folder.h"
+#include "run/run_scoring.h"
+#include "run/scoring.h"
 #include "run/state_file.h"
 
 namespace toi::run {
@@ -24,6 +26,13 @@ std::string reference_path(const std::string& run_dir) { return run_dir + "/cue_
 
 bool is_box_network(const model::ModelConfig& m) {
   return m.kind == "importance_net" && m.image_free && m.box_features > 0 && !m.use_geometry && !m.use_trg;
+}
+
+// A network with a guidance factor to switch off (DISG's intention or semantics, or TRG).
+bool is_guided_network(const model::ModelConfig& m) {
+  if (m.kind != "importance_net" || is_box_network(m)) return false;
+  const bool disg = !m.image_free && m.use_spatial && m.use_disg && (m.use_intention || m.use_semantics);
+  return disg || m.use_trg;
 }
 
 std::vector<ExperimentConfig> member_configs(const ExperimentConfig& config, const std::string& run_dir) {
@@ -51,24 +60,12 @@ std::function<baselines::FrameSize(const std::string&)> frame_sizes(const std::v
 }
 
 // The image-free network of RUN/checkpoint.pt scoring rows as one-object clips.
-baselines::RowScorer network_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
+baselines::RowScorer checkpoint_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
   const std::string ckpt = checkpoint_path(run_dir);
   if (!file_exists(ckpt)) throw Error(ckpt, 0, "no checkpoint: train the run first (`toi train --out RUN`)");
-  auto net = std::make_shared<model::ImportanceNet>(config.model);
-  model::load_checkpoint(ckpt, **net);
-  (*net)->eval();
-  const int64_t t = config.data.clip_length;
-  return [net, t](const baselines::FeatureTable& rows, const std::vector<double>& yaw) {
-    torch::NoGradGuard no_grad;
-    const int64_t r = rows.rows(), f = rows.cols();
-    model::ClipBatch b;
-    b.box_features = torch::from_blob(const_cast<float*>(rows.x.data()), {r, 1, f}, torch::kFloat).clone();
-    b.boxes = torch::zeros({r, 1, t, 4});
-    b.valid = torch::ones({r, 1}, torch::kBool);
-    b.yaw_rate = torch::tensor(std::vector<float>(yaw.begin(), yaw.end()));
-    const torch::Tensor s = (*net)->forward(b).scores.select(1, 0).to(torch::kDouble).contiguous();  // [r]
-    return std::vector<double>(s.data_ptr<double>(), s.data_ptr<double>() + r);
-  };
+  model::ImportanceNet net(config.model);
+  model::load_checkpoint(ckpt, *net);
+  return network_row_scorer(net, config.data.clip_length);
 }
 
 baselines::RowScorer ensemble_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
@@ -96,7 +93,73 @@ std::string reference_dir(const ExperimentConfig& config, const std::string& run
   return is_ensemble(config.model) ? member_dir(run_dir, 0) : run_dir;
 }
 
+// guidance_ablation (explain.h): per batch, heads() as is and with each factor off.
+RunExplanation explain_guidance(const ExperimentConfig& config, const std::string& run_dir,
+                                const std::vector<data::Drive>& drives, const std::vector<const data::Clip*>& clips,
+                                const prep::PreparedCache* cache) {
+  RunScoringOptions options;
+  options.cache = cache;
+  OpenedNetwork opened = open_network(config, run_dir, drives, options);
+  const std::vector<model::Guidance> factors = opened.net->guidance_factors();
+  RunExplanation out;
+  out.method = "guidance_ablation";
+  out.names = guidance_names(opened.net);
+  ScoringOptions scoring = scoring_options(config, options);
+  scoring.progress = false;
+  for_each_batch(opened.net, *opened.builder, clips, opened.maps.get(), scoring,
+                 [&](const TrainBatch& batch, const model::HeadInputs& in) {
+                   std::vector<eval::ScoredObject> full;
+                   append_scores(batch, opened.net->heads(in).scores, full);
+                   std::vector<std::vector<eval::ScoredObject>> without(factors.size());
+                   for (size_t k = 0; k < factors.size(); ++k)
+                     append_scores(batch, opened.net->heads(in, factors[k]).scores, without[k]);
+                   std::vector<double> off(factors.size());
+                   for (size_t i = 0; i < full.size(); ++i) {
+                     for (size_t k = 0; k < factors.size(); ++k) off[k] = without[k][i].score;
+                     out.reasons.emplace_back();
+                     out.objects.push_back(guidance_attribution(full[i].score, off, out.names, out.reasons.back()));
+                   }
+                 });
+  return out;
+}
+
 }  // namespace
+
+baselines::RowScorer network_row_scorer(model::ImportanceNet net, int64_t clip_length) {
+  net->eval();
+  return [net, clip_length](const baselines::FeatureTable& rows, const std::vector<double>& yaw) mutable {
+    torch::NoGradGuard no_grad;
+    const int64_t r = rows.rows(), f = rows.cols();
+    model::ClipBatch b;
+    b.box_features = torch::from_blob(const_cast<float*>(rows.x.data()), {r, 1, f}, torch::kFloat).clone();
+    b.boxes = torch::zeros({r, 1, clip_length, 4});
+    b.valid = torch::ones({r, 1}, torch::kBool);
+    b.yaw_rate = torch::tensor(std::vector<float>(yaw.begin(), yaw.end()));
+    const torch::Tensor s = net->forward(b).scores.select(1, 0).to(torch::kDouble).contiguous();  // [r]
+    return std::vector<double>(s.data_ptr<double>(), s.data_ptr<double>() + r);
+  };
+}
+
+baselines::CueAttribution guidance_attribution(double score, const std::vector<double>& without,
+                                               const std::vector<std::string>& names, std::string& reason) {
+  baselines::CueAttribution a;
+  const double z = baselines::logit(score);
+  a.bias = z;
+  int best = -1;
+  for (size_t k = 0; k < without.size(); ++k) {
+    a.cues.push_back(z - baselines::logit(without[k]));
+    a.bias -= a.cues.back();
+    if (a.cues.back() > 0 && (best < 0 || a.cues.back() > a.cues[static_cast<size_t>(best)])) best = static_cast<int>(k);
+  }
+  reason = best < 0 ? "bottom_up" : names.at(static_cast<size_t>(best));
+  return a;
+}
+
+std::vector<std::string> guidance_names(const model::ImportanceNet& net) {
+  std::vector<std::string> names;
+  for (auto g : net->guidance_factors()) names.push_back(model::guidance_name(g));
+  return names;
+}
 
 std::string explain_unsupported(const ExperimentConfig& config, const std::string& run_dir) {
   const model::ModelConfig& m = config.model;
@@ -115,10 +178,10 @@ std::string explain_unsupported(const ExperimentConfig& config, const std::strin
     if (m.kind == "ohnbar") return "Ohn-Bar's model reads its own attribute features, not the box cues";
     return "";
   }
-  if (is_box_network(m)) return "";
-  return "the network reads " + std::string(m.image_free ? "box trajectories or lanes" : "images") +
-         "; reasons are given for models of the box features (model.image_free with box_features, no "
-         "geometry, no TRG), box baselines and their ensembles";
+  if (is_box_network(m) || is_guided_network(m)) return "";
+  return "the network has neither box features alone nor a guidance factor to switch off; reasons are given "
+         "for models of the box features (model.image_free with box_features, no geometry, no TRG), box "
+         "baselines, their ensembles and networks with DISG or TRG";
 }
 
 void write_cue_reference(const std::string& run_dir, const ExperimentConfig& config,
@@ -162,7 +225,9 @@ baselines::RowScorer run_row_scorer(const ExperimentConfig& config, const std::s
   const std::string why = explain_unsupported(config, run_dir);
   if (!why.empty()) throw Error(run_dir, 0, "no reasons for this run: " + why);
   if (is_ensemble(config.model)) return ensemble_row_scorer(config, run_dir);
-  if (is_box_network(config.model)) return network_row_scorer(config, run_dir);
+  if (is_box_network(config.model)) return checkpoint_row_scorer(config, run_dir);
+  if (is_guided_network(config.model))
+    throw Error(run_dir, 0, "the network reads more than box features: its reasons are its guidance factors");
   std::shared_ptr<baselines::BoxModel> model = read_box_model(run_dir, config);
   return [model](const baselines::FeatureTable& rows, const std::vector<double>&) { return model->score(rows); };
 }
@@ -179,21 +244,24 @@ ExplainedRows explained_rows(const ExperimentConfig& config, const std::string& 
 
 RunExplanation explain_run_clips(const ExperimentConfig& config, const std::string& run_dir,
                                  const std::vector<data::Drive>& drives,
-                                 const std::vector<const data::Clip*>& clips) {
+                                 const std::vector<const data::Clip*>& clips, const prep::PreparedCache* cache) {
   const std::string why = explain_unsupported(config, run_dir);
   if (!why.empty()) throw Error(run_dir, 0, "no reasons for this run: " + why);
+  if (is_guided_network(config.model)) return explain_guidance(config, run_dir, drives, clips, cache);
   const ExplainedRows rows = explained_rows(config, run_dir, drives, clips);
   RunExplanation out;
+  out.names = baselines::cue_names();
   if (config.model.kind == "xgboost") {
     const auto model = read_box_model(run_dir, config);
     out.method = "tree_shap";
     out.objects = baselines::grouped_contributions(model->margin_contributions(rows.table), rows.table.rows(),
                                                    rows.table.names);
-    return out;
+  } else {
+    out.method = "cue_shapley";
+    out.objects = baselines::cue_shapley(rows.table, rows.yaw_rate_deg_s,
+                                         read_cue_reference(reference_dir(config, run_dir)), run_row_scorer(config, run_dir));
   }
-  out.method = "cue_shapley";
-  out.objects = baselines::cue_shapley(rows.table, rows.yaw_rate_deg_s, read_cue_reference(reference_dir(config, run_dir)),
-                                       run_row_scorer(config, run_dir));
+  for (const auto& a : out.objects) out.reasons.push_back(baselines::top_cue(a));
   return out;
 }
 

@@ -6,8 +6,15 @@
 //   heuristic, logreg, mlp (box set),    cue_shapley against RUN/cue_reference.json, every
 //   the image-free network on the box    coalition of an object scored in one batched call
 //   features alone, ensembles of these
-// Networks that read images or box trajectories (use_geometry), Ohn-Bar's attribute features
-// and the saliency row have no cue attribution (explain_unsupported says why).
+//   the paper's network (any network     guidance_ablation: heads() again with each guidance
+//   with DISG or TRG)                    factor it has switched off (model::Guidance): the
+//                                        contribution of a factor is the log-odds its removal
+//                                        takes off the score; the reason is the factor whose
+//                                        removal lowers it most, `bottom_up` when none does.
+//                                        The backbones and ROI stages run once; 1-3 extra
+//                                        heads() passes.
+// Networks with neither box features alone nor guidance (e.g. use_geometry without DISG / TRG),
+// Ohn-Bar's attribute features and the saliency row have no reasons (explain_unsupported says why).
 //
 //   RUN/cue_reference.json  {"format": "toi-cue-reference", "version": 1, "feature_names",
 //                            "means", "yaw_rate_deg_s", "objects"}: the training objects' mean
@@ -18,12 +25,18 @@
 #include "baselines/cues.h"
 #include "config/experiment.h"
 #include "data/types.h"
+#include "model/importance_net.h"
+#include "prep/cache.h"
 
 namespace toi::run {
 
 struct RunExplanation {
-  std::string method;                               // tree_shap | cue_shapley
-  std::vector<baselines::CueAttribution> objects;   // clip order, then clip.objects order
+  std::string method;                              // tree_shap | cue_shapley | guidance_ablation
+  std::vector<std::string> names;                  // what the contributions are of: cue_names(),
+                                                   // or the guidance factors (guidance_name)
+  std::vector<baselines::CueAttribution> objects;  // clip order, then clip.objects order; .cues
+                                                   // [names], bias + their sum = logit(raw score)
+  std::vector<std::string> reasons;                // per object: the top one ("" none)
 };
 
 // Why the run's model.kind has no cue attribution, or "" when it has one. For an ensemble, the
@@ -43,6 +56,19 @@ baselines::CueReference read_cue_reference(const std::string& run_dir);
 // those rows describe. Throws toi::Error with explain_unsupported's reason.
 baselines::RowScorer run_row_scorer(const ExperimentConfig& config, const std::string& run_dir);
 
+// An image-free network on box features alone scoring rows as one-object clips of T frames
+// (in eval mode, no grad). Exposed for the streaming estimator.
+baselines::RowScorer network_row_scorer(model::ImportanceNet net, int64_t clip_length);
+
+// One object's guidance ablation: its score and its scores with each factor off (named by
+// `names`) -> the log-odds drops (bias + drops = logit(score)); `reason` the factor of the
+// largest positive drop, "bottom_up" when no factor's removal lowers the score. Exposed for the
+// streaming estimator.
+baselines::CueAttribution guidance_attribution(double score, const std::vector<double>& without,
+                                               const std::vector<std::string>& names, std::string& reason);
+// guidance_name of each of the net's guidance factors.
+std::vector<std::string> guidance_names(const model::ImportanceNet& net);
+
 // The "box" feature rows of `clips` the run's models read, and each row's clip yaw rate.
 struct ExplainedRows {
   baselines::FeatureTable table;
@@ -51,9 +77,11 @@ struct ExplainedRows {
 ExplainedRows explained_rows(const ExperimentConfig& config, const std::string& run_dir,
                              const std::vector<data::Drive>& drives, const std::vector<const data::Clip*>& clips);
 
-// Attributions of every object of `clips`. Throws toi::Error with explain_unsupported's reason.
+// Attributions of every object of `clips` (`cache`: the prepared inputs of networks that read
+// images). Throws toi::Error with explain_unsupported's reason.
 RunExplanation explain_run_clips(const ExperimentConfig& config, const std::string& run_dir,
                                  const std::vector<data::Drive>& drives,
-                                 const std::vector<const data::Clip*>& clips);
+                                 const std::vector<const data::Clip*>& clips,
+                                 const prep::PreparedCache* cache = nullptr);
 
 }  // namespace toi::run

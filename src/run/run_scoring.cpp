@@ -31,29 +31,42 @@ std::unique_ptr<BackboneMapCache> map_cache(const ExperimentConfig& config, cons
   return std::make_unique<BackboneMapCache>(net, builder, options);
 }
 
+}  // namespace
+
+OpenedNetwork open_network(const ExperimentConfig& config, const std::string& run_dir,
+                           const std::vector<data::Drive>& drives, const RunScoringOptions& options) {
+  const std::string ckpt = checkpoint_path(run_dir);
+  check_holds_no_other_kind(run_dir, config.model);
+  if (!file_exists(ckpt)) throw Error(ckpt, 0, "no checkpoint: train the run first (`toi train --out RUN`)");
+  OpenedNetwork out{model::ImportanceNet(config.model), std::make_unique<BatchBuilder>(config.model, drives, options.cache),
+                    nullptr};
+  model::load_checkpoint(ckpt, *out.net);
+  install_backbone_precision(out.net, run_dir);  // int8 backbones when model.precision is int8
+  out.net->eval();
+  const InputNeeds needs = input_needs(out.net);
+  if ((needs.frames || needs.semantic) && !options.cache)
+    throw Error(run_dir, 0, "this model reads images; give --cache DIR (made by `toi prepare`)");
+  if (needs.frames || needs.semantic) out.maps = map_cache(config, run_dir, out.net, *out.builder);
+  return out;
+}
+
+ScoringOptions scoring_options(const ExperimentConfig& config, const RunScoringOptions& options) {
+  ScoringOptions scoring;
+  scoring.batch_size = config.train.batch_size;
+  scoring.progress = options.progress;
+  scoring.label = options.label;
+  return scoring;
+}
+
+namespace {
+
 // The paper's network (or a Table 2 network baseline) from RUN/checkpoint.pt.
 std::vector<eval::ScoredObject> score_network(const ExperimentConfig& config, const std::string& run_dir,
                                               const std::vector<data::Drive>& drives,
                                               const std::vector<const data::Clip*>& clips,
                                               const RunScoringOptions& options) {
-  const std::string ckpt = checkpoint_path(run_dir);
-  check_holds_no_other_kind(run_dir, config.model);
-  if (!file_exists(ckpt)) throw Error(ckpt, 0, "no checkpoint: train the run first (`toi train --out RUN`)");
-  model::ImportanceNet net(config.model);
-  model::load_checkpoint(ckpt, *net);
-  install_backbone_precision(net, run_dir);  // int8 backbones when model.precision is int8
-  net->eval();
-  BatchBuilder builder(config.model, drives, options.cache);
-  const InputNeeds needs = input_needs(net);
-  if ((needs.frames || needs.semantic) && !options.cache)
-    throw Error(run_dir, 0, "this model reads images; give --cache DIR (made by `toi prepare`)");
-  std::unique_ptr<BackboneMapCache> maps;
-  if (needs.frames || needs.semantic) maps = map_cache(config, run_dir, net, builder);
-  ScoringOptions scoring;
-  scoring.batch_size = config.train.batch_size;
-  scoring.progress = options.progress;
-  scoring.label = options.label;
-  return score_clips(net, builder, clips, maps.get(), scoring);
+  OpenedNetwork opened = open_network(config, run_dir, drives, options);
+  return score_clips(opened.net, *opened.builder, clips, opened.maps.get(), scoring_options(config, options));
 }
 
 }  // namespace

@@ -4,14 +4,19 @@
 // (RUN/ensemble.json); then each track's scores are smoothed by model.smooth
 // (eval/smoothing.h). `toi eval`, `toi cv`, ensembles and `toi predict` of clip-scored runs
 // all score through here.
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "config/experiment.h"
 #include "data/types.h"
 #include "eval/report.h"
+#include "model/importance_net.h"
 #include "prep/cache.h"
+#include "run/backbone_cache.h"
+#include "run/batch_builder.h"
 #include "run/run_folder.h"
+#include "run/scoring.h"
 
 namespace toi::run {
 
@@ -33,5 +38,18 @@ std::vector<eval::ScoredObject> score_run_clips_raw(const ExperimentConfig& conf
                                                     const std::vector<data::Drive>& drives,
                                                     const std::vector<const data::Clip*>& clips,
                                                     const RunScoringOptions& options = {});
+
+// A network run opened for scoring: RUN/checkpoint.pt loaded (int8 backbones installed when the
+// run has them), in eval mode, its batch builder and its frozen-map cache (null for networks that
+// read no images). Throws toi::Error as score_run_clips.
+struct OpenedNetwork {
+  model::ImportanceNet net;
+  std::unique_ptr<BatchBuilder> builder;    // on the heap: `maps` holds a reference to it
+  std::unique_ptr<BackboneMapCache> maps;
+};
+OpenedNetwork open_network(const ExperimentConfig& config, const std::string& run_dir,
+                           const std::vector<data::Drive>& drives, const RunScoringOptions& options);
+// train.batch_size clips a batch, with the options' progress and label.
+ScoringOptions scoring_options(const ExperimentConfig& config, const RunScoringOptions& options);
 
 }  // namespace toi::run

@@ -19,9 +19,9 @@ void append_scores(const TrainBatch& batch, const torch::Tensor& scores,
     }
 }
 
-std::vector<eval::ScoredObject> score_clips(model::ImportanceNet& net, const BatchBuilder& builder,
-                                            const std::vector<const data::Clip*>& clips,
-                                            BackboneMapCache* maps, const ScoringOptions& options) {
+void for_each_batch(model::ImportanceNet& net, const BatchBuilder& builder, const std::vector<const data::Clip*>& clips,
+                    BackboneMapCache* maps, const ScoringOptions& options,
+                    const std::function<void(const TrainBatch& batch, const model::HeadInputs& inputs)>& each) {
   if (options.batch_size <= 0) throw Error("run::scoring", 0, "batch_size must be positive");
   net->eval();
   torch::NoGradGuard no_grad;
@@ -33,7 +33,6 @@ std::vector<eval::ScoredObject> score_clips(model::ImportanceNet& net, const Bat
     own = std::make_unique<BackboneMapCache>(net, builder, BackboneCacheOptions{});
     maps = own.get();
   }
-  std::vector<eval::ScoredObject> out;
   ProgressBar bar(options.label, static_cast<int64_t>(clips.size()), "clips", options.progress);
   for (size_t start = 0; start < clips.size(); start += options.batch_size) {
     const size_t end = std::min(clips.size(), start + static_cast<size_t>(options.batch_size));
@@ -41,11 +40,19 @@ std::vector<eval::ScoredObject> score_clips(model::ImportanceNet& net, const Bat
     TrainBatch batch = builder.build(part, InputNeeds{});
     if (maps) maps->fill(batch, part, needs);
     batch.to(device);
-    const model::ModelOutput output = net->forward(batch.inputs);
-    append_scores(batch, output.scores, out);
+    each(batch, net->prepare(batch.inputs));
     bar.advance(static_cast<int64_t>(part.size()));
   }
   bar.finish();
+}
+
+std::vector<eval::ScoredObject> score_clips(model::ImportanceNet& net, const BatchBuilder& builder,
+                                            const std::vector<const data::Clip*>& clips,
+                                            BackboneMapCache* maps, const ScoringOptions& options) {
+  std::vector<eval::ScoredObject> out;
+  for_each_batch(net, builder, clips, maps, options, [&](const TrainBatch& batch, const model::HeadInputs& in) {
+    append_scores(batch, net->heads(in).scores, out);
+  });
   return out;
 }
 

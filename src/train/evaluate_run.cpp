@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 
@@ -19,6 +21,7 @@
 #include "train/baseline_run.h"
 #include "train/ensemble_run.h"
 #include "train/pr_plot.h"
+#include "run/explain.h"
 #include "run/run_scoring.h"
 #include "train/trainer.h"
 
@@ -163,6 +166,77 @@ std::vector<std::string> drive_ids(const std::vector<data::Clip>& clips) {
   return ids;
 }
 
+// eval.reasons: every object's cue attribution and top cue (run/explain.h), and the report of
+// them against the rules where the set has rule side files.
+void explain_objects(const ExperimentConfig& config, const EvalRequest& request, const EvalData& d,
+                     EvalRunResult& result) {
+  result.reasons_skipped = run::explain_unsupported(config, request.run_dir);
+  if (!result.reasons_skipped.empty()) return;
+  const run::RunExplanation e = run::explain_run_clips(config, request.run_dir, d.drives, pointers(d.clips), d.cache.get());
+  result.reasons_method = e.method;
+  result.reason_names = e.names;
+  std::vector<eval::ReasonedObject> reasoned;
+  for (size_t i = 0; i < e.objects.size(); ++i) {
+    const auto& o = result.objects[i];
+    result.reasons.push_back(e.reasons[i]);
+    result.attributions.push_back(e.objects[i]);
+    reasoned.push_back({o.drive_id, o.label, o.score, result.rules.empty() ? "" : result.rules[i], result.reasons.back()});
+  }
+  eval::BootstrapOptions options;
+  options.resamples = config.eval.bootstrap;
+  options.seed = static_cast<uint64_t>(config.eval.bootstrap_seed);
+  const auto kind = e.method == "guidance_ablation" ? eval::ReasonKind::kGuidance : eval::ReasonKind::kBoxCues;
+  result.reason_report = eval::reason_report(reasoned, kind, config.eval.threshold, options);
+}
+
+nlohmann::ordered_json reason_row_json(const eval::ReasonAgreement& r) {
+  nlohmann::ordered_json j;
+  j["accepts"] = r.accepted;
+  j["objects"] = r.objects;
+  j["agreement"] = r.agreement;
+  j["ci95"] = {r.ci95.lo, r.ci95.hi};
+  j["chance"] = r.chance;
+  return j;
+}
+
+// OUT/reasons.{md,json,csv}.
+void write_reasons(const EvalRunResult& result) {
+  const eval::ReasonReport& report = result.reason_report;
+  nlohmann::ordered_json j;
+  j["method"] = result.reasons_method;
+  j["contributions_of"] = result.reason_names;
+  j["drives"] = report.drives;
+  nlohmann::ordered_json rules;
+  for (const auto& r : report.per_rule) rules[r.rule] = reason_row_json(r);
+  j["per_rule"] = rules;
+  j["overall"] = reason_row_json(report.overall);
+  j["best_constant"] = report.best_constant;
+  nlohmann::ordered_json important;
+  for (const auto& [reason, n] : report.important_reasons) important[reason.empty() ? "none" : reason] = n;
+  j["scored_important"] = important;
+  atomic_write(result.out_dir + "/reasons.json", j.dump(2) + "\n");
+  atomic_write(result.out_dir + "/reasons.md", eval::reasons_markdown(report, result.reasons_method));
+  const auto number = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return std::string(buf);
+  };
+  std::string csv = "drive,frame,obj_id,label,score,rule,reason,raw_score,bias";
+  const std::string prefix = result.reasons_method == "guidance_ablation" ? ",drop_" : ",cue_";
+  for (const auto& c : result.reason_names) csv += prefix + c;
+  csv += "\n";
+  for (size_t i = 0; i < result.objects.size(); ++i) {
+    const auto& o = result.objects[i];
+    const auto& a = result.attributions[i];
+    csv += o.drive_id + "," + std::to_string(o.frame) + "," + std::to_string(o.obj_id) + "," + std::to_string(o.label) +
+           "," + number(o.score) + "," + (result.rules.empty() ? "" : result.rules[i]) + "," + result.reasons[i] + "," +
+           number(1.0 / (1.0 + std::exp(-a.total()))) + "," + number(a.bias);
+    for (double c : a.cues) csv += "," + number(c);
+    csv += "\n";
+  }
+  atomic_write(result.out_dir + "/reasons.csv", csv);
+}
+
 void write_eval_outputs(const ExperimentConfig& config, const EvalRequest& request,
                         EvalRunResult& result) {
   result.out_dir = !request.out_dir.empty() ? request.out_dir
@@ -197,6 +271,7 @@ void write_eval_outputs(const ExperimentConfig& config, const EvalRequest& reque
     info.pr_curve_png = "pr_curve.png";
   }
   atomic_write(result.out_dir + "/report.md", eval::markdown_report(result.evaluation, info));
+  if (!result.reasons_method.empty()) write_reasons(result);
 }
 
 }  // namespace
@@ -233,6 +308,7 @@ EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& re
   if (!result.rules.empty())
     result.evaluation.per_rule =
         eval::evaluate_per_rule(result.objects, result.rules, config.eval, data::rule_label_names());
+  if (request.write_outputs && config.eval.reasons) explain_objects(config, request, d, result);
   if (request.write_outputs) write_eval_outputs(config, request, result);
   return result;
 }

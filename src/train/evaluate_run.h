@@ -5,11 +5,16 @@
 //   OUT/metrics.json  overall and per-drive metrics
 //   OUT/pr_curve.png  precision-recall curve with the AP in the legend
 //   OUT/report.md     the result beside the paper's Table 2
+//   OUT/reasons.md, reasons.json, reasons.csv  with eval.reasons, for models of the box features:
+//                     every object's top cue and cue contributions (docs/reasons.md), checked
+//                     against the rules of a synthetic set
 // OUT = RUN/eval for the test split, RUN/eval-train or RUN/eval-all otherwise (or out_dir).
 #include <string>
 #include <vector>
 
 #include "config/experiment.h"
+#include "baselines/cues.h"
+#include "eval/reasons.h"
 #include "eval/report.h"
 #include "train/run_data.h"
 
@@ -29,6 +34,14 @@ struct EvalRunResult {
   std::vector<eval::ScoredObject> objects;
   std::vector<std::string> rules;   // per object: the rule that decided its label (synthetic sets; else empty)
   std::vector<std::string> drives;  // drives scored
+  // eval.reasons, for models of the box features (run/explain.h): per object its top cue and the
+  // cue contributions; the agreement with the rules on synthetic sets. Empty: not explained.
+  std::string reasons_method;       // tree_shap | cue_shapley, or "" (not explained; reasons_skipped says why)
+  std::string reasons_skipped;
+  std::vector<std::string> reason_names;  // what the contributions are of (cue groups or guidance factors)
+  std::vector<std::string> reasons;
+  std::vector<baselines::CueAttribution> attributions;  // per object: bias + contributions = logit(raw score)
+  eval::ReasonReport reason_report;
   std::string out_dir;
   double seconds = 0;               // wall time of the scoring
   int64_t clips = 0;                // clips scored

@@ -204,9 +204,36 @@ TEST(Writers, CsvHasHeaderAndOneRowPerObject) {
   const std::string text = to_csv({sample_frame()});
   const auto lines = split_lines(text);
   ASSERT_EQ(lines.size(), 3u);
-  EXPECT_EQ(lines[0].text, "frame,obj_id,x1,y1,x2,y2,score,important,gate_p,gate_pc,intention,yaw_rate_deg_s,label");
-  EXPECT_EQ(lines[1].text, "12,3,1.5,2,30,40,0.75,1,0.800000012,0.00100000005,right,-3.5,1");
-  EXPECT_EQ(lines[2].text, "12,5,10,20,30,40,0.25,0,,,right,-3.5,");
+  EXPECT_EQ(lines[0].text, "frame,obj_id,x1,y1,x2,y2,score,important,gate_p,gate_pc,intention,yaw_rate_deg_s,label,reason");
+  EXPECT_EQ(lines[1].text, "12,3,1.5,2,30,40,0.75,1,0.800000012,0.00100000005,right,-3.5,1,");
+  EXPECT_EQ(lines[2].text, "12,5,10,20,30,40,0.25,0,,,right,-3.5,,");
+}
+
+// A frame whose model gives reasons: the important object's reason and every contribution.
+FrameResult reasoned_frame() {
+  FrameResult f = sample_frame();
+  f.reason_names = {"intention", "semantic", "traffic_rule"};
+  f.objects[0].reason = "semantic";
+  f.objects[0].contributions = {0.5f, 1.25f, -0.5f};
+  f.objects[1].contributions = {0.0f, -0.25f, 0.125f};
+  return f;
+}
+
+TEST(Writers, ReasonsAndContributionsInBothTables) {
+  const std::string json_text = to_jsonl({reasoned_frame()}), plain = to_jsonl({sample_frame()});
+  const std::string csv_text = to_csv({reasoned_frame()});
+  const auto json = split_lines(json_text);
+  const auto a = nlohmann::json::parse(json[0].text), b = nlohmann::json::parse(json[1].text);
+  EXPECT_EQ(a["reason"], "semantic");
+  EXPECT_FLOAT_EQ(a["contributions"]["semantic"].get<float>(), 1.25f);
+  EXPECT_TRUE(b["reason"].is_null());
+  EXPECT_FLOAT_EQ(b["contributions"]["traffic_rule"].get<float>(), 0.125f);
+  EXPECT_FALSE(nlohmann::json::parse(split_lines(plain)[0].text).contains("contributions"));
+  const auto csv = split_lines(csv_text);
+  EXPECT_EQ(csv[0].text, "frame,obj_id,x1,y1,x2,y2,score,important,gate_p,gate_pc,intention,yaw_rate_deg_s,label,reason,"
+                         "contrib_intention,contrib_semantic,contrib_traffic_rule");
+  EXPECT_EQ(csv[1].text, "12,3,1.5,2,30,40,0.75,1,0.800000012,0.00100000005,right,-3.5,1,semantic,0.5,1.25,-0.5");
+  EXPECT_EQ(csv[2].text, "12,5,10,20,30,40,0.25,0,,,right,-3.5,,,0,-0.25,0.125");
 }
 
 }  // namespace

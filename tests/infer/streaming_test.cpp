@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <tuple>
@@ -263,6 +264,41 @@ TEST(StreamingEstimator, Bf16HeadsScoreCloseToFp32) {
     }
   }
   EXPECT_LT(worst, 0.05) << "bf16 heads drift from fp32";
+}
+
+// infer.reasons with the paper's network: each object's log-odds drop with each guidance factor
+// off, the reason of an important object the factor of the largest drop (bottom_up when none
+// lowers its score), and the scores untouched by the extra passes.
+TEST(StreamingEstimator, GivesAGuidanceReasonWithEveryImportantObject) {
+  ExperimentConfig config = test::tiny_config();
+  torch::manual_seed(5);
+  model::ImportanceNet net(config.model);
+  ExperimentConfig silent = config;
+  silent.infer.reasons = false;
+  StreamingEstimator explained(net, config.data, config.prep, config.infer);
+  StreamingEstimator plain(net, silent.data, silent.prep, silent.infer);
+  int objects = 0;
+  for (int f = 0; f < 6; ++f) {
+    StreamFrame in;
+    in.objects = {{1, {10.f + f, 10, 40.f + f, 30}, -1}, {2, {60, 20, 90, 50}, -1}, {3, {5, 40, 30, 60.f - f}, -1}};
+    in.rgb = test::drive_frame(f, in.objects);
+    in.semantic = semantic_image(f, in.objects, config.model.input_size);
+    in.yaw_rate_deg_s = f % 2 ? 6.0 : -6.0;
+    const auto a = explained.push(in), b = plain.push(in);
+    EXPECT_EQ(a.reason_names, (std::vector<std::string>{"intention", "semantic", "traffic_rule"}));
+    EXPECT_TRUE(b.reason_names.empty());
+    ASSERT_EQ(a.objects.size(), b.objects.size());
+    for (size_t k = 0; k < a.objects.size(); ++k, ++objects) {
+      const ObjectScore& o = a.objects[k];
+      EXPECT_EQ(o.score, b.objects[k].score);
+      EXPECT_TRUE(b.objects[k].reason.empty() && b.objects[k].contributions.empty());
+      ASSERT_EQ(o.contributions.size(), 3u);
+      const auto top = std::max_element(o.contributions.begin(), o.contributions.end());
+      const std::string expected = *top > 0 ? a.reason_names[static_cast<size_t>(top - o.contributions.begin())] : "bottom_up";
+      EXPECT_EQ(o.reason, o.important ? expected : "") << "frame " << f << " object " << o.track_id;
+    }
+  }
+  EXPECT_GT(objects, 10);
 }
 
 TEST(StreamingEstimator, BadFramesAreErrors) {

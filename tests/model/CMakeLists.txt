@@ -1,7 +1,7 @@
 # tests of src/model (tiny config: fast; the paper-size parameter count builds the paper model once)
 toi_test(model TORCH
   SOURCES model_test.cpp weights_test.cpp roi_pool_test.cpp onednn_gemm_test.cpp device_test.cpp
-          int8_backbone_test.cpp onednn_fault_test.cpp
+          int8_backbone_test.cpp onednn_fault_test.cpp guidance_off_test.cpp
           baselines_test.cpp
   DEPS toi_model toi_config nlohmann_json::nlohmann_json
 )
