@@ -6,12 +6,32 @@
 
 namespace toi::app {
 
+namespace {
+
+// One line on the reasons: agreement with the rules (synthetic sets) or where they are.
+void print_reasons(const train::EvalRunResult& result) {
+  if (result.reasons_method.empty()) {
+    if (!result.reasons_skipped.empty()) std::cout << "reasons: none (" << result.reasons_skipped << ")\n";
+    return;
+  }
+  const auto& overall = result.reason_report.overall;
+  std::cout << "reasons (" << result.reasons_method << "): ";
+  if (overall.objects > 0)
+    std::cout << "agree with the rules on " << eval::format_percent(overall.agreement) << " % "
+              << eval::format_interval(overall.ci95) << " of " << overall.objects << " important objects (chance "
+              << eval::format_percent(overall.chance) << " %); ";
+  std::cout << result.out_dir << "/reasons.md\n";
+}
+
+}  // namespace
+
 void add_eval_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "eval",
       "Evaluate a trained run: AP, F1, Acc per drive and overall; writes OUT/report.md (beside "
       "the paper's Table 2), OUT/pr_curve.png, OUT/scores.csv, OUT/metrics.json "
-      "(OUT = RUN/eval for the test split)");
+      "(OUT = RUN/eval for the test split), and with eval.reasons OUT/reasons.{md,json,csv}: each "
+      "object's top cue or guidance factor, checked against a synthetic set's rules (docs/reasons.md)");
   auto run = std::make_shared<std::string>();
   auto data = std::make_shared<DataOptions>();
   auto cache = std::make_shared<std::string>();
@@ -52,6 +72,7 @@ void add_eval_command(CLI::App& app) {
               << result.evaluation.ap_ci95.resamples << " resamples)\n"
               << result.clips << " clips in " << result.seconds << " s; report "
               << result.out_dir << "/report.md\n";
+    print_reasons(result);
   });
 }
 

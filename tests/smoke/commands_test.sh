@@ -87,7 +87,19 @@ expect train_frozen "$WORK/run_frozen/checkpoint.pt" "$WORK/run_frozen/metrics.j
 
 step eval "$TOI" eval --run "$WORK/run_finetune" "${DATA[@]}" --quiet
 expect eval "$WORK/run_finetune/eval/report.md" "$WORK/run_finetune/eval/pr_curve.png" \
-  "$WORK/run_finetune/eval/scores.csv" "$WORK/run_finetune/eval/metrics.json"
+  "$WORK/run_finetune/eval/scores.csv" "$WORK/run_finetune/eval/metrics.json" \
+  "$WORK/run_finetune/eval/reasons.md" "$WORK/run_finetune/eval/reasons.csv"
+expect_in eval "$WORK/eval.log" "reasons (guidance_ablation)"
+
+# The image-free default (an ensemble of the box network and trees): its reasons are cue groups.
+step train_boxes "$TOI" train --config "$SRC/configs/boxes.yaml" --annotations "$ANN" --out "$WORK/run_boxes" \
+  --set data.split=drives --set data.test_drives=0003 --set train.epochs=2 --quiet
+expect train_boxes "$WORK/run_boxes/ensemble.json" "$WORK/run_boxes/members/1/cue_reference.json"
+step eval_boxes "$TOI" eval --run "$WORK/run_boxes" --annotations "$ANN" --quiet
+expect_in eval_boxes "$WORK/eval_boxes.log" "reasons (cue_shapley)"
+step predict_reasons "$TOI" predict --run "$WORK/run_boxes" --raw "$DRIVE" --boxes "$ANN/0003.txt" \
+  --out "$WORK/predict_reasons" --quiet
+expect_in predict_reasons "$WORK/predict_reasons/predictions.csv" "contrib_distance"
 
 step calibrate "$TOI" calibrate --run "$WORK/run_frozen" "${DATA[@]}" --frames 8 --check test
 expect calibrate "$WORK/run_frozen/int8_calibration.json"
@@ -110,6 +122,7 @@ step predict_boxes "$TOI" predict --run "$WORK/run_finetune" --raw "$DRIVE" --bo
   --out "$WORK/predict_boxes" --video-out "$WORK/predict_boxes/drive.mp4" "${PREP[@]}" --quiet
 expect predict_boxes "$WORK/predict_boxes/predictions.jsonl" "$WORK/predict_boxes/predictions.csv" \
   "$WORK/predict_boxes/drive.mp4"
+expect_in predict_boxes "$WORK/predict_boxes/predictions.csv" "contrib_traffic_rule"
 step predict_detections "$TOI" predict --run "$WORK/run_finetune" --raw "$DRIVE" \
   --detections "$SYN/detections/0003.txt" --truth "$ANN/0003.txt" --out "$WORK/predict_detections" "${PREP[@]}" --quiet
 expect predict_detections "$WORK/predict_detections/predictions.jsonl" "$WORK/predict_detections/tracks.txt"

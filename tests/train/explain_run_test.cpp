@@ -100,15 +100,21 @@ TEST_F(ExplainRun, ContributionsAddUpToEveryScore) {
   }
 }
 
-TEST_F(ExplainRun, ModelsOfImagesHaveNoReasonAndSayWhy) {
-  const ExperimentConfig paper;  // the paper's network reads images
-  EXPECT_NE(run::explain_unsupported(paper).find("images"), std::string::npos);
+TEST_F(ExplainRun, WhichModelsHaveReasonsAndWhyNot) {
+  const ExperimentConfig paper;  // DISG + TRG: guidance_ablation
+  EXPECT_TRUE(run::explain_unsupported(paper).empty());
+  ExperimentConfig geometry;     // image-free on box trajectories only: nothing to attribute
+  geometry.model.image_free = true;
+  geometry.model.use_geometry = true;
+  geometry.model.use_trg = false;
+  EXPECT_NE(run::explain_unsupported(geometry).find("neither"), std::string::npos);
   ExperimentConfig ohnbar;
   ohnbar.model.kind = "ohnbar";
   EXPECT_FALSE(run::explain_unsupported(ohnbar).empty());
   EXPECT_TRUE(run::explain_unsupported(load_config(*dir_ / "cfg/pair.yaml")).empty());
   const Clips c = clips_of(load_config(*dir_ / "pair/config.yaml"), *dir_ / "pair");
-  EXPECT_THROW(run::explain_run_clips(paper, *dir_ / "pair", c.data.drives, c.test), Error);
+  EXPECT_THROW(run::explain_run_clips(geometry, *dir_ / "pair", c.data.drives, c.test), Error);
+  EXPECT_THROW(run::explain_run_clips(paper, *dir_ / "pair", c.data.drives, c.test), Error);  // no checkpoint
 }
 
 }  // namespace
