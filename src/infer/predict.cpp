@@ -123,6 +123,7 @@ void add_times(StageTimes& sum, const StageTimes& t) {
   sum.lstm_ms += t.lstm_ms;
   sum.gather_ms += t.gather_ms;
   sum.heads_ms += t.heads_ms;
+  sum.reasons_ms += t.reasons_ms;
   sum.total_ms += t.total_ms;
   sum.objects += t.objects;
   sum.roi_computed += t.roi_computed;
@@ -132,7 +133,8 @@ StageTimes divided(StageTimes t, int n) {
   if (n <= 0) return t;
   const double d = n;
   for (double* v : {&t.resize_ms, &t.flow_ms, &t.lanes_ms, &t.frame_backbone_ms, &t.flow_backbone_ms,
-                    &t.semantic_backbone_ms, &t.clip_ms, &t.roi_ms, &t.lstm_ms, &t.gather_ms, &t.heads_ms, &t.total_ms})
+                    &t.semantic_backbone_ms, &t.clip_ms, &t.roi_ms, &t.lstm_ms, &t.gather_ms, &t.heads_ms, &t.reasons_ms,
+                    &t.total_ms})
     *v /= d;
   t.objects = static_cast<int>(t.objects / d + 0.5);
   t.roi_computed = static_cast<int>(t.roi_computed / d + 0.5);

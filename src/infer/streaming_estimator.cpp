@@ -144,10 +144,10 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
       gather_features(*clip, heads_in);
     }
     score_objects(*clip, in, heads_in, result);
-    explain_objects(*clip, heads_in, result);
+    std::vector<double> raw;  // the model's own scores, which the reasons explain
+    for (const auto& o : result.objects) raw.push_back(o.score);
     smooth(result);
-    for (auto& o : result.objects)
-      if (!o.important) o.reason.clear();
+    explain_objects(*clip, heads_in, raw, result);
   }
   times_.total_ms = ms_since(start);
   return result;
@@ -166,9 +166,10 @@ size_t StreamingEstimator::tracks_held() const {
 }
 
 void StreamingEstimator::explain_objects(const data::Clip& clip, const model::HeadInputs& heads_in,
-                                         FrameResult& result) {
+                                         const std::vector<double>& raw, FrameResult& result) {
   times_.reasons_ms = 0;
-  if (!infer_.reasons || result.objects.empty()) return;
+  const bool any = std::any_of(result.objects.begin(), result.objects.end(), [](const ObjectScore& o) { return o.important; });
+  if (!infer_.reasons || !any) return;  // a frame with no important object needs no reason
   const auto t0 = Clock::now();
   const std::vector<model::Guidance> factors = net_->guidance_factors();
   std::vector<baselines::CueAttribution> attributions;
@@ -185,7 +186,7 @@ void StreamingEstimator::explain_objects(const data::Clip& clip, const model::He
     for (size_t o = 0; o < result.objects.size(); ++o) {
       for (size_t k = 0; k < factors.size(); ++k) off[k] = without[k][o];
       reasons.emplace_back();
-      attributions.push_back(run::guidance_attribution(result.objects[o].score, off, result.reason_names, reasons.back()));
+      attributions.push_back(run::guidance_attribution(raw[o], off, result.reason_names, reasons.back()));
     }
   } else if (cue_reference_ && net_->has_box_features() && heads_in.box_features.defined()) {  // cue_shapley
     if (!row_scorer_) row_scorer_ = run::network_row_scorer(net_, data_.clip_length);
@@ -201,7 +202,7 @@ void StreamingEstimator::explain_objects(const data::Clip& clip, const model::He
   }
   for (size_t o = 0; o < attributions.size(); ++o) {
     ObjectScore& s = result.objects[o];
-    s.reason = reasons[o];  // kept only where the smoothed score is important (push)
+    if (s.important) s.reason = reasons[o];
     for (double v : attributions[o].cues) s.contributions.push_back(static_cast<float>(v));
   }
   times_.reasons_ms = ms_since(t0);

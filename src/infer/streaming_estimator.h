@@ -124,8 +124,10 @@ class StreamingEstimator {
   void score_objects(const data::Clip& clip, const StreamFrame& in, const model::HeadInputs& heads_in,
                      FrameResult& result);  // heads -> scores, gate
 
-  // infer.reasons: each object's contributions and, when important, its reason (before smoothing).
-  void explain_objects(const data::Clip& clip, const model::HeadInputs& heads_in, FrameResult& result);
+  // infer.reasons, in a frame with an important object: each object's contributions to its raw
+  // score (before smoothing) and, when its (smoothed) score is important, its reason.
+  void explain_objects(const data::Clip& clip, const model::HeadInputs& heads_in, const std::vector<double>& raw,
+                       FrameResult& result);
   void smooth(FrameResult& result);  // model.smooth over each track's past
 
   model::ImportanceNet net_;

@@ -16,8 +16,8 @@ FrameResult two_objects() {
   FrameResult f;
   f.frame = 3;
   f.intention = 1;
-  f.objects.push_back({1, {20, 100, 80, 160}, 0.9f, true, 0.7f, 0.001f, -1});   // important, penalised
-  f.objects.push_back({2, {200, 100, 260, 160}, 0.1f, false, 0.2f, 1.0f, -1});  // unimportant, kept
+  f.objects.push_back({1, {20, 100, 80, 160}, 0.9f, true, 0.7f, 0.001f, -1, "closing", {}});   // important, penalised
+  f.objects.push_back({2, {200, 100, 260, 160}, 0.1f, false, 0.2f, 1.0f, -1, "", {}});  // unimportant, kept
   return f;
 }
 

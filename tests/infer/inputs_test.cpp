@@ -177,8 +177,14 @@ FrameResult sample_frame() {
   f.frame = 12;
   f.intention = -1;
   f.yaw_rate_deg_s = -3.5;
-  f.objects.push_back({3, {1.5f, 2, 30, 40}, 0.75f, true, 0.8f, 0.001f, 1});
-  f.objects.push_back({5, {10, 20, 30, 40}, 0.25f, false, -1, -1, -1});
+  auto object = [](int id, data::Box box, float score, bool important, float gate_p, float gate_pc, int label) {
+    ObjectScore o;
+    o.track_id = id, o.box = box, o.score = score, o.important = important;
+    o.gate_p = gate_p, o.gate_pc = gate_pc, o.label = label;
+    return o;
+  };
+  f.objects.push_back(object(3, {1.5f, 2, 30, 40}, 0.75f, true, 0.8f, 0.001f, 1));
+  f.objects.push_back(object(5, {10, 20, 30, 40}, 0.25f, false, -1, -1, -1));
   return f;
 }
 

@@ -266,9 +266,9 @@ TEST(StreamingEstimator, Bf16HeadsScoreCloseToFp32) {
   EXPECT_LT(worst, 0.05) << "bf16 heads drift from fp32";
 }
 
-// infer.reasons with the paper's network: each object's log-odds drop with each guidance factor
-// off, the reason of an important object the factor of the largest drop (bottom_up when none
-// lowers its score), and the scores untouched by the extra passes.
+// infer.reasons with the paper's network: in a frame with an important object, each object's
+// log-odds drop with each guidance factor off, the reason of an important object the factor of
+// the largest drop (bottom_up when none lowers its score); the scores untouched by the passes.
 TEST(StreamingEstimator, GivesAGuidanceReasonWithEveryImportantObject) {
   ExperimentConfig config = test::tiny_config();
   torch::manual_seed(5);
@@ -277,17 +277,23 @@ TEST(StreamingEstimator, GivesAGuidanceReasonWithEveryImportantObject) {
   silent.infer.reasons = false;
   StreamingEstimator explained(net, config.data, config.prep, config.infer);
   StreamingEstimator plain(net, silent.data, silent.prep, silent.infer);
-  int objects = 0;
-  for (int f = 0; f < 6; ++f) {
+  int objects = 0, explained_frames = 0;
+  for (int f = 0; f < 12; ++f) {
     StreamFrame in;
     in.objects = {{1, {10.f + f, 10, 40.f + f, 30}, -1}, {2, {60, 20, 90, 50}, -1}, {3, {5, 40, 30, 60.f - f}, -1}};
     in.rgb = test::drive_frame(f, in.objects);
     in.semantic = semantic_image(f, in.objects, config.model.input_size);
     in.yaw_rate_deg_s = f % 2 ? 6.0 : -6.0;
     const auto a = explained.push(in), b = plain.push(in);
-    EXPECT_EQ(a.reason_names, (std::vector<std::string>{"intention", "semantic", "traffic_rule"}));
     EXPECT_TRUE(b.reason_names.empty());
     ASSERT_EQ(a.objects.size(), b.objects.size());
+    const bool any = std::any_of(a.objects.begin(), a.objects.end(), [](const ObjectScore& o) { return o.important; });
+    if (!any) {
+      EXPECT_TRUE(a.reason_names.empty());
+      continue;
+    }
+    ++explained_frames;
+    EXPECT_EQ(a.reason_names, (std::vector<std::string>{"intention", "semantic", "traffic_rule"}));
     for (size_t k = 0; k < a.objects.size(); ++k, ++objects) {
       const ObjectScore& o = a.objects[k];
       EXPECT_EQ(o.score, b.objects[k].score);
@@ -298,7 +304,8 @@ TEST(StreamingEstimator, GivesAGuidanceReasonWithEveryImportantObject) {
       EXPECT_EQ(o.reason, o.important ? expected : "") << "frame " << f << " object " << o.track_id;
     }
   }
-  EXPECT_GT(objects, 10);
+  EXPECT_GT(explained_frames, 0) << "no frame of this seed had an important object";
+  EXPECT_EQ(objects, 3 * explained_frames);
 }
 
 TEST(StreamingEstimator, BadFramesAreErrors) {

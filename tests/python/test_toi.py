@@ -271,6 +271,12 @@ class Streaming(unittest.TestCase):
                 semantic = toi.read_png(os.path.join(self.semantic_dir, "0001", f"{f:010d}.png"))
             out = est.push(rgb, boxes, ids, float(yaw[f]), semantic=semantic)
             self.assertEqual(out["frame"], f)
+            # Reasons: the guidance factors' drops, a reason for each important object.
+            self.assertEqual(out["contributions"].shape, (len(out["score"]), len(out["reason_names"])))
+            if out["important"].any():
+                self.assertEqual(out["reason_names"], ["intention", "semantic", "traffic_rule"])
+            for imp, reason in zip(out["important"], out["reason"]):
+                self.assertEqual(bool(reason), bool(imp))
             for tid, score in zip(out["track_id"], out["score"]):
                 got[(f, int(tid))] = float(score)
         est.reset()
@@ -342,6 +348,17 @@ class Ensemble(unittest.TestCase):
             for fr, o, sc in zip(cols["frame"], cols["obj_id"], cols["score"]):
                 self.assertLessEqual(abs(float(sc) - expected[(int(fr), int(o))]), 1e-6)
             self.assertTrue(((cols["score"] >= 0) & (cols["score"] <= 1)).all())
+            # Reasons (docs/reasons.md): the cue groups' contributions, and a reason exactly for the
+            # important objects, as toi predict's CSV has them.
+            cues = ["distance", "path", "closing", "lateral", "turn", "age", "scene"]
+            for c in cues:
+                self.assertEqual(len(cols["contrib_" + c]), len(cols["score"]))
+            for imp, reason in zip(cols["important"], cols["reason"]):
+                self.assertEqual(bool(reason), bool(imp))
+                self.assertTrue(reason in cues or not reason)
+            with open(os.path.join(d, "p", "predictions.csv")) as f:
+                header = f.readline().strip().split(",")
+            self.assertEqual(header[-8:], ["reason"] + ["contrib_" + c for c in cues])
             with self.assertRaises(toi.Error):
                 toi.StreamingEstimator(model)  # no one network to stream: predict_drive scores it
 

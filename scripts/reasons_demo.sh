@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# The reasons of docs/reasons.md, measured:
+#   1. the demo's synthetic set (toi synth --drives 12 --frames 150 --seed 1, prepared as the demo
+#      prepares it), drives 0011-0012 held out: configs/boxes.yaml, its two members alone,
+#      configs/demo.yaml and configs/testbed.yaml trained and evaluated (`toi eval` checks the
+#      reasons against the rules); a table of the agreement per rule;
+#   2. the 14 shared TOI drives (../shared/data/toi), two by-drive folds of configs/boxes.yaml: the
+#      reasons of the objects scored important on the drives each fold holds out, pooled; and the
+#      six real KITTI frames of drive 0001 (497 x 150, the TOI boxes scaled to them) annotated
+#      with their tags by the fold that held drive 0001 out.
+#   usage: scripts/reasons_demo.sh [OUT_DIR]        (default ./reasons_demo; resumable: a step
+#                                                    whose output exists is skipped)
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+TOI="${TOI_BIN:-$ROOT/build/apps/toi/toi}"
+OUT="$(mkdir -p "${1:-$ROOT/reasons_demo}" && cd "${1:-$ROOT/reasons_demo}" && pwd)"
+SHARED="${TOI_SHARED_DATA:-$ROOT/../shared/data}"
+SYN="$OUT/synth"
+ANN="$SYN/annotations/toi"
+HELD=(--set data.split=drives --set data.test_drives=0011,0012)
+
+if [ ! -f "$SYN/.done" ]; then
+  "$TOI" synth --out "$SYN" --drives 12 --frames 150 --seed 1 --quiet
+  touch "$SYN/.done"
+fi
+if [ ! -f "$OUT/cache/.done" ]; then
+  "$TOI" prepare --config "$ROOT/configs/demo.yaml" --raw "$SYN/raw" --annotations "$ANN" --out "$OUT/cache" \
+    --semantic "png:$SYN/semantic" --lanes "culane:$SYN/lanes" --quiet
+  touch "$OUT/cache/.done"
+fi
+
+# run NAME CONFIG [ARGS...]: trains (unless trained) and evaluates the held-out drives.
+run() {
+  local name="$1" config="$2"
+  shift 2
+  if [ ! -f "$OUT/$name/.trained" ]; then
+    rm -rf "${OUT:?}/$name"
+    "$TOI" train --config "$config" --raw "$SYN/raw" --annotations "$ANN" "$@" --out "$OUT/$name" "${HELD[@]}" --quiet
+    touch "$OUT/$name/.trained"
+  fi
+  [ -s "$OUT/$name/eval/reasons.json" ] ||
+    "$TOI" eval --run "$OUT/$name" --raw "$SYN/raw" --annotations "$ANN" "$@" --quiet > "$OUT/$name.eval.txt"
+}
+run boxes "$ROOT/configs/boxes.yaml"
+run image_free_net "$ROOT/configs/image_free/net.yaml"
+run image_free_xgb "$ROOT/configs/image_free/xgb.yaml"
+run demo "$ROOT/configs/demo.yaml" --cache "$OUT/cache"
+run testbed "$ROOT/configs/testbed.yaml" --cache "$OUT/cache"
+
+# Part 2: the real drives, two by-drive folds.
+TOI_ANN="$SHARED/toi/annotation"
+mapfile -t DRIVES < <(ls "$TOI_ANN" | sed 's/\.txt$//' | sort)
+FOLD_A=$(IFS=,; echo "${DRIVES[*]:0:7}")
+FOLD_B=$(IFS=,; echo "${DRIVES[*]:7}")
+for fold in a b; do
+  test_drives=$([ "$fold" = a ] && echo "$FOLD_A" || echo "$FOLD_B")
+  dir="$OUT/real_$fold"
+  if [ ! -f "$dir/.trained" ]; then
+    rm -rf "$dir"
+    "$TOI" train --config "$ROOT/configs/boxes.yaml" --annotations "$TOI_ANN" --out "$dir" \
+      --set data.split=drives --set "data.test_drives=$test_drives" --quiet
+    touch "$dir/.trained"
+  fi
+  [ -s "$dir/eval/reasons.json" ] || "$TOI" eval --run "$dir" --annotations "$TOI_ANN" --quiet > "$dir.eval.txt"
+done
+# The six real frames of drive 0001 (fold a holds it out), boxes scaled by 497 / 1242.
+REAL="$SHARED/kitti/raw/2011_09_26/2011_09_26_drive_0001_sync"
+if [ ! -s "$OUT/real_frames/predictions.csv" ]; then
+  mkdir -p "$OUT/real_frames"
+  awk '$1 <= 5 { printf "%d %d %.1f %.1f %.1f %.1f %d\n", $1, $2, $3 / 2.5, $4 / 2.5, $5 / 2.5, $6 / 2.5, $7 }' \
+    "$TOI_ANN/0001.txt" > "$OUT/real_frames/0001.txt"
+  for f in 0 5; do
+    "$TOI" predict --run "$OUT/real_a" --raw "$REAL" --boxes "$OUT/real_frames/0001.txt" --out "$OUT/real_frames/f$f" \
+      --png-frame "$f" --quiet > /dev/null
+  done
+  cp "$OUT/real_frames/f0/predictions.csv" "$OUT/real_frames/predictions.csv"
+fi
+
+/usr/bin/python3 - "$OUT" <<'EOF'
+import json, os, sys
+out = sys.argv[1]
+def pct(v):
+    return "n/a" if v is None else "%.1f" % (100 * v)
+def ci(c):
+    return "n/a" if c[0] is None else "[%.1f, %.1f]" % (100 * c[0], 100 * c[1])
+rules = ["bottom_up", "semantic_context", "intention", "static_roadside", "traffic_rule"]
+print("| run | method | " + " | ".join(rules) + " | overall [95 % CI] | chance |")
+print("|---|---|" + "---|" * len(rules) + "---|---|")
+for name in ["boxes", "image_free_net", "image_free_xgb", "demo", "testbed"]:
+    j = json.load(open(os.path.join(out, name, "eval", "reasons.json")))
+    cells = []
+    for r in rules:
+        row = j["per_rule"].get(r)
+        cells.append("-" if row is None else "%s (%d; chance %s)" % (pct(row["agreement"]), row["objects"], pct(row["chance"])))
+    o = j["overall"]
+    print("| %s | %s | %s | %s %s | %s |" % (name, j["method"], " | ".join(cells), pct(o["agreement"]), ci(o["ci95"]), pct(o["chance"])))
+print()
+counts, total = {}, 0
+for fold in "ab":
+    j = json.load(open(os.path.join(out, "real_" + fold, "eval", "reasons.json")))
+    for reason, n in j["scored_important"].items():
+        counts[reason] = counts.get(reason, 0) + n
+        total += n
+print("real TOI drives, objects scored important on held-out drives: %d" % total)
+print("| reason | objects | share |")
+print("|---|---|---|")
+for reason, n in sorted(counts.items(), key=lambda kv: -kv[1]):
+    print("| %s | %d | %.1f |" % (reason, n, 100.0 * n / total))
+EOF
