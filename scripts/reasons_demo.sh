@@ -76,6 +76,47 @@ if [ ! -s "$OUT/real_frames/predictions.csv" ]; then
   cp "$OUT/real_frames/f0/predictions.csv" "$OUT/real_frames/predictions.csv"
 fi
 
+# The real drives' boxes with their tags: the KITTI images of the TOI drives are not in
+# ../shared/data, so the held-out frame with the most objects scored important (fold a) is drawn
+# on a blank 1242 x 375 frame, with the boxes and yaw rate of the real annotation.
+if [ ! -s "$OUT/real_blank/.done" ]; then
+  read -r BDRIVE BFRAME < <(/usr/bin/python3 - "$OUT/real_a/eval/reasons.csv" <<'EOF'
+import collections, csv, sys
+count = collections.Counter((r["drive"], int(r["frame"])) for r in csv.DictReader(open(sys.argv[1])) if r["reason"] and float(r["score"]) >= 0.5)
+(drive, frame), _ = max(count.items(), key=lambda kv: (kv[1], kv[0]))
+print(drive, frame)
+EOF
+  )
+  BLANK="$OUT/real_blank/2011_09_26_drive_${BDRIVE}_sync"
+  mkdir -p "$BLANK/image_02/data"
+  /usr/bin/python3 - "$BLANK/image_02/data" "$BFRAME" <<'EOF'
+import sys, cv2, numpy as np
+img = np.full((375, 1242, 3), 96, np.uint8)
+for f in range(int(sys.argv[2]) + 1):
+    cv2.imwrite("%s/%010d.png" % (sys.argv[1], f), img)
+EOF
+  awk -v last="$BFRAME" '$1 <= last' "$TOI_ANN/$BDRIVE.txt" > "$OUT/real_blank/$BDRIVE.txt"
+  "$TOI" predict --run "$OUT/real_a" --raw "$BLANK" --boxes "$OUT/real_blank/$BDRIVE.txt" --out "$OUT/real_blank/predict" \
+    --png-frame "$BFRAME" --quiet > /dev/null
+  echo "$BDRIVE $BFRAME" > "$OUT/real_blank/.done"
+fi
+# A held-out synthetic frame of the demo's set with the tags of configs/boxes.yaml and of the demo
+# network: the frame of drive 0012 with the most objects each scores important.
+for name in boxes demo; do
+  [ -s "$OUT/frames_$name/.done" ] && continue
+  PRED=(--raw "$SYN/raw/2011_09_26/2011_09_26_drive_0012_sync" --boxes "$ANN/0012.txt"
+        --set "prep.semantic=png:$SYN/semantic" --set "prep.lanes=culane:$SYN/lanes" --quiet)
+  "$TOI" predict --run "$OUT/$name" --out "$OUT/frames_$name" "${PRED[@]}" > /dev/null
+  frame=$(/usr/bin/python3 - "$OUT/frames_$name/predictions.csv" <<'EOF'
+import collections, csv, sys
+count = collections.Counter(int(r["frame"]) for r in csv.DictReader(open(sys.argv[1])) if r["important"] == "1")
+print(max(count.items(), key=lambda kv: (kv[1], -kv[0]))[0])
+EOF
+  )
+  "$TOI" predict --run "$OUT/$name" --out "$OUT/frames_$name" --png-frame "$frame" "${PRED[@]}" > /dev/null
+  echo "$frame" > "$OUT/frames_$name/.done"
+done
+
 /usr/bin/python3 - "$OUT" <<'EOF'
 import json, os, sys
 out = sys.argv[1]

@@ -168,44 +168,61 @@ size_t StreamingEstimator::tracks_held() const {
 void StreamingEstimator::explain_objects(const data::Clip& clip, const model::HeadInputs& heads_in,
                                          const std::vector<double>& raw, FrameResult& result) {
   times_.reasons_ms = 0;
-  const bool any = std::any_of(result.objects.begin(), result.objects.end(), [](const ObjectScore& o) { return o.important; });
-  if (!infer_.reasons || !any) return;  // a frame with no important object needs no reason
+  std::vector<int64_t> important;  // slots of the objects scored important: the only ones explained
+  for (size_t o = 0; o < result.objects.size(); ++o)
+    if (result.objects[o].important) important.push_back(static_cast<int64_t>(o));
+  if (!infer_.reasons || important.empty()) return;
   const auto t0 = Clock::now();
-  const std::vector<model::Guidance> factors = net_->guidance_factors();
-  std::vector<baselines::CueAttribution> attributions;
+  std::vector<baselines::CueAttribution> attributions;  // [important]
   std::vector<std::string> reasons;
-  if (!factors.empty()) {  // guidance_ablation
+  if (!net_->guidance_factors().empty()) {
     result.reason_names = run::guidance_names(net_);
-    std::vector<std::vector<double>> without;
-    for (auto g : factors) {
-      model::PrecisionScope precision(infer_.heads_precision);
-      const auto s = (heads_net_.is_empty() ? net_ : heads_net_)->heads(heads_in, g).scores.to(torch::kDouble)[0];
-      without.emplace_back(s.data_ptr<double>(), s.data_ptr<double>() + s.size(0));
-    }
-    std::vector<double> off(factors.size());
-    for (size_t o = 0; o < result.objects.size(); ++o) {
-      for (size_t k = 0; k < factors.size(); ++k) off[k] = without[k][o];
-      reasons.emplace_back();
-      attributions.push_back(run::guidance_attribution(raw[o], off, result.reason_names, reasons.back()));
-    }
-  } else if (cue_reference_ && net_->has_box_features() && heads_in.box_features.defined()) {  // cue_shapley
-    if (!row_scorer_) row_scorer_ = run::network_row_scorer(net_, data_.clip_length);
-    baselines::FeatureTable rows;
-    rows.names = cue_reference_->feature_names;
-    const torch::Tensor x = heads_in.box_features[0].to(torch::kFloat).contiguous();  // [N, F]
-    rows.x.assign(x.data_ptr<float>(), x.data_ptr<float>() + x.numel());
-    rows.labels.assign(result.objects.size(), 0);
-    attributions = baselines::cue_shapley(rows, std::vector<double>(result.objects.size(), clip.yaw_rate_deg_s),
-                                          *cue_reference_, row_scorer_);
+    // The whole clip: the temporal MHSA attends across objects, so none is scored alone.
+    attributions = guidance_ablation(heads_in, important, raw, result.reason_names, reasons);
+  } else if (cue_reference_ && net_->has_box_features() && heads_in.box_features.defined()) {
     result.reason_names = baselines::cue_names();
+    attributions = cue_shapley(heads_in.box_features[0].index_select(0, torch::tensor(important)), clip.yaw_rate_deg_s);
     for (const auto& a : attributions) reasons.push_back(baselines::top_cue(a));
   }
-  for (size_t o = 0; o < attributions.size(); ++o) {
-    ObjectScore& s = result.objects[o];
-    if (s.important) s.reason = reasons[o];
-    for (double v : attributions[o].cues) s.contributions.push_back(static_cast<float>(v));
+  for (size_t i = 0; i < attributions.size(); ++i) {
+    ObjectScore& s = result.objects[static_cast<size_t>(important[i])];
+    s.reason = reasons[i];
+    for (double v : attributions[i].cues) s.contributions.push_back(static_cast<float>(v));
   }
   times_.reasons_ms = ms_since(t0);
+}
+
+std::vector<baselines::CueAttribution> StreamingEstimator::guidance_ablation(const model::HeadInputs& heads_in,
+                                                                            const std::vector<int64_t>& slots,
+                                                                            const std::vector<double>& raw,
+                                                                            const std::vector<std::string>& names,
+                                                                            std::vector<std::string>& reasons) {
+  std::vector<std::vector<double>> without;  // [factor][selected object]
+  for (auto g : net_->guidance_factors()) {
+    model::PrecisionScope precision(infer_.heads_precision);
+    const auto s = (heads_net_.is_empty() ? net_ : heads_net_)->heads(heads_in, g).scores.to(torch::kDouble)[0].contiguous();
+    without.emplace_back(s.data_ptr<double>(), s.data_ptr<double>() + s.size(0));
+  }
+  std::vector<baselines::CueAttribution> out;
+  std::vector<double> off(without.size());
+  for (size_t i = 0; i < slots.size(); ++i) {
+    for (size_t k = 0; k < without.size(); ++k) off[k] = without[k][static_cast<size_t>(slots[i])];
+    reasons.emplace_back();
+    out.push_back(run::guidance_attribution(raw[static_cast<size_t>(slots[i])], off, names, reasons.back()));
+  }
+  return out;
+}
+
+std::vector<baselines::CueAttribution> StreamingEstimator::cue_shapley(const torch::Tensor& box_features,
+                                                                      double yaw_rate_deg_s) {
+  if (!row_scorer_) row_scorer_ = run::network_row_scorer(net_, data_.clip_length);
+  baselines::FeatureTable rows;
+  rows.names = cue_reference_->feature_names;
+  const torch::Tensor x = box_features.to(torch::kFloat).contiguous();  // [K, F]
+  rows.x.assign(x.data_ptr<float>(), x.data_ptr<float>() + x.numel());
+  rows.labels.assign(static_cast<size_t>(x.size(0)), 0);
+  return baselines::cue_shapley(rows, std::vector<double>(rows.labels.size(), yaw_rate_deg_s), *cue_reference_,
+                                row_scorer_);
 }
 
 void StreamingEstimator::smooth(FrameResult& result) {

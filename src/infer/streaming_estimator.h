@@ -124,10 +124,18 @@ class StreamingEstimator {
   void score_objects(const data::Clip& clip, const StreamFrame& in, const model::HeadInputs& heads_in,
                      FrameResult& result);  // heads -> scores, gate
 
-  // infer.reasons, in a frame with an important object: each object's contributions to its raw
-  // score (before smoothing) and, when its (smoothed) score is important, its reason.
+  // infer.reasons: each object scored important (after smoothing) gets its reason and the
+  // contributions to its raw score (before smoothing); the others get none.
   void explain_objects(const data::Clip& clip, const model::HeadInputs& heads_in, const std::vector<double>& raw,
                        FrameResult& result);
+  // guidance_ablation of the objects at `slots` (heads() of the whole clip with each factor off) /
+  // cue_shapley of box-feature rows [K, F] (run/explain.h).
+  std::vector<baselines::CueAttribution> guidance_ablation(const model::HeadInputs& heads_in,
+                                                          const std::vector<int64_t>& slots,
+                                                          const std::vector<double>& raw,
+                                                          const std::vector<std::string>& names,
+                                                          std::vector<std::string>& reasons);
+  std::vector<baselines::CueAttribution> cue_shapley(const torch::Tensor& box_features, double yaw_rate_deg_s);
   void smooth(FrameResult& result);  // model.smooth over each track's past
 
   model::ImportanceNet net_;

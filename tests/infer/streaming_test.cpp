@@ -266,9 +266,9 @@ TEST(StreamingEstimator, Bf16HeadsScoreCloseToFp32) {
   EXPECT_LT(worst, 0.05) << "bf16 heads drift from fp32";
 }
 
-// infer.reasons with the paper's network: in a frame with an important object, each object's
-// log-odds drop with each guidance factor off, the reason of an important object the factor of
-// the largest drop (bottom_up when none lowers its score); the scores untouched by the passes.
+// infer.reasons with the paper's network: each important object's log-odds drop with each
+// guidance factor off (computed on the important objects alone) and its reason, the factor of the
+// largest drop (bottom_up when none lowers its score); the scores untouched by the passes.
 TEST(StreamingEstimator, GivesAGuidanceReasonWithEveryImportantObject) {
   ExperimentConfig config = test::tiny_config();
   torch::manual_seed(5);
@@ -294,18 +294,23 @@ TEST(StreamingEstimator, GivesAGuidanceReasonWithEveryImportantObject) {
     }
     ++explained_frames;
     EXPECT_EQ(a.reason_names, (std::vector<std::string>{"intention", "semantic", "traffic_rule"}));
-    for (size_t k = 0; k < a.objects.size(); ++k, ++objects) {
+    for (size_t k = 0; k < a.objects.size(); ++k) {
       const ObjectScore& o = a.objects[k];
       EXPECT_EQ(o.score, b.objects[k].score);
       EXPECT_TRUE(b.objects[k].reason.empty() && b.objects[k].contributions.empty());
+      if (!o.important) {
+        EXPECT_TRUE(o.reason.empty() && o.contributions.empty());
+        continue;
+      }
+      ++objects;
       ASSERT_EQ(o.contributions.size(), 3u);
       const auto top = std::max_element(o.contributions.begin(), o.contributions.end());
       const std::string expected = *top > 0 ? a.reason_names[static_cast<size_t>(top - o.contributions.begin())] : "bottom_up";
-      EXPECT_EQ(o.reason, o.important ? expected : "") << "frame " << f << " object " << o.track_id;
+      EXPECT_EQ(o.reason, expected) << "frame " << f << " object " << o.track_id;
     }
   }
   EXPECT_GT(explained_frames, 0) << "no frame of this seed had an important object";
-  EXPECT_EQ(objects, 3 * explained_frames);
+  EXPECT_GE(objects, explained_frames);
 }
 
 TEST(StreamingEstimator, BadFramesAreErrors) {
