@@ -197,11 +197,14 @@ std::vector<baselines::CueAttribution> StreamingEstimator::guidance_ablation(con
                                                                             const std::vector<double>& raw,
                                                                             const std::vector<std::string>& names,
                                                                             std::vector<std::string>& reasons) {
-  std::vector<std::vector<double>> without;  // [factor][selected object]
-  for (auto g : net_->guidance_factors()) {
+  std::vector<std::vector<double>> without;  // [factor][object]
+  {
     model::PrecisionScope precision(infer_.heads_precision);
-    const auto s = (heads_net_.is_empty() ? net_ : heads_net_)->heads(heads_in, g).scores.to(torch::kDouble)[0].contiguous();
-    without.emplace_back(s.data_ptr<double>(), s.data_ptr<double>() + s.size(0));
+    model::ImportanceNet& net = heads_net_.is_empty() ? net_ : heads_net_;
+    for (const auto& out : net->heads_without(heads_in, net->guidance_factors(), &parts_)) {
+      const auto s = out.scores.to(torch::kDouble)[0].contiguous();
+      without.emplace_back(s.data_ptr<double>(), s.data_ptr<double>() + s.size(0));
+    }
   }
   std::vector<baselines::CueAttribution> out;
   std::vector<double> off(without.size());
@@ -474,7 +477,8 @@ void StreamingEstimator::score_objects(const data::Clip& clip, const StreamFrame
   model::ModelOutput out;
   {
     model::PrecisionScope precision(infer_.heads_precision);
-    out = (heads_net_.is_empty() ? net_ : heads_net_)->heads(heads_in);
+    const bool keep = infer_.reasons && !net_->guidance_factors().empty();  // the reasons' passes reuse them
+    out = (heads_net_.is_empty() ? net_ : heads_net_)->heads(heads_in, model::Guidance::kNone, keep ? &parts_ : nullptr);
   }
   times_.heads_ms = ms_since(t0);
 

@@ -159,6 +159,7 @@ class StreamingEstimator {
   StageTimes times_;
   std::optional<baselines::CueReference> cue_reference_;
   baselines::RowScorer row_scorer_;  // the net on box-feature rows (box networks with a reference)
+  model::ImportanceNetImpl::HeadParts parts_;  // the last heads() pass's, for the guidance passes
 };
 
 // [S, S] CV_8UC3 RGB -> [3, S, S] float in [0, 1] (train's image conversion).

@@ -36,11 +36,12 @@ void FoldedSpatialPath::refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionS
     const torch::Tensor wq = da->in_proj_weight.slice(0, 0, e).to(torch::kFloat);
     query_weight_ = wq.matmul(wo_s.to(torch::kFloat)).to(dtype);
     query_bias_ = (wq.matmul(bo_s) + da->in_proj_bias.slice(0, 0, e).to(torch::kFloat)).to(dtype);
-    oie_weight_ = torch::cat({fold(da->out_proj->weight), fold(wo_s)}, 1).to(dtype).contiguous();
+    oie_weight_d_ = fold(da->out_proj->weight).to(dtype).contiguous();
     out_bias = out_bias + da->out_proj->bias.to(torch::kFloat);
   } else {
-    oie_weight_ = fold(wo_s).to(dtype).contiguous();
+    oie_weight_d_ = torch::Tensor();
   }
+  oie_weight_s_ = fold(wo_s).to(dtype).contiguous();
   oie_bias_ = (oie.spatial_linear()->bias.to(torch::kFloat) + w3.sum(1).matmul(out_bias)).to(dtype);
   ++folds_;
 }
@@ -49,6 +50,13 @@ torch::Tensor FoldedSpatialPath::embedding(ObjectFeatureExtractorImpl& ofe, Driv
                                            ObjectImportanceEstimationImpl& oie, const torch::Tensor& frame_roi_mean,
                                            const torch::Tensor& flow_roi_mean, const torch::Tensor& semantic_maps,
                                            const torch::Tensor& yaw_rate, const torch::Tensor& clip_index) {
+  return embedding_from(disg, oie, cell_heads(ofe, disg, oie, frame_roi_mean, flow_roi_mean), semantic_maps, yaw_rate,
+                        clip_index);
+}
+
+torch::Tensor FoldedSpatialPath::cell_heads(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
+                                            ObjectImportanceEstimationImpl& oie, const torch::Tensor& frame_roi_mean,
+                                            const torch::Tensor& flow_roi_mean) {
   const auto sa = ofe.spatial_attention();
   TensorStamp stamp = tensor_stamp({&sa->out_proj->weight, &sa->out_proj->bias, &oie.spatial_linear()->weight,
                                      &oie.spatial_linear()->bias});
@@ -57,21 +65,43 @@ torch::Tensor FoldedSpatialPath::embedding(ObjectFeatureExtractorImpl& ofe, Driv
     const TensorStamp d = tensor_stamp({&da->in_proj_weight, &da->in_proj_bias, &da->out_proj->weight, &da->out_proj->bias});
     stamp.insert(stamp.end(), d.begin(), d.end());
   }
-  if (!oie_weight_.defined() || stamp != stamp_) {
+  if (!oie_weight_s_.defined() || stamp != stamp_) {
     refold(ofe, disg, oie);
     stamp_ = std::move(stamp);
   }
   torch::Tensor x = torch::cat({frame_roi_mean, flow_roi_mean}, 1).flatten(2).permute({2, 0, 1});  // [R*R, V, 2C]
   auto qkv = F::linear(x, sa->in_proj_weight, sa->in_proj_bias).chunk(3, -1);
-  torch::Tensor a_s = attention_heads(sa, qkv[0] * query_scaling(sa), qkv[1], qkv[2]);  // [R*R, V, 2C]
-  torch::Tensor inputs = channel_major(a_s);                                             // [V, 2C*R*R]
-  if (disg) {
-    const auto da = disg->attention();
-    const auto kv = scene_keys_values(da, disg->scene_tokens(semantic_maps, yaw_rate), clip_index);
-    torch::Tensor q = F::linear(a_s, query_weight_, query_bias_) * query_scaling(da);
-    inputs = torch::cat({channel_major(attention_heads(da, q, kv[0], kv[1])), inputs}, 1);  // [V, 2 * 2C*R*R]
+  return attention_heads(sa, qkv[0] * query_scaling(sa), qkv[1], qkv[2]);  // [R*R, V, 2C]
+}
+
+torch::Tensor FoldedSpatialPath::embedding_from(DriverIntentionSemanticsGuidanceImpl* disg,
+                                                ObjectImportanceEstimationImpl& oie, const torch::Tensor& a_s,
+                                                const torch::Tensor& semantic_maps, const torch::Tensor& yaw_rate,
+                                                const torch::Tensor& clip_index) {
+  std::vector<torch::Tensor> tokens;
+  if (disg) tokens.push_back(disg->scene_tokens(semantic_maps, yaw_rate));
+  return embeddings_from(disg, oie, a_s, tokens, clip_index).front();
+}
+
+std::vector<torch::Tensor> FoldedSpatialPath::embeddings_from(DriverIntentionSemanticsGuidanceImpl* disg,
+                                                              ObjectImportanceEstimationImpl& oie, const torch::Tensor& a_s,
+                                                              const std::vector<torch::Tensor>& scene_tokens,
+                                                              const torch::Tensor& clip_index) {
+  const torch::Tensor shared = F::linear(channel_major(a_s), oie_weight_s_, oie_bias_);  // [V, H]: W_s a_s + b
+  auto finish = [&](const torch::Tensor& x) { return torch::relu(layer_norm_fp32(oie.spatial_norm(), x)); };
+  if (!disg) return {finish(shared)};
+  const auto da = disg->attention();
+  const torch::Tensor q = F::linear(a_s, query_weight_, query_bias_) * query_scaling(da);
+  std::vector<torch::Tensor> a_d;  // per scene: [V, 2C*R*R]
+  for (const auto& tokens : scene_tokens) {
+    const auto kv = scene_keys_values(da, tokens, clip_index);
+    a_d.push_back(channel_major(attention_heads(da, q, kv[0], kv[1])));
   }
-  return torch::relu(layer_norm_fp32(oie.spatial_norm(), F::linear(inputs, oie_weight_, oie_bias_)));
+  const int64_t v = a_s.size(1);
+  const torch::Tensor guided = F::linear(torch::cat(a_d, 0), oie_weight_d_);  // [k V, H]: one read of W_d
+  std::vector<torch::Tensor> out;
+  for (size_t k = 0; k < a_d.size(); ++k) out.push_back(finish(shared + guided.narrow(0, static_cast<int64_t>(k) * v, v)));
+  return out;
 }
 
 }  // namespace toi::model

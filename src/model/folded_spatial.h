@@ -14,6 +14,8 @@
 // Results equal the unfolded path within fp32 rounding (tested to 1e-5).
 #include <torch/torch.h>
 
+#include <vector>
+
 #include "model/estimation.h"
 #include "model/guidance.h"
 #include "model/object_features.h"
@@ -29,6 +31,21 @@ class FoldedSpatialPath {
                           ObjectImportanceEstimationImpl& oie, const torch::Tensor& frame_roi_mean,
                           const torch::Tensor& flow_roi_mean, const torch::Tensor& semantic_maps,
                           const torch::Tensor& yaw_rate, const torch::Tensor& clip_index);
+  // embedding() in two steps, the first of which no guidance factor changes (the reasons'
+  // passes share it): the spatial MHSA's heads over every object's cells, a_s [R*R, V, 2C]
+  // (refolding first when the weights changed), then u [V, H] from a_s.
+  torch::Tensor cell_heads(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
+                           ObjectImportanceEstimationImpl& oie, const torch::Tensor& frame_roi_mean,
+                           const torch::Tensor& flow_roi_mean);
+  torch::Tensor embedding_from(DriverIntentionSemanticsGuidanceImpl* disg, ObjectImportanceEstimationImpl& oie,
+                               const torch::Tensor& a_s, const torch::Tensor& semantic_maps,
+                               const torch::Tensor& yaw_rate, const torch::Tensor& clip_index);
+  // u [V, H] for each of several scenes (DISG's scene tokens [h*w, B, 2C], e.g. with a guidance
+  // factor off) from one a_s: W_s a_s once, the DISG part of every scene through one product.
+  std::vector<torch::Tensor> embeddings_from(DriverIntentionSemanticsGuidanceImpl* disg,
+                                             ObjectImportanceEstimationImpl& oie, const torch::Tensor& a_s,
+                                             const std::vector<torch::Tensor>& scene_tokens,
+                                             const torch::Tensor& clip_index);
   int64_t folds() const { return folds_; }  // times the folded weights were (re)computed
 
  private:
@@ -36,7 +53,8 @@ class FoldedSpatialPath {
               ObjectImportanceEstimationImpl& oie);
 
   torch::Tensor query_weight_, query_bias_;  // W_q W_o^s [2C, 2C], W_q b_o^s + b_q (with DISG)
-  torch::Tensor oie_weight_, oie_bias_;      // [H, k * 2C*R*R] over [a_d, a_s] (k = 2) or a_s (k = 1)
+  torch::Tensor oie_weight_d_, oie_weight_s_;  // [H, 2C*R*R] each: the OIE's weight over a_d (with DISG) and a_s
+  torch::Tensor oie_bias_;
   TensorStamp stamp_;
   int64_t folds_ = 0;
 };

@@ -322,20 +322,84 @@ std::vector<Guidance> ImportanceNetImpl::guidance_factors() const {
   return out;
 }
 
-ModelOutput ImportanceNetImpl::heads(const HeadInputs& in, Guidance off) {
-  if (off == Guidance::kSemantics && in.semantic_maps.defined()) {
-    HeadInputs without = in;
-    without.semantic_maps = torch::zeros_like(in.semantic_maps);
-    return heads(without);
+// Sets DISG's intention mask to 1 for the scope (Guidance::kIntention).
+struct IntentionOff {
+  explicit IntentionOff(DriverIntentionSemanticsGuidanceImpl* disg) : disg_(disg) {
+    if (disg_) disg_->set_intention_off(true);
   }
-  if (off == Guidance::kIntention && disg_module_) {
-    struct Restore {
-      DriverIntentionSemanticsGuidanceImpl* disg;
-      ~Restore() { disg->set_intention_off(false); }
-    } restore{disg_module_.get()};
-    disg_module_->set_intention_off(true);
-    return heads(in);
+  ~IntentionOff() {
+    if (disg_) disg_->set_intention_off(false);
   }
+  DriverIntentionSemanticsGuidanceImpl* disg_;
+};
+
+ImportanceNetImpl::HeadParts ImportanceNetImpl::head_parts(const HeadInputs& in, bool trg) {
+  HeadParts p;
+  p.valid_f = in.valid.unsqueeze(2).to(torch::kFloat);
+  p.flat_valid = in.valid.flatten().nonzero().squeeze(1);
+  p.cells = spatial_cells(in, p.flat_valid);
+  p.u = spatial_embedding(in, p.cells, p.flat_valid);
+  if (temporal_) {
+    p.temporal = ofe_->temporal(pack_valid(in.frame_projection, p.flat_valid), pack_valid(in.flow_projection, p.flat_valid),
+                                in.valid);
+  }
+  if (geometry_) p.g = geometry_encoder_->forward(in.boxes) * p.valid_f;
+  if (box_encoder_) p.h = box_encoder_->forward(in.box_features) * p.valid_f;
+  if (trg && trg_) traffic_rule(in, p);
+  return p;
+}
+
+torch::Tensor ImportanceNetImpl::spatial_cells(const HeadInputs& in, const torch::Tensor& flat_valid) {
+  if (!spatial_) return {};
+  const torch::Tensor frame = pack_valid(in.frame_roi_mean, flat_valid), flow = pack_valid(in.flow_roi_mean, flat_valid);
+  if (folds_spatial()) return folded_->cell_heads(*ofe_, disg_ ? disg_module_.get() : nullptr, *oie_, frame, flow);
+  return ofe_->spatial(frame, flow);  // f_{o,s}
+}
+
+torch::Tensor ImportanceNetImpl::spatial_embedding(const HeadInputs& in, const torch::Tensor& cells,
+                                                   const torch::Tensor& flat_valid) {
+  if (!spatial_) return {};
+  torch::Tensor clip_index = flat_valid.div(in.valid.size(1), "floor");
+  if (folds_spatial())
+    return scatter_valid(folded_->embedding_from(disg_ ? disg_module_.get() : nullptr, *oie_, cells, in.semantic_maps,
+                                                 in.yaw_rate, clip_index),
+                         in.valid);
+  torch::Tensor f_ois = disg_ ? disg_module_->forward(cells, in.semantic_maps, in.yaw_rate, clip_index) : cells;
+  return scatter_valid(oie_->spatial_embedding(f_ois), in.valid);
+}
+
+void ImportanceNetImpl::traffic_rule(const HeadInputs& in, HeadParts& p) {
+  require(in.lanes.defined() && in.lane_valid.defined(), "TRG needs lanes and lane_valid");
+  const int64_t t = in.boxes.size(2);
+  torch::Tensor lanes_rel = lanes_relative_to_objects(in.lanes.to(torch::kFloat), in.lane_valid,
+                                                      in.boxes.select(2, t - 1), config_.input_size);
+  TrafficRuleOutput r = trg_->forward(p.base(), lanes_rel, in.valid);
+  p.f_ol = r.f_ol;
+  p.gate_p = p.gate_pc = torch::Tensor();
+  if (r.p.defined()) {
+    p.gate_p = r.p * p.valid_f.squeeze(2);
+    p.gate_pc = r.pc * p.valid_f.squeeze(2);
+  }
+}
+
+ModelOutput ImportanceNetImpl::finish(const HeadParts& p, const HeadInputs& in) {
+  const torch::Tensor& base = p.base();
+  ModelOutput out;
+  torch::Tensor z = p.f_ol.defined() ? p.f_ol : base;
+  out.gate_p = p.gate_p;
+  out.gate_pc = p.gate_pc;
+  if (p.u.defined() && !p.u.is_same(base)) z = z + p.u;
+  if (p.g.defined() && !p.g.is_same(base)) z = z + p.g;
+  if (p.h.defined() && !p.h.is_same(base)) z = z + p.h;
+  if (ego_encoder_) z = z + ego_encoder_->forward(in.yaw_rate.to(torch::kFloat)).unsqueeze(1) * p.valid_f;
+  out.logits = oie_->forward(z);
+  if (!member_oies_.empty()) average_members(out, z - p.h, in.box_features, p.valid_f);
+  out.scores = torch::softmax(out.logits, 2).select(2, 1) * p.valid_f.squeeze(2);
+  out.intention = intention_class(in.yaw_rate, config_.beta);
+  return out;
+}
+
+ModelOutput ImportanceNetImpl::heads(const HeadInputs& in, Guidance off, HeadParts* keep) {
   if (baseline_) {
     torch::Tensor h;  // [B, N, H] hand-feature embedding (Ohn-Bar's attributes)
     if (box_encoder_) h = box_encoder_->forward(in.box_features) * in.valid.unsqueeze(2).to(torch::kFloat);
@@ -343,53 +407,68 @@ ModelOutput ImportanceNetImpl::heads(const HeadInputs& in, Guidance off) {
     out.intention = intention_class(in.yaw_rate, config_.beta);
     return out;
   }
-  const torch::Tensor& valid = in.valid;
-  const int64_t t = in.boxes.size(2);
-  torch::Tensor flat_valid = valid.flatten().nonzero().squeeze(1);
-  torch::Tensor clip_index = flat_valid.div(valid.size(1), "floor");
-  torch::Tensor valid_f = valid.unsqueeze(2).to(torch::kFloat);
+  if (off == Guidance::kSemantics && in.semantic_maps.defined()) return heads(without_semantics(in));
+  IntentionOff intention(off == Guidance::kIntention ? disg_module_.get() : nullptr);
+  HeadParts p = head_parts(in, off != Guidance::kTrafficRule);
+  if (keep && off == Guidance::kNone) *keep = p;
+  return finish(p, in);
+}
 
-  torch::Tensor u, temporal, g;  // [B, N, H] each when present
-  if (spatial_ && folds_spatial()) {
-    u = scatter_valid(folded_->embedding(*ofe_, disg_ ? disg_module_.get() : nullptr, *oie_,
-                                         pack_valid(in.frame_roi_mean, flat_valid), pack_valid(in.flow_roi_mean, flat_valid),
-                                         in.semantic_maps, in.yaw_rate, clip_index),
-                      valid);
-  } else if (spatial_) {
-    torch::Tensor f_os = ofe_->spatial(pack_valid(in.frame_roi_mean, flat_valid), pack_valid(in.flow_roi_mean, flat_valid));
-    torch::Tensor f_ois = disg_ ? disg_module_->forward(f_os, in.semantic_maps, in.yaw_rate, clip_index) : f_os;
-    u = scatter_valid(oie_->spatial_embedding(f_ois), valid);
-  }
-  if (temporal_) {
-    temporal = ofe_->temporal(pack_valid(in.frame_projection, flat_valid), pack_valid(in.flow_projection, flat_valid), valid);
-  }
-  if (geometry_) g = geometry_encoder_->forward(in.boxes) * valid_f;
-  torch::Tensor h;  // [B, N, H] hand-feature embedding
-  if (box_encoder_) h = box_encoder_->forward(in.box_features) * valid_f;
-  const torch::Tensor& base = temporal.defined() ? temporal : u.defined() ? u : g.defined() ? g : h;
+HeadInputs ImportanceNetImpl::without_semantics(const HeadInputs& in) {
+  HeadInputs out = in;
+  if (in.semantic_maps.defined()) out.semantic_maps = torch::zeros_like(in.semantic_maps);
+  return out;
+}
 
-  ModelOutput out;
-  torch::Tensor z = base;
-  if (trg_ && off != Guidance::kTrafficRule) {
-    require(in.lanes.defined() && in.lane_valid.defined(), "TRG needs lanes and lane_valid");
-    torch::Tensor lanes_rel = lanes_relative_to_objects(in.lanes.to(torch::kFloat), in.lane_valid,
-                                                        in.boxes.select(2, t - 1), config_.input_size);
-    TrafficRuleOutput r = trg_->forward(base, lanes_rel, valid);
-    z = r.f_ol;
-    if (r.p.defined()) {
-      out.gate_p = r.p * valid_f.squeeze(2);
-      out.gate_pc = r.pc * valid_f.squeeze(2);
+std::vector<torch::Tensor> ImportanceNetImpl::guided_embeddings(const HeadInputs& in, const HeadParts& p,
+                                                                const std::vector<Guidance>& factors) {
+  std::vector<torch::Tensor> out(factors.size());
+  const auto changes_disg = [](Guidance g) { return g == Guidance::kIntention || g == Guidance::kSemantics; };
+  if (!spatial_ || !disg_) return out;
+  if (!folds_spatial()) {
+    for (size_t k = 0; k < factors.size(); ++k) {
+      if (!changes_disg(factors[k])) continue;
+      IntentionOff intention(factors[k] == Guidance::kIntention ? disg_module_.get() : nullptr);
+      out[k] = spatial_embedding(factors[k] == Guidance::kSemantics ? without_semantics(in) : in, p.cells, p.flat_valid);
     }
+    return out;
   }
-  if (u.defined() && !u.is_same(base)) z = z + u;
-  if (g.defined() && !g.is_same(base)) z = z + g;
-  if (h.defined() && !h.is_same(base)) z = z + h;
-  if (ego_encoder_) z = z + ego_encoder_->forward(in.yaw_rate.to(torch::kFloat)).unsqueeze(1) * valid_f;
+  std::vector<torch::Tensor> tokens;  // the scene each DISG factor leaves, through one OIE product
+  std::vector<size_t> which;
+  for (size_t k = 0; k < factors.size(); ++k) {
+    if (!changes_disg(factors[k])) continue;
+    IntentionOff intention(factors[k] == Guidance::kIntention ? disg_module_.get() : nullptr);
+    tokens.push_back(disg_module_->scene_tokens(factors[k] == Guidance::kSemantics ? without_semantics(in).semantic_maps
+                                                                                     : in.semantic_maps,
+                                                in.yaw_rate));
+    which.push_back(k);
+  }
+  if (tokens.empty()) return out;
+  const torch::Tensor clip_index = p.flat_valid.div(in.valid.size(1), "floor");
+  const auto u = folded_->embeddings_from(disg_module_.get(), *oie_, p.cells, tokens, clip_index);
+  for (size_t i = 0; i < which.size(); ++i) out[which[i]] = scatter_valid(u[i], in.valid);
+  return out;
+}
 
-  out.logits = oie_->forward(z);
-  if (!member_oies_.empty()) average_members(out, z - h, in.box_features, valid_f);
-  out.scores = torch::softmax(out.logits, 2).select(2, 1) * valid_f.squeeze(2);
-  out.intention = intention_class(in.yaw_rate, config_.beta);
+std::vector<ModelOutput> ImportanceNetImpl::heads_without(const HeadInputs& in, const std::vector<Guidance>& factors,
+                                                         const HeadParts* parts) {
+  std::vector<ModelOutput> out;
+  if (baseline_) {
+    for (size_t k = 0; k < factors.size(); ++k) out.push_back(heads(in, factors[k]));
+    return out;
+  }
+  const HeadParts all = parts ? *parts : head_parts(in, true);
+  const std::vector<torch::Tensor> guided = guided_embeddings(in, all, factors);  // u per factor (DISG's)
+  for (size_t k = 0; k < factors.size(); ++k) {
+    HeadParts p = all;
+    if (factors[k] == Guidance::kTrafficRule) {
+      p.f_ol = p.gate_p = p.gate_pc = torch::Tensor();
+    } else if (guided[k].defined()) {
+      p.u = guided[k];
+      if (trg_ && !p.temporal.defined()) traffic_rule(in, p);  // TRG refines u when there is no f_{o,t}
+    }
+    out.push_back(finish(p, in));
+  }
   return out;
 }
 

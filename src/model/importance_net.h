@@ -89,11 +89,27 @@ class ImportanceNetImpl : public torch::nn::Module {
                              const torch::Tensor& map_index = {}) const;
   // roi: [K, C * R * R] flattened ROI features -> [K, 4H] = W_ih_l0 x + b_ih_l0 of that stream.
   torch::Tensor lstm_input_projection(Stream stream, const torch::Tensor& roi);
+  // heads() in parts: each [B, N, H] embedding when present, TRG's refinement and gate.
+  struct HeadParts {
+    torch::Tensor u, temporal, g, h, f_ol, gate_p, gate_pc;
+    torch::Tensor cells;                // what u is made from that no guidance factor changes
+    torch::Tensor valid_f, flat_valid;  // [B, N, 1] float; [V] int64 slots of the real objects
+    // The base object feature TRG refines: f_{o,t}, else u, else g, else h.
+    const torch::Tensor& base() const { return temporal.defined() ? temporal : u.defined() ? u : g.defined() ? g : h; }
+  };
   // Everything after the per-frame stages -> ModelOutput ([B, N] scores, 0 at padding); `off`:
   // one guidance factor switched off for this pass (inference only; none for the baselines).
-  ModelOutput heads(const HeadInputs& inputs, Guidance off = Guidance::kNone);
+  // `keep` (off = kNone): receives the parts, for heads_without to reuse.
+  ModelOutput heads(const HeadInputs& inputs, Guidance off = Guidance::kNone, HeadParts* keep = nullptr);
   // The guidance factors this config has (each one heads() can switch off), in enum order.
   std::vector<Guidance> guidance_factors() const;
+  // heads(inputs, g) for each g of `factors`, computing what every pass shares once: the spatial
+  // MHSA over the object cells, the temporal path, the geometry and hand-feature embeddings and
+  // (with f_{o,t}) TRG; intention or semantics off recompute DISG and the OIE's spatial
+  // embedding, TRG off only the OIE.
+  // `parts`: those heads(inputs, kNone, &parts) kept (else computed here).
+  std::vector<ModelOutput> heads_without(const HeadInputs& inputs, const std::vector<Guidance>& factors,
+                                         const HeadParts* parts = nullptr);
   // The per-frame stages of forward() applied to a whole batch.
   HeadInputs prepare(const ClipBatch& batch);
 
@@ -140,6 +156,18 @@ class ImportanceNetImpl : public torch::nn::Module {
   // log of their mean probabilities.
   void average_members(ModelOutput& out, const torch::Tensor& z_without_h,
                        const torch::Tensor& box_features, const torch::Tensor& valid_f);
+
+  HeadParts head_parts(const HeadInputs& in, bool trg);
+  // The spatial path in two steps: the object cells no guidance factor changes (the folded path's
+  // a_s [R*R, V, 2C], else f_{o,s} [V, R*R, 2C]), then u [B, N, H] through DISG and the OIE.
+  torch::Tensor spatial_cells(const HeadInputs& in, const torch::Tensor& flat_valid);
+  torch::Tensor spatial_embedding(const HeadInputs& in, const torch::Tensor& cells, const torch::Tensor& flat_valid);
+  void traffic_rule(const HeadInputs& in, HeadParts& p);  // f_{o-l} and the gate from p.base()
+  static HeadInputs without_semantics(const HeadInputs& in);  // an all-zero scene map
+  // u with each DISG factor of `factors` off (undefined for the others), from p's cells.
+  std::vector<torch::Tensor> guided_embeddings(const HeadInputs& in, const HeadParts& p,
+                                               const std::vector<Guidance>& factors);
+  ModelOutput finish(const HeadParts& p, const HeadInputs& in);  // z -> OIE -> scores
 
   void build_network(const ModelConfig& config);   // the paper's parts, per switch
   void build_baseline(const ModelConfig& config);  // backbones a baseline reads + its head

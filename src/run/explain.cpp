@@ -109,10 +109,11 @@ RunExplanation explain_guidance(const ExperimentConfig& config, const std::strin
   for_each_batch(opened.net, *opened.builder, clips, opened.maps.get(), scoring,
                  [&](const TrainBatch& batch, const model::HeadInputs& in) {
                    std::vector<eval::ScoredObject> full;
-                   append_scores(batch, opened.net->heads(in).scores, full);
+                   model::ImportanceNetImpl::HeadParts parts;
+                   append_scores(batch, opened.net->heads(in, model::Guidance::kNone, &parts).scores, full);
                    std::vector<std::vector<eval::ScoredObject>> without(factors.size());
-                   for (size_t k = 0; k < factors.size(); ++k)
-                     append_scores(batch, opened.net->heads(in, factors[k]).scores, without[k]);
+                   const auto passes = opened.net->heads_without(in, factors, &parts);
+                   for (size_t k = 0; k < factors.size(); ++k) append_scores(batch, passes[k].scores, without[k]);
                    std::vector<double> off(factors.size());
                    for (size_t i = 0; i < full.size(); ++i) {
                      for (size_t k = 0; k < factors.size(); ++k) off[k] = without[k][i].score;

@@ -75,5 +75,25 @@ TEST_F(GuidanceOff, SemanticsOffReadsAnEmptyScene) {
   EXPECT_TRUE(torch::allclose(off, net_->heads(in).scores));
 }
 
+// heads_without shares the passes' common parts and gives each pass's scores, with and without
+// the temporal path (without it TRG refines the spatial embedding, so it is recomputed too).
+TEST_F(GuidanceOff, SharedPassesEqualSeparateOnes) {
+  for (bool temporal : {true, false}) {
+    ModelConfig c = config_;
+    c.use_temporal = temporal;
+    torch::manual_seed(6);
+    ImportanceNet net(c);
+    net->eval();
+    torch::NoGradGuard no_grad;
+    const HeadInputs in = net->prepare(batch_);
+    const auto factors = net->guidance_factors();
+    const auto shared = net->heads_without(in, factors);
+    ASSERT_EQ(shared.size(), factors.size());
+    for (size_t k = 0; k < factors.size(); ++k)
+      EXPECT_TRUE(torch::allclose(shared[k].scores, net->heads(in, factors[k]).scores, 1e-6, 1e-7))
+          << guidance_name(factors[k]) << (temporal ? "" : " (no temporal path)");
+  }
+}
+
 }  // namespace
 }  // namespace toi::model
