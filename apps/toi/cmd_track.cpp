@@ -19,13 +19,14 @@ namespace {
 struct TrackArgs {
   ConfigOptions config;
   std::string detections, format = "mot", detector, video, raw, out;
-  double fps = 0;       // --fps; 0: track.fps, else seqinfo.ini, else 10
+  double fps = 0;       // --fps; 0: track.fps, else seqinfo.ini, else the frames' rate, else 10
   int interpolate = 0;  // --interpolate N: offline gap filling of up to N frames
   bool quiet = false;
 };
 
 // The frame rate the tracker counts seconds in: --fps, else track.fps, else the seqinfo.ini
-// beside a MOT det.txt (<seq>/det/det.txt -> <seq>/seqinfo.ini), else 10. Says which.
+// beside a MOT det.txt (<seq>/det/det.txt -> <seq>/seqinfo.ini), else the rate of the frames of
+// --video / --raw (a KITTI folder: 10), else 10. Says which.
 track::TrackConfig with_frame_rate(const TrackArgs& args, track::TrackConfig config) {
   std::string source = "track.fps";
   if (args.fps > 0) {
@@ -33,6 +34,11 @@ track::TrackConfig with_frame_rate(const TrackArgs& args, track::TrackConfig con
   } else if (!(config.fps > 0) && !args.detections.empty() && args.format == "mot") {
     if (const auto ini = track::seqinfo_beside(args.detections))
       config.fps = track::parse_seqinfo_fps(read_file(*ini), *ini), source = *ini;
+  }
+  if (!(config.fps > 0) && (!args.video.empty() || !args.raw.empty())) {
+    const infer::FrameSource frames =
+        args.video.empty() ? infer::FrameSource::open_folder(args.raw) : infer::FrameSource::open_video(args.video);
+    config.fps = frames.fps, source = "the frames of " + (args.video.empty() ? args.raw : args.video);
   }
   if (!(config.fps > 0)) source = "default";
   config.fps = track::tracking_fps(config);
@@ -123,7 +129,7 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--out", args->out, "tracks file to write (MOTChallenge rows, written atomically)")->required();
   cmd->add_option("--fps", args->fps,
                   "frame rate of the stream, for the per-second track.* settings (track.max_lost_s); default:\n"
-                  "track.fps, else frameRate of the seqinfo.ini beside a MOT <seq>/det/det.txt, else 10")
+                  "track.fps, else frameRate of the seqinfo.ini beside a MOT <seq>/det/det.txt, else the frame rate of --video / --raw, else 10")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--interpolate", args->interpolate,
                   "offline step after tracking: fill a track's gaps of up to N frames with linearly\n"

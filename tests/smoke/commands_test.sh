@@ -143,8 +143,9 @@ step track "$TOI" track --detections "$SYN/detections/0003.txt" --out "$WORK/tra
 expect track "$WORK/tracks.txt"
 for motion in frames yaw; do  # camera-motion compensation from the drive's frames / its OXTS yaw rate
   step "track_$motion" "$TOI" track --detections "$SYN/detections/0003.txt" --raw "$DRIVE" \
-    --set "track.camera_motion=$motion" --out "$WORK/tracks_$motion.txt" --quiet
+    --set "track.camera_motion=$motion" --out "$WORK/tracks_$motion.txt"
   expect "track_$motion" "$WORK/tracks_$motion.txt"
+  expect_in "track_$motion" "$WORK/track_$motion.log" "frame rate 10 (the frames of $DRIVE)"  # the frames' own rate
 done
 step track_eval "$TOI" track-eval --gt "$ANN/0003.txt" --gt-format toi --tracks "$WORK/tracks.txt" --json
 expect_in track_eval "$WORK/track_eval.log" '"MOTA"'
