@@ -3,6 +3,7 @@
 
 #include <xgboost/c_api.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -109,23 +110,16 @@ void XgboostModel::fit(const FeatureTable& train) {
 }
 
 std::vector<double> XgboostModel::score(const FeatureTable& x) const {
-  detail::check_fitted(booster_ != nullptr, kind());
-  detail::check_columns(x, names_, kind());
-  if (x.rows() == 0) return {};
-  const DMatrix dmat = make_dmatrix(x);
-  const bst_ulong* shape = nullptr;
-  bst_ulong dim = 0;
-  const float* out = nullptr;
-  check(XGBoosterPredictFromDMatrix(booster_.get(), dmat.get(), kPredictConfig, &shape, &dim, &out),
-        "XGBoosterPredictFromDMatrix");
-  if (dim != 1 || shape[0] != static_cast<bst_ulong>(x.rows()))
-    throw Error("baselines::xgboost", 0,
-                "prediction of shape " + std::to_string(dim) + "-d (expected [" +
-                    std::to_string(x.rows()) + "])");
-  return std::vector<double>(out, out + x.rows());
+  const std::vector<float> p = predict(x, kPredictConfig, 0, "prediction");
+  return std::vector<double>(p.begin(), p.end());
 }
 
 std::vector<float> XgboostModel::margin_contributions(const FeatureTable& x) const {
+  return predict(x, kContribsConfig, static_cast<int64_t>(names_.size() + 1), "contributions");
+}
+
+std::vector<float> XgboostModel::predict(const FeatureTable& x, const char* predict_config, int64_t width,
+                                         const char* what) const {
   detail::check_fitted(booster_ != nullptr, kind());
   detail::check_columns(x, names_, kind());
   if (x.rows() == 0) return {};
@@ -133,14 +127,16 @@ std::vector<float> XgboostModel::margin_contributions(const FeatureTable& x) con
   const bst_ulong* shape = nullptr;
   bst_ulong dim = 0;
   const float* out = nullptr;
-  check(XGBoosterPredictFromDMatrix(booster_.get(), dmat.get(), kContribsConfig, &shape, &dim, &out),
-        "XGBoosterPredictFromDMatrix (contributions)");
-  const auto width = static_cast<bst_ulong>(names_.size() + 1);
-  if (dim != 2 || shape[0] != static_cast<bst_ulong>(x.rows()) || shape[1] != width)
+  check(XGBoosterPredictFromDMatrix(booster_.get(), dmat.get(), predict_config, &shape, &dim, &out),
+        "XGBoosterPredictFromDMatrix");
+  const bool ok = width == 0 ? dim == 1 && shape[0] == static_cast<bst_ulong>(x.rows())
+                             : dim == 2 && shape[0] == static_cast<bst_ulong>(x.rows()) &&
+                                   shape[1] == static_cast<bst_ulong>(width);
+  if (!ok)
     throw Error("baselines::xgboost", 0,
-                "contributions of shape " + std::to_string(dim) + "-d (expected [" + std::to_string(x.rows()) +
-                    ", " + std::to_string(width) + "])");
-  return std::vector<float>(out, out + x.rows() * static_cast<int64_t>(width));
+                std::string(what) + " of shape " + std::to_string(dim) + "-d (expected [" + std::to_string(x.rows()) +
+                    (width == 0 ? "" : ", " + std::to_string(width)) + "])");
+  return std::vector<float>(out, out + x.rows() * std::max<int64_t>(width, 1));
 }
 
 nlohmann::json XgboostModel::save() const {

@@ -6,6 +6,7 @@
 // text (XGBoosterSaveModelToBuffer, {"format": "json"}) and load() restores it, so a reloaded
 // model scores bit-identically. Every failing XGBoost call becomes a toi::Error carrying
 // XGBGetLastError().
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,6 +30,9 @@ class XgboostModel : public BoxModel {
   void load(const nlohmann::json& state) override;
 
  private:
+  // The booster's output for `x` under an XGBoosterPredictFromDMatrix config: [rows] (width 0)
+  // or [rows, width], checked; `what` names it in errors.
+  std::vector<float> predict(const FeatureTable& x, const char* predict_config, int64_t width, const char* what) const;
   struct BoosterFree {
     void operator()(void* booster) const;
   };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <numeric>
@@ -106,19 +107,22 @@ double percentile(std::vector<double> values, double q) {
   return values[lo] + (pos - static_cast<double>(lo)) * (values[hi] - values[lo]);
 }
 
-Interval bootstrap_ap_ci(const std::vector<ScoredObject>& objects, const BootstrapOptions& options) {
+Interval bootstrap_drives_ci(int drives, const std::function<double(const std::vector<int>& counts)>& statistic,
+                             const BootstrapOptions& options) {
   check(options);
-  const SortedObjects s = sort_objects(objects);
-  if (s.drives.empty()) return {kNaN, kNaN, 0};
+  if (drives <= 0) return {kNaN, kNaN, 0};
   uint64_t state = options.seed ^ 0x626f6f7473747270ULL;
-  std::vector<int> weights(s.scores.size());
   std::vector<double> stats;
   stats.reserve(static_cast<size_t>(options.resamples));
-  for (int r = 0; r < options.resamples; ++r) {
-    const auto counts = draw_counts(static_cast<int>(s.drives.size()), state);
-    stats.push_back(resampled_ap(s, counts, weights));
-  }
+  for (int r = 0; r < options.resamples; ++r) stats.push_back(statistic(draw_counts(drives, state)));
   return interval_of(std::move(stats), options.level);
+}
+
+Interval bootstrap_ap_ci(const std::vector<ScoredObject>& objects, const BootstrapOptions& options) {
+  const SortedObjects s = sort_objects(objects);
+  std::vector<int> weights(s.scores.size());
+  return bootstrap_drives_ci(static_cast<int>(s.drives.size()),
+                             [&](const std::vector<int>& counts) { return resampled_ap(s, counts, weights); }, options);
 }
 
 Interval bootstrap_ap_difference_ci(const std::vector<ScoredObject>& a,

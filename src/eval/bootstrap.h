@@ -6,6 +6,7 @@
 // resample. The interval is the percentile interval of the resampled statistics.
 // Standard library only; deterministic for a seed (splitmix64).
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,12 @@ struct BootstrapOptions {
   double level = 0.95;   // coverage of the interval
   uint64_t seed = 0;     // resampling seed
 };
+
+// Percentile interval of any statistic over drive resamples: `statistic(counts)`, counts[d] = how
+// many times drive d (0 .. drives - 1) is drawn in the resample. NaN statistics are left out (the
+// interval's resamples counts the others); no drive: NaN. Throws toi::Error on bad options.
+Interval bootstrap_drives_ci(int drives, const std::function<double(const std::vector<int>& counts)>& statistic,
+                             const BootstrapOptions& options);
 
 // Percentile interval of the pooled AP over drive resamples of `objects` (grouped by drive_id).
 Interval bootstrap_ap_ci(const std::vector<ScoredObject>& objects, const BootstrapOptions& options);

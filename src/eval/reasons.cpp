@@ -21,41 +21,28 @@ bool accepts(const std::vector<std::string>& accepted, const std::string& reason
   return std::find(accepted.begin(), accepted.end(), reason) != accepted.end();
 }
 
-uint64_t splitmix64(uint64_t& state) {
-  uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
 // Per drive: (agreeing, checked) of the objects `in_row` selects.
 struct Counts {
   int64_t agree = 0, checked = 0;
 };
 
+// The drive bootstrap of the pooled agreement (eval/bootstrap.h); NaN without resamples.
 Interval drive_bootstrap(const std::map<std::string, Counts>& per_drive, const BootstrapOptions& options) {
   std::vector<Counts> drives;
   for (const auto& [id, c] : per_drive)
     if (c.checked > 0) drives.push_back(c);
-  if (drives.empty() || options.resamples <= 0) return {std::nan(""), std::nan(""), 0};
-  uint64_t state = options.seed;
-  std::vector<double> stats;
-  for (int r = 0; r < options.resamples; ++r) {
-    Counts sum;
-    for (size_t k = 0; k < drives.size(); ++k) {
-      const Counts& c = drives[splitmix64(state) % drives.size()];
-      sum.agree += c.agree;
-      sum.checked += c.checked;
-    }
-    stats.push_back(static_cast<double>(sum.agree) / static_cast<double>(sum.checked));
-  }
-  std::sort(stats.begin(), stats.end());
-  const double tail = (1.0 - options.level) / 2.0;
-  const auto at = [&](double q) {
-    const size_t i = std::min(stats.size() - 1, static_cast<size_t>(std::floor(q * static_cast<double>(stats.size()))));
-    return stats[i];
-  };
-  return {at(tail), at(1.0 - tail), static_cast<int>(stats.size())};
+  if (options.resamples <= 0) return {std::nan(""), std::nan(""), 0};
+  return bootstrap_drives_ci(
+      static_cast<int>(drives.size()),
+      [&](const std::vector<int>& counts) {
+        Counts sum;
+        for (size_t d = 0; d < drives.size(); ++d) {
+          sum.agree += counts[d] * drives[d].agree;
+          sum.checked += counts[d] * drives[d].checked;
+        }
+        return static_cast<double>(sum.agree) / static_cast<double>(sum.checked);
+      },
+      options);
 }
 
 double ratio(int64_t a, int64_t b) { return b > 0 ? static_cast<double>(a) / static_cast<double>(b) : std::nan(""); }

@@ -18,16 +18,6 @@ namespace {
 constexpr const char* kBoxFormat = "toi-box-model";
 constexpr int kBoxVersion = 1;
 
-std::function<baselines::FrameSize(const std::string&)> frame_sizes(const std::vector<data::Drive>& drives) {
-  std::map<std::string, baselines::FrameSize> sizes;
-  for (const auto& d : drives) sizes[d.id] = {d.image_width, d.image_height};
-  return [sizes](const std::string& id) {
-    auto it = sizes.find(id);
-    if (it == sizes.end()) throw Error("baselines: a clip of drive " + id + " that was not loaded");
-    return it->second;
-  };
-}
-
 std::vector<eval::ScoredObject> scored(const std::vector<const data::Clip*>& clips,
                                        const std::vector<double>& scores) {
   std::vector<eval::ScoredObject> out;
@@ -69,6 +59,16 @@ nlohmann::json read_json(const std::string& path, const model::ModelConfig& conf
 
 std::string feature_set_of(const baselines::BoxModel* model, const ExperimentConfig& config) {
   return model ? model->feature_set() : "saliency:" + config.model.saliency_method;
+}
+
+std::function<baselines::FrameSize(const std::string&)> frame_sizes(const std::vector<data::Drive>& drives) {
+  std::map<std::string, baselines::FrameSize> sizes;
+  for (const auto& d : drives) sizes[d.id] = {d.image_width, d.image_height};
+  return [sizes](const std::string& id) {
+    auto it = sizes.find(id);
+    if (it == sizes.end()) throw Error("baselines: a clip of drive " + id + " that was not loaded");
+    return it->second;
+  };
 }
 
 baselines::BaselineConfig learner_config(const ExperimentConfig& config) {

@@ -5,6 +5,7 @@
 // and their scores of clips. Fitting is train's (train/baseline_run.h); reading, writing and
 // scoring are here, below both training and inference. No LibTorch, no OpenCV of its own
 // (the saliency row reads frames through prep/saliency.h).
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,6 +24,9 @@ baselines::BaselineConfig learner_config(const ExperimentConfig& config);
 
 // The features `model` reads ("box", "ohnbar"), or "saliency:<method>" for the saliency row.
 std::string feature_set_of(const baselines::BoxModel* model, const ExperimentConfig& config);
+
+// Each loaded drive's frame size by id; throws toi::Error for a drive that was not loaded.
+std::function<baselines::FrameSize(const std::string&)> frame_sizes(const std::vector<data::Drive>& drives);
 
 // The feature table of `clips` that `model` reads (frame sizes from `drives`).
 baselines::FeatureTable feature_table(const baselines::BoxModel& model, const ExperimentConfig& config,

@@ -2,7 +2,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <map>
 #include <memory>
 
 #include "core/error.h"
@@ -49,16 +48,6 @@ baselines::BaselineConfig feature_config(const ExperimentConfig& config) {
   return baselines::BaselineConfig{};
 }
 
-std::function<baselines::FrameSize(const std::string&)> frame_sizes(const std::vector<data::Drive>& drives) {
-  std::map<std::string, baselines::FrameSize> sizes;
-  for (const auto& d : drives) sizes[d.id] = {d.image_width, d.image_height};
-  return [sizes](const std::string& id) {
-    const auto it = sizes.find(id);
-    if (it == sizes.end()) throw Error("explain: a clip of drive " + id + " that was not loaded");
-    return it->second;
-  };
-}
-
 // The image-free network of RUN/checkpoint.pt scoring rows as one-object clips.
 baselines::RowScorer checkpoint_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
   const std::string ckpt = checkpoint_path(run_dir);
@@ -68,12 +57,15 @@ baselines::RowScorer checkpoint_row_scorer(const ExperimentConfig& config, const
   return network_row_scorer(net, config.data.clip_length);
 }
 
+baselines::RowScorer row_scorer_of(const ExperimentConfig& config, const std::string& run_dir);
+void require_reasons(const ExperimentConfig& config, const std::string& run_dir);
+
 baselines::RowScorer ensemble_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
   const auto quantiles = std::make_shared<std::vector<std::vector<double>>>(ensemble_quantiles(config, run_dir));
   std::vector<baselines::RowScorer> members;
   for (size_t k = 0; k < quantiles->size(); ++k) {
     const std::string dir = member_dir(run_dir, k);
-    members.push_back(run_row_scorer(load_config(dir + "/config.yaml"), dir));
+    members.push_back(row_scorer_of(load_config(dir + "/config.yaml"), dir));
   }
   const std::string how = config.model.combine;
   return [members, quantiles, how](const baselines::FeatureTable& rows, const std::vector<double>& yaw) {
@@ -122,6 +114,16 @@ RunExplanation explain_guidance(const ExperimentConfig& config, const std::strin
                    }
                  });
   return out;
+}
+
+// run_row_scorer for a run explain_unsupported accepts (an ensemble's members are accepted with it).
+baselines::RowScorer row_scorer_of(const ExperimentConfig& config, const std::string& run_dir) {
+  if (is_ensemble(config.model)) return ensemble_row_scorer(config, run_dir);
+  if (is_box_network(config.model)) return checkpoint_row_scorer(config, run_dir);
+  if (is_guided_network(config.model))
+    throw Error(run_dir, 0, "the network reads more than box features: its reasons are its guidance factors");
+  std::shared_ptr<baselines::BoxModel> model = read_box_model(run_dir, config);
+  return [model](const baselines::FeatureTable& rows, const std::vector<double>&) { return model->score(rows); };
 }
 
 }  // namespace
@@ -185,6 +187,16 @@ std::string explain_unsupported(const ExperimentConfig& config, const std::strin
          "baselines, their ensembles and networks with DISG or TRG";
 }
 
+namespace {
+
+// Throws toi::Error with explain_unsupported's reason.
+void require_reasons(const ExperimentConfig& config, const std::string& run_dir) {
+  const std::string why = explain_unsupported(config, run_dir);
+  if (!why.empty()) throw Error(run_dir, 0, "no reasons for this run: " + why);
+}
+
+}  // namespace
+
 void write_cue_reference(const std::string& run_dir, const ExperimentConfig& config,
                          const std::vector<data::Drive>& drives, const std::vector<const data::Clip*>& train_clips) {
   if (is_ensemble(config.model) || train_clips.empty()) return;
@@ -223,14 +235,8 @@ baselines::CueReference read_cue_reference(const std::string& run_dir) {
 }
 
 baselines::RowScorer run_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
-  const std::string why = explain_unsupported(config, run_dir);
-  if (!why.empty()) throw Error(run_dir, 0, "no reasons for this run: " + why);
-  if (is_ensemble(config.model)) return ensemble_row_scorer(config, run_dir);
-  if (is_box_network(config.model)) return checkpoint_row_scorer(config, run_dir);
-  if (is_guided_network(config.model))
-    throw Error(run_dir, 0, "the network reads more than box features: its reasons are its guidance factors");
-  std::shared_ptr<baselines::BoxModel> model = read_box_model(run_dir, config);
-  return [model](const baselines::FeatureTable& rows, const std::vector<double>&) { return model->score(rows); };
+  require_reasons(config, run_dir);
+  return row_scorer_of(config, run_dir);
 }
 
 ExplainedRows explained_rows(const ExperimentConfig& config, const std::string& run_dir,
@@ -246,8 +252,7 @@ ExplainedRows explained_rows(const ExperimentConfig& config, const std::string& 
 RunExplanation explain_run_clips(const ExperimentConfig& config, const std::string& run_dir,
                                  const std::vector<data::Drive>& drives,
                                  const std::vector<const data::Clip*>& clips, const prep::PreparedCache* cache) {
-  const std::string why = explain_unsupported(config, run_dir);
-  if (!why.empty()) throw Error(run_dir, 0, "no reasons for this run: " + why);
+  require_reasons(config, run_dir);
   if (is_guided_network(config.model)) return explain_guidance(config, run_dir, drives, clips, cache);
   const ExplainedRows rows = explained_rows(config, run_dir, drives, clips);
   RunExplanation out;
@@ -260,7 +265,7 @@ RunExplanation explain_run_clips(const ExperimentConfig& config, const std::stri
   } else {
     out.method = "cue_shapley";
     out.objects = baselines::cue_shapley(rows.table, rows.yaw_rate_deg_s,
-                                         read_cue_reference(reference_dir(config, run_dir)), run_row_scorer(config, run_dir));
+                                         read_cue_reference(reference_dir(config, run_dir)), row_scorer_of(config, run_dir));
   }
   for (const auto& a : out.objects) out.reasons.push_back(baselines::top_cue(a));
   return out;

@@ -22,7 +22,7 @@ struct TrackConfig {
   int refind_hits = 1;         // a lost track matched again is reported from its refind_hits-th hit in a row
   int max_lost = 30;           // frames a confirmed track survives unmatched (when max_lost_s <= 0)
   double max_lost_s = 0.5;     // seconds a confirmed track survives unmatched (x fps, rounded); <= 0: max_lost
-  double fps = 0;              // the stream's frame rate; <= 0: toi track's --fps / seqinfo.ini, else 10
+  double fps = 0;              // the stream's frame rate; <= 0: toi track's --fps / seqinfo.ini / its frames' rate, else 10
   bool oc_reupdate = false;    // OC-SORT ORU: a track found again re-runs its filter over the gap
   bool oc_recovery = false;    // OC-SORT OCR: unmatched tracks' last observed box vs the high dets left
   double oc_direction_weight = 0.2;  // OC-SORT OCM: weight of the motion-direction term in the first association
@@ -53,7 +53,7 @@ struct TrackConfig {
             "seconds a confirmed track survives unmatched (round(max_lost_s x fps) frames); <= 0: track.max_lost frames");
     v.field("fps", fps,
             "frame rate of the stream (toi track's --fps overrides it); <= 0: toi track reads the seqinfo.ini beside a MOT "
-            "<seq>/det/det.txt, else 10");
+            "<seq>/det/det.txt, else the rate of the frames of --video / --raw, else 10");
     v.field("oc_reupdate", oc_reupdate,
             "OC-SORT observation-centric re-update: a lost track matched again re-runs its Kalman filter over the gap "
             "on boxes interpolated between its last observation and the new one");

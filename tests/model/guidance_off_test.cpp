@@ -28,6 +28,15 @@ class GuidanceOff : public ::testing::Test {
     batch_ = test::random_batch(config_, 3, 4, test::tiny_clip_length(), {4, 2, 3});
     batch_.yaw_rate = torch::tensor({6.0f, -7.0f, 5.0f});  // left, right, left: masks that differ from 1
   }
+  // The net with one config switch off, holding net_'s weights (of the parts it has), in eval mode.
+  ImportanceNet ablated_copy(bool ModelConfig::*use) {
+    ModelConfig without = config_;
+    without.*use = false;
+    ImportanceNet ablated(without);
+    copy_shared(net_, ablated);
+    ablated->eval();
+    return ablated;
+  }
   torch::Tensor scores_of(ImportanceNet& net, Guidance off = Guidance::kNone) {
     torch::NoGradGuard no_grad;
     return net->heads(net->prepare(batch_), off).scores;
@@ -47,11 +56,7 @@ TEST_F(GuidanceOff, TheFactorsOfTheConfig) {
 }
 
 TEST_F(GuidanceOff, IntentionOffIsUseIntentionFalse) {
-  ModelConfig without = config_;
-  without.use_intention = false;
-  ImportanceNet ablated(without);
-  copy_shared(net_, ablated);
-  ablated->eval();
+  ImportanceNet ablated = ablated_copy(&ModelConfig::use_intention);
   const torch::Tensor off = scores_of(net_, Guidance::kIntention);
   EXPECT_TRUE(torch::allclose(off, scores_of(ablated), 1e-6, 1e-6));
   EXPECT_GT((off - scores_of(net_)).abs().max().item<float>(), 1e-6);  // the mask mattered
@@ -59,11 +64,7 @@ TEST_F(GuidanceOff, IntentionOffIsUseIntentionFalse) {
 }
 
 TEST_F(GuidanceOff, TrafficRuleOffIsUseTrgFalse) {
-  ModelConfig without = config_;
-  without.use_trg = false;
-  ImportanceNet ablated(without);
-  copy_shared(net_, ablated);
-  ablated->eval();
+  ImportanceNet ablated = ablated_copy(&ModelConfig::use_trg);
   EXPECT_TRUE(torch::allclose(scores_of(net_, Guidance::kTrafficRule), scores_of(ablated), 1e-6, 1e-6));
 }
 
