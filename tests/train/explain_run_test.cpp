@@ -34,12 +34,12 @@ class ExplainRun : public ::testing::Test {
                  "train:\n  epochs: 2\n  batch_size: 4\n  lr: 0.01\n  optimizer: adamw\n  threads: 1\n  eval_every: 0\n");
     atomic_write(*dir_ / "cfg/pair.yaml", data + "model:\n  kind: ensemble\n  members: [net.yaml, xgb.yaml]\n"
                  "  combine: rank_mean\n  smooth: 0.8\n");
-    for (const char* name : {"pair"}) {
-      TrainRequest r;
-      r.sources.annotations_dir = *dir_ / "ann";
-      r.run_dir = *dir_ / name;
-      run_training(load_config(*dir_ / (std::string("cfg/") + name + ".yaml")), r, TrainHooks{false});
-    }
+    TrainRequest r;
+    r.sources.annotations_dir = *dir_ / "ann";
+    r.run_dir = *dir_ / "pair";
+    TrainHooks hooks;
+    hooks.progress = false;
+    run_training(load_config(*dir_ / "cfg/pair.yaml"), r, hooks);
   }
   static void TearDownTestSuite() { delete dir_; }
 
