@@ -69,7 +69,8 @@ void add_eval_command(CLI::App& app) {
     std::cout << eval::metrics_table(result.evaluation) << "\n"
               << "AP 95 % CI " << eval::format_interval(result.evaluation.ap_ci95)
               << " (bootstrap over " << result.evaluation.per_drive.size() << " drives, "
-              << result.evaluation.ap_ci95.resamples << " resamples)\n"
+              << result.evaluation.ap_ci95.resamples << " resamples); "
+              << eval::mean_drive_ap_text(result.evaluation) << "\n"
               << result.clips << " clips in " << result.seconds << " s; report "
               << result.out_dir << "/report.md\n";
     print_reasons(result);

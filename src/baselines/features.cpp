@@ -194,7 +194,15 @@ void append_clip_features(const data::Clip& clip, FrameSize size, const std::str
     detail::append_box_rows(clip, size, config, table.x);
   else
     detail::append_ohnbar_rows(clip, size, config, table.x);
-  for (const auto& object : clip.objects) table.labels.push_back(object.label);
+  const bool tracks_weights = table.weights.size() == table.labels.size();
+  for (const auto& object : clip.objects) {
+    table.labels.push_back(object.label);
+    if (tracks_weights) table.weights.push_back(static_cast<float>(clip.weight));
+  }
+}
+
+bool FeatureTable::weighted() const {
+  return std::any_of(weights.begin(), weights.end(), [](float w) { return w != 1.0f; });
 }
 
 FeatureTable feature_table(const std::vector<const data::Clip*>& clips,

@@ -87,7 +87,11 @@ struct FeatureTable {
   std::vector<std::string> names;  // [cols]
   std::vector<float> x;            // [rows * cols]
   std::vector<int> labels;         // [rows]
+  std::vector<float> weights;      // [rows] sample weight of each row in fitting (the clip's,
+                                   // data.sources' weight); empty: 1 each
   int64_t rows() const { return static_cast<int64_t>(labels.size()); }
+  double weight(int64_t i) const { return weights.empty() ? 1.0 : weights[static_cast<size_t>(i)]; }
+  bool weighted() const;           // some weight differs from 1
   int64_t cols() const { return static_cast<int64_t>(names.size()); }
   const float* row(int64_t i) const { return x.data() + i * cols(); }
 };

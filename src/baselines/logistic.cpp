@@ -18,10 +18,11 @@ constexpr double kMinStep = 1e-10;
 // precision: the full Newton step is taken (the quadratic model is exact to rounding there).
 constexpr double kResolution = 1e-10;
 
-// The problem: z [n * d] scaled rows, y [n]; theta = [w (d), b].
+// The problem: z [n * d] scaled rows, y [n], sample weights [n]; theta = [w (d), b].
 struct Problem {
   const std::vector<double>& z;
   const std::vector<int>& y;
+  const FeatureTable& table;  // its sample weights
   int64_t n = 0, d = 0;
   double c = 1;
 };
@@ -33,12 +34,12 @@ double margin(const Problem& p, const std::vector<double>& theta, int64_t i) {
   return s;
 }
 
-// F(theta) = C sum_i [log(1 + e^s) - y s] + 0.5 |w|^2, computed stably.
+// F(theta) = C sum_i u_i [log(1 + e^s) - y s] + 0.5 |w|^2 (u_i the sample weight), computed stably.
 double objective(const Problem& p, const std::vector<double>& theta) {
   double loss = 0;
   for (int64_t i = 0; i < p.n; ++i) {
     const double s = margin(p, theta, i);
-    loss += std::max(s, 0.0) + std::log1p(std::exp(-std::abs(s))) - p.y[i] * s;
+    loss += p.table.weight(i) * (std::max(s, 0.0) + std::log1p(std::exp(-std::abs(s))) - p.y[i] * s);
   }
   double reg = 0;
   for (int64_t j = 0; j < p.d; ++j) reg += theta[j] * theta[j];
@@ -55,7 +56,8 @@ void derivatives(const Problem& p, const std::vector<double>& theta, std::vector
   for (int64_t i = 0; i < p.n; ++i) {
     std::copy(p.z.begin() + i * p.d, p.z.begin() + (i + 1) * p.d, a.begin());
     const double prob = detail::sigmoid(margin(p, theta, i));
-    const double r = p.c * (prob - p.y[i]), v = p.c * prob * (1.0 - prob);
+    const double u = p.c * p.table.weight(i);
+    const double r = u * (prob - p.y[i]), v = u * prob * (1.0 - prob);
     for (int64_t j = 0; j < m; ++j) {
       grad[j] += r * a[j];
       const double va = v * a[j];
@@ -158,7 +160,7 @@ void LogisticModel::fit(const FeatureTable& train) {
   scaler_ = scaling_ == Scaling::kStandard ? detail::Scaler::standard(train)
                                            : detail::Scaler::min_max(train);
   const std::vector<double> z = scaler_.apply(train);
-  const Problem problem{z, train.labels, train.rows(), train.cols(), c_};
+  const Problem problem{z, train.labels, train, train.rows(), train.cols(), c_};
   std::vector<double> theta;
   iterations_ = newton(problem, theta);
   weights_.assign(theta.begin(), theta.end() - 1);

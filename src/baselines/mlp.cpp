@@ -147,13 +147,14 @@ void backprop_delta(const Layer& layer, const float* a, const float* delta, int 
   }
 }
 
-// Mean-BCE gradients of every layer for one batch (acts from forward, labels [rows]).
+// Mean-BCE gradients of every layer for one batch (acts from forward, labels and sample weights
+// [rows]: each row's term times its weight, divided by the rows).
 void backward(const std::vector<Layer>& layers, const std::vector<Floats>& acts,
-              const Floats& labels, int rows, std::vector<LayerGrad>& grads) {
+              const Floats& labels, const Floats& weights, int rows, std::vector<LayerGrad>& grads) {
   Floats delta(rows), delta_in;
   const Floats& logits = acts.back();
   for (int r = 0; r < rows; ++r)
-    delta[r] = static_cast<float>((detail::sigmoid(logits[r]) - labels[r]) / rows);
+    delta[r] = static_cast<float>(weights[r] * (detail::sigmoid(logits[r]) - labels[r]) / rows);
   for (size_t l = layers.size(); l-- > 0;) {
     LayerGrad& g = grads[l];
     std::fill(g.w.begin(), g.w.end(), 0.f);
@@ -209,15 +210,17 @@ std::vector<LayerGrad> zero_grads(const std::vector<Layer>& layers) {
   return grads;
 }
 
-// Copies rows order[first, first + rows) of z [n * d] and their labels into a batch.
-void gather(const Floats& z, const std::vector<int>& labels, const std::vector<int64_t>& order,
-            size_t first, int rows, int d, Floats& x, Floats& y) {
+// Copies rows order[first, first + rows) of z [n * d] and their labels and weights into a batch.
+void gather(const Floats& z, const FeatureTable& table, const std::vector<int64_t>& order,
+            size_t first, int rows, int d, Floats& x, Floats& y, Floats& u) {
   x.resize(static_cast<size_t>(rows) * d);
   y.resize(rows);
+  u.resize(rows);
   for (int r = 0; r < rows; ++r) {
     const int64_t i = order[first + r];
     std::copy(z.begin() + i * d, z.begin() + (i + 1) * d, x.begin() + static_cast<size_t>(r) * d);
-    y[r] = static_cast<float>(labels[i]);
+    y[r] = static_cast<float>(table.labels[i]);
+    u[r] = static_cast<float>(table.weight(i));
   }
 }
 
@@ -269,14 +272,14 @@ void MlpModel::fit(const FeatureTable& train) {
   std::vector<int64_t> order(static_cast<size_t>(train.rows()));
   for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int64_t>(i);
   std::vector<Floats> acts(1);  // acts[0]: the batch's inputs
-  Floats y;
+  Floats y, u;
   for (int epoch = 0; epoch < config_.mlp_epochs; ++epoch) {
     shuffle(order, rng);
     for (size_t first = 0; first < order.size(); first += config_.mlp_batch) {
       const int rows = static_cast<int>(std::min<size_t>(config_.mlp_batch, order.size() - first));
-      gather(z, train.labels, order, first, rows, d, acts[0], y);
+      gather(z, train, order, first, rows, d, acts[0], y, u);
       forward(layers_, rows, acts);
-      backward(layers_, acts, y, rows, grads);
+      backward(layers_, acts, y, u, rows, grads);
       adam.step(layers_, grads);
     }
   }

@@ -32,7 +32,8 @@ struct DMatrixFree {
 };
 using DMatrix = std::unique_ptr<void, DMatrixFree>;
 
-// The table's rows as a dense DMatrix (no value is missing), with its labels.
+// The table's rows as a dense DMatrix (no value is missing), with its labels (and sample
+// weights, where some differ from 1).
 DMatrix make_dmatrix(const FeatureTable& table) {
   DMatrixHandle handle = nullptr;
   check(XGDMatrixCreateFromMat(table.x.data(), static_cast<bst_ulong>(table.rows()),
@@ -44,6 +45,9 @@ DMatrix make_dmatrix(const FeatureTable& table) {
   check(
       XGDMatrixSetFloatInfo(handle, "label", labels.data(), static_cast<bst_ulong>(labels.size())),
       "XGDMatrixSetFloatInfo(label)");
+  if (table.weighted())
+    check(XGDMatrixSetFloatInfo(handle, "weight", table.weights.data(), static_cast<bst_ulong>(table.weights.size())),
+          "XGDMatrixSetFloatInfo(weight)");
   return m;
 }
 

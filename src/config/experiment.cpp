@@ -143,6 +143,29 @@ class YamlReader {
     sub.visit(reader);
     reader.check_unknown();
   }
+  template <class E>
+  void list(const char* name, std::vector<E>& items, const char* /*help*/) {
+    used_.insert(name);
+    const YAML::Node child = node_[name];
+    if (!child) return;
+    read_list(child, join_path(prefix_, name), origin_, items);
+  }
+  // A YAML list of mappings, each read over a default E (at `path`, for errors).
+  template <class E>
+  static void read_list(const YAML::Node& node, const std::string& path, const std::string& origin,
+                        std::vector<E>& items) {
+    if (node.IsNull()) return items.clear();
+    if (!node.IsSequence()) throw Error(origin, node.Mark().line + 1, "expected a list of mappings for " + path);
+    std::vector<E> out;
+    for (const auto& item : node) {
+      const std::string at = path + "[" + std::to_string(out.size()) + "]";
+      if (!item.IsMap()) throw Error(origin, item.Mark().line + 1, "expected a mapping of keys for " + at);
+      YamlReader reader(item, at, origin);
+      out.emplace_back().visit(reader);
+      reader.check_unknown();
+    }
+    items = std::move(out);
+  }
   void check_unknown() const {
     for (auto it = node_.begin(); it != node_.end(); ++it) {
       if (!it->first.IsScalar())
@@ -212,6 +235,19 @@ class YamlWriter {
     YamlWriter inner(out_, indent_ + 2);
     sub.visit(inner);
   }
+  template <class E>
+  void list(const char* name, std::vector<E>& items, const char* help) {
+    if (items.empty()) return line(std::string(name) + ": []", help);
+    line(std::string(name) + ":", help);
+    for (auto& item : items) {  // "- " in place of the first field's indent
+      std::ostringstream text;
+      YamlWriter inner(text, indent_ + 4);
+      item.visit(inner);
+      std::string s = text.str();
+      s.replace(static_cast<size_t>(indent_) + 2, 2, "- ");
+      out_ << s;
+    }
+  }
 
  private:
   void line(const std::string& text, const std::string& help) {
@@ -251,6 +287,29 @@ class Overrider {
     sub.visit(*this);
     prefix_ = saved;
   }
+  // KEY= (empty) clears the list, KEY=[...] replaces it (YAML flow), KEY[K].field=value sets
+  // one field of element K (K = the list's size appends a default element first).
+  template <class E>
+  void list(const char* name, std::vector<E>& items, const char* /*help*/) {
+    const std::string path = join_path(prefix_, name);
+    if (key_ == path) {
+      found_ = true;
+      if (value_.empty()) return items.clear();
+      return YamlReader::read_list(parse_flow(), path, "--set " + key_, items);
+    }
+    if (key_.rfind(path + "[", 0) != 0) return;
+    const size_t close = key_.find("].", path.size());
+    size_t index = 0;
+    if (close == std::string::npos || !parse_integer(key_.substr(path.size() + 1, close - path.size() - 1), index) ||
+        index > items.size())
+      throw Error("--set " + key_ + "=" + value_ + ": expected " + path + "[K].key with K in 0.." +
+                  std::to_string(items.size()) + " (the count adds one)");
+    if (index == items.size()) items.emplace_back();
+    Overrider inner(key_.substr(close + 2), value_);
+    items[index].visit(inner);
+    if (!inner.found()) throw Error("--set " + key_ + "=" + value_ + ": unknown key '" + key_.substr(close + 2) + "' of " + path);
+    found_ = true;
+  }
   bool found() const { return found_; }
 
  private:
@@ -275,6 +334,13 @@ class Overrider {
     }
     value = out;
   }
+  YAML::Node parse_flow() const {
+    try {
+      return YAML::Load(value_);
+    } catch (const YAML::Exception& e) {
+      throw Error("--set " + key_ + "=" + value_ + ": invalid YAML: " + e.msg);
+    }
+  }
   std::string key_, value_, prefix_;
   bool found_ = false;
 };
@@ -294,6 +360,15 @@ class KeyLister {
     std::string saved = prefix_;
     prefix_ = join_path(prefix_, name);
     sub.visit(*this);
+    prefix_ = saved;
+  }
+  template <class E>
+  void list(const char* name, std::vector<E>& items, const char* help) {
+    keys.push_back(join_path(prefix_, name) + "  list of mappings  " + (items.empty() ? "[]" : "[...]") + "  " + help);
+    std::string saved = prefix_;
+    prefix_ = join_path(prefix_, name) + "[K]";
+    E item;
+    item.visit(*this);
     prefix_ = saved;
   }
   std::vector<std::string> keys;
@@ -320,11 +395,19 @@ YAML::Node parse_yaml(const std::string& text, const std::string& origin) {
 
 // model.members named by the file at `path` are relative to that file (as `inherit`); they are
 // kept absolute, so that a run's config.yaml read back from its folder names the same files.
+// So are data.sources' folders.
 void resolve_members(ExperimentConfig& config, const YAML::Node& root, const std::string& path) {
-  if (!root || !root.IsMap() || !root["model"] || !root["model"].IsMap() || !root["model"]["members"]) return;
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-  for (auto& m : config.model.members)
-    if (!m.empty() && std::filesystem::path(m).is_relative()) m = std::filesystem::absolute(dir / m).lexically_normal().string();
+  auto resolve = [&](std::string& p) {
+    if (!p.empty() && std::filesystem::path(p).is_relative()) p = std::filesystem::absolute(dir / p).lexically_normal().string();
+  };
+  auto names = [&](const char* section, const char* key) {
+    return root && root.IsMap() && root[section] && root[section].IsMap() && root[section][key];
+  };
+  if (names("model", "members"))
+    for (auto& m : config.model.members) resolve(m);
+  if (names("data", "sources"))
+    for (auto& s : config.data.sources) resolve(s.dir);
 }
 
 void load_into(ExperimentConfig& config, const std::string& path, int depth) {

@@ -13,7 +13,10 @@
 //   };
 //
 // Supported field types: bool, int, int64_t, float, double, std::string,
-// std::vector<std::string>, std::vector<double>. A module never reads YAML itself.
+// std::vector<std::string>, std::vector<double>; and lists of structs with their own visit()
+// (`v.list("sources", sources, help)`: a YAML list of mappings; `--set a.b[K].key=value` sets
+// one element's field, K = the list's size appends one, `--set a.b=` clears the list).
+// A module never reads YAML itself.
 #include <string>
 #include <vector>
 

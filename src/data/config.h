@@ -7,6 +7,28 @@
 
 namespace toi::data {
 
+// One more annotation set, always in training and never scored (`data.sources`): the folds of
+// `toi cv`, a drives split's test drives and a frame split's test frames all come from the
+// `--annotations` folder; these drives only add training clips.
+struct SourceConfig {
+  std::string dir;                     // annotation folder (in a config file: relative to it)
+  std::string format = "toi";          // toi | ohnbar
+  std::string prefix;                  // drive ids become PREFIX + id (empty: "<format>-")
+  std::string ohnbar_merge = "pchip";  // Ohn-Bar: how the subjects' ranks merge (as data.ohnbar_merge)
+  int ohnbar_important_rank = 2;       // Ohn-Bar: important when the merged rank <= this
+  double weight = 1.0;                 // sample weight of its objects in training (> 0)
+
+  template <class V>
+  void visit(V& v) {
+    v.field("dir", dir, "annotation folder (relative to the config file naming it)");
+    v.choice("format", format, {"toi", "ohnbar"}, "annotation format");
+    v.field("prefix", prefix, "drive ids become PREFIX + id (empty: '<format>-')");
+    v.choice("ohnbar_merge", ohnbar_merge, {"pchip", "annotated"}, "Ohn-Bar merge (as data.ohnbar_merge)");
+    v.field("ohnbar_important_rank", ohnbar_important_rank, "Ohn-Bar: important when the merged rank <= this");
+    v.field("weight", weight, "sample weight of its objects in training (> 0)");
+  }
+};
+
 struct DataConfig {
   int clip_length = 16;            // T: frames per clip, ending at an annotated frame
   std::string format = "toi";      // annotation format: toi | ohnbar
@@ -31,6 +53,7 @@ struct DataConfig {
   std::string split_file;                // read the split from this file instead (empty: compute)
   std::vector<std::string> drives;       // only these drive ids are loaded (empty: every drive of
                                          // the annotation folder); nested CV's inner folds
+  std::vector<SourceConfig> sources;     // more annotation sets, in training only (above)
 
   template <class V>
   void visit(V& v) {
@@ -51,6 +74,10 @@ struct DataConfig {
     v.field("test_drives", test_drives, "drives split: drive ids held out for testing");
     v.field("split_file", split_file, "read the split from this file (empty: compute it)");
     v.field("drives", drives, "load only these drive ids (empty: all of the annotation folder)");
+    v.list("sources", sources,
+           "more annotation sets, always in training, never scored: a list of {dir, format, prefix, "
+           "ohnbar_merge, ohnbar_important_rank, weight}; --set data.sources[K].key=value sets (K = "
+           "the count: adds) one, data.sources= clears them");
   }
 };
 

@@ -144,6 +144,7 @@ Clip build_clip_indexed(const Drive& drive, int end_frame, const DataConfig& con
   Clip clip;
   clip.drive_id = drive.id;
   clip.end_frame = end_frame;
+  clip.weight = drive.weight;
   for (int t = 0; t < T; ++t) clip.frames.push_back(std::max(0, end_frame - (T - 1) + t));
   if (!drive.yaw_rate_deg_s.empty()) {
     const int first = clip.frames.front();
@@ -308,6 +309,52 @@ std::vector<Drive> load_drives(const std::string& annotations_dir, const std::st
     sort_rows(d.rows);
     attach_raw(d, raw_root);
   }
+  return drives;
+}
+
+namespace {
+
+// The drives of one data.sources entry (k: its index, for errors), renamed and weighted.
+std::vector<Drive> load_source(const SourceConfig& source, size_t k, const std::string& raw_root,
+                               const DataConfig& config) {
+  const std::string entry = "data.sources[" + std::to_string(k) + "]";
+  if (source.dir.empty()) throw Error(entry + ": expected a folder (dir)");
+  if (!is_dir(source.dir)) throw Error(source.dir, 0, entry + ": expected an annotation folder; it does not exist");
+  if (!(source.weight > 0)) throw Error(entry + ": expected a weight > 0, got " + std::to_string(source.weight));
+  DataConfig own = config;
+  own.format = source.format;
+  own.ohnbar_merge = source.ohnbar_merge;
+  own.ohnbar_important_rank = source.ohnbar_important_rank;
+  own.drives.clear();
+  own.sources.clear();
+  const std::string prefix = source.prefix.empty() ? source.format + "-" : source.prefix;
+  std::vector<Drive> drives = load_drives(source.dir, raw_root, own);
+  for (auto& d : drives) {
+    d.id = prefix + d.id;
+    d.source = prefix;
+    d.weight = source.weight;
+  }
+  return drives;
+}
+
+}  // namespace
+
+std::vector<Drive> load_sources(const std::string& annotations_dir, const std::string& raw_root,
+                                const DataConfig& config) {
+  std::vector<Drive> drives = load_drives(annotations_dir, raw_root, config);
+  std::map<std::string, std::string> folder_of;  // drive id -> the folder it came from
+  for (const auto& d : drives) folder_of[d.id] = annotations_dir;
+  for (size_t k = 0; k < config.sources.size(); ++k) {
+    for (auto& d : load_source(config.sources[k], k, raw_root, config)) {
+      auto [it, fresh] = folder_of.emplace(d.id, config.sources[k].dir);
+      if (!fresh)
+        throw Error(config.sources[k].dir, 0,
+                    "data.sources[" + std::to_string(k) + "]: drive id '" + d.id + "' is also a drive of " +
+                        it->second + " (give the entry its own prefix)");
+      drives.push_back(std::move(d));
+    }
+  }
+  std::sort(drives.begin(), drives.end(), [](const Drive& a, const Drive& b) { return a.id < b.id; });
   return drives;
 }
 

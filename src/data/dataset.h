@@ -28,6 +28,14 @@ namespace toi::data {
 std::vector<Drive> load_drives(const std::string& annotations_dir, const std::string& raw_root,
                                const DataConfig& config);
 
+// The drives of a run: load_drives of `annotations_dir` (the scored folder, config.drives
+// applied) and then of every config.sources entry (in training only: Drive::source = its
+// prefix, ids = prefix + id, weight = its weight; config.drives does not apply; raw folders
+// found under `raw_root` by the unprefixed id), sorted by id. Throws toi::Error naming the entry
+// for a folder that does not exist, a weight <= 0, and a drive id two folders share.
+std::vector<Drive> load_sources(const std::string& annotations_dir, const std::string& raw_root,
+                                const DataConfig& config);
+
 // The clip ending at `end_frame` (an annotated frame: else an error) of `drive`, T =
 // config.clip_length. frames[t] = max(0, end_frame - (T-1) + t): frames before the drive's
 // start repeat frame 0. E = yaw_rate_deg_s[frames[0]], 0 when the drive has no OXTS.

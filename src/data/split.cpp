@@ -36,10 +36,15 @@ size_t train_count(double fraction, size_t n) {
   return static_cast<size_t>(std::llround(fraction * static_cast<double>(n)));
 }
 
-std::vector<ClipKey> all_keys(const std::vector<Drive>& drives) {
+// Every (drive, annotated frame), sorted; `scored` = only the scored drives' (not train_only),
+// `train_only` = only the others'.
+enum class Which { kAll, kScored, kTrainOnly };
+std::vector<ClipKey> all_keys(const std::vector<Drive>& drives, Which which = Which::kAll) {
   std::vector<ClipKey> keys;
-  for (const auto& d : drives)
+  for (const auto& d : drives) {
+    if ((which == Which::kScored && d.train_only()) || (which == Which::kTrainOnly && !d.train_only())) continue;
     for (int f : d.annotated_frames()) keys.emplace_back(d.id, f);
+  }
   std::sort(keys.begin(), keys.end());
   return keys;
 }
@@ -63,20 +68,21 @@ Split make_split(const std::vector<Drive>& drives, const DataConfig& config) {
   const uint64_t seed = static_cast<uint64_t>(static_cast<int64_t>(config.split_seed));
   Split split;
   if (config.split == "frames") {
-    std::vector<ClipKey> keys = all_keys(drives);
+    std::vector<ClipKey> keys = all_keys(drives, Which::kScored);
     shuffle(keys, seed);
     const size_t n_train = train_count(config.train_fraction, keys.size());
     split.train.assign(keys.begin(), keys.begin() + static_cast<long>(n_train));
     split.test.assign(keys.begin() + static_cast<long>(n_train), keys.end());
   } else if (config.split == "drives") {
     std::vector<std::string> ids;
-    for (const auto& d : drives) ids.push_back(d.id);
+    for (const auto& d : drives)
+      if (!d.train_only()) ids.push_back(d.id);
     std::sort(ids.begin(), ids.end());
     std::set<std::string> test;
     if (!config.test_drives.empty()) {
       for (const auto& id : config.test_drives) {
         if (!std::binary_search(ids.begin(), ids.end(), id))
-          throw Error("data.test_drives: drive '" + id + "' is not among the loaded drives");
+          throw Error("data.test_drives: drive '" + id + "' is not among the scored drives (--annotations)");
         test.insert(id);
       }
     } else {
@@ -85,10 +91,12 @@ Split make_split(const std::vector<Drive>& drives, const DataConfig& config) {
       const size_t n_train = std::clamp<size_t>(train_count(config.train_fraction, ids.size()), 1, ids.size() - 1);
       test.insert(ids.begin() + static_cast<long>(n_train), ids.end());
     }
-    for (const auto& key : all_keys(drives)) (test.count(key.first) ? split.test : split.train).push_back(key);
+    for (const auto& key : all_keys(drives, Which::kScored)) (test.count(key.first) ? split.test : split.train).push_back(key);
   } else {
     throw Error("data.split: expected frames or drives, got '" + config.split + "'");
   }
+  const std::vector<ClipKey> extra = all_keys(drives, Which::kTrainOnly);  // data.sources: train
+  split.train.insert(split.train.end(), extra.begin(), extra.end());
   std::sort(split.train.begin(), split.train.end());
   std::sort(split.test.begin(), split.test.end());
   return split;

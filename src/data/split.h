@@ -24,6 +24,7 @@ struct Split {
 //   drives: whole drives. config.test_drives (ids that must exist) are test, the rest train;
 //           when empty, the drive ids are shuffled by the seed and the first
 //           round(train_fraction * D) (at least 1, and at least 1 left for test) are train.
+// Both split only the scored drives; every frame of a train_only drive (data.sources) is train.
 // train_fraction must be in (0, 1).
 Split make_split(const std::vector<Drive>& drives, const DataConfig& config);
 

@@ -96,7 +96,11 @@ struct Drive {
   int num_frames = 0;          // frames of the drive (images, else last annotated frame + 1)
   int image_width = 1242;      // pixels of the original frames
   int image_height = 375;
+  std::string source;          // "" = the scored annotation folder; else a data.sources entry's
+                               // label (its prefix): in training only, never scored
+  double weight = 1.0;         // sample weight of the drive's objects in training
 
+  bool train_only() const { return !source.empty(); }
   std::string image_path(int frame) const;  // raw_dir/image_02/data/%010d.png
   std::vector<int> annotated_frames() const;  // sorted, unique
 };
@@ -118,6 +122,7 @@ struct Clip {
   std::vector<ClipObject> objects;  // every object of the last frame (after the degenerate policy)
   double yaw_rate_deg_s = 0;   // E: yaw rate at the clip's first frame (deg/s, + = left)
   int skipped_degenerate = 0;  // objects dropped by the skip policy
+  double weight = 1.0;         // sample weight of its objects in training (the drive's)
 };
 
 // A clip identified within a dataset: (drive id, end frame).

@@ -118,6 +118,18 @@ Interval bootstrap_drives_ci(int drives, const std::function<double(const std::v
   return interval_of(std::move(stats), options.level);
 }
 
+Interval bootstrap_mean_ci(const std::vector<double>& per_drive, const BootstrapOptions& options) {
+  std::vector<double> values;
+  for (double v : per_drive)
+    if (!std::isnan(v)) values.push_back(v);
+  return bootstrap_drives_ci(static_cast<int>(values.size()), [&](const std::vector<int>& counts) {
+    double sum = 0;
+    int n = 0;
+    for (size_t d = 0; d < values.size(); ++d) sum += counts[d] * values[d], n += counts[d];
+    return sum / n;
+  }, options);
+}
+
 Interval bootstrap_ap_ci(const std::vector<ScoredObject>& objects, const BootstrapOptions& options) {
   const SortedObjects s = sort_objects(objects);
   std::vector<int> weights(s.scores.size());

@@ -26,6 +26,10 @@ struct BootstrapOptions {
 Interval bootstrap_drives_ci(int drives, const std::function<double(const std::vector<int>& counts)>& statistic,
                              const BootstrapOptions& options);
 
+// Percentile interval of the mean of per-drive values (e.g. each drive's AP) over resamples of
+// those drives; NaN values (a drive without an important object) are left out first.
+Interval bootstrap_mean_ci(const std::vector<double>& per_drive, const BootstrapOptions& options);
+
 // Percentile interval of the pooled AP over drive resamples of `objects` (grouped by drive_id).
 Interval bootstrap_ap_ci(const std::vector<ScoredObject>& objects, const BootstrapOptions& options);
 

@@ -65,9 +65,20 @@ Evaluation evaluate(const std::vector<ScoredObject>& objects, double threshold) 
     d.second.push_back(o.label);
   }
   e.overall = compute_metrics(scores, labels, threshold);
-  for (const auto& [drive, sl] : by_drive)
+  double sum = 0;
+  for (const auto& [drive, sl] : by_drive) {
     e.per_drive.emplace_back(drive, compute_metrics(sl.first, sl.second, threshold));
+    const double ap = e.per_drive.back().second.ap;
+    if (!std::isnan(ap)) sum += ap, ++e.ap_drives;
+  }
+  if (e.ap_drives > 0) e.mean_drive_ap = sum / e.ap_drives;
   return e;
+}
+
+std::string mean_drive_ap_text(const Evaluation& evaluation) {
+  std::string text = "mean per-drive AP " + format_percent(evaluation.mean_drive_ap);
+  if (evaluation.mean_drive_ap_ci95.resamples > 0) text += " " + format_interval(evaluation.mean_drive_ap_ci95);
+  return text + " over " + std::to_string(evaluation.ap_drives) + " drives";
 }
 
 std::string scores_csv(const std::vector<ScoredObject>& objects) {
@@ -162,7 +173,7 @@ std::string markdown_report(const Evaluation& evaluation, const ReportInfo& info
      << evaluation.threshold << "\n";
   md << "- AP " << format_percent(m.ap) << ", 95 % CI " << format_interval(evaluation.ap_ci95)
      << " (percentile bootstrap over the " << evaluation.per_drive.size() << " drives, "
-     << evaluation.ap_ci95.resamples << " resamples)\n\n";
+     << evaluation.ap_ci95.resamples << " resamples); " << mean_drive_ap_text(evaluation) << "\n\n";
 
   md << "## Against the paper (Table 2, " << column << " columns)\n\n";
   std::vector<std::vector<std::string>> rows;

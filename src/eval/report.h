@@ -36,7 +36,16 @@ struct Evaluation {
                                                            // overall.ap (eval/bootstrap.h)
   std::vector<std::pair<std::string, Metrics>> per_drive;  // sorted by drive id
   std::vector<RuleMetrics> per_rule;                       // synthetic sets with rule side files
+  // The mean of the per-drive APs over the drives with an important object (pooled AP is
+  // dominated by the drive with the most of them; this weighs every drive alike), with its
+  // drive-bootstrap 95 % CI (resampling those drives).
+  double mean_drive_ap = std::nan("");
+  int ap_drives = 0;                                       // drives it is the mean over
+  Interval mean_drive_ap_ci95{std::nan(""), std::nan(""), 0};
 };
+
+// "mean per-drive AP 52.1 [40.2, 63.0] over 12 drives" (the interval when it was computed).
+std::string mean_drive_ap_text(const Evaluation& evaluation);
 
 // "[lo, hi]" in percent, or "n/a".
 std::string format_interval(const Interval& ci, int digits = 1);

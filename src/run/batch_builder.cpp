@@ -35,7 +35,7 @@ void TrainBatch::to(torch::Device device) {
   for (torch::Tensor* t : {&in.frames, &in.flows, &in.semantic, &in.frame_maps, &in.flow_maps,
                            &in.semantic_maps, &in.boxes, &in.valid, &in.box_features, &in.lanes,
                            &in.lane_valid, &in.yaw_rate, &in.speed, &in.future_yaw_rate,
-                           &in.future_speed, &labels})
+                           &in.future_speed, &labels, &weights})
     move(*t);
 }
 
@@ -144,12 +144,14 @@ TrainBatch BatchBuilder::build(const std::vector<const data::Clip*>& clips,
   auto boxes = torch::zeros({b, n, t, 4});
   auto valid = torch::zeros({b, n}, torch::kBool);
   auto labels = torch::zeros({b, n});
+  auto weights = torch::zeros({b, n});
   auto lanes = torch::zeros({b, lanes_, lane_points_, 2});
   auto lane_valid = torch::zeros({b, lanes_}, torch::kBool);
   auto yaw = torch::zeros({b});
   auto boxes_a = boxes.accessor<float, 4>();
   auto valid_a = valid.accessor<bool, 2>();
   auto labels_a = labels.accessor<float, 2>();
+  auto weights_a = weights.accessor<float, 2>();
   auto lanes_a = lanes.accessor<float, 4>();
   auto lane_valid_a = lane_valid.accessor<bool, 2>();
   auto yaw_a = yaw.accessor<float, 1>();
@@ -181,6 +183,7 @@ TrainBatch BatchBuilder::build(const std::vector<const data::Clip*>& clips,
       }
       valid_a[i][j] = true;
       labels_a[i][j] = o.label ? 1.0f : 0.0f;
+      weights_a[i][j] = static_cast<float>(clip.weight);
       out.objects[i].push_back({clip.drive_id, clip.end_frame, o.obj_id, o.label});
     }
     yaw_a[i] = static_cast<float>(clip.yaw_rate_deg_s);
@@ -215,6 +218,7 @@ TrainBatch BatchBuilder::build(const std::vector<const data::Clip*>& clips,
   out.inputs.future_yaw_rate = future_yaw;
   out.inputs.future_speed = future_speed;
   out.labels = labels;
+  out.weights = weights;
   if (box_features_ > 0) out.inputs.box_features = box_features(clips, n);
 
   if (images.frames) {

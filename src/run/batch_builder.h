@@ -35,6 +35,7 @@ struct ObjectRef {
 struct TrainBatch {
   model::ClipBatch inputs;
   torch::Tensor labels;                         // [B, N] float 0/1, 0 at padding
+  torch::Tensor weights;                        // [B, N] float sample weight (the clip's), 0 at padding
   std::vector<std::vector<ObjectRef>> objects;  // [B][n_b]: the real objects in slot order
   int64_t num_objects() const;                  // real objects in the batch
   void to(torch::Device device);                // moves every tensor (a no-op where it already is)

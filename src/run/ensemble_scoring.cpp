@@ -53,6 +53,8 @@ ExperimentConfig member_config(const ExperimentConfig& ensemble, size_t k) {
   member.data = ensemble.data;
   member.eval = ensemble.eval;
   member.train.seed = ensemble.train.seed;
+  if (!ensemble.train.init_from.empty() && !is_box_baseline(member.model) && !is_ensemble(member.model))
+    member.train.init_from = ensemble.train.init_from;  // the network members start from it
   return member;
 }
 

@@ -36,6 +36,9 @@ std::unique_ptr<baselines::BoxModel> fit_learner(const ExperimentConfig& config,
 
 TrainResult fit_box_baseline(const ExperimentConfig& config, const TrainRequest& request,
                              const TrainHooks& hooks) {
+  if (!config.train.init_from.empty())
+    throw Error("train.init_from: a box-level baseline (model.kind " + config.model.kind +
+                ") has no network weights to start from; only network runs take it");
   const std::string config_yaml = to_yaml(config);
   check_run_folder(request.run_dir, config, config_yaml, request.resume);
   const bool reuse = request.resume && file_exists(run::box_model_path(request.run_dir));

@@ -39,6 +39,10 @@ struct TrainConfig {
   int checkpoint_every = 50;       // also checkpoint every this many steps within an epoch (0: off)
   int eval_every = 1;              // evaluate the test split every this many epochs (0: only last)
   int seed = 0;                    // seeds weights and clip order
+  std::string init_from;           // a network run folder (e.g. trained on `toi synth` drives):
+                                   // its checkpoint's weights start a fresh run of the same
+                                   // model config (pre-training, then fine-tuning); the box
+                                   // feature statistics are fitted again on this run's data
   int threads = 2;                 // intra-op threads of LibTorch (of each rank)
   DistributedConfig distributed;   // data-parallel ranks (WORLD_SIZE / --nproc)
 
@@ -62,6 +66,9 @@ struct TrainConfig {
     v.field("checkpoint_every", checkpoint_every, "checkpoint every this many steps within an epoch (0 = only per epoch)");
     v.field("eval_every", eval_every, "evaluate the test split every this many epochs (0 = only after the last)");
     v.field("seed", seed, "seed of weights and clip order");
+    v.field("init_from", init_from,
+            "start from the weights of this network run's checkpoint (same model config; e.g. pre-trained on "
+            "toi synth drives), box feature statistics refitted on this run's data");
     v.field("threads", threads, "LibTorch intra-op threads (of each rank)");
     v.section("distributed", distributed);
   }

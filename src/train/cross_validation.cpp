@@ -126,6 +126,9 @@ std::string cv_json(const CvResult& r, const CvRequest& request, const Experimen
   j["drives"] = r.pooled.per_drive.size();
   nlohmann::ordered_json pooled = metrics_json(r.pooled.overall);
   pooled["ap_ci95"] = {r.pooled.ap_ci95.lo, r.pooled.ap_ci95.hi};
+  pooled["mean_drive_ap"] = r.pooled.mean_drive_ap;
+  pooled["mean_drive_ap_ci95"] = {r.pooled.mean_drive_ap_ci95.lo, r.pooled.mean_drive_ap_ci95.hi};
+  pooled["ap_drives"] = r.pooled.ap_drives;
   j["pooled"] = pooled;
   j["bootstrap_resamples"] = r.resamples;
   j["mean_ap"] = r.mean_ap;
@@ -212,6 +215,7 @@ std::string cv_markdown(const CvResult& r, const CvRequest& request, const Exper
      << eval::format_interval(r.pooled.ap_ci95) << " (percentile bootstrap resampling drives, "
      << r.resamples << " resamples); F1 " << eval::format_percent(p.f1) << ", Acc "
      << eval::format_percent(p.accuracy) << "\n"
+     << "- " << eval::mean_drive_ap_text(r.pooled) << " (each drive's AP pooled over the seeds)\n"
      << "- fold AP mean " << eval::format_percent(r.mean_ap) << " +- "
      << eval::format_percent(r.std_ap) << " (sample std over " << r.runs.size()
      << " fold runs)\n\n";

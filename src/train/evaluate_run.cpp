@@ -80,6 +80,9 @@ std::string evaluation_json(const eval::Evaluation& e, const std::string& split)
   nlohmann::ordered_json j = metrics_json(e.overall);
   j["ap_ci95"] = {e.ap_ci95.lo, e.ap_ci95.hi};  // NaN -> null
   j["ci_resamples"] = e.ap_ci95.resamples;
+  j["mean_drive_ap"] = e.mean_drive_ap;
+  j["mean_drive_ap_ci95"] = {e.mean_drive_ap_ci95.lo, e.mean_drive_ap_ci95.hi};
+  j["ap_drives"] = e.ap_drives;
   j["threshold"] = e.threshold;
   j["split"] = split;
   nlohmann::ordered_json per;
@@ -284,6 +287,9 @@ eval::Evaluation evaluate_objects(const std::vector<eval::ScoredObject>& objects
     options.resamples = config.bootstrap;
     options.seed = static_cast<uint64_t>(config.bootstrap_seed);
     e.ap_ci95 = eval::bootstrap_ap_ci(objects, options);
+    std::vector<double> drive_aps;
+    for (const auto& [id, m] : e.per_drive) drive_aps.push_back(m.ap);
+    e.mean_drive_ap_ci95 = eval::bootstrap_mean_ci(drive_aps, options);
   }
   return e;
 }

@@ -36,9 +36,11 @@ torch::Tensor focal_terms(const torch::Tensor& logits, const torch::Tensor& labe
 
 LossTerms importance_loss(const torch::Tensor& logits, const torch::Tensor& labels,
                           const torch::Tensor& valid, double focal_gamma, double focal_alpha,
-                          int64_t normaliser) {
+                          int64_t normaliser, const torch::Tensor& weights) {
   if (valid.sizes() != labels.sizes())
     throw Error("train::loss", 0, "valid must be [B, N] matching the labels");
+  if (weights.defined() && weights.sizes() != labels.sizes())
+    throw Error("train::loss", 0, "weights must be [B, N] matching the labels");
   const auto mask = valid.to(torch::kBool);
   const auto zero = torch::zeros({}, logits.options());
   LossTerms out;
@@ -48,10 +50,12 @@ LossTerms importance_loss(const torch::Tensor& logits, const torch::Tensor& labe
   // padding contributes exactly 0 and gets a zero gradient, even when the model leaves garbage
   // (inf, NaN) there.
   const auto safe = torch::where(mask.unsqueeze(-1), logits, zero);
-  out.bce = torch::where(mask, bce_terms(safe, labels), zero).sum() / double(denom);
-  out.focal =
-      torch::where(mask, focal_terms(safe, labels, focal_gamma, focal_alpha), zero).sum() /
-      double(denom);
+  auto weighted = [&](const torch::Tensor& terms) {
+    const auto kept = torch::where(mask, terms, zero);
+    return (weights.defined() ? kept * weights.to(kept.scalar_type()) : kept).sum() / double(denom);
+  };
+  out.bce = weighted(bce_terms(safe, labels));
+  out.focal = weighted(focal_terms(safe, labels, focal_gamma, focal_alpha));
   out.total = out.bce + out.focal;
   return out;
 }

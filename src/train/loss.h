@@ -22,10 +22,12 @@ struct LossTerms {
 // logits: [B, N, 2] OIE pre-softmax outputs; labels: [B, N] (any dtype, 0/1); valid: [B, N] bool.
 // With no valid object the terms are 0 (and carry a zero gradient). `normaliser` > 0 averages
 // over that many objects instead of the batch's own (a data-parallel rank passes the global
-// batch's count, so that the ranks' losses sum to the global batch's mean).
+// batch's count, so that the ranks' losses sum to the global batch's mean). `weights` [B, N]
+// (when defined): each object's terms times its sample weight (data.sources' weight), still
+// divided by the object count, so that weight 1 everywhere is the unweighted loss.
 LossTerms importance_loss(const torch::Tensor& logits, const torch::Tensor& labels,
                           const torch::Tensor& valid, double focal_gamma, double focal_alpha,
-                          int64_t normaliser = 0);
+                          int64_t normaliser = 0, const torch::Tensor& weights = {});
 
 // Elementwise terms, for tests and diagnostics: [B, N] each, padding included.
 torch::Tensor bce_terms(const torch::Tensor& logits, const torch::Tensor& labels);

@@ -42,7 +42,7 @@ std::vector<data::Clip> clips_of(const std::vector<data::Drive>& drives,
 RunData load_run_data(const ExperimentConfig& config, const DataSources& sources,
                       const std::string& split_file) {
   RunData run;
-  run.drives = data::load_drives(sources.annotations_dir, sources.raw_dir, config.data);
+  run.drives = data::load_sources(sources.annotations_dir, sources.raw_dir, config.data);
   if (run.drives.empty())
     throw Error(sources.annotations_dir, 0, "no drives found (expected annotation files)");
   data::DataConfig data_config = config.data;

@@ -27,7 +27,7 @@ struct RunData {
   int64_t empty_clips = 0;              // clips dropped for having no object
 };
 
-// Loads the drives, computes the split (or reads `split_file` when not empty) and builds the
+// Loads the drives (data::load_sources: --annotations and data.sources), computes the split (or reads `split_file` when not empty) and builds the
 // clips. Throws toi::Error when a split key names a drive or frame that was not loaded.
 RunData load_run_data(const ExperimentConfig& config, const DataSources& sources,
                       const std::string& split_file = "");

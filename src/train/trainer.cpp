@@ -279,12 +279,12 @@ LossTerms training_loss(const model::ModelOutput& output, const run::TrainBatch&
                         const TrainConfig& tc, int64_t normaliser) {
   if (!output.member_logits.defined())
     return importance_loss(output.logits, batch.labels, batch.inputs.valid, tc.focal_gamma,
-                           tc.focal_alpha, normaliser);
+                           tc.focal_alpha, normaliser, batch.weights);
   LossTerms sum;
   const int64_t k = output.member_logits.size(0);
   for (int64_t m = 0; m < k; ++m) {
     LossTerms t = importance_loss(output.member_logits[m], batch.labels, batch.inputs.valid,
-                                  tc.focal_gamma, tc.focal_alpha, normaliser);
+                                  tc.focal_gamma, tc.focal_alpha, normaliser, batch.weights);
     sum.total = m == 0 ? t.total : sum.total + t.total;
     sum.bce = m == 0 ? t.bce : sum.bce + t.bce;
     sum.focal = m == 0 ? t.focal : sum.focal + t.focal;
@@ -294,6 +294,20 @@ LossTerms training_loss(const model::ModelOutput& output, const run::TrainBatch&
   sum.bce = sum.bce / k;
   sum.focal = sum.focal / k;
   return sum;
+}
+
+// train.init_from: the weights of another run's checkpoint (strict: the same architecture), as a
+// fresh run's start; its optimiser state and schedule are not taken.
+void start_from_run(model::ImportanceNet& net, const std::string& run_dir) {
+  const std::string ckpt = run::checkpoint_path(run_dir);
+  if (!file_exists(ckpt))
+    throw Error(ckpt, 0, "train.init_from: expected a network run folder with a checkpoint.pt");
+  try {
+    model::load_checkpoint(ckpt, *net);
+  } catch (const Error& e) {
+    throw Error(ckpt, 0, std::string("train.init_from: the run's network differs from this config's: ") + e.what());
+  }
+  spdlog::info("train: starting from the weights of {}", ckpt);
 }
 
 // The hand-feature normalisation of the network (model.box_features) from every training object.
@@ -569,6 +583,7 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
 
   torch::manual_seed(static_cast<uint64_t>(tc.seed));
   model::ImportanceNet net(config.model);
+  if (!request.resume && !tc.init_from.empty()) start_from_run(net, tc.init_from);
   net->to(device);
   const bool frozen = tc.backbone_mode == "frozen";
   if (tc.autocast == "bf16" && (!frozen || !model::cpu_has_bf16_kernels()))

@@ -27,6 +27,25 @@ TEST(Logistic, LearnsASeparableRule) {
   for (double v : s) EXPECT_TRUE(v > 0 && v < 1);
 }
 
+TEST(Logistic, SampleWeightsEqualDuplicatedRows) {
+  const auto pair = test::weighted_pair(150, 4);
+  auto weighted = make_logreg_model(BaselineConfig{}), doubled = make_logreg_model(BaselineConfig{});
+  weighted->fit(pair.weighted);
+  doubled->fit(pair.doubled);
+  auto unweighted_table = pair.weighted;
+  unweighted_table.weights.clear();
+  auto unweighted = make_logreg_model(BaselineConfig{});
+  unweighted->fit(unweighted_table);
+  // Standardisation is unweighted, so compare the scores, not the coefficients, on rows whose
+  // scaling both fits share: the weighted table's own rows (duplicates leave mean and sd close).
+  const auto a = weighted->score(pair.weighted), b = unweighted->score(pair.weighted);
+  double moved = 0;
+  for (size_t i = 0; i < a.size(); ++i) moved = std::max(moved, std::abs(a[i] - b[i]));
+  EXPECT_GT(moved, 1e-4);  // the weights matter
+  const auto c = doubled->score(pair.weighted);
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], c[i], 0.02) << i;
+}
+
 TEST(Logistic, MeanPredictionEqualsTheBaseRate) {
   // At the optimum dF/db = C sum (p_i - y_i) = 0 (the intercept is not regularised).
   const FeatureTable train = test::threshold_table(150, 3);

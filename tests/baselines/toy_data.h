@@ -53,6 +53,26 @@ inline FeatureTable threshold_table(int rows, uint64_t seed) {
   return t;
 }
 
+// `rows` rows whose label is cx + noise > 0.5 (not separable), and the same table as a weighted
+// one: every third row of `noisy` weighted 2 against `doubled`, which holds that row twice. A
+// weighted fit must equal the fit on the duplicated rows.
+struct WeightedPair {
+  FeatureTable weighted, doubled;
+};
+inline WeightedPair weighted_pair(int rows, uint64_t seed) {
+  WeightedPair p{empty_table(), empty_table()};
+  ToyRandom r(seed);
+  for (int i = 0; i < rows; ++i) {
+    const float cx = r.next(), cy = r.next();
+    const int label = cx + 0.6f * (r.next() - 0.5f) > 0.5f ? 1 : 0;
+    const int copies = i % 3 == 0 ? 2 : 1;
+    add_row(p.weighted, {{"cx", cx}, {"cy", cy}}, label);
+    p.weighted.weights.push_back(static_cast<float>(copies));
+    for (int c = 0; c < copies; ++c) add_row(p.doubled, {{"cx", cx}, {"cy", cy}}, label);
+  }
+  return p;
+}
+
 inline data::ClipObject track(int id, std::vector<data::Box> boxes, std::vector<bool> observed,
                               int label = 0) {
   data::ClipObject o;

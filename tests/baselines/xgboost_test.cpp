@@ -29,6 +29,27 @@ TEST(Xgboost, LearnsAThresholdOnOneFeature) {
   for (double v : s) EXPECT_TRUE(v > 0 && v < 1);
 }
 
+TEST(Xgboost, SampleWeightsEqualDuplicatedRows) {
+  BaselineConfig config = small_xgb();
+  config.xgb_depth = 3;
+  config.xgb_subsample = 1.0;  // row sampling would draw from 200 rows on one side, 267 on the other
+  const auto pair = test::weighted_pair(200, 6);
+  XgboostModel weighted(config), doubled(config), plain(config);
+  weighted.fit(pair.weighted);
+  doubled.fit(pair.doubled);
+  auto unweighted = pair.weighted;
+  unweighted.weights.clear();
+  plain.fit(unweighted);
+  const auto a = weighted.score(pair.weighted), b = doubled.score(pair.weighted), c = plain.score(pair.weighted);
+  double same = 0, moved = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    same = std::max(same, std::abs(a[i] - b[i]));
+    moved = std::max(moved, std::abs(a[i] - c[i]));
+  }
+  EXPECT_LT(same, 1e-5);
+  EXPECT_GT(moved, 1e-3);
+}
+
 TEST(Xgboost, SaveJsonLoadReproducesTheScoresExactly) {
   BaselineConfig config = small_xgb();
   config.xgb_subsample = 0.8;

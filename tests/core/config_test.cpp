@@ -76,4 +76,54 @@ TEST(Config, UnknownYamlKeyNamesFileAndLine) {
   EXPECT_THROW(load_config(dir / "bad2.yaml"), Error);
 }
 
+// data.sources: a YAML list of mappings (dirs relative to the file naming them), written back
+// and read again unchanged; --set edits one element, appends one, or clears the list.
+TEST(Config, ListOfSourcesReadsWritesAndOverrides) {
+  test::TempDir dir;
+  atomic_write(dir / "sub/a.yaml",
+               "data:\n  sources:\n    - dir: ../ohnbar\n      format: ohnbar\n      weight: 0.5\n"
+               "    - {dir: /abs/toi2, prefix: b-}\n");
+  ExperimentConfig c = load_config(dir / "sub/a.yaml");
+  ASSERT_EQ(c.data.sources.size(), 2u);
+  EXPECT_EQ(c.data.sources[0].dir, std::filesystem::absolute(dir / "ohnbar").lexically_normal().string());
+  EXPECT_EQ(c.data.sources[0].format, "ohnbar");
+  EXPECT_DOUBLE_EQ(c.data.sources[0].weight, 0.5);
+  EXPECT_EQ(c.data.sources[0].ohnbar_important_rank, 2);
+  EXPECT_EQ(c.data.sources[1].dir, "/abs/toi2");
+  EXPECT_EQ(c.data.sources[1].prefix, "b-");
+
+  atomic_write(dir / "written.yaml", to_yaml(c));
+  ExperimentConfig again = load_config(dir / "written.yaml");
+  EXPECT_EQ(to_yaml(again), to_yaml(c));
+  ExperimentConfig none;
+  atomic_write(dir / "none.yaml", to_yaml(none));
+  EXPECT_TRUE(load_config(dir / "none.yaml").data.sources.empty());
+
+  apply_override(c, "data.sources[0].ohnbar_important_rank=1");
+  apply_override(c, "data.sources[2].dir=/x");
+  EXPECT_EQ(c.data.sources[0].ohnbar_important_rank, 1);
+  ASSERT_EQ(c.data.sources.size(), 3u);
+  EXPECT_EQ(c.data.sources[2].dir, "/x");
+  EXPECT_EQ(c.data.sources[2].format, "toi");
+  EXPECT_THROW(apply_override(c, "data.sources[5].dir=/y"), Error);      // not the next index
+  EXPECT_THROW(apply_override(c, "data.sources[0].colour=red"), Error);  // no such key
+  EXPECT_THROW(apply_override(c, "data.sources[0].format=csv"), Error);  // bad choice
+  apply_override(c, "data.sources=[{dir: /z, format: ohnbar}]");
+  ASSERT_EQ(c.data.sources.size(), 1u);
+  EXPECT_EQ(c.data.sources[0].format, "ohnbar");
+  apply_override(c, "data.sources=");
+  EXPECT_TRUE(c.data.sources.empty());
+
+  atomic_write(dir / "bad.yaml", "data:\n  sources:\n    - dir: x\n      formatt: toi\n");
+  try {
+    load_config(dir / "bad.yaml");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.yaml:4"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("data.sources[0].formatt"), std::string::npos) << e.what();
+  }
+  atomic_write(dir / "bad2.yaml", "data:\n  sources: [x]\n");
+  EXPECT_THROW(load_config(dir / "bad2.yaml"), Error);
+}
+
 }  // namespace toi

@@ -322,6 +322,56 @@ TEST(LoadDrives, ReadsOhnBarSubjects) {
   EXPECT_EQ(load_drives(dir.str(), "", c)[1].rows[0].label, 1);
 }
 
+// data.sources: more folders beside the scored one, prefixed, weighted, in training only; the
+// bad cases (no folder, a weight <= 0, a shared id) are errors naming the entry.
+TEST(LoadSources, AddsPrefixedWeightedTrainOnlyDrives) {
+  test::TempDir dir;
+  test::write_bytes(dir / "ann/0001.txt", "0 1 10 10 50 50 1\n");
+  test::write_bytes(dir / "ann/0002.txt", "0 1 10 10 50 50 0\n");
+  test::write_bytes(dir / "ob/S1/2011_09_26_drive_0001_sync.txt", "0 1 10 20 30 40 1\n");
+  DataConfig c;
+  c.drives = {"0002"};  // applies to the scored folder only
+  SourceConfig ob;
+  ob.dir = dir / "ob";
+  ob.format = "ohnbar";
+  ob.weight = 0.25;
+  c.sources = {ob};
+  auto drives = load_sources(dir / "ann", "", c);
+  ASSERT_EQ(drives.size(), 2u);
+  EXPECT_EQ(drives[0].id, "0002");
+  EXPECT_FALSE(drives[0].train_only());
+  EXPECT_EQ(drives[1].id, "ohnbar-0001");
+  EXPECT_TRUE(drives[1].train_only());
+  EXPECT_DOUBLE_EQ(drives[1].weight, 0.25);
+  EXPECT_DOUBLE_EQ(build_clips(drives[1], c).at(0).weight, 0.25);
+  EXPECT_DOUBLE_EQ(build_clips(drives[0], c).at(0).weight, 1.0);
+
+  auto message = [&](DataConfig bad) {
+    try {
+      load_sources(dir / "ann", "", bad);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  DataConfig shared = c;
+  shared.drives.clear();
+  shared.sources[0] = SourceConfig{};
+  shared.sources[0].dir = dir / "ann";
+  EXPECT_EQ(message(shared), "");  // the same folder again: the default prefix "toi-" keeps it apart
+  test::write_bytes(dir / "ann2/01.txt", "0 1 10 10 50 50 0\n");
+  shared.sources[0].dir = dir / "ann2";
+  shared.sources[0].prefix = "00";  // "00" + "01" is a scored drive's id
+  EXPECT_NE(message(shared).find("drive id '0001' is also a drive of"), std::string::npos) << message(shared);
+  DataConfig missing = c;
+  missing.sources[0].dir = dir / "nowhere";
+  EXPECT_NE(message(missing).find("data.sources[0]"), std::string::npos);
+  EXPECT_NE(message(missing).find("does not exist"), std::string::npos);
+  DataConfig weightless = c;
+  weightless.sources[0].weight = 0;
+  EXPECT_NE(message(weightless).find("weight > 0"), std::string::npos);
+}
+
 // The defaults (pchip, rank <= 2) on the same files. Track 1 of 0005: S1 ranks 1 then 2 at
 // frames 0, 10 (1 + f/10: 1 on f 0..4, 2 on f 5..10, 1.5 rounding up); S2 1 then 3 (1 + f/5:
 // 1 on f 0..2, 2 on 3..7, 3 on 8..10). Median rounded up: f 0..2 -> 1; 3..4 {1,2} -> 2;

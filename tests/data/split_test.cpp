@@ -118,6 +118,28 @@ TEST(MakeSplit, DriveSplitKeepsEachDriveOnOneSide) {
   EXPECT_THROW(make_split(drives_with(1, 5), c), Error);
 }
 
+// Drives of data.sources (train_only) are never split: every frame of theirs is train, and the
+// scored drives split exactly as without them.
+TEST(MakeSplit, TrainOnlyDrivesAreAlwaysTrain) {
+  auto drives = drives_with(6, 10);
+  auto extra = drives_with(2, 5);
+  for (auto& d : extra) d.id = "ohnbar-" + d.id, d.source = "ohnbar-";
+  auto all = drives;
+  all.insert(all.end(), extra.begin(), extra.end());
+  for (const std::string kind : {"frames", "drives"}) {
+    DataConfig c;
+    c.split = kind;
+    const Split alone = make_split(drives, c), with = make_split(all, c);
+    EXPECT_EQ(with.test, alone.test) << kind;
+    EXPECT_EQ(with.train.size(), alone.train.size() + 10) << kind;
+    for (const auto& k : with.test) EXPECT_EQ(k.first.rfind("ohnbar-", 0), std::string::npos);
+  }
+  DataConfig c;
+  c.split = "drives";
+  c.test_drives = {"ohnbar-0000"};
+  EXPECT_THROW(make_split(all, c), Error);
+}
+
 TEST(MakeSplit, RefusesBadConfig) {
   auto drives = drives_with(3, 5);
   DataConfig c;

@@ -6,6 +6,8 @@
 
 #include <cmath>
 
+#include "core/error.h"
+
 namespace toi::train {
 namespace {
 
@@ -59,6 +61,20 @@ TEST(Loss, MeanOverValidObjectsOnly) {
   EXPECT_TRUE(torch::isfinite(grad).all().item<bool>());
   EXPECT_EQ(grad[0][2].abs().sum().item<double>(), 0.0);
   EXPECT_GT(grad[0][0].abs().sum().item<double>(), 0.0);
+}
+
+// Sample weights scale each object's terms; the divisor stays the object count, so weights of 1
+// are the unweighted loss.
+TEST(Loss, SampleWeightsScaleTermsNotTheCount) {
+  const auto logits = logits_for({0.0, std::log(3.0)});
+  const auto labels = labels_of({1, 0});
+  const auto valid = torch::tensor({true, true}).unsqueeze(0);
+  const auto plain = importance_loss(logits, labels, valid, 2.0, 0.25);
+  const auto ones = importance_loss(logits, labels, valid, 2.0, 0.25, 0, torch::ones({1, 2}));
+  EXPECT_NEAR(ones.total.item<double>(), plain.total.item<double>(), 1e-12);
+  const auto w = importance_loss(logits, labels, valid, 2.0, 0.25, 0, torch::tensor({0.5, 2.0}).unsqueeze(0));
+  EXPECT_NEAR(w.bce.item<double>(), (0.5 * std::log(2.0) + 2.0 * std::log(4.0)) / 2.0, 1e-6);
+  EXPECT_THROW(importance_loss(logits, labels, valid, 2.0, 0.25, 0, torch::ones({1, 3})), Error);
 }
 
 TEST(Loss, NoValidObjectIsZero) {

@@ -87,6 +87,37 @@ TEST(Trainer, WritesRunFolderAndIsDeterministic) {
   EXPECT_THROW(run_training(config, request_for(tmp, "a"), quiet()), Error);
 }
 
+// train.init_from: a fresh run starts from another run's weights (its first epoch's loss then far
+// below a fresh start's); another architecture, a folder without a checkpoint and a box-level
+// baseline are refused.
+TEST(Trainer, InitFromStartsAtTheRunsWeights) {
+  test::TempDir tmp;
+  test::write_toi_annotations(tmp / "ann", 2, 10);
+  ExperimentConfig config = test::tiny_image_free_config();
+  config.train.optimizer = "adamw";  // learns the toy rule within a few epochs
+  config.train.epochs = 6;
+  const auto pre = run_training(config, request_for(tmp, "pre"), quiet());
+  config.train.epochs = 1;
+  const auto fresh = run_training(config, request_for(tmp, "fresh"), quiet());
+  config.train.init_from = tmp / "pre";
+  const auto tuned = run_training(config, request_for(tmp, "tuned"), quiet());
+  EXPECT_LT(tuned.history[0].train_loss, 0.8 * fresh.history[0].train_loss);
+
+  config.model.hidden = 16;
+  try {
+    run_training(config, request_for(tmp, "other"), quiet());
+    FAIL() << "expected another architecture to be refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("train.init_from"), std::string::npos) << e.what();
+  }
+  config = test::tiny_image_free_config();
+  config.train.init_from = tmp / "nowhere";
+  EXPECT_THROW(run_training(config, request_for(tmp, "none"), quiet()), Error);
+  config.model.kind = "logreg";
+  config.train.init_from = tmp / "pre";
+  EXPECT_THROW(run_training(config, request_for(tmp, "logreg"), quiet()), Error);
+}
+
 TEST(Trainer, ResumeRefusesAnotherConfig) {
   test::TempDir tmp;
   test::write_toi_annotations(tmp / "ann", 2, 6);

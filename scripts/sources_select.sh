@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# Nested by-drive cross-validation of the image-free candidates with and without Ohn-Bar's 8
+# drives as a training-only source (docs/training.md "More sources"). Folds are drawn from the
+# 14 shared TOI drives only; the Ohn-Bar drives are in every training set and never scored.
+# For each training seed S:
+#   OUT/nested-sS   toi cv --select over the candidates below (7 outer folds, 4 inner)
+#   OUT/xgb-sS      plain CV of XGBoost alone (configs/baselines/xgboost.yaml), TOI drives only,
+#                   paired with the nested run
+#   OUT/xgb-ob-sS   the same with the Ohn-Bar source, paired with the nested run
+# Every run is resumed by `toi cv` itself: rerunning with the same OUT trains only what is
+# missing. Seeds run side by side (one thread each).
+#
+#   scripts/sources_select.sh [--toi BUILD/apps/toi/toi] [--data ../shared/data] [--out DIR]
+#                             [--seeds "0 1"] (default 0)
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+TOI="$ROOT/build/apps/toi/toi"
+DATA="$ROOT/../shared/data"
+OUT="${TMPDIR:-/tmp}/toi_sources_select"
+SEEDS="0"
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --toi) TOI="$2"; shift 2 ;;
+    --data) DATA="$2"; shift 2 ;;
+    --out) OUT="$2"; shift 2 ;;
+    --seeds) SEEDS="$2"; shift 2 ;;
+    *) echo "sources_select.sh: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+done
+DATA="$(cd "$DATA" && pwd)"
+TOI_DRIVES="$DATA/toi/annotation"
+OB="data.sources[0].dir=$DATA/ohnbar/annontations,data.sources[0].format=ohnbar"
+# The current default (network + trees, rank mean, smoothed), depth-6 trees smoothed (the best
+# single candidate of the last selection), each without and with Ohn-Bar (rank <= 2, weight 1).
+CANDIDATES=(
+  "$ROOT/configs/image_free/net_xgb.yaml:model.combine=rank_mean"
+  "$ROOT/configs/image_free/net_xgb.yaml:model.combine=rank_mean,$OB"
+  "$ROOT/configs/image_free/xgb.yaml:model.smooth=0.8"
+  "$ROOT/configs/image_free/xgb.yaml:model.smooth=0.8,$OB"
+)
+mkdir -p "$OUT"
+
+one_seed() {
+  local s="$1"
+  "$TOI" cv --annotations "$TOI_DRIVES" --folds 7 --inner-folds 4 --set train.threads=1 \
+    --set train.seed="$s" --out "$OUT/nested-s$s" --select "${CANDIDATES[@]}" >"$OUT/nested-s$s.log" 2>&1
+  "$TOI" cv --config "$ROOT/configs/baselines/xgboost.yaml" --annotations "$TOI_DRIVES" --folds 7 \
+    --set train.threads=1 --set train.seed="$s" --out "$OUT/xgb-s$s" \
+    --paired-with "$OUT/nested-s$s" >"$OUT/xgb-s$s.log" 2>&1
+  "$TOI" cv --config "$ROOT/configs/baselines/xgboost.yaml" --annotations "$TOI_DRIVES" --folds 7 \
+    --set train.threads=1 --set train.seed="$s" --set "data.sources[0].dir=$DATA/ohnbar/annontations" \
+    --set "data.sources[0].format=ohnbar" --out "$OUT/xgb-ob-s$s" \
+    --paired-with "$OUT/nested-s$s" >"$OUT/xgb-ob-s$s.log" 2>&1
+  echo "seed $s done: $OUT/nested-s$s/cv.md"
+}
+
+for s in $SEEDS; do one_seed "$s" & done
+wait
+for s in $SEEDS; do
+  echo "== seed $s"
+  grep -E "^- (pooled|mean per-drive|fold AP)" "$OUT/nested-s$s/cv.md" || true
+  for x in xgb xgb-ob; do
+    echo "-- $x"
+    grep -E "^- (pooled|mean per-drive|paired)" "$OUT/$x-s$s/cv.md" || true
+  done
+done
