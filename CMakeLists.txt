@@ -69,7 +69,7 @@ set(TOI_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Real sa
 include(cmake/ToiHelpers.cmake)
 
 # ---- modules: dependencies run one way ---------------------------------------
-#   core  <- eval (std only)
+#   core  <- eval (std only; nlohmann_json for the score calibration file)
 #   core  <- data <- synth, prep (OpenCV, no LibTorch)
 #   data  <- track (the online tracker: std, core's assignment, data's boxes)
 #   data  <- baselines (box-level baselines: std, nlohmann_json, XGBoost; no LibTorch, no OpenCV)

@@ -276,6 +276,11 @@ void bind_infer(py::module_& m) {
       .def_property_readonly("run_dir", [](const Model& s) { return s.loaded->run_dir; })
       .def_property_readonly("checkpoint", [](const Model& s) { return s.loaded->checkpoint; })
       .def_property_readonly("parameters", &parameter_count, "number of weights (0 for a box-level baseline)")
+      .def_property_readonly(
+          "calibration",
+          [](const Model& s) { return s.loaded->calibration ? s.loaded->calibration->method : std::string("none"); },
+          "the score calibration its scores go through (eval.calibration: none | platt | isotonic;\n"
+          "RUN/score_calibration.json), in predict_drive and StreamingEstimator.push alike")
       .def("__repr__", [](const Model& s) {
         return "<toi.Model " + s.loaded->config.name + " kind=" + s.loaded->config.model.kind +
                (s.loaded->run_dir.empty() ? " random weights>" : " run=" + s.loaded->run_dir + ">");

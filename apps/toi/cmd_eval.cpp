@@ -23,6 +23,14 @@ void print_reasons(const train::EvalRunResult& result) {
   std::cout << result.out_dir << "/reasons.md\n";
 }
 
+// One line on the calibration: the ECE of the scores, and of the model's own before the map.
+std::string calibration_line(const eval::CalibrationReport& c) {
+  std::string line = "ECE " + eval::format_percent(c.ece) + " % (" + std::to_string(c.bins.size()) + " bins)";
+  if (c.method == "none") return line + ", uncalibrated scores (eval.calibration none)";
+  return line + " after the " + c.method + " calibration, " + eval::format_percent(c.ece_uncalibrated) +
+         " % before (AP unchanged)";
+}
+
 }  // namespace
 
 void add_eval_command(CLI::App& app) {
@@ -30,7 +38,8 @@ void add_eval_command(CLI::App& app) {
       "eval",
       "Evaluate a trained run: AP, F1, Acc per drive and overall; writes OUT/report.md (beside "
       "the paper's Table 2), OUT/pr_curve.png, OUT/scores.csv, OUT/metrics.json "
-      "(OUT = RUN/eval for the test split), and with eval.reasons OUT/reasons.{md,json,csv}: each "
+      "(OUT = RUN/eval for the test split), OUT/reliability.png and the ECE (before and after eval.calibration), "
+      "and with eval.reasons OUT/reasons.{md,json,csv}: each "
       "object's top cue or guidance factor, checked against a synthetic set's rules (docs/reasons.md)");
   auto run = std::make_shared<std::string>();
   auto data = std::make_shared<DataOptions>();
@@ -63,13 +72,14 @@ void add_eval_command(CLI::App& app) {
     request.progress = !*quiet && !*json;
     const auto result = train::evaluate_run(config, request);
     if (*json) {
-      std::cout << train::evaluation_json(result.evaluation, *split) << "\n";
+      std::cout << train::evaluation_json(result.evaluation, *split, &result.calibration) << "\n";
       return;
     }
     std::cout << eval::metrics_table(result.evaluation) << "\n"
               << "AP 95 % CI " << eval::format_interval(result.evaluation.ap_ci95)
               << " (bootstrap over " << result.evaluation.per_drive.size() << " drives, "
               << result.evaluation.ap_ci95.resamples << " resamples)\n"
+              << calibration_line(result.calibration) << "\n"
               << result.clips << " clips in " << result.seconds << " s; report "
               << result.out_dir << "/report.md\n";
     print_reasons(result);

@@ -1,6 +1,6 @@
 # eval: metrics (AP, F1, accuracy, PR curve), per-drive evaluation, reports, the paper's tables,
-# the MOTChallenge tracking metrics.
-# Standard library (and core) only.
+# the MOTChallenge tracking metrics, score calibration (Platt, isotonic; ECE, reliability).
+# Standard library and core only, and nlohmann-json (header-only) for the calibration file.
 toi_library(toi_eval SOURCES
   metrics.cpp
   report.cpp
@@ -12,4 +12,5 @@ toi_library(toi_eval SOURCES
   box_matching.cpp
   smoothing.cpp
   reasons.cpp
-  DEPS toi_core)
+  score_calibration.cpp
+  DEPS toi_core nlohmann_json::nlohmann_json)

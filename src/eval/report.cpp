@@ -203,6 +203,7 @@ std::string markdown_report(const Evaluation& evaluation, const ReportInfo& info
      << m.confusion.fp << ", TN " << m.confusion.tn << ", FN " << m.confusion.fn << ".\n\n";
   if (!info.pr_curve_png.empty())
     md << "## Precision-recall curve\n\n![PR curve](" << info.pr_curve_png << ")\n\n";
+  md << info.calibration;
   md << "## Notes\n\n"
         "- AP: area under the precision-recall curve with step interpolation (scikit-learn's "
         "`average_precision_score`): sum over distinct thresholds of (R_k - R_{k-1}) P_k; tied "

@@ -68,6 +68,8 @@ struct ReportInfo {
   std::string model_summary;  // e.g. "image_free, geometry stream" or "paper model"
   std::string pr_curve_png;   // file name relative to the report (empty: none)
   std::string scores_csv;     // file name relative to the report
+  std::string calibration;    // the "Calibration" section (eval/score_calibration.h:
+                              // calibration_markdown), after the PR curve; empty: none
 };
 
 // Markdown: the result beside the paper's Table 2 (TOI: AP 60 / F1 54 / Acc 92; Ohn-Bar: 64 /

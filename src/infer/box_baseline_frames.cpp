@@ -24,14 +24,16 @@ int intention_of(double yaw_rate, double beta) { return yaw_rate > beta ? 1 : ya
 
 std::map<int, FrameResult> box_baseline_frames(const ExperimentConfig& config,
                                                const std::string& run_dir, const data::Drive& drive_in,
-                                               const BoxesFile& boxes) {
+                                               const BoxesFile& boxes,
+                                               const std::optional<eval::ScoreCalibration>& calibration) {
   const data::Drive drive = drive_with_boxes(drive_in, boxes);
   std::vector<data::Clip> clips;
   for (const auto& [frame, list] : boxes.frames)
     if (!list.empty()) clips.push_back(data::build_clip(drive, frame, config.data));
   std::vector<const data::Clip*> pointers;
   for (const auto& c : clips) pointers.push_back(&c);
-  const auto scored = run::score_run_clips(config, run_dir, {drive}, pointers);
+  auto scored = run::score_run_clips_uncalibrated(config, run_dir, {drive}, pointers);
+  run::calibrate_scores(scored, calibration);
   run::RunExplanation reasons;  // infer.reasons, for the kinds that have them (run/explain.h)
   if (config.infer.reasons && run::explain_unsupported(config, run_dir).empty())
     reasons = run::explain_run_clips(config, run_dir, {drive}, pointers);

@@ -174,6 +174,7 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
     out.config = load_config(config_file);
     for (const auto& o : overrides) apply_override(out.config, o);
     out.run_dir = run_dir;
+    out.calibration = run::open_calibration(out.config, run_dir);
     if (run::is_clip_scored(out.config.model)) {
       out.box_baseline = true;
       out.checkpoint = run::trained_state_path(run_dir, out.config.model);
@@ -199,6 +200,7 @@ LoadedModel load_model(const std::string& run_dir, const ExperimentConfig& confi
 std::unique_ptr<StreamingEstimator> make_estimator(const LoadedModel& model) {
   auto estimator = std::make_unique<StreamingEstimator>(model.net, model.config.data, model.config.prep, model.config.infer);
   if (model.cue_reference) estimator->set_cue_reference(*model.cue_reference);
+  if (model.calibration) estimator->set_calibration(*model.calibration);
   return estimator;
 }
 
@@ -283,13 +285,14 @@ PredictInputs open_inputs(const PredictRequest& request, const ExperimentConfig&
 }
 
 // Scores one frame after another: the streaming estimator (each track's score smoothed over its
-// past by model.smooth, in the estimator), or the precomputed results of a clip-scored run (a box-level
-// baseline or an ensemble: run/run_scoring.h, smoothed there).
+// past by model.smooth, then calibrated, in the estimator), or the precomputed results of a
+// clip-scored run (a box-level baseline or an ensemble: run/run_scoring.h, smoothed there, then
+// calibrated). Either way by the run's calibration that load_model opened.
 class FrameScorer {
  public:
   FrameScorer(LoadedModel& model, const data::Drive& drive, const BoxesFile& boxes) : config_(model.config) {
     if (model.box_baseline) {
-      baseline_ = box_baseline_frames(config_, model.run_dir, drive, boxes);
+      baseline_ = box_baseline_frames(config_, model.run_dir, drive, boxes, model.calibration);
       return;
     }
     estimator_ = make_estimator(model);

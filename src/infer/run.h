@@ -7,6 +7,7 @@
 
 #include "config/experiment.h"
 #include "baselines/cues.h"
+#include "eval/score_calibration.h"
 #include "infer/predict.h"
 #include "infer/streaming_estimator.h"
 #include "model/importance_net.h"
@@ -25,15 +26,20 @@ struct LoadedModel {
                               // the boxes, a drive at once (box_baseline_frames.h)
   std::optional<baselines::CueReference> cue_reference;  // RUN/cue_reference.json of a network
                                                          // run that has one (its reasons read it)
+  std::optional<eval::ScoreCalibration> calibration;  // RUN/score_calibration.json when the config's
+                                                      // eval.calibration is not none: maps the final
+                                                      // scores (after model.smooth), every kind
 };
 
-// A streaming estimator of the loaded network, with its cue reference when it has one.
+// A streaming estimator of the loaded network, with its cue reference and its score calibration
+// when it has them.
 std::unique_ptr<StreamingEstimator> make_estimator(const LoadedModel& model);
 
 // run_dir: a `toi train` folder (RUN/config.yaml + RUN/checkpoint.pt, or RUN/model.json for a
 // box-level baseline): its config with
 // `overrides` ("section.key=value") applied, weights loaded strictly. Empty run_dir: `config`
 // as given, weights randomly initialised from train.seed (for tests and benchmarks).
+// The run's score calibration is opened here, once (run/run_scoring.h: open_calibration).
 // Throws toi::Error naming the missing or mismatched file.
 // precision: infer/precision.h (`config` keeps the config's; `auto` picks the fastest the run and
 // CPU support); int8 installs RUN/int8_calibration.json's backbones.

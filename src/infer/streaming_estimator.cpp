@@ -147,6 +147,7 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
     std::vector<double> raw;  // the model's own scores, which the reasons explain
     for (const auto& o : result.objects) raw.push_back(o.score);
     smooth(result);
+    calibrate(result);
     explain_objects(*clip, heads_in, raw, result);
   }
   times_.total_ms = ms_since(start);
@@ -232,6 +233,14 @@ void StreamingEstimator::smooth(FrameResult& result) {
   if (!smoother_) return;
   for (auto& o : result.objects) {
     o.score = static_cast<float>(smoother_->update(history_.id, o.track_id, result.frame, o.score));
+    o.important = o.score >= 0.5f;
+  }
+}
+
+void StreamingEstimator::calibrate(FrameResult& result) {
+  if (!calibration_) return;
+  for (auto& o : result.objects) {
+    o.score = static_cast<float>(calibration_->apply(o.score));
     o.important = o.score >= 0.5f;
   }
 }

@@ -27,6 +27,7 @@
 #include "data/config.h"
 #include "baselines/cues.h"
 #include "data/types.h"
+#include "eval/score_calibration.h"
 #include "infer/boxes_file.h"
 #include "infer/config.h"
 #include "infer/prediction.h"
@@ -69,7 +70,7 @@ class StreamingEstimator {
 
   // Pushes the next frame (frame index = frames pushed so far) and scores its objects; with
   // model.smooth > 0, each track's score is smoothed over its own past (eval/smoothing.h), as
-  // batch scoring does.
+  // batch scoring does, then mapped by the calibration when one is set.
   // Throws toi::Error on a frame of another size than the first, a non-RGB image, a track id
   // used twice, a missing semantic image the model needs.
   FrameResult push(const StreamFrame& frame);
@@ -94,6 +95,10 @@ class StreamingEstimator {
   // reference (RUN/cue_reference.json); a network with guidance needs none. infer.reasons=false:
   // no reasons at all.
   void set_cue_reference(baselines::CueReference reference) { cue_reference_ = std::move(reference); }
+  // The run's score calibration (eval.calibration; infer/run.h opens it): each pushed score,
+  // after model.smooth, is mapped by it, and `important` follows the calibrated score. The
+  // reasons still explain the model's own score.
+  void set_calibration(eval::ScoreCalibration calibration) { calibration_ = std::move(calibration); }
 
  private:
   struct CachedRoi {
@@ -137,6 +142,7 @@ class StreamingEstimator {
                                                           std::vector<std::string>& reasons);
   std::vector<baselines::CueAttribution> cue_shapley(const torch::Tensor& box_features, double yaw_rate_deg_s);
   void smooth(FrameResult& result);  // model.smooth over each track's past
+  void calibrate(FrameResult& result);  // the run's score calibration, when set
 
   model::ImportanceNet net_;
   std::unique_ptr<eval::TrackScoreSmoother> smoother_;  // null when model.smooth = 0
@@ -158,6 +164,7 @@ class StreamingEstimator {
   prep::FrameLanes last_lanes_;
   StageTimes times_;
   std::optional<baselines::CueReference> cue_reference_;
+  std::optional<eval::ScoreCalibration> calibration_;
   baselines::RowScorer row_scorer_;  // the net on box-feature rows (box networks with a reference)
   model::ImportanceNetImpl::HeadParts parts_;  // the last heads() pass's, for the guidance passes
 };

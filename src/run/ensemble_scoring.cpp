@@ -52,6 +52,8 @@ ExperimentConfig member_config(const ExperimentConfig& ensemble, size_t k) {
   ExperimentConfig member = load_config(path);
   member.data = ensemble.data;
   member.eval = ensemble.eval;
+  member.eval.calibration = "none";  // the members' scores are combined as they are; the ensemble's own
+                                     // calibration (eval.calibration) maps the combination
   member.train.seed = ensemble.train.seed;
   return member;
 }

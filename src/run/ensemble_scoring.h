@@ -27,7 +27,8 @@ namespace toi::run {
 void check_ensemble_config(const ExperimentConfig& config);
 
 // The config member k (0-based) trains with: its file (with its own inherit chain), then the
-// ensemble's data and eval sections and train.seed. Throws toi::Error naming the ensemble's
+// ensemble's data and eval sections (with eval.calibration none: the ensemble calibrates the
+// combined score) and train.seed. Throws toi::Error naming the ensemble's
 // members when k is out of range or the file is missing.
 ExperimentConfig member_config(const ExperimentConfig& ensemble, size_t k);
 

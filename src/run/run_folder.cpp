@@ -18,6 +18,7 @@ std::string kind_of_file(const std::string& run_dir, const std::string& path) {
 std::string checkpoint_path(const std::string& run_dir) { return run_dir + "/checkpoint.pt"; }
 std::string box_model_path(const std::string& run_dir) { return run_dir + "/model.json"; }
 std::string ensemble_path(const std::string& run_dir) { return run_dir + "/ensemble.json"; }
+std::string score_calibration_path(const std::string& run_dir) { return run_dir + "/score_calibration.json"; }
 
 std::string member_dir(const std::string& run_dir, size_t k) {
   return run_dir + "/members/" + std::to_string(k + 1);

@@ -3,7 +3,9 @@
 //   importance_net (and the network baselines)  RUN/checkpoint.pt   (model/weights.h)
 //   box-level baselines                         RUN/model.json      (run/box_scoring.h)
 //   ensemble                                    RUN/ensemble.json   (run/ensemble_scoring.h)
-// beside RUN/config.yaml, RUN/split.txt and RUN/metrics.jsonl. Standard library only.
+// beside RUN/config.yaml, RUN/split.txt and RUN/metrics.jsonl; with eval.calibration, also
+// RUN/score_calibration.json (eval/score_calibration.h) and RUN/calibration/, the by-drive CV of
+// the training drives it was fitted on (train/score_calibration_fit.h). Standard library only.
 #include <string>
 
 #include "model/config.h"
@@ -13,6 +15,7 @@ namespace toi::run {
 std::string checkpoint_path(const std::string& run_dir);  // RUN/checkpoint.pt
 std::string box_model_path(const std::string& run_dir);   // RUN/model.json
 std::string ensemble_path(const std::string& run_dir);    // RUN/ensemble.json
+std::string score_calibration_path(const std::string& run_dir);  // RUN/score_calibration.json
 // RUN/members/<k + 1>: the run folder of an ensemble's member k (0-based).
 std::string member_dir(const std::string& run_dir, size_t k);
 

@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/text.h"
 #include "eval/smoothing.h"
 #include "model/importance_net.h"
 #include "model/weights.h"
@@ -80,13 +81,42 @@ std::vector<eval::ScoredObject> score_run_clips_raw(const ExperimentConfig& conf
   return score_network(config, run_dir, drives, clips, options);
 }
 
+std::vector<eval::ScoredObject> score_run_clips_uncalibrated(const ExperimentConfig& config, const std::string& run_dir,
+                                                             const std::vector<data::Drive>& drives,
+                                                             const std::vector<const data::Clip*>& clips,
+                                                             const RunScoringOptions& options) {
+  auto objects = score_run_clips_raw(config, run_dir, drives, clips, options);
+  eval::smooth_track_scores(objects, config.model.smooth);
+  return objects;
+}
+
 std::vector<eval::ScoredObject> score_run_clips(const ExperimentConfig& config, const std::string& run_dir,
                                                 const std::vector<data::Drive>& drives,
                                                 const std::vector<const data::Clip*>& clips,
                                                 const RunScoringOptions& options) {
-  auto objects = score_run_clips_raw(config, run_dir, drives, clips, options);
-  eval::smooth_track_scores(objects, config.model.smooth);
+  const auto calibration = open_calibration(config, run_dir);  // before scoring: a missing file fails fast
+  auto objects = score_run_clips_uncalibrated(config, run_dir, drives, clips, options);
+  calibrate_scores(objects, calibration);
   return objects;
+}
+
+std::optional<eval::ScoreCalibration> open_calibration(const ExperimentConfig& config, const std::string& run_dir) {
+  const std::string& method = config.eval.calibration;
+  if (method == "none") return std::nullopt;
+  const std::string path = score_calibration_path(run_dir);
+  if (!file_exists(path))
+    throw Error(path, 0, "eval.calibration=" + method + " but the run has no score calibration: train it with "
+                         "--set eval.calibration=" + method + ", or evaluate with --set eval.calibration=none");
+  eval::ScoreCalibration calibration = eval::parse_calibration_json(read_file(path), path);
+  if (calibration.method != method)
+    throw Error(path, 0, "holds a " + calibration.method + " calibration, the config says eval.calibration=" + method);
+  return calibration;
+}
+
+void calibrate_scores(std::vector<eval::ScoredObject>& objects,
+                      const std::optional<eval::ScoreCalibration>& calibration) {
+  if (!calibration) return;
+  for (auto& o : objects) o.score = calibration->apply(o.score);
 }
 
 }  // namespace toi::run

@@ -47,12 +47,13 @@ nlohmann::json member_entries(const ExperimentConfig& config, const std::string&
   return members;
 }
 
-// Scores the test clips with the finished ensemble.
+// Scores the test clips with the finished ensemble: its own scores (eval.calibration's map, when
+// asked for, is fitted after training: train/score_calibration_fit.h).
 std::vector<eval::ScoredObject> test_scores(const ExperimentConfig& config, const std::string& run_dir,
                                             const RunData& data) {
   run::RunScoringOptions options;
   options.cache = data.cache.get();
-  return run::score_run_clips(config, run_dir, data.drives, pointers(data.test_clips), options);
+  return run::score_run_clips_uncalibrated(config, run_dir, data.drives, pointers(data.test_clips), options);
 }
 
 }  // namespace

@@ -76,12 +76,18 @@ ExperimentConfig run_config(const std::string& run_dir,
   return config;
 }
 
-std::string evaluation_json(const eval::Evaluation& e, const std::string& split) {
+std::string evaluation_json(const eval::Evaluation& e, const std::string& split,
+                            const eval::CalibrationReport* calibration) {
   nlohmann::ordered_json j = metrics_json(e.overall);
   j["ap_ci95"] = {e.ap_ci95.lo, e.ap_ci95.hi};  // NaN -> null
   j["ci_resamples"] = e.ap_ci95.resamples;
   j["threshold"] = e.threshold;
   j["split"] = split;
+  if (calibration) {
+    j["calibration"] = calibration->method;
+    j["ece"] = calibration->ece;
+    if (calibration->method != "none") j["ece_uncalibrated"] = calibration->ece_uncalibrated;
+  }
   nlohmann::ordered_json per;
   for (const auto& [drive, m] : e.per_drive) per[drive] = metrics_json(m);
   j["per_drive"] = per;
@@ -237,6 +243,17 @@ void write_reasons(const EvalRunResult& result) {
   atomic_write(result.out_dir + "/reasons.csv", csv);
 }
 
+// OUT/reliability.png: the scores given and, when the run is calibrated, the model's own.
+void write_reliability(const ExperimentConfig& config, const EvalRequest& request, const EvalRunResult& result) {
+  const eval::CalibrationReport& c = result.calibration;
+  std::vector<ReliabilitySeries> series;
+  if (c.method != "none") series.push_back({"model's own scores", c.bins_uncalibrated, c.ece_uncalibrated});
+  series.push_back({c.method == "none" ? "model's own scores" : c.method + " calibration", c.bins, c.ece});
+  write_reliability_png(result.out_dir + "/reliability.png", series,
+                        "Reliability, " + config.name + " (" + request.split + "), " +
+                            std::to_string(result.evaluation.overall.objects) + " objects");
+}
+
 void write_eval_outputs(const ExperimentConfig& config, const EvalRequest& request,
                         EvalRunResult& result) {
   result.out_dir = !request.out_dir.empty() ? request.out_dir
@@ -245,7 +262,7 @@ void write_eval_outputs(const ExperimentConfig& config, const EvalRequest& reque
   make_dirs(result.out_dir);
   atomic_write(result.out_dir + "/scores.csv", eval::scores_csv(result.objects));
   atomic_write(result.out_dir + "/metrics.json",
-               evaluation_json(result.evaluation, request.split) + "\n");
+               evaluation_json(result.evaluation, request.split, &result.calibration) + "\n");
   eval::ReportInfo info;
   info.run = request.run_dir;
   info.config_name = config.name;
@@ -269,9 +286,24 @@ void write_eval_outputs(const ExperimentConfig& config, const EvalRequest& reque
                        "Precision-recall, " + std::to_string(result.evaluation.overall.objects) +
                            " objects");
     info.pr_curve_png = "pr_curve.png";
+    write_reliability(config, request, result);
   }
+  info.calibration = eval::calibration_markdown(result.calibration, config.eval.pr_curve ? "reliability.png" : "");
   atomic_write(result.out_dir + "/report.md", eval::markdown_report(result.evaluation, info));
   if (!result.reasons_method.empty()) write_reasons(result);
+}
+
+// ECE and reliability bins of the scores given and of the model's own (before the calibration).
+eval::CalibrationReport calibration_of(const std::string& method, const std::vector<eval::ScoredObject>& objects,
+                                       const std::vector<eval::ScoredObject>& uncalibrated) {
+  std::vector<double> scores, before;
+  std::vector<int> labels;
+  for (size_t i = 0; i < objects.size(); ++i) {
+    scores.push_back(objects[i].score);
+    before.push_back(uncalibrated[i].score);
+    labels.push_back(objects[i].label);
+  }
+  return eval::calibration_report(method, scores, method == "none" ? std::vector<double>{} : before, labels);
 }
 
 }  // namespace
@@ -300,10 +332,14 @@ EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& re
   scoring.cache = d.cache.get();
   scoring.progress = request.progress;
   scoring.label = "eval " + request.split;
-  result.objects = run::score_run_clips(config, request.run_dir, d.drives, pointers(d.clips), scoring);
+  const auto calibration = run::open_calibration(config, request.run_dir);  // once, before scoring
+  const auto uncalibrated = run::score_run_clips_uncalibrated(config, request.run_dir, d.drives, pointers(d.clips), scoring);
+  result.objects = uncalibrated;
+  run::calibrate_scores(result.objects, calibration);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.clips = static_cast<int64_t>(d.clips.size());
   result.evaluation = evaluate_objects(result.objects, config.eval);
+  result.calibration = calibration_of(config.eval.calibration, result.objects, uncalibrated);
   result.rules = object_rules(result.objects, request.sources.annotations_dir);
   if (!result.rules.empty())
     result.evaluation.per_rule =

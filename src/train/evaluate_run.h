@@ -4,6 +4,8 @@
 //   OUT/scores.csv    every object's score (drive,frame,obj_id,label,score)
 //   OUT/metrics.json  overall and per-drive metrics
 //   OUT/pr_curve.png  precision-recall curve with the AP in the legend
+//   OUT/reliability.png  reliability diagram (15 bins), before and after the calibration when the
+//                     run has one (eval.calibration); metrics.json and report.md hold the ECE
 //   OUT/report.md     the result beside the paper's Table 2
 //   OUT/reasons.md, reasons.json, reasons.csv  with eval.reasons, for models of the box features:
 //                     every object's top cue and cue contributions (docs/reasons.md), checked
@@ -16,6 +18,7 @@
 #include "baselines/cues.h"
 #include "eval/reasons.h"
 #include "eval/report.h"
+#include "eval/score_calibration.h"
 #include "train/run_data.h"
 
 namespace toi::train {
@@ -42,6 +45,7 @@ struct EvalRunResult {
   std::vector<std::string> reasons;
   std::vector<baselines::CueAttribution> attributions;  // per object: bias + contributions = logit(raw score)
   eval::ReasonReport reason_report;
+  eval::CalibrationReport calibration;  // ECE and reliability bins of the scores (and before the calibration)
   std::string out_dir;
   double seconds = 0;               // wall time of the scoring
   int64_t clips = 0;                // clips scored
@@ -67,7 +71,10 @@ EvalRunResult evaluate_run(const ExperimentConfig& config, const EvalRequest& re
 std::vector<std::string> object_rules(const std::vector<eval::ScoredObject>& objects, const std::string& annotations_dir);
 
 // metrics.json text: {"ap", "f1", "acc", "precision", "recall", "objects", "positives",
-// "tp", "fp", "tn", "fn", "ap_ci95": [lo, hi], "ci_resamples", "threshold", "split", "per_drive": {id: {...}}, and on synthetic sets "per_rule": {rule: {..., "ap_ci95"}}} (NaN as null).
-std::string evaluation_json(const eval::Evaluation& evaluation, const std::string& split);
+// "tp", "fp", "tn", "fn", "ap_ci95": [lo, hi], "ci_resamples", "threshold", "split", with
+// `calibration` "calibration" (the method), "ece" and, when calibrated, "ece_uncalibrated",
+// "per_drive": {id: {...}}, and on synthetic sets "per_rule": {rule: {..., "ap_ci95"}}} (NaN as null).
+std::string evaluation_json(const eval::Evaluation& evaluation, const std::string& split,
+                            const eval::CalibrationReport* calibration = nullptr);
 
 }  // namespace toi::train

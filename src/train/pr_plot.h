@@ -1,10 +1,13 @@
 #pragma once
-// The precision-recall curve as a PNG (OpenCV drawing): axes with ticks and labels, the step
-// curve whose area is the AP, and a legend with the AP.
+// The evaluation's plots as PNGs (OpenCV drawing), axes with ticks and labels over [0, 1]:
+// the precision-recall curve (the step curve whose area is the AP, a legend with the AP), and the
+// reliability diagram (each bin's fraction important against its mean score beside the
+// diagonal, the objects of every bin under the axis, a legend with the ECE).
 #include <string>
 #include <vector>
 
 #include "eval/metrics.h"
+#include "eval/score_calibration.h"
 
 namespace toi::train {
 
@@ -18,5 +21,16 @@ struct PrCurveSeries {
 // Throws toi::Error naming the path when it cannot be encoded or written.
 void write_pr_curve_png(const std::string& path, const std::vector<PrCurveSeries>& series,
                         const std::string& title, int width = 800, int height = 640);
+
+struct ReliabilitySeries {
+  std::string label;                        // legend text before the ECE, e.g. "isotonic"
+  std::vector<eval::ReliabilityBin> bins;   // eval::reliability_bins()
+  double ece = 0;                           // eval::expected_calibration_error()
+};
+
+// Draws the series (one colour each, as the PR curve's) and writes the PNG atomically. Throws
+// toi::Error naming the path when it cannot be encoded or written.
+void write_reliability_png(const std::string& path, const std::vector<ReliabilitySeries>& series,
+                           const std::string& title, int width = 800, int height = 760);
 
 }  // namespace toi::train

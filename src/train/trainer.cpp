@@ -27,6 +27,7 @@
 #include "run/explain.h"
 #include "train/distributed.h"
 #include "train/loss.h"
+#include "train/score_calibration_fit.h"
 #include "model/machine.h"
 #include "run/run_folder.h"
 #include "run/scoring.h"
@@ -532,8 +533,11 @@ void check_data_parallel(const ExperimentConfig& config, int world_size) {
                 " is fitted in one process and has no data-parallel training; drop --nproc (or WORLD_SIZE)");
 }
 
-TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
-                         const TrainHooks& hooks) {
+namespace {
+
+// The model of config.model.kind: an ensemble's members, a box-level baseline's fit, or the
+// network's SGD loop below.
+TrainResult train_model(const ExperimentConfig& config, const TrainRequest& request, const TrainHooks& hooks) {
   check_data_parallel(config, request.world.size);
   if (run::is_ensemble(config.model)) return fit_ensemble(config, request, hooks);
   if (run::is_box_baseline(config.model)) return fit_box_baseline(config, request, hooks);
@@ -768,6 +772,16 @@ TrainResult run_training(const ExperimentConfig& config, const TrainRequest& req
   }
   if (lead) write_metrics_file(request.run_dir, state);
   return finish(result);
+}
+
+}  // namespace
+
+TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
+                         const TrainHooks& hooks) {
+  TrainResult result = train_model(config, request, hooks);
+  // Every kind ends here: eval.calibration's map, from out-of-fold scores of the training drives.
+  if (!result.interrupted && request.world.rank == 0) fit_score_calibration(config, request, hooks);
+  return result;
 }
 
 }  // namespace toi::train

@@ -10,6 +10,7 @@
 //                        of each epoch, every train.checkpoint_every steps, and on SIGINT/SIGTERM
 //   RUN/metrics.jsonl    one JSON object per finished epoch (rewritten atomically from the
 //                        checkpoint's history, so it always agrees with the checkpoint)
+//   RUN/score_calibration.json, RUN/calibration/   with eval.calibration (train/score_calibration_fit.h)
 //   RUN/backbone_maps/   frozen mode with feature_cache=disk: fp16 backbone maps (rankR/ each
 //                        rank's own, in a data-parallel run)
 //
@@ -78,8 +79,10 @@ struct TrainResult {
   int64_t steps_run = 0;            // training steps this process ran (this command)
 };
 
-// Trains. Throws toi::Error on bad inputs, and when the loss becomes NaN/Inf (the last good
-// checkpoint is kept; the message names the epoch and step).
+// Trains any model.kind; then, with eval.calibration, fits RUN/score_calibration.json on
+// out-of-fold scores of the training drives (train/score_calibration_fit.h). Throws toi::Error on
+// bad inputs, and when the loss becomes NaN/Inf (the last good checkpoint is kept; the message
+// names the epoch and step).
 TrainResult run_training(const ExperimentConfig& config, const TrainRequest& request,
                          const TrainHooks& hooks = {});
 

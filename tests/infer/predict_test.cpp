@@ -15,6 +15,7 @@
 #include "core/text.h"
 #include "data/parsers.h"
 #include "eval/report.h"
+#include "eval/score_calibration.h"
 #include "eval/smoothing.h"
 #include "infer/draw.h"
 #include "infer/predict.h"
@@ -221,6 +222,41 @@ TEST(Predict, BoxBaselineRunScoresEveryBox) {
   // A baseline of another kind than the run's is refused.
   ExperimentConfig other = c;
   EXPECT_THROW(run_predict(tmp / "run", other, {"model.kind=xgboost"}, request(tmp, drive)), Error);
+}
+
+// eval.calibration: a clip-scored run's predictions are mapped by RUN/score_calibration.json,
+// which load_model opens once (here written by hand over a run trained without one).
+TEST(Predict, CalibratedBoxBaselineRunMapsEveryScore) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = test::write_drive(tmp, kPredictFrames);
+  make_dirs(tmp / "ann");
+  atomic_write(tmp / "ann/0042.txt", read_file(tmp / "0042.txt"));
+  ExperimentConfig c = predict_config(tmp);
+  c.model.kind = "heuristic";
+  c.baseline.heuristic = "area";
+  c.data.split = "frames";
+  train_on_own_boxes(c, tmp);
+  const auto scores = [&](const std::vector<std::string>& overrides) {
+    PredictRequest r = request(tmp, drive);
+    r.keep_results = true;
+    std::vector<double> out;
+    for (const auto& f : run_predict(tmp / "run", c, overrides, r).results)
+      for (const auto& o : f.objects) out.push_back(o.score);
+    return out;
+  };
+  const auto plain = scores({});
+  EXPECT_THROW(scores({"eval.calibration=platt"}), Error);  // no file yet
+  eval::ScoreCalibration map;
+  map.method = "platt";
+  map.a = 0.5;
+  map.b = -1.0;
+  atomic_write(tmp / "run/score_calibration.json", eval::calibration_json(map));
+  EXPECT_EQ(load_model(tmp / "run", c, {"eval.calibration=platt"}).calibration->method, "platt");
+  const auto mapped = scores({"eval.calibration=platt"});
+  ASSERT_EQ(mapped.size(), plain.size());
+  ASSERT_FALSE(plain.empty());
+  for (size_t i = 0; i < plain.size(); ++i) EXPECT_NEAR(mapped[i], map.apply(plain[i]), 1e-6) << i;
+  EXPECT_EQ(scores({}), plain);  // the run's own config (eval.calibration none) reads no file
 }
 
 // An ensemble run (model.kind = ensemble of the area heuristic and logistic regression, smoothed

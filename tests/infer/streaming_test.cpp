@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "data/dataset.h"
 #include "eval/smoothing.h"
+#include "infer/run.h"
 #include "infer/streaming_estimator.h"
 #include "prep/flow.h"
 #include "prep/lanes.h"
@@ -235,6 +236,40 @@ TEST(StreamingEstimator, SmoothsEachTrackOverItsPastAsTheBatchSmootherDoes) {
   }
   EXPECT_GT(compared, 10);
   EXPECT_GT(moved, 1e-4);  // the smoothing did something
+}
+
+// eval.calibration: an estimator made from a run with a score calibration maps every smoothed
+// score through it (and `important` follows the calibrated score); the model is the same.
+TEST(StreamingEstimator, MapsTheSmoothedScoresByTheRunsCalibration) {
+  ExperimentConfig config = test::tiny_config();
+  config.model.smooth = 0.5;
+  torch::manual_seed(5);
+  LoadedModel plain;
+  plain.config = config;
+  plain.net = model::ImportanceNet(config.model);
+  plain.net->eval();
+  LoadedModel calibrated = plain;
+  calibrated.calibration = eval::ScoreCalibration{};
+  calibrated.calibration->method = "platt";
+  calibrated.calibration->a = 3.0;
+  calibrated.calibration->b = 0.4;
+  const auto a = make_estimator(plain), b = make_estimator(calibrated);
+  int compared = 0;
+  for (int f = 0; f < 5; ++f) {
+    StreamFrame in;
+    in.objects = {{1, {10.f + 3 * f, 10, 40.f + 3 * f, 30}, -1}, {2, {60, 20.f + f, 90, 50.f + f}, -1}};
+    in.rgb = test::drive_frame(f, in.objects);
+    in.semantic = semantic_image(f, in.objects, config.model.input_size);
+    const FrameResult ra = a->push(in), rb = b->push(in);
+    ASSERT_EQ(ra.objects.size(), rb.objects.size());
+    for (size_t i = 0; i < ra.objects.size(); ++i) {
+      const double want = calibrated.calibration->apply(ra.objects[i].score);
+      EXPECT_NEAR(rb.objects[i].score, want, 1e-6) << "frame " << f;
+      EXPECT_EQ(rb.objects[i].important, rb.objects[i].score >= 0.5f);
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 10);
 }
 
 // bf16 deployment mode (model.precision and infer.heads_precision bf16: the heads run on a bf16
