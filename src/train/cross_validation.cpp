@@ -295,6 +295,7 @@ int select_candidate(const CvRequest& request, const std::vector<data::Drive>& d
     for (size_t j = 0; j < inner.size(); ++j) {
       ExperimentConfig c = fold_config(request.candidates[i].config, inner[j], fold.seed);
       c.data.drives = train_ids;
+      c.eval.calibration = "none";  // the choice is by AP, which a run's calibration keeps
       const auto part = run_fold(c, request, base + "/c" + std::to_string(i) + "/fold" + std::to_string(j + 1));
       objects.insert(objects.end(), part.begin(), part.end());
       progress.step("inner, candidate " + std::to_string(i));

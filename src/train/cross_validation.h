@@ -19,7 +19,9 @@
 // those of the selection procedure, not of any one candidate: the folds that score a choice
 // never make it.
 //   OUT/inner/seed<S>/fold<K>/c<I>/fold<J>/  candidate I's inner run (data.drives = the outer
-//                                            fold's training drives); resumed like the rest
+//                                            fold's training drives; eval.calibration none:
+//                                            a calibration keeps the AP that chooses); resumed
+//                                            like the rest
 //   OUT/seed<S>/fold<K>/                     the chosen candidate's outer run
 // cv.md / cv.json add which candidate each outer fold picked and every inner AP.
 //

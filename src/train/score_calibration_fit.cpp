@@ -15,10 +15,17 @@
 namespace toi::train {
 namespace {
 
-// The drives the run trained on: those of RUN/split.txt's training side (every drive, for a
-// random frame split).
-std::vector<std::string> training_drives(const std::string& run_dir) {
-  return drives_of(data::read_split(run_dir + "/split.txt").train);
+// The scored drives the run trained on: those of RUN/split.txt's training side (every drive, for
+// a random frame split) that --annotations holds; data.sources' drives stay in every fold's
+// training, as in any `toi cv`.
+std::vector<std::string> training_drives(const std::string& run_dir, const ExperimentConfig& config,
+                                         const DataSources& sources) {
+  std::vector<std::string> scored;
+  for (const auto& d : data::load_drives(sources.annotations_dir, sources.raw_dir, config.data)) scored.push_back(d.id);
+  std::vector<std::string> out;
+  for (const auto& id : drives_of(data::read_split(run_dir + "/split.txt").train))
+    if (std::binary_search(scored.begin(), scored.end(), id)) out.push_back(id);
+  return out;
 }
 
 // eval.calibration_folds, capped by the training drives with an important object (a fold
@@ -56,7 +63,7 @@ void fit_score_calibration(const ExperimentConfig& config, const TrainRequest& r
   if (config.eval.calibration == "none") return;
   const std::string path = run::score_calibration_path(request.run_dir);
   if (request.resume && file_exists(path)) return;
-  const std::vector<std::string> drives = training_drives(request.run_dir);
+  const std::vector<std::string> drives = training_drives(request.run_dir, config, request.sources);
   const ExperimentConfig cv_config = calibration_cv_config(config, drives);
   CvRequest cv;
   cv.sources = request.sources;
