@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # Nested by-drive cross-validation of the image-free candidates with and without Ohn-Bar's 8
-# drives as a training-only source (docs/training.md "More sources"). Folds are drawn from the
-# 14 shared TOI drives only; the Ohn-Bar drives are in every training set and never scored.
+# drives as a training-only source, and with and without synthetic pre-training of the network
+# (docs/training.md "More sources"). Folds are drawn from the 14 shared TOI drives only; the
+# Ohn-Bar drives are in every training set and never scored.
+#   OUT/pretrain    with --synth: configs/image_free/net.yaml trained on a `toi synth` output's
+#                   drives (held-out synthetic drives by data.split=drives); the candidates
+#                   marked "+ pre-trained" start their network member from it (train.init_from)
 # For each training seed S:
 #   OUT/nested-sS   toi cv --select over the candidates below (7 outer folds, 4 inner)
 #   OUT/xgb-sS      plain CV of XGBoost alone (configs/baselines/xgboost.yaml), TOI drives only,
@@ -11,19 +15,21 @@
 # missing. Seeds run side by side (one thread each).
 #
 #   scripts/sources_select.sh [--toi BUILD/apps/toi/toi] [--data ../shared/data] [--out DIR]
-#                             [--seeds "0 1"] (default 0)
+#                             [--seeds "0 1"] (default 0) [--synth SYNTH_DIR]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 TOI="$ROOT/build/apps/toi/toi"
 DATA="$ROOT/../shared/data"
 OUT="${TMPDIR:-/tmp}/toi_sources_select"
 SEEDS="0"
+SYNTH=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --toi) TOI="$2"; shift 2 ;;
     --data) DATA="$2"; shift 2 ;;
     --out) OUT="$2"; shift 2 ;;
     --seeds) SEEDS="$2"; shift 2 ;;
+    --synth) SYNTH="$2"; shift 2 ;;
     *) echo "sources_select.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -31,14 +37,23 @@ DATA="$(cd "$DATA" && pwd)"
 TOI_DRIVES="$DATA/toi/annotation"
 OB="data.sources[0].dir=$DATA/ohnbar/annontations,data.sources[0].format=ohnbar"
 # The current default (network + trees, rank mean, smoothed), depth-6 trees smoothed (the best
-# single candidate of the last selection), each without and with Ohn-Bar (rank <= 2, weight 1).
+# single candidate of the last selection), each without and with Ohn-Bar (rank <= 2, weight 1);
+# with --synth, the default without and with Ohn-Bar, its network pre-trained.
+ENSEMBLE="$ROOT/configs/image_free/net_xgb.yaml:model.combine=rank_mean"
 CANDIDATES=(
-  "$ROOT/configs/image_free/net_xgb.yaml:model.combine=rank_mean"
-  "$ROOT/configs/image_free/net_xgb.yaml:model.combine=rank_mean,$OB"
+  "$ENSEMBLE"
+  "$ENSEMBLE,$OB"
   "$ROOT/configs/image_free/xgb.yaml:model.smooth=0.8"
   "$ROOT/configs/image_free/xgb.yaml:model.smooth=0.8,$OB"
 )
 mkdir -p "$OUT"
+if [[ -n "$SYNTH" ]]; then
+  PRE="$OUT/pretrain"
+  resume=(); [[ -f "$PRE/checkpoint.pt" ]] && resume=(--resume)
+  "$TOI" train --config "$ROOT/configs/image_free/net.yaml" --annotations "$SYNTH/annotations/toi" \
+    --raw "$SYNTH/raw" --set data.split=drives "${resume[@]}" --out "$PRE" >"$OUT/pretrain.log" 2>&1
+  CANDIDATES+=("$ENSEMBLE,train.init_from=$PRE" "$ENSEMBLE,$OB,train.init_from=$PRE")
+fi
 
 one_seed() {
   local s="$1"

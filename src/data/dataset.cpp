@@ -319,7 +319,9 @@ std::vector<Drive> load_source(const SourceConfig& source, size_t k, const std::
                                const DataConfig& config) {
   const std::string entry = "data.sources[" + std::to_string(k) + "]";
   if (source.dir.empty()) throw Error(entry + ": expected a folder (dir)");
-  if (!is_dir(source.dir)) throw Error(source.dir, 0, entry + ": expected an annotation folder; it does not exist");
+  if (!is_dir(source.dir))
+    throw Error(source.dir, 0, entry + ": expected an annotation folder; it does not exist (give it with --set " +
+                                   entry + ".dir=DIR, or train without the sources: --set data.sources=)");
   if (!(source.weight > 0)) throw Error(entry + ": expected a weight > 0, got " + std::to_string(source.weight));
   DataConfig own = config;
   own.format = source.format;

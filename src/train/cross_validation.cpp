@@ -18,6 +18,7 @@
 #include "eval/bootstrap.h"
 #include "run/run_folder.h"
 #include "train/evaluate_run.h"
+#include "train/pr_plot.h"
 #include "train/trainer.h"
 
 namespace toi::train {
@@ -170,6 +171,11 @@ std::string cv_json(const CvResult& r, const CvRequest& request, const Experimen
     select["picks"] = picks;
     j["select"] = select;
   }
+  if (!r.calibration.empty()) {
+    nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+    for (const auto& c : r.calibration) rows.push_back({{"method", c.method}, {"ece", c.ece}, {"ap", c.ap}});
+    j["calibration_out_of_fold"] = rows;
+  }
   nlohmann::ordered_json per_drive;
   for (const auto& [id, m] : r.pooled.per_drive) per_drive[id] = metrics_json(m);
   j["per_drive"] = per_drive;
@@ -237,6 +243,7 @@ std::string cv_markdown(const CvResult& r, const CvRequest& request, const Exper
        << ", 95 % CI " << eval::format_interval(r.paired->difference_ci)
        << " (the same drives resampled on both sides)\n\n";
   if (!request.candidates.empty()) md << selection_markdown(r, request);
+  if (!r.calibration.empty()) md << cv_calibration_markdown(r.calibration, "reliability.png");
   md << "## Folds\n\n" << eval::aligned_table(rows) << "\n## Per drive (pooled over seeds)\n\n"
      << eval::metrics_table(r.pooled) << "\n";
   return md.str();
@@ -290,8 +297,9 @@ int select_candidate(const CvRequest& request, const std::vector<data::Drive>& d
   const std::string base = request.out_dir + "/inner/seed" + std::to_string(fold.seed) + "/fold" +
                            std::to_string(fold.fold);
   int best = 0;
+  std::vector<std::vector<eval::ScoredObject>> oof(request.candidates.size());
   for (size_t i = 0; i < request.candidates.size(); ++i) {
-    std::vector<eval::ScoredObject> objects;
+    std::vector<eval::ScoredObject>& objects = oof[i];
     for (size_t j = 0; j < inner.size(); ++j) {
       ExperimentConfig c = fold_config(request.candidates[i].config, inner[j], fold.seed);
       c.data.drives = train_ids;
@@ -304,10 +312,25 @@ int select_candidate(const CvRequest& request, const std::vector<data::Drive>& d
     const double ap = fold.inner_ap.back(), top = fold.inner_ap[static_cast<size_t>(best)];
     if (std::isfinite(ap) && (!std::isfinite(top) || ap > top)) best = static_cast<int>(i);
   }
+  fold.scores.inner = std::move(oof[static_cast<size_t>(best)]);
   spdlog::info("cv: seed {} fold {}: inner CV over {} drives ({} folds) picks candidate {} ({}), inner AP {}",
                fold.seed, fold.fold, train_ids.size(), inner.size(), best, request.candidates[best].label,
                eval::format_percent(fold.inner_ap[static_cast<size_t>(best)]));
   return best;
+}
+
+// Nested CV of candidates that do not calibrate themselves: the out-of-fold calibration rows and
+// OUT/reliability.png (none next to platt and isotonic).
+void write_calibration(const CvRequest& request, CvResult& result) {
+  const bool calibrated = std::any_of(request.candidates.begin(), request.candidates.end(),
+                                      [](const CvCandidate& c) { return c.config.eval.calibration != "none"; });
+  if (request.candidates.empty() || calibrated) return;
+  std::vector<FoldScores> folds;
+  for (const auto& f : result.runs) folds.push_back(f.scores);
+  result.calibration = cv_calibration(folds);
+  std::vector<ReliabilitySeries> series;
+  for (const auto& row : result.calibration) series.push_back({row.method, row.bins, row.ece});
+  write_reliability_png(request.out_dir + "/reliability.png", series, "out-of-fold calibration of the nested CV");
 }
 
 void validate(const CvRequest& request) {
@@ -433,6 +456,7 @@ CvFold run_outer_fold(const ExperimentConfig& config, const CvRequest& request, 
                join(fold.test_drives, " "), fold.run_dir);
   const auto scored = run_fold(fold_config(chosen, fold.test_drives, fold.seed), request, fold.run_dir);
   fold.test = eval::evaluate(scored, config.eval.threshold).overall;
+  fold.scores.test = scored;
   objects.insert(objects.end(), scored.begin(), scored.end());
   progress.step("outer, fold AP " + eval::format_percent(fold.test.ap));
   return fold;
@@ -468,6 +492,7 @@ CvResult run_cross_validation(const ExperimentConfig& config, const CvRequest& r
   result.mean_ap = mean_of(fold_aps);
   result.std_ap = sample_std(fold_aps);
   if (!request.paired_with.empty()) result.paired = paired_with(all, request.paired_with, config.eval);
+  write_calibration(request, result);
   result.markdown = cv_markdown(result, request, config);
   result.json = cv_json(result, request, config);
   atomic_write(request.out_dir + "/cv.md", result.markdown);

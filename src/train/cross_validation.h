@@ -23,7 +23,10 @@
 //                                            a calibration keeps the AP that chooses); resumed
 //                                            like the rest
 //   OUT/seed<S>/fold<K>/                     the chosen candidate's outer run
-// cv.md / cv.json add which candidate each outer fold picked and every inner AP.
+// cv.md / cv.json add which candidate each outer fold picked and every inner AP, and, when the
+// candidates are not calibrated themselves (eval.calibration none), the ECE before and after a
+// calibration fitted on each outer fold's inner out-of-fold scores (cv_calibration.h), with
+// OUT/reliability.png.
 //
 // Folds are balanced by important-object count: the drives, shuffled by data.split_seed and then
 // sorted by important objects (descending, stable), go one by one to the fold with the fewest
@@ -34,6 +37,7 @@
 
 #include "config/experiment.h"
 #include "eval/report.h"
+#include "train/cv_calibration.h"
 #include "train/run_data.h"
 #include "train/trainer.h"
 
@@ -66,6 +70,7 @@ struct CvFold {
   eval::Metrics test;
   int chosen = -1;               // nested: index of the candidate the inner CV picked
   std::vector<double> inner_ap;  // nested: [candidates] pooled inner AP of each
+  FoldScores scores;             // the test objects; nested: the chosen candidate's inner ones
 };
 
 // AP(this) - AP(other) of two cross-validations of the same drives, each pooled over its seeds,
@@ -84,6 +89,8 @@ struct CvResult {
   double mean_ap = 0, std_ap = 0;               // over the S * K fold APs (std: sample, n - 1)
   int resamples = 0;
   std::optional<CvPaired> paired;               // with request.paired_with
+  std::vector<CvCalibrationRow> calibration;    // nested, uncalibrated candidates: before and
+                                                // after an out-of-fold calibration (cv_calibration.h)
   std::string markdown, json;                   // OUT/cv.md, OUT/cv.json
 };
 

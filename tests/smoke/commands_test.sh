@@ -110,7 +110,19 @@ step cv "$TOI" cv --config "$SRC/configs/baselines/xgboost.yaml" --annotations "
 expect cv "$WORK/cv/cv.md" "$WORK/cv/cv.json" "$WORK/cv/folds.txt"
 step cv_select "$TOI" cv --select "$SRC/configs/baselines/xgboost.yaml" "$SRC/configs/baselines/logreg.yaml" \
   --annotations "$ANN" --folds 3 --out "$WORK/cv_select" --quiet
-expect cv_select "$WORK/cv_select/cv.md" "$WORK/cv_select/cv.json"
+expect cv_select "$WORK/cv_select/cv.md" "$WORK/cv_select/cv.json" "$WORK/cv_select/reliability.png"
+expect_in cv_select "$WORK/cv_select/cv.md" "## Calibration (out of fold)"
+# A training-only source (the same drives again, as toi-0001..): folds still over the 3 scored
+# drives; a source folder that does not exist is a clear error.
+step cv_sources "$TOI" cv --config "$SRC/configs/baselines/xgboost.yaml" --annotations "$ANN" --folds 3 \
+  --set "data.sources[0].dir=$ANN" --set data.sources[0].weight=0.5 --out "$WORK/cv_sources" --quiet
+expect_in cv_sources "$WORK/cv_sources/cv.md" "3-fold by drive over 3 drives"
+if "$TOI" train --config "$SRC/configs/baselines/xgboost.yaml" --annotations "$ANN" --out "$WORK/no_source" \
+  --set "data.sources[0].dir=$WORK/nowhere" --quiet > "$WORK/no_source.log" 2>&1; then
+  echo "[smoke] FAIL  no_source: a missing source folder was accepted"
+  failures=$((failures + 1))
+fi
+expect_in no_source "$WORK/no_source.log" "data.sources[0]: expected an annotation folder"
 
 # One row of Table 3 over the tiny config.
 step ablate "$TOI" ablate --table 3 --rows 1 --ablation-dir "$SRC/configs/ablation" --base-config "$TINY" "${DATA[@]}" \

@@ -172,6 +172,11 @@ TEST(NestedCv, InnerRunsNeverSeeTheOuterTestDrivesAndThePicksAreReported) {
   EXPECT_EQ(j["select"]["picks"]["corridor"], 0);
   EXPECT_EQ(j["folds"][0]["chosen"], "area");
   EXPECT_NE(read_file(tmp / "nested/cv.md").find("## Selection"), std::string::npos);
+  // The candidates do not calibrate: the out-of-fold calibration rows and their diagram.
+  ASSERT_EQ(j["calibration_out_of_fold"].size(), 3u);
+  EXPECT_EQ(j["calibration_out_of_fold"][2]["method"], "isotonic");
+  EXPECT_NE(read_file(tmp / "nested/cv.md").find("## Calibration (out of fold)"), std::string::npos);
+  EXPECT_TRUE(file_exists(tmp / "nested/reliability.png"));
   // Resumed: the same figures from the finished runs.
   const CvResult again = run_cross_validation(candidates.front().config, r);
   EXPECT_EQ(again.json, cv.json);
