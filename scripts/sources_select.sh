@@ -11,11 +11,13 @@
 #   OUT/xgb-sS      plain CV of XGBoost alone (configs/baselines/xgboost.yaml), TOI drives only,
 #                   paired with the nested run
 #   OUT/xgb-ob-sS   the same with the Ohn-Bar source, paired with the nested run
+# With --final: OUT/all/c<I>, each candidate's plain 4-fold CV over all 14 drives (seed 0; as the
+# inner folds), the ranking that picks the default once the nested runs measured the procedure.
 # Every run is resumed by `toi cv` itself: rerunning with the same OUT trains only what is
 # missing. Seeds run side by side (one thread each).
 #
 #   scripts/sources_select.sh [--toi BUILD/apps/toi/toi] [--data ../shared/data] [--out DIR]
-#                             [--seeds "0 1"] (default 0) [--synth SYNTH_DIR]
+#                             [--seeds "0 1"] (default 0) [--synth SYNTH_DIR] [--final]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 TOI="$ROOT/build/apps/toi/toi"
@@ -23,6 +25,7 @@ DATA="$ROOT/../shared/data"
 OUT="${TMPDIR:-/tmp}/toi_sources_select"
 SEEDS="0"
 SYNTH=""
+FINAL=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --toi) TOI="$2"; shift 2 ;;
@@ -30,6 +33,7 @@ while [[ $# -gt 0 ]]; do
     --out) OUT="$2"; shift 2 ;;
     --seeds) SEEDS="$2"; shift 2 ;;
     --synth) SYNTH="$2"; shift 2 ;;
+    --final) FINAL=1; shift ;;
     *) echo "sources_select.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -69,6 +73,19 @@ one_seed() {
   echo "seed $s done: $OUT/nested-s$s/cv.md"
 }
 
+# Candidate I's plain CV over all the drives: "FILE:k=v,k=v" -> --config FILE --set k=v ...
+final_choice() {
+  for i in "${!CANDIDATES[@]}"; do
+    local spec="${CANDIDATES[$i]}" sets=()
+    IFS=',' read -r -a kv <<<"${spec#*:}"
+    for a in "${kv[@]}"; do sets+=(--set "$a"); done
+    "$TOI" cv --config "${spec%%:*}" --annotations "$TOI_DRIVES" --folds 4 --set train.threads=1 \
+      --set train.seed=0 "${sets[@]}" --out "$OUT/all/c$i" >"$OUT/all-c$i.log" 2>&1
+    echo "c$i $(grep -E '^- pooled' "$OUT/all/c$i/cv.md" | grep -oE 'AP [0-9.]+' | head -1): $spec"
+  done
+}
+
+if [[ "$FINAL" == 1 ]]; then final_choice; exit 0; fi
 for s in $SEEDS; do one_seed "$s" & done
 wait
 for s in $SEEDS; do

@@ -47,9 +47,8 @@ TrainResult fit_box_baseline(const ExperimentConfig& config, const TrainRequest&
 
   RunData data = load_run_data(config, request.sources, reuse ? request.run_dir + "/split.txt" : "");
   auto model = reuse ? run::read_box_model(request.run_dir, config) : fit_learner(config, config_yaml, request, data);
-  spdlog::info("train: baseline {} ({}) fitted on {} training clips of {} drives", config.model.kind,
-               run::feature_set_of(model.get(), config), data.train_clips.size(),
-               data.drives.size());
+  spdlog::info("train: baseline {} ({}) fitted on {} training clips of {}", config.model.kind,
+               run::feature_set_of(model.get(), config), data.train_clips.size(), drives_text(data.drives));
 
   const auto test = run::score_with(model.get(), config, data.drives, pointers(data.test_clips));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

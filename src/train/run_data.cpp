@@ -55,6 +55,13 @@ RunData load_run_data(const ExperimentConfig& config, const DataSources& sources
   return run;
 }
 
+std::string drives_text(const std::vector<data::Drive>& drives) {
+  const auto extra = std::count_if(drives.begin(), drives.end(), [](const data::Drive& d) { return d.train_only(); });
+  std::string text = std::to_string(static_cast<long>(drives.size()) - extra) + " drives";
+  if (extra > 0) text += " + " + std::to_string(extra) + " of data.sources (training only)";
+  return text;
+}
+
 std::vector<const data::Clip*> pointers(const std::vector<data::Clip>& clips) {
   std::vector<const data::Clip*> out;
   out.reserve(clips.size());

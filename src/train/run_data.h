@@ -37,6 +37,9 @@ std::vector<data::Clip> clips_of(const std::vector<data::Drive>& drives,
                                  const std::vector<data::ClipKey>& keys,
                                  const data::DataConfig& config, int64_t* empty = nullptr);
 
+// "14 drives", or "12 drives + 8 of data.sources (training only)": what a log line names.
+std::string drives_text(const std::vector<data::Drive>& drives);
+
 // Pointers to every clip, in order (the batch builder's input type).
 std::vector<const data::Clip*> pointers(const std::vector<data::Clip>& clips);
 

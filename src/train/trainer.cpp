@@ -660,9 +660,9 @@ TrainResult train_model(const ExperimentConfig& config, const TrainRequest& requ
     reducer = std::make_unique<GradientReducer>(*group, params,
                                                 int64_t(tc.distributed.bucket_mb) << 20);
 
-  spdlog::info("train: {} training clips, {} test clips ({} drives, {} clips without objects "
+  spdlog::info("train: {} training clips, {} test clips ({}, {} clips without objects "
                "skipped), {} steps/epoch, {} epochs, backbone {}",
-               n_train, data.test_clips.size(), data.drives.size(), data.empty_clips,
+               n_train, data.test_clips.size(), drives_text(data.drives), data.empty_clips,
                steps_per_epoch, tc.epochs, frozen ? "frozen" : "finetune");
 
   SignalGuard signals(hooks.handle_signals);
