@@ -29,13 +29,16 @@ if [ ! -f "$OUT/cache/.done" ]; then
   touch "$OUT/cache/.done"
 fi
 
-# run NAME CONFIG [ARGS...]: trains (unless trained) and evaluates the held-out drives.
+# run NAME CONFIG [ARGS...]: trains (unless trained) and evaluates the held-out drives, on the
+# synthetic drives alone (configs/boxes.yaml's Ohn-Bar source left out).
+SYNTH_ONLY=(--set data.sources=)
 run() {
   local name="$1" config="$2"
   shift 2
   if [ ! -f "$OUT/$name/.trained" ]; then
     rm -rf "${OUT:?}/$name"
-    "$TOI" train --config "$config" --raw "$SYN/raw" --annotations "$ANN" "$@" --out "$OUT/$name" "${HELD[@]}" --quiet
+    "$TOI" train --config "$config" --raw "$SYN/raw" --annotations "$ANN" "$@" "${SYNTH_ONLY[@]}" --out "$OUT/$name" \
+      "${HELD[@]}" --quiet
     touch "$OUT/$name/.trained"
   fi
   [ -s "$OUT/$name/eval/reasons.json" ] ||

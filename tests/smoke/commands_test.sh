@@ -91,12 +91,15 @@ expect eval "$WORK/run_finetune/eval/report.md" "$WORK/run_finetune/eval/pr_curv
   "$WORK/run_finetune/eval/reasons.md" "$WORK/run_finetune/eval/reasons.csv"
 expect_in eval "$WORK/eval.log" "reasons (guidance_ablation)"
 
-# The image-free default (an ensemble of the box network and trees): its reasons are cue groups.
+# The image-free default (an ensemble of the box network and trees, calibrated): its reasons are
+# cue groups. Without its Ohn-Bar source (real data outside the test's own).
 step train_boxes "$TOI" train --config "$SRC/configs/boxes.yaml" --annotations "$ANN" --out "$WORK/run_boxes" \
-  --set data.split=drives --set data.test_drives=0003 --set train.epochs=2 --quiet
-expect train_boxes "$WORK/run_boxes/ensemble.json" "$WORK/run_boxes/members/1/cue_reference.json"
+  --set data.split=drives --set data.test_drives=0003 --set train.epochs=2 --set data.sources= --quiet
+expect train_boxes "$WORK/run_boxes/ensemble.json" "$WORK/run_boxes/members/1/cue_reference.json" \
+  "$WORK/run_boxes/score_calibration.json"
 step eval_boxes "$TOI" eval --run "$WORK/run_boxes" --annotations "$ANN" --quiet
 expect_in eval_boxes "$WORK/eval_boxes.log" "reasons (cue_shapley)"
+expect eval_boxes "$WORK/run_boxes/eval/reliability.png"
 step predict_reasons "$TOI" predict --run "$WORK/run_boxes" --raw "$DRIVE" --boxes "$ANN/0003.txt" \
   --out "$WORK/predict_reasons" --quiet
 expect_in predict_reasons "$WORK/predict_reasons/predictions.csv" "contrib_distance"
