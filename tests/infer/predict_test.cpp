@@ -187,12 +187,8 @@ void train_on_own_boxes(const ExperimentConfig& config, const ::toi::test::TempD
   train::run_training(config, t, hooks);
 }
 
-// A box-level baseline run (model.kind = heuristic, trained by `toi train` on the drive's own
-// boxes) predicts the drive through the same command: one row per box, the area heuristic's
-// order (a larger box of a frame scores higher), and the PNG and tables written.
-TEST(Predict, BoxBaselineRunScoresEveryBox) {
-  ::toi::test::TempDir tmp;
-  const std::string drive = test::write_drive(tmp, kPredictFrames);
+// The area heuristic trained by `toi train` on the drive's own boxes (tmp/run): its config.
+ExperimentConfig area_heuristic_run(const ::toi::test::TempDir& tmp) {
   make_dirs(tmp / "ann");
   atomic_write(tmp / "ann/0042.txt", read_file(tmp / "0042.txt"));
   ExperimentConfig c = predict_config(tmp);
@@ -200,6 +196,16 @@ TEST(Predict, BoxBaselineRunScoresEveryBox) {
   c.baseline.heuristic = "area";
   c.data.split = "frames";
   train_on_own_boxes(c, tmp);
+  return c;
+}
+
+// A box-level baseline run (model.kind = heuristic, trained by `toi train` on the drive's own
+// boxes) predicts the drive through the same command: one row per box, the area heuristic's
+// order (a larger box of a frame scores higher), and the PNG and tables written.
+TEST(Predict, BoxBaselineRunScoresEveryBox) {
+  ::toi::test::TempDir tmp;
+  const std::string drive = test::write_drive(tmp, kPredictFrames);
+  const ExperimentConfig c = area_heuristic_run(tmp);
 
   const auto s = run_predict(tmp / "run", c, {}, request(tmp, drive));
   int64_t boxes = 0;
@@ -229,13 +235,7 @@ TEST(Predict, BoxBaselineRunScoresEveryBox) {
 TEST(Predict, CalibratedBoxBaselineRunMapsEveryScore) {
   ::toi::test::TempDir tmp;
   const std::string drive = test::write_drive(tmp, kPredictFrames);
-  make_dirs(tmp / "ann");
-  atomic_write(tmp / "ann/0042.txt", read_file(tmp / "0042.txt"));
-  ExperimentConfig c = predict_config(tmp);
-  c.model.kind = "heuristic";
-  c.baseline.heuristic = "area";
-  c.data.split = "frames";
-  train_on_own_boxes(c, tmp);
+  const ExperimentConfig c = area_heuristic_run(tmp);
   const auto scores = [&](const std::vector<std::string>& overrides) {
     PredictRequest r = request(tmp, drive);
     r.keep_results = true;
