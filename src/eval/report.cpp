@@ -51,6 +51,20 @@ std::string format_interval(const Interval& ci, int digits) {
   return "[" + format_percent(ci.lo, digits) + ", " + format_percent(ci.hi, digits) + "]";
 }
 
+std::vector<double> scores_of(const std::vector<ScoredObject>& objects) {
+  std::vector<double> out;
+  out.reserve(objects.size());
+  for (const auto& o : objects) out.push_back(o.score);
+  return out;
+}
+
+std::vector<int> labels_of(const std::vector<ScoredObject>& objects) {
+  std::vector<int> out;
+  out.reserve(objects.size());
+  for (const auto& o : objects) out.push_back(o.label);
+  return out;
+}
+
 Evaluation evaluate(const std::vector<ScoredObject>& objects, double threshold) {
   Evaluation e;
   e.threshold = threshold;

@@ -50,6 +50,10 @@ std::string mean_drive_ap_text(const Evaluation& evaluation);
 // "[lo, hi]" in percent, or "n/a".
 std::string format_interval(const Interval& ci, int digits = 1);
 
+// Each object's score / label, in order.
+std::vector<double> scores_of(const std::vector<ScoredObject>& objects);
+std::vector<int> labels_of(const std::vector<ScoredObject>& objects);
+
 // Metrics over all objects pooled, and over each drive's objects.
 Evaluation evaluate(const std::vector<ScoredObject>& objects, double threshold);
 

@@ -8,16 +8,8 @@
 namespace toi::train {
 namespace {
 
-std::vector<double> scores_of(const std::vector<eval::ScoredObject>& objects) {
-  std::vector<double> out;
-  for (const auto& o : objects) out.push_back(o.score);
-  return out;
-}
-std::vector<int> labels_of(const std::vector<eval::ScoredObject>& objects) {
-  std::vector<int> out;
-  for (const auto& o : objects) out.push_back(o.label);
-  return out;
-}
+using eval::labels_of;
+using eval::scores_of;
 
 // Every fold's test scores mapped by the calibration `method` fitted on its inner scores
 // ("none": as they are), pooled in fold order.

@@ -299,14 +299,9 @@ void write_eval_outputs(const ExperimentConfig& config, const EvalRequest& reque
 // ECE and reliability bins of the scores given and of the model's own (before the calibration).
 eval::CalibrationReport calibration_of(const std::string& method, const std::vector<eval::ScoredObject>& objects,
                                        const std::vector<eval::ScoredObject>& uncalibrated) {
-  std::vector<double> scores, before;
-  std::vector<int> labels;
-  for (size_t i = 0; i < objects.size(); ++i) {
-    scores.push_back(objects[i].score);
-    before.push_back(uncalibrated[i].score);
-    labels.push_back(objects[i].label);
-  }
-  return eval::calibration_report(method, scores, method == "none" ? std::vector<double>{} : before, labels);
+  return eval::calibration_report(method, eval::scores_of(objects),
+                                  method == "none" ? std::vector<double>{} : eval::scores_of(uncalibrated),
+                                  eval::labels_of(objects));
 }
 
 }  // namespace

@@ -18,23 +18,22 @@ namespace {
 // The scored drives the run trained on: those of RUN/split.txt's training side (every drive, for
 // a random frame split) that --annotations holds; data.sources' drives stay in every fold's
 // training, as in any `toi cv`.
-std::vector<std::string> training_drives(const std::string& run_dir, const ExperimentConfig& config,
+std::vector<data::Drive> training_drives(const std::string& run_dir, const ExperimentConfig& config,
                                          const DataSources& sources) {
-  std::vector<std::string> scored;
-  for (const auto& d : data::load_drives(sources.annotations_dir, sources.raw_dir, config.data)) scored.push_back(d.id);
-  std::vector<std::string> out;
-  for (const auto& id : drives_of(data::read_split(run_dir + "/split.txt").train))
-    if (std::binary_search(scored.begin(), scored.end(), id)) out.push_back(id);
+  const std::vector<std::string> train = drives_of(data::read_split(run_dir + "/split.txt").train);  // sorted
+  std::vector<data::Drive> out;
+  for (auto& d : data::load_drives(sources.annotations_dir, sources.raw_dir, config.data))
+    if (std::binary_search(train.begin(), train.end(), d.id)) out.push_back(std::move(d));
   return out;
 }
 
 // eval.calibration_folds, capped by the training drives with an important object (a fold
 // without one has no AP, and make_folds refuses it).
-int fold_count(const ExperimentConfig& cv_config, const ExperimentConfig& config, const DataSources& sources) {
+int fold_count(const std::vector<data::Drive>& drives, const ExperimentConfig& config, const DataSources& sources) {
   const int asked = config.eval.calibration_folds;
   if (asked < 2) throw Error("eval.calibration_folds: expected at least 2, got " + std::to_string(asked));
   int with_positive = 0;
-  for (const auto& d : data::load_drives(sources.annotations_dir, sources.raw_dir, cv_config.data))
+  for (const auto& d : drives)
     with_positive += std::any_of(d.rows.begin(), d.rows.end(), [](const data::AnnotationRow& r) { return r.label; });
   if (with_positive < 2)
     throw Error(sources.annotations_dir, 0,
@@ -63,11 +62,13 @@ void fit_score_calibration(const ExperimentConfig& config, const TrainRequest& r
   if (config.eval.calibration == "none") return;
   const std::string path = run::score_calibration_path(request.run_dir);
   if (request.resume && file_exists(path)) return;
-  const std::vector<std::string> drives = training_drives(request.run_dir, config, request.sources);
-  const ExperimentConfig cv_config = calibration_cv_config(config, drives);
+  const std::vector<data::Drive> drives = training_drives(request.run_dir, config, request.sources);
+  std::vector<std::string> ids;
+  for (const auto& d : drives) ids.push_back(d.id);
+  const ExperimentConfig cv_config = calibration_cv_config(config, ids);
   CvRequest cv;
   cv.sources = request.sources;
-  cv.folds = fold_count(cv_config, config, request.sources);
+  cv.folds = fold_count(drives, config, request.sources);
   cv.out_dir = request.run_dir + "/calibration";
   cv.config_label = config.name + " (out-of-fold scores for eval.calibration)";
   cv.hooks = hooks;
@@ -75,12 +76,9 @@ void fit_score_calibration(const ExperimentConfig& config, const TrainRequest& r
                cv.out_dir);
   run_cross_validation(cv_config, cv);
 
-  std::vector<double> scores;
-  std::vector<int> labels;
-  for (const auto& o : read_cv_scores(cv.out_dir)) {
-    scores.push_back(o.score);
-    labels.push_back(o.label);
-  }
+  const auto objects = read_cv_scores(cv.out_dir);
+  const std::vector<double> scores = eval::scores_of(objects);
+  const std::vector<int> labels = eval::labels_of(objects);
   const eval::ScoreCalibration calibration = eval::fit_calibration(config.eval.calibration, scores, labels);
   std::vector<double> mapped;
   for (double s : scores) mapped.push_back(calibration.apply(s));

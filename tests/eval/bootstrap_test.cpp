@@ -26,17 +26,6 @@ std::vector<ScoredObject> synthetic_drives(int drives, int per_drive, uint64_t s
   return out;
 }
 
-std::vector<double> scores_of(const std::vector<ScoredObject>& v) {
-  std::vector<double> s;
-  for (const auto& o : v) s.push_back(o.score);
-  return s;
-}
-std::vector<int> labels_of(const std::vector<ScoredObject>& v) {
-  std::vector<int> l;
-  for (const auto& o : v) l.push_back(o.label);
-  return l;
-}
-
 TEST(WeightedAveragePrecision, UnitWeightsEqualAveragePrecisionWithTies) {
   auto objects = synthetic_drives(3, 200, 7);
   std::sort(objects.begin(), objects.end(),
