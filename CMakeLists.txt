@@ -28,6 +28,10 @@ endif()
 
 # ---- dependencies (all from Debian bookworm) --------------------------------
 find_package(Torch REQUIRED)
+# LibTorch's at::parallel_for is an OpenMP pragma in its own headers: code of ours that calls it
+# runs serially unless it is compiled with -fopenmp too (the runtime, libgomp, is LibTorch's).
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+separate_arguments(TORCH_CXX_FLAGS_LIST UNIX_COMMAND "${OpenMP_CXX_FLAGS}")
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video videoio optflow calib3d saliency dnn)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)

@@ -95,8 +95,9 @@ void add_predict_command(CLI::App& app) {
   cmd->add_option("--png-frame", req->png_frame, "frame written as PNG (default: the frame with the most objects)");
   cmd->add_option("--precision", req->precision,
                   "auto: the fastest this CPU and run support (int8 backbones when RUN holds "
-                  "int8_calibration.json from `toi calibrate`, bf16 heads where the CPU has native bf16); "
-                  "fp32: equal to the clip model; bf16; int8; config: model.precision and infer.heads_precision")
+                  "int8_calibration.json from `toi calibrate`; int8 heads where the CPU has VNNI, else bf16 heads "
+                  "where it has native bf16); fp32: equal to the clip model; bf16; int8 (backbones and heads); "
+                  "config: model.precision and infer.heads_precision")
       ->check(CLI::IsMember({"auto", "config", "fp32", "bf16", "int8"}))
       ->capture_default_str();
   cmd->add_flag("--quiet", *quiet, "no progress bar");

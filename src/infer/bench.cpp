@@ -226,9 +226,7 @@ struct PrecisionRun {
 std::vector<PrecisionRun> precision_runs(const ExperimentConfig& config, const std::vector<std::string>& asked,
                                          std::vector<std::string>& skipped) {
   if (asked.empty()) {
-    PrecisionRun run{"config", config, config.model.precision == "int8"};
-    if (run.int8) run.config.model.precision = "fp32";
-    return {run};
+    return {PrecisionRun{"config", config, config.model.precision == "int8"}};
   }
   std::vector<std::string> labels;
   for (const auto& a : asked) {
@@ -240,7 +238,7 @@ std::vector<PrecisionRun> precision_runs(const ExperimentConfig& config, const s
   for (const auto& label : labels) {
     if (std::any_of(runs.begin(), runs.end(), [&](const PrecisionRun& r) { return r.label == label; })) continue;
     PrecisionRun run{label, config, label == "int8"};
-    run.config.model.precision = label == "bf16" ? "bf16" : "fp32";
+    run.config.model.precision = label;  // int8: the LSTM projection's precision follows it
     run.config.infer.heads_precision = label == "bf16"   ? "bf16"
                                        : label == "int8" ? choose_precision("auto", config, "").heads
                                                          : "fp32";
@@ -308,6 +306,7 @@ void bench_precision(const PrecisionRun& run, const BenchOptions& options, bool 
     r.precision = run.label;
     r.backbone_precision = run.int8 ? "int8" : config.model.precision;
     r.heads_precision = config.infer.heads_precision;
+    r.lstm_precision = model::linear_precision_name(net->lstm_projection_precision());
     r.int8_full_range = model::int8_full_range();
     r.objects = n;
     r.stream_ms = spread_of(d.total_ms);
@@ -328,6 +327,15 @@ void bench_precision(const PrecisionRun& run, const BenchOptions& options, bool 
 }
 
 }  // namespace
+
+double stage_share(const model::MachineRate& machine, const std::string& precision, bool convolution, double flops,
+                   double ms) {
+  const double rate = precision == "int8"   ? machine.int8_conv3x3_gops
+                      : precision == "bf16" ? machine.bf16_gemm_gflops
+                      : convolution         ? machine.conv3x3_gflops
+                                            : machine.sgemm_gflops;
+  return rate > 0 && ms > 0 ? flops / 1e6 / ms / rate : 0.0;
+}
 
 std::string cpu_class() {
   // Under ONEDNN_MAX_CPU_ISA the class says what oneDNN was allowed, beside what the CPU has.
@@ -356,8 +364,8 @@ BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& option
   report.cpu_class = cpu_class();
   report.commit = source_commit();
   const std::vector<PrecisionRun> runs = precision_runs(config, options.precisions, report.skipped);
-  const bool bf16 = std::any_of(runs.begin(), runs.end(), [](const PrecisionRun& r) {
-    return r.config.model.precision == "bf16" || r.config.infer.heads_precision == "bf16";
+  const bool bf16 = model::cpu_has_bf16_kernels() && std::any_of(runs.begin(), runs.end(), [](const PrecisionRun& r) {
+    return r.config.model.precision != "fp32" || r.config.infer.heads_precision != "fp32";  // int8 too: bf16 LSTM projection
   });
   report.machine = model::measure_machine_rate(bf16);
   if (std::any_of(runs.begin(), runs.end(), [](const PrecisionRun& r) { return r.int8; }))
@@ -369,23 +377,41 @@ BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& option
 namespace {
 
 // GFLOP and GFLOP/s of the stages that do arithmetic, one row per N.
+// The arithmetic stages of a result: name, precision, convolution or matrix product, GFLOP, ms.
+struct RatedStage {
+  const char* name;
+  std::string precision;
+  bool convolution;
+  double flops, ms;
+};
+std::vector<RatedStage> rated_stages(const BenchResult& r) {
+  const auto& s = r.stages;
+  const auto& f = r.flops;
+  return {{"frame_backbone", r.backbone_precision, true, f.frame_backbone, s.frame_backbone_ms},
+          {"flow_backbone", r.backbone_precision, true, f.flow_backbone, s.flow_backbone_ms},
+          {"semantic_backbone", r.backbone_precision, true, f.semantic_backbone, s.semantic_backbone_ms},
+          {"lstm", r.lstm_precision, false, f.lstm, s.lstm_ms},
+          {"heads", r.heads_precision, false, f.heads, s.heads_ms}};
+}
+
 std::string stage_rate_table(const BenchReport& rep) {
-  std::string out = "\nstreaming, GFLOP per new frame and GFLOP/s achieved (machine peak above):\n";
-  out += "prec    N | V backbone    | M backbone    | G backbone    | LSTM proj     | heads         | per new frame | clip from scratch\n";
-  char line[512];
-  auto cell = [](double flops, double ms) {
-    char c[64];
-    std::snprintf(c, sizeof c, "%5.2f @ %5.1f", flops / 1e9, ms > 0 ? flops / 1e6 / ms : 0.0);
+  std::string out =
+      "\nstreaming, per arithmetic stage: GFLOP per new frame @ GFLOP/s reached (share of the in-process rate of its "
+      "precision)\n";
+  out += "prec    N | V backbone            | M backbone            | G backbone            | LSTM proj             | heads                 | per new frame\n";
+  char line[768];
+  auto cell = [&](const RatedStage& st) {
+    char c[96];
+    const double share = stage_share(rep.machine, st.precision, st.convolution, st.flops, st.ms);
+    std::snprintf(c, sizeof c, "%5.2f @ %6.1f %-4s %3.0f%%", st.flops / 1e9, st.ms > 0 ? st.flops / 1e6 / st.ms : 0.0,
+                  st.precision.c_str(), 100.0 * share);
     return std::string(c);
   };
   for (const auto& r : rep.results) {
-    const auto& s = r.stages;
-    const auto& f = r.flops;
-    std::snprintf(line, sizeof line, "%-6s %2d | %s | %s | %s | %s | %s | %s | %s\n", r.precision.c_str(), r.objects,
-                  cell(f.frame_backbone, s.frame_backbone_ms).c_str(), cell(f.flow_backbone, s.flow_backbone_ms).c_str(),
-                  cell(f.semantic_backbone, s.semantic_backbone_ms).c_str(), cell(f.lstm, s.lstm_ms).c_str(),
-                  cell(f.heads, s.heads_ms).c_str(), cell(f.per_frame(), r.stream_ms.median).c_str(),
-                  cell(f.clip, r.clip_ms.median).c_str());
+    const auto st = rated_stages(r);
+    std::snprintf(line, sizeof line, "%-6s %2d | %s | %s | %s | %s | %s | %5.2f @ %6.1f\n", r.precision.c_str(), r.objects,
+                  cell(st[0]).c_str(), cell(st[1]).c_str(), cell(st[2]).c_str(), cell(st[3]).c_str(), cell(st[4]).c_str(),
+                  r.flops.per_frame() / 1e9, r.stream_ms.median > 0 ? r.flops.per_frame() / 1e6 / r.stream_ms.median : 0.0);
     out += line;
   }
   return out;
@@ -456,6 +482,7 @@ std::string bench_json(const BenchReport& rep) {
                        {"fps", r.stream_ms.median > 0 ? 1000.0 / r.stream_ms.median : 0.0},
                        {"speedup", r.speedup},
                        {"max_abs_diff", r.max_abs_diff},
+                       {"lstm_precision", r.lstm_precision},
                        {"stages_ms",
                         {{"resize", s.resize_ms},
                          {"flow", s.flow_ms},
@@ -478,6 +505,13 @@ std::string bench_json(const BenchReport& rep) {
                          {"lstm", r.flops.lstm / 1e9},
                          {"heads", r.flops.heads / 1e9},
                          {"clip", r.flops.clip / 1e9}}}});
+    json share, precision;  // per arithmetic stage: share of the in-process rate of its precision
+    for (const auto& st : rated_stages(r)) {
+      share[st.name] = stage_share(rep.machine, st.precision, st.convolution, st.flops, st.ms);
+      precision[st.name] = st.precision;
+    }
+    results.back()["stages_share"] = share;
+    results.back()["stages_precision"] = precision;
   }
   const auto& m = rep.machine;
   json doc{{"commit", rep.commit},

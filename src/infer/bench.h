@@ -48,7 +48,8 @@ struct StageFlops {
 
 struct BenchResult {
   std::string precision;       // the label run (fp32 | bf16 | int8 | config)
-  std::string backbone_precision, heads_precision;  // what it ran: fp32 | bf16 | int8; fp32 | bf16
+  std::string backbone_precision, heads_precision;  // what it ran: fp32 | bf16 | int8 each
+  std::string lstm_precision;  // the LSTM input projection's (ImportanceNet::lstm_projection_precision)
   bool int8_full_range = true; // int8: 8-bit activations (VNNI) or 7-bit
   int objects = 0;
   Spread clip_ms;              // forward on a prepared clip (the paper's ms/clip)
@@ -59,6 +60,15 @@ struct BenchResult {
   double max_abs_diff = 0;     // |streaming - clip| scores at the last frame
   StageFlops flops;            // of the stages, to hold their times against the machine's rate
 };
+
+// GFLOP/s a stage reached over the in-process rate of its precision (stage_share): backbones
+// against the 3x3 convolution (fp32), the bf16 GEMM (bf16) or the int8 3x3 convolution (int8);
+// the LSTM projection and the heads against the SGEMM, the bf16 GEMM or the int8 3x3
+// convolution (the int8 rate measured here). 0 when that rate was not measured. The int8 heads
+// mix int8 products with fp32 attention and bf16 OIE products: their share is against the int8
+// rate, a bound none of their fp32 parts could reach.
+double stage_share(const model::MachineRate& machine, const std::string& precision, bool convolution, double flops,
+                   double ms);
 
 struct BenchReport {
   std::vector<BenchResult> results;

@@ -13,9 +13,27 @@ bool has_backbones(const model::ModelConfig& m) {
   return !m.image_free && (m.use_spatial || m.use_temporal || m.kind != "importance_net");
 }
 
-// bf16 pays off only for large products: at 1/8 width (configs/tiny.yaml) `toi bench` measured
-// 11.5 ms a frame in bf16 against 9.4 in fp32; at paper width 109 against 167 (docs/inference.md).
-constexpr int kBf16MinWidth = 32;
+// Reduced precision pays off only for large products: at 1/8 width (configs/tiny.yaml) `toi bench`
+// measured 11.5 ms a frame in bf16 against 9.4 in fp32; at paper width 109 against 167
+// (docs/inference.md).
+constexpr int kReducedMinWidth = 32;
+
+// auto's heads: int8 with VNNI (paper size, N = 10: 22 ms against 35 for bf16 heads and 52 for
+// fp32, docs/inference.md), else bf16 on native bf16, else fp32; with the reason.
+std::string auto_heads(const model::ModelConfig& m, std::string& reason) {
+  const bool large = m.backbone_width >= kReducedMinWidth;
+  if (large && model::int8_full_range()) {
+    reason = ", int8 heads (VNNI on this CPU)";
+    return "int8";
+  }
+  if (large && model::cpu_has_native_bf16()) {
+    reason = ", bf16 heads (native bf16, no VNNI on this CPU)";
+    return "bf16";
+  }
+  reason = large ? ", fp32 heads: neither VNNI nor native bf16 on this CPU"
+                 : ", fp32 heads: the model is too small for reduced precision to pay (backbone_width < 32)";
+  return "fp32";
+}
 
 }  // namespace
 
@@ -31,20 +49,21 @@ PrecisionChoice choose_precision(const std::string& choice, const ExperimentConf
     c.reason = "--precision " + choice;
   } else if (choice == "int8") {
     if (!backbones) throw Error("--precision int8: this model has no backbones (image-free or box-level)");
-    c.backbones = "int8";
+    c.backbones = c.heads = "int8";
     c.reason = "--precision int8";
   } else if (choice == "auto") {
     const bool calibrated = backbones && !run_dir.empty() && file_exists(run::calibration_path(run_dir));
-    const bool bf16 = model::cpu_has_native_bf16() && config.model.backbone_width >= kBf16MinWidth;
+    const bool bf16 = model::cpu_has_native_bf16() && config.model.backbone_width >= kReducedMinWidth;
     c.backbones = calibrated ? "int8" : bf16 ? "bf16" : "fp32";
-    c.heads = bf16 ? "bf16" : "fp32";
+    std::string heads_reason;
+    c.heads = auto_heads(config.model, heads_reason);
     c.reason = std::string("auto: ") +
                (calibrated ? std::string("int8 backbones (RUN is calibrated, ") +
                                  (model::int8_full_range() ? "8-bit activations" : "7-bit activations: no VNNI") + ")"
-                           : std::string(backbones ? "no RUN/int8_calibration.json" : "no backbones")) +
-               (bf16                    ? ", native bf16 on this CPU"
-                : model::cpu_has_native_bf16() ? ", fp32: the model is too small for bf16 to pay (backbone_width < 32)"
-                                        : ", no native bf16 on this CPU");
+                : bf16     ? std::string("bf16 backbones (native bf16 on this CPU; no RUN/int8_calibration.json)")
+                           : std::string(backbones ? "fp32 backbones (no RUN/int8_calibration.json, no native bf16)"
+                                                   : "no backbones")) +
+               heads_reason;
   } else {
     throw Error("--precision '" + choice + "': expected auto | config | fp32 | bf16 | int8");
   }

@@ -3,6 +3,8 @@
 #include "eval/smoothing.h"
 #include "run/explain.h"
 
+#include <ATen/Parallel.h>
+
 #include <algorithm>
 #include <chrono>
 #include <map>
@@ -202,6 +204,7 @@ std::vector<baselines::CueAttribution> StreamingEstimator::guidance_ablation(con
   {
     model::PrecisionScope precision(infer_.heads_precision);
     model::ImportanceNet& net = heads_net_.is_empty() ? net_ : heads_net_;
+    model::HeadsPrecisionScope products(*net, heads_products());
     for (const auto& out : net->heads_without(heads_in, net->guidance_factors(), &parts_)) {
       const auto s = out.scores.to(torch::kDouble)[0].contiguous();
       without.emplace_back(s.data_ptr<double>(), s.data_ptr<double>() + s.size(0));
@@ -227,6 +230,10 @@ std::vector<baselines::CueAttribution> StreamingEstimator::cue_shapley(const tor
   rows.labels.assign(static_cast<size_t>(x.size(0)), 0);
   return baselines::cue_shapley(rows, std::vector<double>(rows.labels.size(), yaw_rate_deg_s), *cue_reference_,
                                 row_scorer_);
+}
+
+model::LinearPrecision StreamingEstimator::heads_products() const {
+  return infer_.heads_precision == "int8" ? model::LinearPrecision::kInt8 : model::LinearPrecision::kFp32;
 }
 
 void StreamingEstimator::smooth(FrameResult& result) {
@@ -288,6 +295,9 @@ const prep::FrameLanes& StreamingEstimator::frame_inputs(const StreamFrame& in) 
 }
 
 StreamingEstimator::Slot StreamingEstimator::backbone_slot(const StreamFrame& in, int frame) {
+  // One backbone after the other, each over both threads: side by side on one thread each they
+  // took 23.1 ms against 21.3 (int8, paper size), and flow and lanes beside N_V and N_G gained
+  // nothing either (both cores are busy in the convolutions).
   Slot slot;
   slot.frame = frame;
   if (!backbones_) return slot;
@@ -425,9 +435,9 @@ void StreamingEstimator::cache_rois(const data::Clip& clip, const torch::Tensor&
     const auto [s, row] = missing[k];
     CachedRoi c;
     c.box = box_key(acc[row / T][row % T]);
-    if (spatial_) {
-      c.frame_roi = froi[k];
-      if (flow_stream_) c.flow_roi = mroi[k];
+    if (spatial_) {  // contiguous rows: gather_features reads them as plain arrays
+      c.frame_roi = froi[k].to(torch::kFloat).contiguous();
+      if (flow_stream_) c.flow_roi = mroi[k].to(torch::kFloat).contiguous();
     }
     if (temporal_) {
       c.frame_projection = fproj[k];
@@ -438,43 +448,60 @@ void StreamingEstimator::cache_rois(const data::Clip& clip, const torch::Tensor&
   times_.roi_computed = static_cast<int>(missing.size());
 }
 
+namespace {
+
+// out [N, D] = the mean of rows[o * T + t] over t (each row D contiguous floats), summed in t
+// order and divided by T as ATen's add_ then div would; the (object, stream) jobs split over the
+// threads. At N = 10 this reads 64 MB of ROI features (2 streams x 160 x 200 KB).
+void mean_over_t(const std::vector<const float*>& rows, int64_t n, int T, int64_t d, float* out) {
+  at::parallel_for(0, n, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t o = begin; o < end; ++o) {
+      float* acc = out + o * d;
+      std::copy(rows[static_cast<size_t>(o * T)], rows[static_cast<size_t>(o * T)] + d, acc);
+      for (int t = 1; t < T; ++t) {
+        const float* src = rows[static_cast<size_t>(o * T + t)];
+        for (int64_t i = 0; i < d; ++i) acc[i] += src[i];
+      }
+      for (int64_t i = 0; i < d; ++i) acc[i] /= static_cast<float>(T);
+    }
+  });
+}
+
+}  // namespace
+
 void StreamingEstimator::gather_features(const data::Clip& clip, model::HeadInputs& heads_in) {
-  // The clip's [N, T, ...] from the cache: the ROI features summed over T in place (stacking
-  // N * T maps of C * R * R first costs ~100 ms at N = 10), the projections stacked.
+  // The clip's [N, T, ...] from the cache: the ROI features averaged over T straight from the
+  // cached rows (stacking N * T maps of C * R * R first costs ~100 ms at N = 10), the projections
+  // stacked.
   const auto t0 = Clock::now();
   const int T = data_.clip_length;
   const torch::Tensor boxes = heads_in.boxes[0];  // [N, T, 4]
   const int64_t n = boxes.size(0);
   auto acc = boxes.accessor<float, 3>();
   const int first_frame = ring_.front().frame;
-  torch::Tensor froi_sum, mroi_sum;  // [N, C, R, R]
-  std::vector<torch::Tensor> fproj_all, mproj_all;
+  std::vector<const CachedRoi*> entries;  // [N * T]
   for (int64_t o = 0; o < n; ++o)
-    for (int t = 0; t < T; ++t) {
-      const CachedRoi& c = *cached(clip.frames[t] - first_frame, box_key(acc[o][t]));
-      if (spatial_) {
-        if (!froi_sum.defined()) {
-          froi_sum = torch::zeros_like(c.frame_roi).unsqueeze(0).repeat({n, 1, 1, 1});
-          if (flow_stream_) mroi_sum = torch::zeros_like(froi_sum);
-        }
-        froi_sum[o].add_(c.frame_roi);
-        if (flow_stream_) mroi_sum[o].add_(c.flow_roi);
-      }
-      if (temporal_) {
-        fproj_all.push_back(c.frame_projection);
-        if (flow_stream_) mproj_all.push_back(c.flow_projection);
-      }
-    }
+    for (int t = 0; t < T; ++t) entries.push_back(cached(clip.frames[t] - first_frame, box_key(acc[o][t])));
   if (spatial_) {
-    heads_in.frame_roi_mean = (froi_sum / static_cast<double>(T)).unsqueeze(0);  // [1, N, C, R, R]
-    if (flow_stream_) heads_in.flow_roi_mean = (mroi_sum / static_cast<double>(T)).unsqueeze(0);
+    auto mean = [&](torch::Tensor CachedRoi::*field) {  // [1, N, C, R, R]
+      const torch::Tensor& first = entries.front()->*field;
+      std::vector<const float*> rows;
+      for (const CachedRoi* c : entries) rows.push_back((c->*field).data_ptr<float>());
+      torch::Tensor out = torch::empty({n, first.size(0), first.size(1), first.size(2)});
+      mean_over_t(rows, n, T, first.numel(), out.data_ptr<float>());
+      return out.unsqueeze(0);
+    };
+    heads_in.frame_roi_mean = mean(&CachedRoi::frame_roi);
+    if (flow_stream_) heads_in.flow_roi_mean = mean(&CachedRoi::flow_roi);
   }
   if (temporal_) {
-    auto stacked = [&](const std::vector<torch::Tensor>& parts) {
-      return torch::stack(parts).view({1, n, T, parts.front().size(0)});  // [1, N, T, 4H]
+    auto stacked = [&](torch::Tensor CachedRoi::*field) {  // [1, N, T, 4H]
+      std::vector<torch::Tensor> parts;
+      for (const CachedRoi* c : entries) parts.push_back(c->*field);
+      return torch::stack(parts).view({1, n, T, parts.front().size(0)});  // fp32: lstm_input_projection returns fp32
     };
-    heads_in.frame_projection = stacked(fproj_all);  // fp32: lstm_input_projection returns fp32
-    if (flow_stream_) heads_in.flow_projection = stacked(mproj_all);
+    heads_in.frame_projection = stacked(&CachedRoi::frame_projection);
+    if (flow_stream_) heads_in.flow_projection = stacked(&CachedRoi::flow_projection);
   }
   if (disg_) heads_in.semantic_maps = (needs_semantic_ ? semantic_map_ : ring_.back().frame_map).unsqueeze(0);
   times_.gather_ms = ms_since(t0);
@@ -487,7 +514,9 @@ void StreamingEstimator::score_objects(const data::Clip& clip, const StreamFrame
   {
     model::PrecisionScope precision(infer_.heads_precision);
     const bool keep = infer_.reasons && !net_->guidance_factors().empty();  // the reasons' passes reuse them
-    out = (heads_net_.is_empty() ? net_ : heads_net_)->heads(heads_in, model::Guidance::kNone, keep ? &parts_ : nullptr);
+    model::ImportanceNet& net = heads_net_.is_empty() ? net_ : heads_net_;
+    model::HeadsPrecisionScope products(*net, heads_products());
+    out = net->heads(heads_in, model::Guidance::kNone, keep ? &parts_ : nullptr);
   }
   times_.heads_ms = ms_since(t0);
 

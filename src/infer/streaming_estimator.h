@@ -141,6 +141,8 @@ class StreamingEstimator {
                                                           const std::vector<std::string>& names,
                                                           std::vector<std::string>& reasons);
   std::vector<baselines::CueAttribution> cue_shapley(const torch::Tensor& box_features, double yaw_rate_deg_s);
+  // The heads' large products (infer.heads_precision int8), set on the net for each heads pass.
+  model::LinearPrecision heads_products() const;
   void smooth(FrameResult& result);  // model.smooth over each track's past
   void calibrate(FrameResult& result);  // the run's score calibration, when set
 

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "model/fp32_ops.h"
+#include "model/machine.h"
 
 namespace toi::model {
 namespace {
@@ -13,10 +14,22 @@ double query_scaling(const torch::nn::MultiheadAttention& a) {
   return 1.0 / std::sqrt(static_cast<double>(a->options.embed_dim() / a->options.num_heads()));
 }
 
-// [R*R, V, E] heads' outputs -> [V, E*R*R] in the OIE's (channel, cell) order.
-torch::Tensor channel_major(const torch::Tensor& x) { return x.permute({1, 2, 0}).flatten(1); }
+// [R*R, V, E] heads' outputs -> [V, R*R*E] in the folded weights' (cell, channel) order (blocks
+// of E contiguous values move; the OIE's own (channel, cell) order would transpose every object).
+torch::Tensor cell_major(const torch::Tensor& x) { return x.transpose(0, 1).reshape({x.size(1), -1}); }
 
 }  // namespace
+
+torch::Tensor FoldedSpatialPath::product(PackedLinearCache& cache, bool memory_bound, const torch::Tensor& x,
+                                         const torch::Tensor& w, const torch::Tensor& b) {
+  if (precision_ == LinearPrecision::kFp32) return F::linear(x, w, b);
+  LinearPrecision p = precision_;
+  if (p == LinearPrecision::kInt8 && memory_bound && cpu_has_native_bf16()) p = LinearPrecision::kBf16;
+  std::vector<int64_t> shape = x.sizes().vec();  // [..., K] -> [M, K] -> [..., N]
+  shape.back() = w.size(0);
+  const torch::Tensor y = cache.linear(x.reshape({-1, x.size(-1)}), w, b, p).view(shape);
+  return x.scalar_type() == torch::kFloat ? y : y.to(x.scalar_type());
+}
 
 void FoldedSpatialPath::refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
                                ObjectImportanceEstimationImpl& oie) {
@@ -26,8 +39,8 @@ void FoldedSpatialPath::refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionS
   const auto dtype = wu.scalar_type();
   const int64_t e = sa->options.embed_dim(), h = wu.size(0), cells = wu.size(1) / e;
   const torch::Tensor w3 = wu.to(torch::kFloat).view({h, e, cells}).permute({0, 2, 1});  // [H, R*R, E]
-  auto fold = [&](const torch::Tensor& wo) {  // W_u,c W_o for every cell c -> [H, E*R*R]
-    return torch::matmul(w3, wo.to(torch::kFloat)).permute({0, 2, 1}).reshape({h, e * cells});
+  auto fold = [&](const torch::Tensor& wo) {  // W_u,c W_o for every cell c -> [H, R*R*E] (cell, channel)
+    return torch::matmul(w3, wo.to(torch::kFloat)).reshape({h, cells * e});
   };
   const torch::Tensor wo_s = sa->out_proj->weight, bo_s = sa->out_proj->bias.to(torch::kFloat);
   torch::Tensor out_bias = bo_s;
@@ -70,7 +83,7 @@ torch::Tensor FoldedSpatialPath::cell_heads(ObjectFeatureExtractorImpl& ofe, Dri
     stamp_ = std::move(stamp);
   }
   torch::Tensor x = torch::cat({frame_roi_mean, flow_roi_mean}, 1).flatten(2).permute({2, 0, 1});  // [R*R, V, 2C]
-  auto qkv = F::linear(x, sa->in_proj_weight, sa->in_proj_bias).chunk(3, -1);
+  auto qkv = product(qkv_, false, x, sa->in_proj_weight, sa->in_proj_bias).chunk(3, -1);
   return attention_heads(sa, qkv[0] * query_scaling(sa), qkv[1], qkv[2]);  // [R*R, V, 2C]
 }
 
@@ -87,18 +100,19 @@ std::vector<torch::Tensor> FoldedSpatialPath::embeddings_from(DriverIntentionSem
                                                               ObjectImportanceEstimationImpl& oie, const torch::Tensor& a_s,
                                                               const std::vector<torch::Tensor>& scene_tokens,
                                                               const torch::Tensor& clip_index) {
-  const torch::Tensor shared = F::linear(channel_major(a_s), oie_weight_s_, oie_bias_);  // [V, H]: W_s a_s + b
+  const torch::Tensor shared = product(oie_s_, true, cell_major(a_s), oie_weight_s_, oie_bias_);  // [V, H]: W_s a_s + b
   auto finish = [&](const torch::Tensor& x) { return torch::relu(layer_norm_fp32(oie.spatial_norm(), x)); };
   if (!disg) return {finish(shared)};
   const auto da = disg->attention();
-  const torch::Tensor q = F::linear(a_s, query_weight_, query_bias_) * query_scaling(da);
+  const torch::Tensor q = product(query_, false, a_s, query_weight_, query_bias_) * query_scaling(da);
   std::vector<torch::Tensor> a_d;  // per scene: [V, 2C*R*R]
   for (const auto& tokens : scene_tokens) {
-    const auto kv = scene_keys_values(da, tokens, clip_index);
-    a_d.push_back(channel_major(attention_heads(da, q, kv[0], kv[1])));
+    const int64_t e = da->options.embed_dim();  // the scene's keys and values, once per clip: 2 x [Lk, B, E]
+    const auto kv = product(scene_kv_, false, tokens, da->in_proj_weight.slice(0, e), da->in_proj_bias.slice(0, e)).chunk(2, -1);
+    a_d.push_back(cell_major(attention_heads(da, q, kv[0], kv[1], clip_index)));
   }
   const int64_t v = a_s.size(1);
-  const torch::Tensor guided = F::linear(torch::cat(a_d, 0), oie_weight_d_);  // [k V, H]: one read of W_d
+  const torch::Tensor guided = product(oie_d_, true, torch::cat(a_d, 0), oie_weight_d_, {});  // [k V, H]: one read of W_d
   std::vector<torch::Tensor> out;
   for (size_t k = 0; k < a_d.size(); ++k) out.push_back(finish(shared + guided.narrow(0, static_cast<int64_t>(k) * v, v)));
   return out;

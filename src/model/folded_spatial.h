@@ -19,6 +19,7 @@
 #include "model/estimation.h"
 #include "model/guidance.h"
 #include "model/object_features.h"
+#include "model/packed_linear.h"
 #include "model/tensor_stamp.h"
 
 namespace toi::model {
@@ -48,14 +49,29 @@ class FoldedSpatialPath {
                                              const torch::Tensor& clip_index);
   int64_t folds() const { return folds_; }  // times the folded weights were (re)computed
 
+  // The precision of the path's five large products (docs/inference.md "int8 heads"):
+  //   kFp32  LibTorch's linear, as trained (the default);
+  //   kInt8  the spatial MHSA's Q/K/V, DISG's folded query and scene keys / values in int8 (dynamic activation
+  //          ranges), the OIE's two products over 2C*R*R inputs, which read 26 M weights each for a
+  //          few rows, in bf16 on a native-bf16 CPU, else int8;
+  //   kBf16  all five in bf16.
+  // Everything else (attention, softmax, LayerNorm) stays in the dtype it was.
+  void set_precision(LinearPrecision p) { precision_ = p; }
+  LinearPrecision precision() const { return precision_; }
+
  private:
   void refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
               ObjectImportanceEstimationImpl& oie);
 
   torch::Tensor query_weight_, query_bias_;  // W_q W_o^s [2C, 2C], W_q b_o^s + b_q (with DISG)
-  torch::Tensor oie_weight_d_, oie_weight_s_;  // [H, 2C*R*R] each: the OIE's weight over a_d (with DISG) and a_s
+  torch::Tensor oie_weight_d_, oie_weight_s_;  // [H, R*R*2C] each, (cell, channel) order: the OIE's weight over a_d (with DISG) and a_s
   torch::Tensor oie_bias_;
   TensorStamp stamp_;
+  // y [.., N] = x [.., K] W^T + b through `cache` in the precision of that product.
+  torch::Tensor product(PackedLinearCache& cache, bool memory_bound, const torch::Tensor& x, const torch::Tensor& w,
+                        const torch::Tensor& b);
+  LinearPrecision precision_ = LinearPrecision::kFp32;
+  PackedLinearCache qkv_, query_, scene_kv_, oie_s_, oie_d_;
   int64_t folds_ = 0;
 };
 

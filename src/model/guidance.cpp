@@ -1,10 +1,15 @@
 #include "model/guidance.h"
 #include "model/fp32_ops.h"
 
+#include <ATen/Parallel.h>
+#include <oneapi/dnnl/dnnl.hpp>
+
+#include <atomic>
 #include <cmath>
 
 #include "core/error.h"
 #include "model/object_features.h"
+#include "model/onednn_gemm.h"
 
 namespace toi::model {
 
@@ -25,9 +30,90 @@ torch::Tensor intention_mask(const torch::Tensor& intention, int64_t h, int64_t 
   return masks.index_select(0, which).unsqueeze(1).expand({intention.size(0), h, w}).contiguous();
 }
 
+namespace {
+
+bool fused_attention_applies(const torch::nn::MultiheadAttention& attention, const torch::Tensor& q,
+                             const torch::Tensor& k, const torch::Tensor& v) {
+  const auto fp32_rows = [](const torch::Tensor& x) {
+    return x.scalar_type() == torch::kFloat && x.dim() == 3 && x.stride(2) == 1 && x.device().is_cpu();
+  };
+  return !torch::GradMode::is_enabled() && (!attention->is_training() || attention->options.dropout() == 0.0) &&
+         gemm_backend() == GemmBackend::kOneDnn && fp32_rows(q) && fp32_rows(k) && fp32_rows(v) &&
+         k.sizes() == v.sizes() && q.size(0) > 0 && k.size(0) > 0;
+}
+
+// One oneDNN matmul: dst = src x weights, each given as (dims, strides) over the same batch dims.
+void strided_matmul(const float* src, const dnnl::memory::dims& src_dims, const dnnl::memory::dims& src_strides,
+                    const float* weights, const dnnl::memory::dims& w_dims, const dnnl::memory::dims& w_strides, float* dst,
+                    const dnnl::memory::dims& dst_dims, const dnnl::memory::dims& dst_strides) {
+  using dnnl::memory;
+  static dnnl::engine engine(dnnl::engine::kind::cpu, 0);
+  const memory::desc sd(src_dims, memory::data_type::f32, src_strides), wd(w_dims, memory::data_type::f32, w_strides),
+      dd(dst_dims, memory::data_type::f32, dst_strides);
+  const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(sd, wd, dd), engine);  // oneDNN caches the primitive
+  dnnl::stream stream(engine);
+  dnnl::matmul(pd).execute(stream, {{DNNL_ARG_SRC, memory(sd, engine, const_cast<float*>(src))},
+                                    {DNNL_ARG_WEIGHTS, memory(wd, engine, const_cast<float*>(weights))},
+                                    {DNNL_ARG_DST, memory(dd, engine, dst)}});
+  stream.wait();
+}
+
+// The fast path of attention_heads for objects [o0, o1), as batched products over (object,
+// head): S = Q K^T [.., Lq, Lk], P = softmax(S), O = P V, reading q, k and v in place through
+// strides and writing O into out [Lq, V, E]. own: object o attends to k[:, o] (the spatial
+// MHSA's cells); else every object of the range to k[:, 0] (one clip's scene).
+void attend(int64_t heads, const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v, bool own, int64_t o0,
+            int64_t o1, torch::Tensor& out) {
+  const int64_t lq = q.size(0), n = o1 - o0, e = q.size(2), lk = k.size(0), hd = e / heads, total = out.size(1);
+  const float* qp = q.data_ptr<float>() + o0 * q.stride(1);
+  const float* kp = k.data_ptr<float>() + (own ? o0 * k.stride(1) : 0);
+  const float* vp = v.data_ptr<float>() + (own ? o0 * v.stride(1) : 0);
+  // A batch dimension of one object (own false) still needs a plain stride: oneDNN takes 0 for a
+  // reference kernel hundreds of times slower.
+  const int64_t ks = own ? k.stride(1) : heads * hd * lk, vs = own ? v.stride(1) : heads * hd * lk;
+  torch::Tensor scores = torch::empty({n, heads, lq, lk});
+  strided_matmul(qp, {n, heads, lq, hd}, {q.stride(1), hd, q.stride(0), 1}, kp, {n, heads, hd, lk},
+                 {ks, hd, 1, k.stride(0)}, scores.data_ptr<float>(), {n, heads, lq, lk}, {heads * lq * lk, lq * lk, lk, 1});
+  const torch::Tensor p = torch::softmax(scores, -1);
+  strided_matmul(p.data_ptr<float>(), {n, heads, lq, lk}, {heads * lq * lk, lq * lk, lk, 1}, vp, {n, heads, lk, hd},
+                 {vs, hd, v.stride(0), 1}, out.data_ptr<float>() + o0 * e, {n, heads, lq, hd}, {e, hd, total * e, 1});
+}
+
+torch::Tensor fused_attention_heads(int64_t heads, const torch::Tensor& q, const torch::Tensor& k,
+                                    const torch::Tensor& v, const torch::Tensor& kv_index) {
+  const int64_t lq = q.size(0), n = q.size(1), e = q.size(2);
+  torch::Tensor out = torch::empty({lq, n, e}, q.options());
+  if (!kv_index.defined()) {
+    attend(heads, q, k, v, true, 0, n, out);
+    return out;
+  }
+  const torch::Tensor idx = kv_index.to(torch::kLong).contiguous();
+  const int64_t* source = idx.data_ptr<int64_t>();
+  if (std::all_of(source, source + n, [&](int64_t b) { return b == source[0]; }) && q.stride(0) == n * q.stride(1)) {
+    // One key set for all (a single clip): the (cell, object) rows of q are one strided matrix.
+    const int64_t hd = e / heads, lk = k.size(0), rows = lq * n;
+    const float* kp = k.data_ptr<float>() + source[0] * k.stride(1);
+    const float* vp = v.data_ptr<float>() + source[0] * v.stride(1);
+    torch::Tensor scores = torch::empty({heads, rows, lk});
+    strided_matmul(q.data_ptr<float>(), {heads, rows, hd}, {hd, q.stride(1), 1}, kp, {heads, hd, lk}, {hd, 1, k.stride(0)},
+                   scores.data_ptr<float>(), {heads, rows, lk}, {rows * lk, lk, 1});
+    const torch::Tensor p = torch::softmax(scores, -1);
+    strided_matmul(p.data_ptr<float>(), {heads, rows, lk}, {rows * lk, lk, 1}, vp, {heads, lk, hd}, {hd, v.stride(0), 1},
+                   out.data_ptr<float>(), {heads, rows, hd}, {hd, e, 1});
+    return out;
+  }
+  for (int64_t o = 0; o < n; ++o)
+    attend(heads, q, k.narrow(1, source[o], 1), v.narrow(1, source[o], 1), false, o, o + 1, out);
+  return out;
+}
+
+}  // namespace
+
 torch::Tensor attention_heads(torch::nn::MultiheadAttention attention, const torch::Tensor& q, const torch::Tensor& k,
-                              const torch::Tensor& v) {
+                              const torch::Tensor& v, const torch::Tensor& kv_index) {
   namespace F = torch::nn::functional;
+  if (fused_attention_applies(attention, q, k, v)) return fused_attention_heads(attention->options.num_heads(), q, k, v, kv_index);
+  if (kv_index.defined()) return attention_heads(attention, q, k.index_select(1, kv_index), v.index_select(1, kv_index));
   const int64_t e = q.size(2), heads = attention->options.num_heads(), head_dim = e / heads;
   const int64_t lq = q.size(0), n = q.size(1);
   auto heads_first = [&](const torch::Tensor& x) {  // [L, V, E] -> [V*heads, L, hd]
@@ -39,11 +125,9 @@ torch::Tensor attention_heads(torch::nn::MultiheadAttention attention, const tor
   return out.transpose(0, 1).contiguous().view({lq, n, e});
 }
 
-std::vector<torch::Tensor> scene_keys_values(torch::nn::MultiheadAttention attention, const torch::Tensor& kv,
-                                             const torch::Tensor& clip_index) {
+std::vector<torch::Tensor> scene_keys_values(torch::nn::MultiheadAttention attention, const torch::Tensor& kv) {
   const int64_t e = attention->options.embed_dim();
   return torch::nn::functional::linear(kv, attention->in_proj_weight.slice(0, e), attention->in_proj_bias.slice(0, e))
-      .index_select(1, clip_index)
       .chunk(2, -1);
 }
 
@@ -61,8 +145,8 @@ torch::Tensor shared_scene_attention(torch::nn::MultiheadAttention attention, co
   const torch::Tensor& w = attention->in_proj_weight;
   const torch::Tensor& b = attention->in_proj_bias;
   torch::Tensor query = F::linear(q, w.slice(0, 0, e), b.slice(0, 0, e)) * (1.0 / std::sqrt(head_dim));
-  const auto key_value = scene_keys_values(attention, kv, clip_index);  // 2 x [Lk, V, E]
-  torch::Tensor out = attention_heads(attention, query, key_value[0], key_value[1]);
+  const auto key_value = scene_keys_values(attention, kv);  // 2 x [Lk, B, E]
+  torch::Tensor out = attention_heads(attention, query, key_value[0], key_value[1], clip_index);
   return F::linear(out, attention->out_proj->weight, attention->out_proj->bias);
 }
 

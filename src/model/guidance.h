@@ -41,14 +41,17 @@ class DriverIntentionSemanticsGuidanceImpl : public torch::nn::Module {
 TORCH_MODULE(DriverIntentionSemanticsGuidance);
 
 // Multi-head attention up to (not including) its output projection, on projected inputs:
-// q [Lq, V, E] already scaled by 1 / sqrt(E / heads), k / v [Lk, V, E] -> [Lq, V, E] (the heads'
-// outputs concatenated); dropout as the module's options and mode say.
+// q [Lq, V, E] already scaled by 1 / sqrt(E / heads), k / v [Lk, B, E] -> [Lq, V, E] (the heads'
+// outputs concatenated); object o attends to the keys of kv_index[o] ([V] int64; undefined: B == V
+// and o attends to its own); dropout as the module's options and mode say.
+// fp32 inference on the oneDNN backend (no grad, no dropout, unit stride in E) runs each
+// (object, head) pair as two single-threaded products and a softmax, the pairs split over the
+// threads, reading q, k and v where they lie (no per-head copies, no gathered keys); equal to
+// the operations of LibTorch's MultiheadAttention up to float summation order (test).
 torch::Tensor attention_heads(torch::nn::MultiheadAttention attention, const torch::Tensor& q, const torch::Tensor& k,
-                              const torch::Tensor& v);
-// The scene's keys and values, projected once per clip and gathered per object:
-// kv [Lk, B, E], clip_index [V] -> 2 x [Lk, V, E].
-std::vector<torch::Tensor> scene_keys_values(torch::nn::MultiheadAttention attention, const torch::Tensor& kv,
-                                             const torch::Tensor& clip_index);
+                              const torch::Tensor& v, const torch::Tensor& kv_index = {});
+// The scene's keys and values, projected once per clip: kv [Lk, B, E] -> 2 x [Lk, B, E] (views).
+std::vector<torch::Tensor> scene_keys_values(torch::nn::MultiheadAttention attention, const torch::Tensor& kv);
 
 // L relative to each object's bottom-centre at the last frame: lanes [B, L, P, 2] (x, y) / S,
 // lane_valid [B, L], boxes_last [B, N, 4] input px -> [B, N, L*P*2]; missing lanes stay 0.

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "model/baselines/baseline_head.h"
+#include "model/machine.h"
 #include "model/onednn_gemm.h"
 #include "model/roi_pool.h"
 #include "model/weights.h"
@@ -235,8 +236,14 @@ torch::Tensor ImportanceNetImpl::lstm_input_projection(Stream stream, const torc
   Lstm lstm = baseline_ ? baseline_->lstm(stream == Stream::kFrame ? 0 : 1)
                         : stream == Stream::kFrame ? ofe_->frame_lstm() : ofe_->flow_lstm();
   require(!lstm.is_empty(), "lstm_input_projection: this config has no LSTM of that stream");
-  PrecisionScope precision(config_.precision);
-  return lstm->input_projection(roi).to(torch::kFloat);
+  PrecisionScope precision(config_.precision);  // with grad (training): autocast's bf16
+  return lstm->input_projection(roi, lstm_projection_precision());
+}
+
+LinearPrecision ImportanceNetImpl::lstm_projection_precision() const {
+  if (config_.precision == "bf16") return LinearPrecision::kBf16;
+  if (config_.precision != "int8") return LinearPrecision::kFp32;
+  return cpu_has_native_bf16() ? LinearPrecision::kBf16 : int8_full_range() ? LinearPrecision::kInt8 : LinearPrecision::kFp32;
 }
 
 HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {

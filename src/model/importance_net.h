@@ -89,6 +89,10 @@ class ImportanceNetImpl : public torch::nn::Module {
                              const torch::Tensor& map_index = {}) const;
   // roi: [K, C * R * R] flattened ROI features -> [K, 4H] = W_ih_l0 x + b_ih_l0 of that stream.
   torch::Tensor lstm_input_projection(Stream stream, const torch::Tensor& roi);
+  // The precision that projection runs in at inference, from model.precision: bf16 with bf16;
+  // with int8 the fastest for a new frame's few rows: bf16 on a native-bf16 CPU, int8 with VNNI,
+  // else fp32 (docs/inference.md).
+  LinearPrecision lstm_projection_precision() const;
   // heads() in parts: each [B, N, H] embedding when present, TRG's refinement and gate.
   struct HeadParts {
     torch::Tensor u, temporal, g, h, f_ol, gate_p, gate_pc;
@@ -143,6 +147,12 @@ class ImportanceNetImpl : public torch::nn::Module {
   void record_backbone_ranges(BackboneKind kind, const torch::Tensor& images, BackboneRanges& ranges);
   // ImageNet normalisation of images [K, 3, S, S] in [0, 1] (what a backbone sees).
   static torch::Tensor normalise(const torch::Tensor& images);
+
+  // ---- heads' large products (infer.heads_precision int8; model/folded_spatial.h) ------------
+  // The precision of the folded spatial path's products at inference (model.fold_heads, eval
+  // mode, no grad): kFp32 by default, kInt8 or kBf16 for speed. The rest of heads() is unchanged.
+  void set_heads_precision(LinearPrecision p) { folded_->set_precision(p); }
+  LinearPrecision heads_precision() const { return folded_->precision(); }
 
   // ---- introspection -------------------------------------------------------------------------
   const ModelConfig& config() const { return config_; }
@@ -203,6 +213,22 @@ torch::Device device_of(const ModelConfig& config, int local_rank = 0);
 // heads() run the large products on bf16 weights without casting 176 M weights every call
 // (LayerNorm and the masked attentions still run in fp32, see fp32_ops.h).
 ImportanceNet converted_copy(const ImportanceNet& net, torch::ScalarType dtype);
+
+// Sets a net's heads precision (ImportanceNetImpl::set_heads_precision) for a scope and restores
+// the one before: what a caller that shares the net (the streaming estimator) uses.
+class HeadsPrecisionScope {
+ public:
+  HeadsPrecisionScope(ImportanceNetImpl& net, LinearPrecision p) : net_(net), was_(net.heads_precision()) {
+    net.set_heads_precision(p);
+  }
+  ~HeadsPrecisionScope() { net_.set_heads_precision(was_); }
+  HeadsPrecisionScope(const HeadsPrecisionScope&) = delete;
+  HeadsPrecisionScope& operator=(const HeadsPrecisionScope&) = delete;
+
+ private:
+  ImportanceNetImpl& net_;
+  LinearPrecision was_;
+};
 
 // Turns the model's precision setting into a CPU autocast scope (bf16) for the heavy stages.
 class PrecisionScope {

@@ -3,6 +3,8 @@
 #include <ATen/autocast_mode.h>
 
 #include <cmath>
+
+#include "model/onednn_gemm.h"
 #include <string>
 
 namespace toi::model {
@@ -23,30 +25,75 @@ LstmImpl::LstmImpl(int64_t input_size, int64_t hidden_size, int64_t num_layers)
   for (auto& p : parameters()) p.uniform_(-bound, bound);
 }
 
-torch::Tensor LstmImpl::input_projection(const torch::Tensor& x) {
-  const bool bf16_inference = at::autocast::is_cpu_enabled() &&
-                              at::autocast::get_autocast_cpu_dtype() == at::kBFloat16 &&
-                              !torch::GradMode::is_enabled();
-  if (!bf16_inference) {
-    // [..., in] -> [M, in] -> [..., 4H]; the cache falls back to LibTorch's linear where packing
-    // does not apply (gradients, the BLAS backend).
-    std::vector<int64_t> shape = x.sizes().vec();
-    shape.back() = w_ih_[0].size(0);
-    return w_ih0_packed_.linear(x.reshape({-1, x.size(-1)}), w_ih_[0], b_ih_[0]).view(shape);
-  }
+torch::Tensor LstmImpl::input_projection(const torch::Tensor& x, LinearPrecision precision) {
+  if (torch::GradMode::is_enabled()) return torch::nn::functional::linear(x, w_ih_[0], b_ih_[0]);
   // Autocast would cast the 52 M weights of W_ih_l0 at every call (its cache lives only as long
-  // as one autocast scope): keep one bf16 copy, refreshed when the weight changes.
-  TensorStamp stamp = tensor_stamp({&w_ih_[0], &b_ih_[0]});
-  if (!w_ih0_bf16_.defined() || stamp != w_ih0_bf16_stamp_) {
-    w_ih0_bf16_ = w_ih_[0].to(at::kBFloat16);
-    b_ih0_bf16_ = b_ih_[0].to(at::kBFloat16);
-    w_ih0_bf16_stamp_ = std::move(stamp);
-  }
+  // as one autocast scope): the packed copy is made once, refreshed when the weight changes.
   c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::DispatchKey::AutocastCPU);
-  return torch::nn::functional::linear(x.to(at::kBFloat16), w_ih0_bf16_, b_ih0_bf16_);
+  std::vector<int64_t> shape = x.sizes().vec();  // [..., in] -> [M, in] -> [..., 4H]
+  shape.back() = w_ih_[0].size(0);
+  const torch::Tensor rows = x.reshape({-1, x.size(-1)});
+  return w_ih0_packed_.linear(precision == LinearPrecision::kFp32 ? rows.to(torch::kFloat) : rows, w_ih_[0], b_ih_[0],
+                              precision)
+      .to(torch::kFloat)
+      .view(shape);
 }
 
+namespace {
+
+// One step of the cell in place: gates [M, 4H] (i, f, g, o; input and recurrent parts summed)
+// -> c, h [M, H]. The transcendental functions run as LibTorch's vectorised ops on whole
+// blocks; the products and sums in plain loops.
+void lstm_cell_step(torch::Tensor& gates, int64_t hidden, torch::Tensor& c, torch::Tensor& h) {
+  const int64_t m = gates.size(0);
+  gates.narrow(1, 0, 2 * hidden).sigmoid_();
+  gates.narrow(1, 2 * hidden, hidden).tanh_();
+  gates.narrow(1, 3 * hidden, hidden).sigmoid_();
+  const float* g = gates.data_ptr<float>();
+  float* cp = c.data_ptr<float>();
+  for (int64_t r = 0; r < m; ++r) {
+    const float* gr = g + r * 4 * hidden;
+    float* cr = cp + r * hidden;
+    for (int64_t k = 0; k < hidden; ++k) cr[k] = gr[hidden + k] * cr[k] + gr[k] * gr[2 * hidden + k];
+  }
+  torch::tanh_out(h, c);
+  float* hp = h.data_ptr<float>();
+  for (int64_t r = 0; r < m; ++r) {
+    const float* o = g + r * 4 * hidden + 3 * hidden;
+    float* hr = hp + r * hidden;
+    for (int64_t k = 0; k < hidden; ++k) hr[k] *= o[k];
+  }
+}
+
+}  // namespace
+
 torch::Tensor LstmImpl::forward_projected(const torch::Tensor& projection) {
+  const bool fused = !torch::GradMode::is_enabled() && projection.scalar_type() == torch::kFloat &&
+                     projection.device().is_cpu() && gemm_backend() == GemmBackend::kOneDnn &&
+                     !at::autocast::is_cpu_enabled();
+  return fused ? forward_fused(projection) : forward_ops(projection);
+}
+
+torch::Tensor LstmImpl::forward_fused(const torch::Tensor& projection) {
+  const int64_t m = projection.size(0), steps = projection.size(1);
+  if (w_hh_packed_.size() != static_cast<size_t>(layers_)) w_hh_packed_.resize(static_cast<size_t>(layers_));
+  torch::Tensor input = projection.contiguous();  // [M, T, 4H] input part of the gates
+  torch::Tensor h;
+  for (int64_t k = 0; k < layers_; ++k) {
+    h = torch::zeros({m, hidden_});
+    torch::Tensor c = torch::zeros({m, hidden_});
+    torch::Tensor outputs = k + 1 < layers_ ? torch::empty({m, steps, hidden_}) : torch::Tensor();
+    for (int64_t t = 0; t < steps; ++t) {
+      torch::Tensor gates = w_hh_packed_[static_cast<size_t>(k)].linear(h, w_hh_[k], b_hh_[k]).add_(input.select(1, t));
+      lstm_cell_step(gates, hidden_, c, h);
+      if (outputs.defined()) outputs.select(1, t).copy_(h);
+    }
+    if (outputs.defined()) input = torch::nn::functional::linear(outputs, w_ih_[k + 1], b_ih_[k + 1]).contiguous();
+  }
+  return h;
+}
+
+torch::Tensor LstmImpl::forward_ops(const torch::Tensor& projection) {
   const int64_t m = projection.size(0), steps = projection.size(1);
   torch::Tensor layer_input_proj = projection;  // [M, T, 4H] input part of the gates
   torch::Tensor h;

@@ -6,7 +6,7 @@
 // cached by the streaming estimator; the recurrence then runs on the cached projections.
 #include <torch/torch.h>
 
-#include "model/onednn_gemm.h"
+#include "model/packed_linear.h"
 #include "model/tensor_stamp.h"
 
 namespace toi::model {
@@ -15,12 +15,14 @@ class LstmImpl : public torch::nn::Module {
  public:
   LstmImpl(int64_t input_size, int64_t hidden_size, int64_t num_layers);
 
-  // x: [K, in] -> [K, 4H] = x W_ih_l0^T + b_ih_l0 (any leading shape [..., in] -> [..., 4H]).
-  // Without grad (inference) it multiplies with a cached copy of W_ih_l0: under bf16 autocast
-  // a bf16 copy (returns bf16), in fp32 with the oneDNN backend a PackedLinear.
-  torch::Tensor input_projection(const torch::Tensor& x);
+  // x: [K, in] -> [K, 4H] fp32 = x W_ih_l0^T + b_ih_l0 (any leading shape [..., in] -> [..., 4H]).
+  // Without grad (inference) it multiplies with a packed copy of W_ih_l0 in `precision`
+  // (model/packed_linear.h; kFp32 packs only on the oneDNN backend); with grad, LibTorch's
+  // linear (autocast applies).
+  torch::Tensor input_projection(const torch::Tensor& x, LinearPrecision precision = LinearPrecision::kFp32);
   // projection: [M, T, 4H] layer-1 input projections -> hidden state of the last layer at the
-  // last step [M, H] (zero initial state).
+  // last step [M, H] (zero initial state). fp32 inference on the oneDNN backend runs each step
+  // as one packed product and one fused cell loop (forward_fused); otherwise LibTorch's ops.
   torch::Tensor forward_projected(const torch::Tensor& projection);
   // x: [M, T, in] -> [M, H]; == forward_projected(input_projection(x)).
   torch::Tensor forward(const torch::Tensor& x);
@@ -31,10 +33,11 @@ class LstmImpl : public torch::nn::Module {
  private:
   int64_t input_, hidden_, layers_;
   std::vector<torch::Tensor> w_ih_, w_hh_, b_ih_, b_hh_;
-  // bf16 copies of W_ih_l0 / b_ih_l0 for inference, with the stamp of the tensors they copy.
-  torch::Tensor w_ih0_bf16_, b_ih0_bf16_;
-  TensorStamp w_ih0_bf16_stamp_;
-  PackedLinearCache w_ih0_packed_;  // fp32 inference with the oneDNN GEMM backend
+  torch::Tensor forward_fused(const torch::Tensor& projection);
+  torch::Tensor forward_ops(const torch::Tensor& projection);
+
+  PackedLinearCache w_ih0_packed_;               // inference
+  std::vector<PackedLinearCache> w_hh_packed_;  // per layer, fused inference steps
 };
 TORCH_MODULE(Lstm);
 

@@ -1,6 +1,11 @@
 #include "model/object_features.h"
 #include "model/fp32_ops.h"
 
+#include <ATen/Parallel.h>
+#include <ATen/autocast_mode.h>
+
+#include <array>
+
 namespace toi::model {
 
 torch::Tensor scatter_valid(const torch::Tensor& packed, const torch::Tensor& valid) {
@@ -45,11 +50,39 @@ torch::Tensor ObjectFeatureExtractorImpl::spatial(const torch::Tensor& frame_roi
   return y.transpose(0, 1);  // [V, R*R, 2C]
 }
 
+std::array<torch::Tensor, 2> ObjectFeatureExtractorImpl::both_streams(const torch::Tensor& frame_projection,
+                                                                      const torch::Tensor& flow_projection) {
+  std::array<torch::Tensor, 2> out;
+  std::array<Lstm, 2> lstms{frame_lstm_, flow_lstm_};
+  const std::array<const torch::Tensor*, 2> in{&frame_projection, &flow_projection};
+  if (torch::GradMode::is_enabled() || at::get_num_threads() < 2) {
+    for (size_t s = 0; s < 2; ++s) out[s] = lstms[s]->forward_projected(*in[s]);
+    return out;
+  }
+  // Inference: the two recurrences (32 small steps each) side by side, one thread each. Grad
+  // mode and autocast are thread-local: the workers get the caller's (off, and as it was).
+  const bool autocast = at::autocast::is_cpu_enabled();
+  const at::ScalarType dtype = at::autocast::get_autocast_cpu_dtype();
+  at::parallel_for(0, 2, 1, [&](int64_t begin, int64_t end) {
+    torch::NoGradGuard no_grad;
+    const bool was = at::autocast::is_cpu_enabled();
+    const at::ScalarType was_dtype = at::autocast::get_autocast_cpu_dtype();
+    at::autocast::set_cpu_enabled(autocast);
+    at::autocast::set_autocast_cpu_dtype(dtype);
+    for (int64_t s = begin; s < end; ++s) {
+      const auto i = static_cast<size_t>(s);
+      out[i] = lstms[i]->forward_projected(*in[i]);
+    }
+    at::autocast::set_cpu_enabled(was);
+    at::autocast::set_autocast_cpu_dtype(was_dtype);
+  });
+  return out;
+}
+
 torch::Tensor ObjectFeatureExtractorImpl::temporal(const torch::Tensor& frame_projection,
                                                    const torch::Tensor& flow_projection,
                                                    const torch::Tensor& valid) {
-  torch::Tensor h = torch::cat({frame_lstm_->forward_projected(frame_projection),
-                                flow_lstm_->forward_projected(flow_projection)}, 1);  // [V, 2H]
+  torch::Tensor h = torch::cat(both_streams(frame_projection, flow_projection), 1);  // [V, 2H]
   torch::Tensor x = scatter_valid(h, valid).transpose(0, 1);                          // [N, B, 2H]
   torch::Tensor y = masked_attention_fp32(temporal_attention_, x, x, x, object_padding_mask(valid));
   torch::Tensor f = torch::relu(layer_norm_fp32(temporal_norm_, temporal_linear_->forward(y.transpose(0, 1))));

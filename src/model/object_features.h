@@ -5,6 +5,8 @@
 // attention runs on the padded [B, N, ...] layout with a key padding mask.
 #include <torch/torch.h>
 
+#include <array>
+
 #include "model/config.h"
 #include "model/lstm.h"
 
@@ -29,6 +31,9 @@ class ObjectFeatureExtractorImpl : public torch::nn::Module {
   Lstm flow_lstm() const { return flow_lstm_; }
 
  private:
+  // Both LSTMs' last hidden states [V, H] each; at inference the two run side by side.
+  std::array<torch::Tensor, 2> both_streams(const torch::Tensor& frame_projection, const torch::Tensor& flow_projection);
+
   torch::nn::MultiheadAttention spatial_attention_{nullptr};   // MHSA(2C, 8)
   Lstm frame_lstm_{nullptr}, flow_lstm_{nullptr};               // LSTM(C*R*R, H, 2) x 2
   torch::nn::MultiheadAttention temporal_attention_{nullptr};  // MHSA(2H, 8)

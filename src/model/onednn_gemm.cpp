@@ -1,7 +1,9 @@
 #include "model/onednn_gemm.h"
 
 #include <ATen/ExpandUtils.h>
+#include <ATen/Parallel.h>
 #include <ATen/ops/addmm_cpu_dispatch.h>
+#include <ATen/ops/bmm_cpu_dispatch.h>
 #include <ATen/ops/mm_cpu_dispatch.h>
 #include <oneapi/dnnl/dnnl.hpp>
 #include <torch/library.h>
@@ -72,6 +74,34 @@ torch::Tensor addmm_kernel(const torch::Tensor& self, const torch::Tensor& a, co
   return out;
 }
 
+// out [B, M, N] = a [B, M, K] b [B, K, N]: one single-threaded sgemm per batch entry, the batch
+// split over the threads (oneDNN runs sequentially inside a parallel region). The attention
+// heads' products (80 of 100 x 128 x 100 at paper size) took 6 ms each through the system BLAS.
+torch::Tensor bmm_kernel(const torch::Tensor& a, const torch::Tensor& b) {
+  if (a.dim() != 3 || b.dim() != 3 || a.size(0) != b.size(0) || a.size(0) == 0 || !eligible(a[0], b[0]))
+    return at::cpu::bmm(a, b);
+  const int64_t batch = a.size(0), m = a.size(1), n = b.size(2);
+  torch::Tensor out = at::empty({batch, m, n}, a.options());
+  const torch::Tensor a0 = a[0], b0 = b[0];  // every entry has the layout of the first
+  const torch::Tensor ta = operand(a0).tensor.is_same(a0) ? a : a.contiguous();
+  const torch::Tensor tb = operand(b0).tensor.is_same(b0) ? b : b.contiguous();
+  const Operand pa = operand(ta[0]), pb = operand(tb[0]);
+  const float* pa0 = ta.data_ptr<float>();
+  const float* pb0 = tb.data_ptr<float>();
+  float* po = out.data_ptr<float>();
+  std::atomic<int> failed{0};
+  at::parallel_for(0, batch, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      const dnnl_status_t status = dnnl_sgemm(pa.trans, pb.trans, m, n, a.size(2), 1.0f, pa0 + i * ta.stride(0), pa.ld,
+                                              pb0 + i * tb.stride(0), pb.ld, 0.0f, po + i * m * n, n);
+      if (status != dnnl_success) failed.store(static_cast<int>(status));
+    }
+  });
+  if (failed.load() != 0) throw Error("oneDNN sgemm failed with status " + std::to_string(failed.load()));
+  calls.fetch_add(1, std::memory_order_relaxed);
+  return out;
+}
+
 // Drops the dispatcher's "Overriding a previously registered kernel" notice, which is the point.
 class QuietHandler : public c10::WarningHandler {
  public:
@@ -87,13 +117,10 @@ void register_kernels() {
         new torch::Library(torch::Library::IMPL, "aten", c10::DispatchKey::CPU, __FILE__, __LINE__);
     library->impl("mm", TORCH_FN(mm_kernel));
     library->impl("addmm", TORCH_FN(addmm_kernel));
+    library->impl("bmm", TORCH_FN(bmm_kernel));
   });
 }
 
-dnnl::engine& engine() {
-  static dnnl::engine e(dnnl::engine::kind::cpu, 0);
-  return e;
-}
 
 }  // namespace
 
@@ -111,71 +138,5 @@ GemmBackend parse_gemm_backend(const std::string& name) {
 }
 
 int64_t onednn_gemm_calls() { return calls.load(); }
-
-// ---- PackedLinear ----
-
-struct PackedLinear::State {
-  dnnl::matmul primitive;
-  dnnl::memory weights;                  // [K, N] in the primitive's blocked layout
-  dnnl::memory::desc src, dst, bias_md;  // runtime M
-  torch::Tensor bias;                    // [1, N] fp32 contiguous
-};
-
-PackedLinear::PackedLinear(const torch::Tensor& weight, const torch::Tensor& bias) : state_(std::make_unique<State>()) {
-  if (weight.dim() != 2 || !bias.defined() || bias.dim() != 1 || bias.size(0) != weight.size(0))
-    throw Error("PackedLinear: expected weight [N, K] and bias [N]");
-  using dnnl::memory;
-  out_ = weight.size(0);
-  in_ = weight.size(1);
-  const memory::dim runtime = DNNL_RUNTIME_DIM_VAL;
-  state_->src = memory::desc({runtime, in_}, memory::data_type::f32, memory::format_tag::ab);
-  state_->dst = memory::desc({runtime, out_}, memory::data_type::f32, memory::format_tag::ab);
-  state_->bias_md = memory::desc({1, out_}, memory::data_type::f32, memory::format_tag::ab);
-  const memory::desc any_weights({in_, out_}, memory::data_type::f32, memory::format_tag::any);
-  const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(state_->src, any_weights, state_->bias_md, state_->dst),
-                                        engine());
-  state_->primitive = dnnl::matmul(pd);
-  torch::Tensor w = weight.detach().to(torch::kFloat).contiguous();  // [N, K] = [K, N] in "ba"
-  memory plain({{in_, out_}, memory::data_type::f32, memory::format_tag::ba}, engine(), w.data_ptr());
-  state_->weights = memory(pd.weights_desc(), engine());
-  dnnl::stream stream(engine());
-  dnnl::reorder(plain, state_->weights).execute(stream, plain, state_->weights);
-  stream.wait();
-  state_->bias = bias.detach().to(torch::kFloat).contiguous().view({1, out_}).clone();
-}
-
-PackedLinear::~PackedLinear() = default;
-
-torch::Tensor PackedLinear::forward(const torch::Tensor& x) const {
-  if (x.dim() != 2 || x.size(1) != in_ || x.scalar_type() != at::kFloat)
-    throw Error("PackedLinear: expected fp32 x [M, " + std::to_string(in_) + "]");
-  torch::Tensor input = x.contiguous();
-  const int64_t m = input.size(0);
-  torch::Tensor out = torch::empty({m, out_}, input.options());
-  if (m == 0) return out;
-  using dnnl::memory;
-  const memory src(memory::desc({m, in_}, memory::data_type::f32, memory::format_tag::ab), engine(), input.data_ptr());
-  const memory dst(memory::desc({m, out_}, memory::data_type::f32, memory::format_tag::ab), engine(), out.data_ptr());
-  const memory bias(state_->bias_md, engine(), state_->bias.data_ptr());
-  dnnl::stream stream(engine());
-  state_->primitive.execute(stream, {{DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, state_->weights},
-                                     {DNNL_ARG_BIAS, bias}, {DNNL_ARG_DST, dst}});
-  stream.wait();
-  calls.fetch_add(1, std::memory_order_relaxed);
-  return out;
-}
-
-torch::Tensor PackedLinearCache::linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias) {
-  const bool packed = gemm_backend() == GemmBackend::kOneDnn && !torch::GradMode::is_enabled() && x.dim() == 2 &&
-                      x.scalar_type() == at::kFloat && weight.scalar_type() == at::kFloat && bias.defined() &&
-                      x.device().is_cpu();
-  if (!packed) return torch::nn::functional::linear(x, weight, bias);
-  TensorStamp stamp = tensor_stamp({&weight, &bias});
-  if (!packed_ || stamp != stamp_) {
-    packed_ = std::make_shared<PackedLinear>(weight, bias);
-    stamp_ = std::move(stamp);
-  }
-  return packed_->forward(x);
-}
 
 }  // namespace toi::model

@@ -7,23 +7,21 @@
 // that the same cores reach in oneDNN's AVX-512 code (the library LibTorch already uses for its
 // convolutions). Measured on the model's shapes, see docs/model.md.
 //
-// How: `set_gemm_backend(GemmBackend::kOneDnn)` registers process-wide kernels for aten::mm and
-// aten::addmm on the CPU dispatch key. They call dnnl_sgemm for fp32 operands with a unit stride
+// How: `set_gemm_backend(GemmBackend::kOneDnn)` registers process-wide kernels for aten::mm,
+// aten::addmm and aten::bmm (one single-threaded sgemm per batch entry, the entries split over
+// the threads) on the CPU dispatch key. They call dnnl_sgemm for fp32 operands with a unit stride
 // in one dimension and hand everything else (other dtypes, odd strides, empty sizes) to
-// LibTorch's own CPU kernels (at::cpu::mm / at::cpu::addmm), which `kBlas` restores for all
+// LibTorch's own CPU kernels (at::cpu::mm / addmm / bmm), which `kBlas` restores for all
 // calls. Autograd sits above the CPU key, so backward products take the same route. Results
 // differ from OpenBLAS by float rounding only (about 1e-6 relative).
 //
-// `PackedLinear` goes further for inference: a oneDNN matmul primitive with the weight reordered
-// once into the primitive's blocked layout (for the 52 M-weight LSTM input projection, whose
-// 80 rows make plain GEMM spend its time packing the weight).
+// model/packed_linear.h goes further for inference: oneDNN primitives with the weight reordered
+// once into their blocked layout, in fp32, bf16 or int8.
 #include <torch/torch.h>
 
 #include <cstdint>
-#include <memory>
 #include <string>
 
-#include "model/tensor_stamp.h"
 
 namespace toi::model {
 
@@ -36,33 +34,5 @@ GemmBackend gemm_backend();
 GemmBackend parse_gemm_backend(const std::string& name);
 // Products computed by oneDNN so far (mm and addmm calls, for tests and diagnostics).
 int64_t onednn_gemm_calls();
-
-// y [M, N] = x [M, K] weight[N, K]^T + bias [N], fp32, no autograd (inference only).
-class PackedLinear {
- public:
-  PackedLinear(const torch::Tensor& weight, const torch::Tensor& bias);  // copies and reorders weight
-  ~PackedLinear();
-  PackedLinear(const PackedLinear&) = delete;
-  PackedLinear& operator=(const PackedLinear&) = delete;
-  torch::Tensor forward(const torch::Tensor& x) const;  // x: [M, K] fp32 (any M) -> [M, N] fp32
-  int64_t in_features() const { return in_; }
-  int64_t out_features() const { return out_; }
-
- private:
-  struct State;
-  std::unique_ptr<State> state_;
-  int64_t in_ = 0, out_ = 0;
-};
-
-// A PackedLinear of (weight, bias) rebuilt whenever either changes (tensor_stamp).
-class PackedLinearCache {
- public:
-  // x: [M, K] -> [M, N]; fp32 inference with oneDNN; LibTorch's linear otherwise.
-  torch::Tensor linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias);
-
- private:
-  std::shared_ptr<PackedLinear> packed_;
-  TensorStamp stamp_;  // of (weight, bias) when packed_ was made
-};
 
 }  // namespace toi::model

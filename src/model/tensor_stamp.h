@@ -17,6 +17,10 @@ inline TensorStamp tensor_stamp(std::initializer_list<const torch::Tensor*> tens
   TensorStamp stamp;
   stamp.reserve(3 * tensors.size());
   for (const torch::Tensor* t : tensors) {
+    if (!t->defined()) {  // e.g. a layer without bias
+      stamp.insert(stamp.end(), {0, 0, -1});
+      continue;
+    }
     stamp.push_back(reinterpret_cast<int64_t>(t->data_ptr()));
     stamp.push_back(t->_version());
     stamp.push_back(static_cast<int64_t>(t->scalar_type()));

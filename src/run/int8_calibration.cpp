@@ -90,6 +90,9 @@ Int8Calibration read_calibration(const std::string& path) {
 
 void install_backbone_precision(model::ImportanceNet& net, const std::string& run_dir) {
   net->clear_int8_backbones();
+  // The heads' large products follow model.precision too (the streaming estimator then applies
+  // infer.heads_precision), so that `toi eval` and `toi calibrate --check` score the whole int8 path.
+  net->set_heads_precision(net->config().precision == "int8" ? model::LinearPrecision::kInt8 : model::LinearPrecision::kFp32);
   if (net->config().precision != "int8" || net->backbone(model::BackboneKind::kFrame).is_empty()) return;
   const std::string path = calibration_path(run_dir);
   const Int8Calibration c = read_calibration(path);

@@ -36,7 +36,9 @@ Int8Calibration read_calibration(const std::string& path);
 
 // When config.model.precision is int8: reads RUN's calibration, checks it was made on these
 // backbone weights, and installs the int8 backbones (7-bit activations where the CPU lacks
-// VNNI). No-op for fp32 / bf16 and for models without backbones.
+// VNNI); the heads' large products run in int8 too (ImportanceNet::set_heads_precision; they
+// need no calibration: their activation ranges are measured per call). fp32 heads and no int8
+// backbones for fp32 / bf16; no backbones for models without them.
 void install_backbone_precision(model::ImportanceNet& net, const std::string& run_dir);
 
 }  // namespace toi::run

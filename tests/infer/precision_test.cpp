@@ -28,6 +28,7 @@ TEST(Precision, ExplicitChoicesAndConfigAreKept) {
   EXPECT_EQ(c.heads, "fp32");
   c = choose_precision("int8", config, "");
   EXPECT_EQ(c.backbones, "int8");
+  EXPECT_EQ(c.heads, "int8");
   apply_precision(c, config);
   EXPECT_EQ(config.model.precision, "int8");
   EXPECT_THROW(choose_precision("fp16", config, ""), Error);
@@ -35,7 +36,7 @@ TEST(Precision, ExplicitChoicesAndConfigAreKept) {
   EXPECT_THROW(choose_precision("int8", config, ""), Error);
 }
 
-TEST(Precision, AutoTakesInt8OnlyForACalibratedRunAndBf16HeadsOnNativeBf16) {
+TEST(Precision, AutoTakesInt8BackbonesOnlyForACalibratedRunAndInt8HeadsWithVnni) {
   ExperimentConfig config = test::tiny_config();
   ::toi::test::TempDir folder;
   PrecisionChoice c = choose_precision("auto", config, folder.str());
@@ -44,7 +45,9 @@ TEST(Precision, AutoTakesInt8OnlyForACalibratedRunAndBf16HeadsOnNativeBf16) {
   config.model.backbone_width = 64;
   c = choose_precision("auto", config, folder.str());
   EXPECT_EQ(c.backbones, model::cpu_has_native_bf16() ? "bf16" : "fp32") << c.reason;
-  EXPECT_EQ(c.heads, model::cpu_has_native_bf16() ? "bf16" : "fp32") << c.reason;
+  const std::string heads = model::int8_full_range() ? "int8" : model::cpu_has_native_bf16() ? "bf16" : "fp32";
+  EXPECT_EQ(c.heads, heads) << c.reason;
+  EXPECT_NE(c.reason.find(heads + " heads"), std::string::npos) << c.reason;
   EXPECT_NE(c.reason.find("int8_calibration.json"), std::string::npos) << c.reason;
   atomic_write(run::calibration_path(folder.str()), "{}");
   c = choose_precision("auto", config, folder.str());

@@ -301,6 +301,36 @@ TEST(StreamingEstimator, Bf16HeadsScoreCloseToFp32) {
   EXPECT_LT(worst, 0.05) << "bf16 heads drift from fp32";
 }
 
+// infer.heads_precision int8 (the heads' large products in int8): scores near the fp32 ones on
+// every frame, from an estimator that shares its net with an fp32 one (the precision is set per
+// heads pass, not left on the net).
+TEST(StreamingEstimator, Int8HeadsScoreCloseToFp32OnASharedNet) {
+  ExperimentConfig config = test::tiny_config();
+  torch::manual_seed(3);
+  model::ImportanceNet net(config.model);
+  ExperimentConfig int8 = config;
+  int8.infer.heads_precision = "int8";
+  StreamingEstimator exact(net, config.data, config.prep, config.infer);
+  StreamingEstimator fast(net, int8.data, int8.prep, int8.infer);
+  StreamingEstimator again(net, config.data, config.prep, config.infer);
+  const int T = config.data.clip_length;
+  double worst = 0;
+  for (int f = 0; f < T + 3; ++f) {
+    StreamFrame in;
+    in.objects = {{1, {10.f + f, 10, 40.f + f, 30}, -1}, {2, {60, 20, 90, 50}, -1}, {3, {5, 40, 30, 60.f - f}, -1}};
+    in.rgb = test::drive_frame(f, in.objects);
+    in.semantic = semantic_image(f, in.objects, config.model.input_size);
+    const auto a = exact.push(in), b = fast.push(in), c = again.push(in);
+    ASSERT_EQ(a.objects.size(), b.objects.size()) << "frame " << f;
+    for (size_t k = 0; k < a.objects.size(); ++k) {
+      EXPECT_EQ(a.objects[k].score, c.objects[k].score) << "fp32 estimators agree exactly";
+      worst = std::max(worst, std::abs(static_cast<double>(a.objects[k].score) - b.objects[k].score));
+    }
+  }
+  EXPECT_LT(worst, 0.05) << "int8 heads drift from fp32";
+  EXPECT_GT(worst, 0.0) << "int8 heads ran";
+}
+
 // infer.reasons with the paper's network: each important object's log-odds drop with each
 // guidance factor off (computed on the important objects alone) and its reason, the factor of the
 // largest drop (bottom_up when none lowers its score); the scores untouched by the passes.

@@ -1,6 +1,6 @@
 // The oneDNN GEMM backend against LibTorch's own CPU kernels (the system BLAS): every operand
-// layout mm / addmm meet in the model and its gradients, the fallbacks, and PackedLinear with
-// its cache. Each test also checks that oneDNN really computed the products (a call counter),
+// layout mm / addmm meet in the model and its gradients and the fallbacks (PackedLinear:
+// packed_linear_test.cpp). Each test also checks that oneDNN really computed the products (a call counter),
 // so a silent fallback to BLAS cannot pass.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -55,6 +55,30 @@ TEST(OnednnGemm, MmMatchesBlasForEveryOperandLayout) {
     EXPECT_EQ(onednn_gemm_calls(), before + 1);
     expect_close(got, ref);
   }
+}
+
+// bmm: the layouts of the attention heads (transposed views, a batch stride that is not the
+// entry size, an expanded operand) and one that is copied first.
+TEST(OnednnGemm, BmmMatchesBlasForEveryOperandLayout) {
+  torch::manual_seed(11);
+  const torch::Tensor a = torch::randn({6, 17, 23}), b = torch::randn({6, 23, 13});
+  const std::vector<std::pair<torch::Tensor, torch::Tensor>> cases = {
+      {a, b},
+      {a.transpose(1, 2).contiguous().transpose(1, 2), b},               // T, N
+      {a, torch::randn({6, 13, 23}).transpose(1, 2)},                    // N, T (keys^T)
+      {torch::randn({17, 6, 23}).transpose(0, 1), b},                    // batch stride 23, row stride 138
+      {a, torch::randn({1, 23, 13}).expand({6, 23, 13})},                // batch stride 0
+      {torch::randn({6, 17, 46}).slice(2, 0, 46, 2), b},                 // strided columns: copied
+  };
+  for (const auto& [x, y] : cases) {
+    const torch::Tensor ref = with_backend(GemmBackend::kBlas, [&] { return torch::bmm(x, y); });
+    const int64_t before = onednn_gemm_calls();
+    const torch::Tensor got = with_backend(GemmBackend::kOneDnn, [&] { return torch::bmm(x, y); });
+    EXPECT_EQ(onednn_gemm_calls(), before + 1);
+    expect_close(got, ref);
+  }
+  const torch::Tensor empty = with_backend(GemmBackend::kOneDnn, [&] { return torch::bmm(a.narrow(0, 0, 0), b.narrow(0, 0, 0)); });
+  EXPECT_EQ(empty.sizes(), (std::vector<int64_t>{0, 17, 13}));
 }
 
 TEST(OnednnGemm, AddmmHonoursBetaAlphaAndBroadcastBias) {
@@ -120,35 +144,6 @@ TEST(OnednnGemm, ParseNamesTheChoices) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("onednn | blas"), std::string::npos) << e.what();
   }
-}
-
-TEST(PackedLinear, MatchesLinearForAnyRowCount) {
-  torch::manual_seed(4);
-  const torch::Tensor w = torch::randn({48, 300}) * 0.05, b = torch::randn({48});
-  PackedLinear packed(w, b);
-  for (int64_t m : {1, 5, 80, 161}) {
-    const torch::Tensor x = torch::randn({m, 300});
-    const torch::Tensor ref = with_backend(GemmBackend::kBlas, [&] { return torch::nn::functional::linear(x, w, b); });
-    expect_close(packed.forward(x), ref);
-  }
-  EXPECT_EQ(packed.forward(torch::randn({0, 300})).sizes(), (std::vector<int64_t>{0, 48}));
-  EXPECT_THROW(packed.forward(torch::randn({2, 299})), Error);
-}
-
-TEST(PackedLinear, CacheFollowsWeightChanges) {
-  torch::manual_seed(5);
-  BackendScope scope(GemmBackend::kOneDnn);
-  torch::NoGradGuard no_grad;
-  torch::Tensor w = torch::randn({16, 32}), b = torch::randn({16});
-  const torch::Tensor x = torch::randn({6, 32});
-  PackedLinearCache cache;
-  expect_close(cache.linear(x, w, b), torch::nn::functional::linear(x, w, b));
-  w.mul_(-2.0);  // in place: bumps the version counter
-  expect_close(cache.linear(x, w, b), torch::nn::functional::linear(x, w, b));
-  b.add_(1.0);
-  expect_close(cache.linear(x, w, b), torch::nn::functional::linear(x, w, b));
-  torch::Tensor w2 = torch::randn({16, 32});  // another tensor altogether
-  expect_close(cache.linear(x, w2, b), torch::nn::functional::linear(x, w2, b));
 }
 
 TEST(OnednnGemm, TinyModelScoresAndGradientsMatchBlas) {

@@ -1,0 +1,217 @@
+#include "model/packed_linear.h"
+
+#include <oneapi/dnnl/dnnl.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "core/error.h"
+#include "model/int8_backbone.h"
+#include "model/onednn_gemm.h"
+
+namespace toi::model {
+namespace {
+
+using dnnl::memory;
+
+dnnl::engine& engine() {
+  static dnnl::engine e(dnnl::engine::kind::cpu, 0);
+  return e;
+}
+
+}  // namespace
+
+const char* linear_precision_name(LinearPrecision p) {
+  switch (p) {
+    case LinearPrecision::kBf16: return "bf16";
+    case LinearPrecision::kInt8: return "int8";
+    default: return "fp32";
+  }
+}
+
+QuantisedActivations quantise_activations(const torch::Tensor& x, bool full_range) {
+  // LibTorch's vectorised, threaded ops: plain loops here compile to scalar code (the build has
+  // no -march), 2.3 ms for a million values against 0.5.
+  const torch::Tensor in = x.to(torch::kFloat);
+  QuantisedActivations q;
+  float lo = 0.0f, hi = 0.0f;
+  if (in.numel() > 0) {
+    const auto [mn, mx] = torch::aminmax(in);
+    lo = mn.item<float>();
+    hi = mx.item<float>();
+  }
+  const bool unsigned_range = lo >= 0.0f;
+  const float levels = unsigned_range && full_range ? 255.0f : 127.0f;
+  const float top = unsigned_range ? hi : std::max(-lo, hi);
+  q.scale = top > 0.0f ? top / levels : 1.0f;
+  q.values = in.mul(1.0f / q.scale)
+                 .round_()
+                 .clamp_(unsigned_range ? 0.0f : -127.0f, levels)
+                 .to(unsigned_range ? torch::kByte : torch::kChar)
+                 .contiguous();
+  return q;
+}
+
+// ---- PackedLinear ----
+
+struct PackedLinear::State {
+  // kFp32: one matmul primitive with a runtime row count.
+  dnnl::matmul matmul;
+  memory fp32_weights;  // [K, N] in the primitive's layout
+  memory::desc src, dst, bias_md;
+  torch::Tensor bias;   // [1, N] fp32 (zeros when none was given)
+
+  // kBf16 / kInt8: inner-product primitives per (rows, signed input), built when first asked.
+  // Primitives of different row counts mostly share one weight layout: each layout is stored once.
+  struct Product {
+    dnnl::inner_product_forward primitive;
+    const memory* weights = nullptr;  // in the primitive's layout (s8 ones carry their compensation)
+  };
+  torch::Tensor plain;         // [N, K] bf16 or s8: what each layout is reordered from
+  torch::Tensor weight_scale;  // [N] fp32 (kInt8): max |w_n| / 127
+  std::map<std::pair<int64_t, bool>, Product> products;
+  std::vector<std::unique_ptr<memory>> layouts;
+  std::mutex mutex;
+};
+
+PackedLinear::PackedLinear(const torch::Tensor& weight, const torch::Tensor& bias, LinearPrecision precision)
+    : state_(std::make_unique<State>()), precision_(precision) {
+  if (weight.dim() != 2 || (bias.defined() && (bias.dim() != 1 || bias.size(0) != weight.size(0))))
+    throw Error("PackedLinear: expected weight [N, K] and bias [N] (or none)");
+  out_ = weight.size(0);
+  in_ = weight.size(1);
+  torch::NoGradGuard no_grad;
+  state_->bias = (bias.defined() ? bias.detach().to(torch::kFloat) : torch::zeros({out_})).contiguous().view({1, out_}).clone();
+  const torch::Tensor w = weight.detach().to(torch::kFloat).contiguous();  // [N, K]
+  if (precision == LinearPrecision::kBf16) {
+    state_->plain = w.to(torch::kBFloat16).contiguous();
+    return;
+  }
+  if (precision == LinearPrecision::kInt8) {
+    state_->weight_scale = w.abs().amax(1).clamp_min(1e-30).div(127.0).contiguous();  // [N]
+    state_->plain = w.div(state_->weight_scale.unsqueeze(1)).round().clamp(-127, 127).to(torch::kChar).contiguous();
+    return;
+  }
+  const memory::dim runtime = DNNL_RUNTIME_DIM_VAL;
+  state_->src = memory::desc({runtime, in_}, memory::data_type::f32, memory::format_tag::ab);
+  state_->dst = memory::desc({runtime, out_}, memory::data_type::f32, memory::format_tag::ab);
+  state_->bias_md = memory::desc({1, out_}, memory::data_type::f32, memory::format_tag::ab);
+  const memory::desc any_weights({in_, out_}, memory::data_type::f32, memory::format_tag::any);
+  const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(state_->src, any_weights, state_->bias_md, state_->dst),
+                                        engine());
+  state_->matmul = dnnl::matmul(pd);
+  memory plain({{in_, out_}, memory::data_type::f32, memory::format_tag::ba}, engine(), w.data_ptr());  // [N, K] = [K, N] "ba"
+  state_->fp32_weights = memory(pd.weights_desc(), engine());
+  dnnl::stream stream(engine());
+  dnnl::reorder(plain, state_->fp32_weights).execute(stream, plain, state_->fp32_weights);
+  stream.wait();
+}
+
+PackedLinear::~PackedLinear() = default;
+
+namespace {
+
+// The inner product of `rows` rows of `src_type` activations; its weights are one of `layouts`
+// (reordered from `plain` when the primitive wants a layout not there yet).
+template <typename Product>
+Product make_product(const torch::Tensor& plain, std::vector<std::unique_ptr<memory>>& layouts, int64_t rows,
+                     int64_t in, int64_t out, memory::data_type src_type, bool int8) {
+  const memory::data_type weight_type = int8 ? memory::data_type::s8 : memory::data_type::bf16;
+  const memory::desc src({rows, in}, src_type, memory::format_tag::nc);
+  const memory::desc weights({out, in}, weight_type, memory::format_tag::any);
+  const memory::desc bias({out}, memory::data_type::f32, memory::format_tag::a);
+  const memory::desc dst({rows, out}, memory::data_type::f32, memory::format_tag::nc);
+  dnnl::primitive_attr attr;
+  if (int8) attr.set_output_scales(1 << 1, {DNNL_RUNTIME_F32_VAL});  // one scale per output
+  const dnnl::inner_product_forward::primitive_desc pd(
+      {dnnl::prop_kind::forward_inference, src, weights, bias, dst}, attr, engine());
+  Product p;
+  p.primitive = dnnl::inner_product_forward(pd);
+  for (const auto& m : layouts)
+    if (m->get_desc() == pd.weights_desc()) p.weights = m.get();
+  if (p.weights) return p;
+  layouts.push_back(std::make_unique<memory>(pd.weights_desc(), engine()));
+  memory source({{out, in}, weight_type, memory::format_tag::oi}, engine(), plain.data_ptr());
+  dnnl::stream stream(engine());
+  dnnl::reorder(source, *layouts.back()).execute(stream, source, *layouts.back());
+  stream.wait();
+  p.weights = layouts.back().get();
+  return p;
+}
+
+}  // namespace
+
+torch::Tensor PackedLinear::forward(const torch::Tensor& x) const {
+  if (x.dim() != 2 || x.size(1) != in_ || !x.is_floating_point())
+    throw Error("PackedLinear: expected x [M, " + std::to_string(in_) + "] floating point");
+  const int64_t m = x.size(0);
+  torch::Tensor out = torch::empty({m, out_}, x.options().dtype(torch::kFloat));
+  if (m == 0) return out;
+  dnnl::stream stream(engine());
+  const memory dst({{m, out_}, memory::data_type::f32, memory::format_tag::ab}, engine(), out.data_ptr());
+  if (precision_ == LinearPrecision::kFp32) {
+    const torch::Tensor input = x.to(torch::kFloat).contiguous();
+    const memory src({{m, in_}, memory::data_type::f32, memory::format_tag::ab}, engine(), input.data_ptr());
+    const memory bias(state_->bias_md, engine(), state_->bias.data_ptr());
+    state_->matmul.execute(stream, {{DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, state_->fp32_weights},
+                                    {DNNL_ARG_BIAS, bias}, {DNNL_ARG_DST, dst}});
+    stream.wait();
+    return out;
+  }
+  const bool int8 = precision_ == LinearPrecision::kInt8;
+  torch::Tensor input, bias = state_->bias, scales;
+  memory::data_type src_type = memory::data_type::bf16;
+  if (int8) {
+    QuantisedActivations q = quantise_activations(x, int8_full_range());
+    input = q.values;
+    src_type = input.scalar_type() == torch::kByte ? memory::data_type::u8 : memory::data_type::s8;
+    // oneDNN 2.x applies the output scales to the accumulator plus bias: pass bias / scale.
+    scales = (state_->weight_scale * q.scale).contiguous();
+    bias = (state_->bias.view({out_}) / scales).contiguous();
+  } else {
+    input = x.to(torch::kBFloat16).contiguous();
+  }
+  const State::Product* product = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(state_->mutex);
+    const auto key = std::make_pair(m, src_type == memory::data_type::s8);
+    auto it = state_->products.find(key);
+    if (it == state_->products.end())
+      it = state_->products.emplace(key, make_product<State::Product>(state_->plain, state_->layouts, m, in_, out_, src_type, int8)).first;
+    product = &it->second;
+  }
+  const memory src({{m, in_}, src_type, memory::format_tag::nc}, engine(), input.data_ptr());
+  const memory bias_m({{out_}, memory::data_type::f32, memory::format_tag::a}, engine(), bias.data_ptr());
+  std::unordered_map<int, memory> args{
+      {DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, *product->weights}, {DNNL_ARG_BIAS, bias_m}, {DNNL_ARG_DST, dst}};
+  if (int8) args[DNNL_ARG_ATTR_OUTPUT_SCALES] = memory({{out_}, memory::data_type::f32, memory::format_tag::a}, engine(),
+                                                      scales.data_ptr());
+  product->primitive.execute(stream, args);
+  stream.wait();
+  return out;
+}
+
+torch::Tensor PackedLinearCache::linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
+                                        LinearPrecision precision) {
+  if (precision == LinearPrecision::kFp32) {
+    const bool packed = gemm_backend() == GemmBackend::kOneDnn && !torch::GradMode::is_enabled() && x.dim() == 2 &&
+                        x.scalar_type() == at::kFloat && weight.scalar_type() == at::kFloat && bias.defined() &&
+                        x.device().is_cpu();
+    if (!packed) return torch::nn::functional::linear(x, weight, bias);
+  } else if (torch::GradMode::is_enabled()) {
+    throw Error(std::string("PackedLinearCache: ") + linear_precision_name(precision) + " products are inference only");
+  }
+  TensorStamp stamp = tensor_stamp({&weight, &bias});
+  if (!packed_ || stamp != stamp_ || packed_->precision() != precision) {
+    packed_ = std::make_shared<PackedLinear>(weight, bias, precision);
+    stamp_ = std::move(stamp);
+  }
+  return packed_->forward(x);
+}
+
+}  // namespace toi::model

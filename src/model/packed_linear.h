@@ -1,0 +1,75 @@
+#pragma once
+// Inference-only linear layers whose weight oneDNN reorders once into its own blocked layout, in
+// three precisions. What each is for, measured on the model's shapes (docs/inference.md):
+//
+//   kFp32  oneDNN matmul, any row count (the 52 M-weight LSTM input projection, whose 80 rows
+//          made plain GEMM spend its time packing the weight).
+//   kBf16  oneDNN inner product on bf16 weights and activations, fp32 out. Products with few
+//          rows (a new frame's 10 objects) read every weight once per call: bf16 halves the
+//          bytes. Needs a CPU with native bf16 (model/machine.h cpu_has_native_bf16).
+//   kInt8  oneDNN inner product on s8 weights, one scale per output (max |w_n| / 127), and
+//          activations quantised per call from their own range: u8 over [0, max] when the input
+//          has no negative value, else s8 over [-max, max] (dynamic quantisation: no calibration
+//          file, the range is the input's own). Without VNNI (int8_full_range() false) u8
+//          activations keep to 7 bits, as the int8 backbones do.
+//
+// y [M, N] = x [M, K] weight [N, K]^T + bias [N] (bias optional), fp32 in and out, no autograd.
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "model/tensor_stamp.h"
+
+namespace toi::model {
+
+enum class LinearPrecision { kFp32, kBf16, kInt8 };
+const char* linear_precision_name(LinearPrecision p);  // "fp32" | "bf16" | "int8"
+
+class PackedLinear {
+ public:
+  // Copies (and converts or quantises) weight [N, K]; bias [N] or undefined.
+  PackedLinear(const torch::Tensor& weight, const torch::Tensor& bias,
+               LinearPrecision precision = LinearPrecision::kFp32);
+  ~PackedLinear();
+  PackedLinear(const PackedLinear&) = delete;
+  PackedLinear& operator=(const PackedLinear&) = delete;
+  // x: [M, K] (any M, any float dtype; a bf16 x saves the conversion of kBf16) -> [M, N] fp32.
+  torch::Tensor forward(const torch::Tensor& x) const;
+  int64_t in_features() const { return in_; }
+  int64_t out_features() const { return out_; }
+  LinearPrecision precision() const { return precision_; }
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+  int64_t in_ = 0, out_ = 0;
+  LinearPrecision precision_;
+};
+
+// A PackedLinear of (weight, bias) rebuilt whenever either changes (tensor_stamp) or the
+// precision asked for does.
+class PackedLinearCache {
+ public:
+  // x: [M, K] -> [M, N] fp32. With kFp32 it packs only for fp32 inference on the oneDNN GEMM
+  // backend and uses LibTorch's linear otherwise (gradients, the BLAS backend); kBf16 and kInt8
+  // always pack (inference only: throws under grad mode).
+  torch::Tensor linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
+                       LinearPrecision precision = LinearPrecision::kFp32);
+
+ private:
+  std::shared_ptr<PackedLinear> packed_;
+  TensorStamp stamp_;  // of (weight, bias) when packed_ was made
+};
+
+// Quantises x (any shape, fp32) per tensor for PackedLinear's kInt8: u8 = round(x / scale) over
+// [0, levels] when min(x) >= 0, else s8 over [-127, 127] (scale = max |x| / levels). For tests
+// and for what the int8 products see.
+struct QuantisedActivations {
+  torch::Tensor values;  // kByte or kChar, x's shape, contiguous
+  float scale = 1.0f;
+};
+QuantisedActivations quantise_activations(const torch::Tensor& x, bool full_range);
+
+}  // namespace toi::model

@@ -1,0 +1,96 @@
+// The inference-only fast paths against the operations they replace: attention_heads' batched
+// oneDNN products (guidance.h), the LSTM's fused steps and side-by-side streams (lstm.h,
+// object_features.h), and the folded spatial path's int8 / bf16 products (folded_spatial.h).
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "model/guidance.h"
+#include "model/importance_net.h"
+#include "model/lstm.h"
+#include "model/machine.h"
+#include "model/model_test_util.h"
+#include "model/onednn_gemm.h"
+
+namespace toi::model {
+namespace {
+
+double max_diff(const torch::Tensor& a, const torch::Tensor& b) {
+  EXPECT_EQ(a.sizes(), b.sizes());
+  return (a.to(torch::kFloat) - b.to(torch::kFloat)).abs().max().item<double>();
+}
+
+// The ops path: attention_heads under grad mode (no fast path), with the keys gathered.
+torch::Tensor reference_heads(torch::nn::MultiheadAttention a, const torch::Tensor& q, const torch::Tensor& k,
+                              const torch::Tensor& v, const torch::Tensor& index = {}) {
+  torch::AutoGradMode grad(true);
+  return attention_heads(a, q, k, v, index).detach();
+}
+
+TEST(FusedAttention, EqualsTheOperationsForOwnAndSharedKeys) {
+  set_gemm_backend(GemmBackend::kOneDnn);
+  torch::manual_seed(21);
+  torch::nn::MultiheadAttention a(torch::nn::MultiheadAttentionOptions(32, 4));
+  a->eval();
+  torch::NoGradGuard no_grad;
+  // Spatial: q, k, v are chunks of one projection [L, V, 3E] (strided views, read in place).
+  const auto qkv = torch::randn({9, 5, 96}).chunk(3, -1);
+  EXPECT_LT(max_diff(attention_heads(a, qkv[0], qkv[1], qkv[2]), reference_heads(a, qkv[0], qkv[1], qkv[2])), 1e-5);
+  // DISG: the keys of each object's clip, several clips (one call per object) and one clip
+  // (one strided matrix for all objects).
+  const torch::Tensor q = torch::randn({9, 5, 32});
+  const auto kv = torch::randn({7, 3, 64}).chunk(2, -1);
+  for (const torch::Tensor& index : {torch::tensor({0, 0, 1, 2, 2}, torch::kLong), torch::zeros({5}, torch::kLong)}) {
+    const torch::Tensor got = attention_heads(a, q, kv[0], kv[1], index);
+    EXPECT_LT(max_diff(got, reference_heads(a, q, kv[0], kv[1], index)), 1e-5);
+  }
+}
+
+TEST(FusedLstm, EqualsTheOperationsAndRunsBothStreamsAlike) {
+  set_gemm_backend(GemmBackend::kOneDnn);
+  torch::manual_seed(22);
+  Lstm lstm(40, 12, 2);
+  const torch::Tensor projection = torch::randn({6, 5, 48});
+  torch::Tensor ops;
+  {
+    torch::AutoGradMode grad(true);  // the LibTorch-ops path
+    ops = lstm->forward_projected(projection).detach();
+  }
+  torch::NoGradGuard no_grad;
+  EXPECT_LT(max_diff(lstm->forward_projected(projection), ops), 1e-5);
+}
+
+// Per-object scores with int8 (and, on CPUs with bf16 kernels, bf16) products in the folded
+// spatial path stay near fp32; fp32 is untouched; the scope restores what was set; the reasons'
+// passes (heads_without) run on the same products.
+TEST(FoldedSpatialPath, Int8AndBf16ProductsStayCloseToFp32) {
+  ModelConfig config = test::tiny_config();
+  torch::manual_seed(23);
+  ImportanceNet net(config);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const ClipBatch batch = test::random_batch(config, 2, 4, test::tiny_clip_length(), {3, 2});
+  const HeadInputs in = net->prepare(batch);
+  ASSERT_TRUE(net->folds_spatial());
+  const torch::Tensor fp32 = net->heads(in).scores;
+  const auto fp32_without = net->heads_without(in, net->guidance_factors());
+  std::vector<LinearPrecision> reduced{LinearPrecision::kInt8};
+  if (cpu_has_bf16_kernels()) reduced.push_back(LinearPrecision::kBf16);
+  for (LinearPrecision p : reduced) {
+    {
+      HeadsPrecisionScope scope(*net, p);
+      EXPECT_EQ(net->heads_precision(), p);
+      const torch::Tensor got = net->heads(in).scores;
+      EXPECT_LT(max_diff(got, fp32), 0.05) << linear_precision_name(p);
+      EXPECT_GT(max_diff(got, fp32), 0.0) << linear_precision_name(p) << ": the reduced products ran";
+      EXPECT_EQ(got[1][3].item<float>(), 0.f) << "padding stays masked";
+      const auto without = net->heads_without(in, net->guidance_factors());
+      ASSERT_EQ(without.size(), fp32_without.size());
+      for (size_t k = 0; k < without.size(); ++k) EXPECT_LT(max_diff(without[k].scores, fp32_without[k].scores), 0.05);
+    }
+    EXPECT_EQ(net->heads_precision(), LinearPrecision::kFp32);
+    EXPECT_TRUE(torch::equal(net->heads(in).scores, fp32));
+  }
+}
+
+}  // namespace
+}  // namespace toi::model

@@ -1,0 +1,124 @@
+// PackedLinear in fp32, bf16 and int8 against LibTorch's linear: any row count, with and without
+// bias, signed and unsigned inputs (the int8 products' two quantisations), the cache following
+// weight changes, and the quantisation itself.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "core/error.h"
+#include "model/int8_backbone.h"
+#include "model/machine.h"
+#include "model/onednn_gemm.h"
+#include "model/packed_linear.h"
+
+namespace toi::model {
+namespace {
+
+class OnednnBackend {
+ public:
+  OnednnBackend() : previous_(gemm_backend()) { set_gemm_backend(GemmBackend::kOneDnn); }
+  ~OnednnBackend() { set_gemm_backend(previous_); }
+
+ private:
+  GemmBackend previous_;
+};
+
+// max |a - b| / max |b|
+double relative_error(const torch::Tensor& a, const torch::Tensor& b) {
+  EXPECT_EQ(a.sizes(), b.sizes());
+  return (a - b).abs().max().item<double>() / std::max(1e-12, b.abs().max().item<double>());
+}
+
+TEST(PackedLinear, Fp32MatchesLinearForAnyRowCount) {
+  torch::manual_seed(4);
+  const torch::Tensor w = torch::randn({48, 300}) * 0.05, b = torch::randn({48});
+  PackedLinear packed(w, b);
+  for (int64_t m : {1, 5, 80, 161}) {
+    const torch::Tensor x = torch::randn({m, 300});
+    EXPECT_LE(relative_error(packed.forward(x), torch::nn::functional::linear(x, w, b)), 1e-5) << m;
+  }
+  EXPECT_EQ(packed.forward(torch::randn({0, 300})).sizes(), (std::vector<int64_t>{0, 48}));
+  EXPECT_THROW(packed.forward(torch::randn({2, 299})), Error);
+}
+
+// bf16 and int8 against fp32, for rows 1..161, with and without bias, inputs of either sign.
+// Bounds: bf16 rounds weights and inputs to 8 significant bits (relative 2^-8 each); int8 to
+// 1/127 of each weight row's and 1/255 (1/127 signed or without VNNI) of the input's range.
+TEST(PackedLinear, Bf16AndInt8StayCloseToFp32) {
+  torch::manual_seed(5);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor w = torch::randn({64, 512}) * 0.05, b = torch::randn({64});
+  std::vector<LinearPrecision> precisions{LinearPrecision::kInt8};
+  if (cpu_has_bf16_kernels()) precisions.push_back(LinearPrecision::kBf16);
+  for (LinearPrecision p : precisions) {
+    for (bool bias : {true, false}) {
+      PackedLinear packed(w, bias ? b : torch::Tensor(), p);
+      for (int64_t m : {1, 10, 161}) {
+        for (bool signed_input : {false, true}) {
+          const torch::Tensor x = signed_input ? torch::randn({m, 512}) : torch::rand({m, 512});
+          const torch::Tensor ref = torch::nn::functional::linear(x, w, bias ? b : torch::Tensor());
+          const double bound = p == LinearPrecision::kBf16 ? 0.02 : 0.04;
+          EXPECT_LE(relative_error(packed.forward(x), ref), bound)
+              << linear_precision_name(p) << " bias " << bias << " rows " << m << " signed " << signed_input;
+        }
+      }
+    }
+  }
+}
+
+// int8 equals the fp32 product of its own quantised operands (up to float summation order): the
+// quantisation is all that differs, bias and per-output scales are applied as documented.
+TEST(PackedLinear, Int8IsTheProductOfItsQuantisedOperands) {
+  torch::manual_seed(6);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor w = torch::randn({32, 256}) * 0.05, b = torch::randn({32});
+  PackedLinear packed(w, b, LinearPrecision::kInt8);
+  const torch::Tensor wscale = w.abs().amax(1, true) / 127.0;
+  const torch::Tensor wq = (w / wscale).round().clamp(-127, 127) * wscale;
+  for (bool signed_input : {false, true}) {
+    const torch::Tensor x = signed_input ? torch::randn({7, 256}) : torch::rand({7, 256});
+    const QuantisedActivations q = quantise_activations(x, int8_full_range());
+    EXPECT_EQ(q.values.scalar_type(), signed_input ? torch::kChar : torch::kByte);
+    const torch::Tensor xq = q.values.to(torch::kFloat) * q.scale;
+    EXPECT_LE((xq - x).abs().max().item<double>(), 0.5 * q.scale * 1.0001);
+    EXPECT_LE(relative_error(packed.forward(x), torch::nn::functional::linear(xq, wq, b)), 1e-5);
+  }
+}
+
+TEST(PackedLinear, QuantisationUsesTheInputsOwnRange) {
+  const QuantisedActivations u = quantise_activations(torch::tensor({0.0f, 1.0f, 2.55f}), true);
+  EXPECT_NEAR(u.scale, 0.01, 1e-7);
+  EXPECT_EQ(u.values[2].item<int>(), 255);
+  const QuantisedActivations seven = quantise_activations(torch::tensor({0.0f, 1.27f}), false);
+  EXPECT_EQ(seven.values[1].item<int>(), 127);
+  const QuantisedActivations s = quantise_activations(torch::tensor({-1.27f, 0.5f}), true);
+  EXPECT_EQ(s.values.scalar_type(), torch::kChar);
+  EXPECT_EQ(s.values[0].item<int>(), -127);
+  EXPECT_EQ(quantise_activations(torch::zeros({4}), true).values.sum().item<int>(), 0);
+}
+
+TEST(PackedLinear, CacheFollowsWeightChangesAndPrecision) {
+  torch::manual_seed(7);
+  OnednnBackend backend;
+  torch::NoGradGuard no_grad;
+  torch::Tensor w = torch::randn({16, 32}), b = torch::randn({16});
+  const torch::Tensor x = torch::randn({6, 32});
+  PackedLinearCache cache;
+  auto ref = [&] { return torch::nn::functional::linear(x, w, b); };
+  EXPECT_LE(relative_error(cache.linear(x, w, b), ref()), 1e-5);
+  w.mul_(-2.0);  // in place: bumps the version counter
+  EXPECT_LE(relative_error(cache.linear(x, w, b), ref()), 1e-5);
+  b.add_(1.0);
+  EXPECT_LE(relative_error(cache.linear(x, w, b), ref()), 1e-5);
+  EXPECT_LE(relative_error(cache.linear(x, w, b, LinearPrecision::kInt8), ref()), 0.04);
+  torch::Tensor w2 = torch::randn({16, 32});  // another tensor altogether
+  EXPECT_LE(relative_error(cache.linear(x, w2, b), torch::nn::functional::linear(x, w2, b)), 1e-5);
+}
+
+TEST(PackedLinear, ReducedPrecisionIsInferenceOnly) {
+  PackedLinearCache cache;
+  const torch::Tensor w = torch::randn({4, 8}, torch::requires_grad()), b = torch::randn({4});
+  EXPECT_THROW(cache.linear(torch::randn({2, 8}), w, b, LinearPrecision::kInt8), Error);
+}
+
+}  // namespace
+}  // namespace toi::model
