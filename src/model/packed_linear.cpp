@@ -36,7 +36,7 @@ const char* linear_precision_name(LinearPrecision p) {
 
 QuantisedActivations quantise_activations(const torch::Tensor& x, bool full_range) {
   // LibTorch's vectorised, threaded ops: plain loops here compile to scalar code (the build has
-  // no -march), 2.3 ms for a million values against 0.5.
+  // no -march), 2.3 ms for a million values against 0.3.
   const torch::Tensor in = x.to(torch::kFloat);
   QuantisedActivations q;
   float lo = 0.0f, hi = 0.0f;
@@ -45,15 +45,13 @@ QuantisedActivations quantise_activations(const torch::Tensor& x, bool full_rang
     lo = mn.item<float>();
     hi = mx.item<float>();
   }
+  const float levels = full_range ? 255.0f : 127.0f;
   const bool unsigned_range = lo >= 0.0f;
-  const float levels = unsigned_range && full_range ? 255.0f : 127.0f;
+  q.zero = unsigned_range ? 0 : static_cast<int>(levels + 1) / 2;  // 128 or 64
   const float top = unsigned_range ? hi : std::max(-lo, hi);
-  q.scale = top > 0.0f ? top / levels : 1.0f;
-  q.values = in.mul(1.0f / q.scale)
-                 .round_()
-                 .clamp_(unsigned_range ? 0.0f : -127.0f, levels)
-                 .to(unsigned_range ? torch::kByte : torch::kChar)
-                 .contiguous();
+  const float steps = unsigned_range ? levels : static_cast<float>(q.zero - 1);  // 255 / 127, or 127 / 63 a side
+  q.scale = top > 0.0f ? top / steps : 1.0f;
+  q.values = in.mul(1.0f / q.scale).round_().add_(q.zero).clamp_(0.0f, levels).to(torch::kByte).contiguous();
   return q;
 }
 
@@ -66,15 +64,16 @@ struct PackedLinear::State {
   memory::desc src, dst, bias_md;
   torch::Tensor bias;   // [1, N] fp32 (zeros when none was given)
 
-  // kBf16 / kInt8: inner-product primitives per (rows, signed input), built when first asked.
+  // kBf16 / kInt8: inner-product primitives per row count, built when first asked.
   // Primitives of different row counts mostly share one weight layout: each layout is stored once.
   struct Product {
     dnnl::inner_product_forward primitive;
-    const memory* weights = nullptr;  // in the primitive's layout (s8 ones carry their compensation)
+    const memory* weights = nullptr;  // in the primitive's layout
   };
   torch::Tensor plain;         // [N, K] bf16 or s8: what each layout is reordered from
   torch::Tensor weight_scale;  // [N] fp32 (kInt8): max |w_n| / 127
-  std::map<std::pair<int64_t, bool>, Product> products;
+  torch::Tensor weight_sum;    // [N] fp32 (kInt8): the sum of each row of the s8 weights
+  std::map<int64_t, Product> products;  // per row count
   std::vector<std::unique_ptr<memory>> layouts;
   std::mutex mutex;
 };
@@ -95,6 +94,7 @@ PackedLinear::PackedLinear(const torch::Tensor& weight, const torch::Tensor& bia
   if (precision == LinearPrecision::kInt8) {
     state_->weight_scale = w.abs().amax(1).clamp_min(1e-30).div(127.0).contiguous();  // [N]
     state_->plain = w.div(state_->weight_scale.unsqueeze(1)).round().clamp(-127, 127).to(torch::kChar).contiguous();
+    state_->weight_sum = state_->plain.to(torch::kFloat).sum(1).contiguous();
     return;
   }
   const memory::dim runtime = DNNL_RUNTIME_DIM_VAL;
@@ -165,24 +165,23 @@ torch::Tensor PackedLinear::forward(const torch::Tensor& x) const {
   }
   const bool int8 = precision_ == LinearPrecision::kInt8;
   torch::Tensor input, bias = state_->bias, scales;
-  memory::data_type src_type = memory::data_type::bf16;
+  const memory::data_type src_type = int8 ? memory::data_type::u8 : memory::data_type::bf16;
   if (int8) {
     QuantisedActivations q = quantise_activations(x, int8_full_range());
     input = q.values;
-    src_type = input.scalar_type() == torch::kByte ? memory::data_type::u8 : memory::data_type::s8;
-    // oneDNN 2.x applies the output scales to the accumulator plus bias: pass bias / scale.
+    // oneDNN 2.x applies the output scales to the accumulator plus bias: pass bias / scale,
+    // less the zero point's share zero x sum_k w_nk.
     scales = (state_->weight_scale * q.scale).contiguous();
-    bias = (state_->bias.view({out_}) / scales).contiguous();
+    bias = (state_->bias.view({out_}) / scales - state_->weight_sum * static_cast<float>(q.zero)).contiguous();
   } else {
     input = x.to(torch::kBFloat16).contiguous();
   }
   const State::Product* product = nullptr;
   {
     std::lock_guard<std::mutex> lock(state_->mutex);
-    const auto key = std::make_pair(m, src_type == memory::data_type::s8);
-    auto it = state_->products.find(key);
+    auto it = state_->products.find(m);
     if (it == state_->products.end())
-      it = state_->products.emplace(key, make_product<State::Product>(state_->plain, state_->layouts, m, in_, out_, src_type, int8)).first;
+      it = state_->products.emplace(m, make_product<State::Product>(state_->plain, state_->layouts, m, in_, out_, src_type, int8)).first;
     product = &it->second;
   }
   const memory src({{m, in_}, src_type, memory::format_tag::nc}, engine(), input.data_ptr());

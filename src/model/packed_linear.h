@@ -7,11 +7,13 @@
 //   kBf16  oneDNN inner product on bf16 weights and activations, fp32 out. Products with few
 //          rows (a new frame's 10 objects) read every weight once per call: bf16 halves the
 //          bytes. Needs a CPU with native bf16 (model/machine.h cpu_has_native_bf16).
-//   kInt8  oneDNN inner product on s8 weights, one scale per output (max |w_n| / 127), and
-//          activations quantised per call from their own range: u8 over [0, max] when the input
-//          has no negative value, else s8 over [-max, max] (dynamic quantisation: no calibration
-//          file, the range is the input's own). Without VNNI (int8_full_range() false) u8
-//          activations keep to 7 bits, as the int8 backbones do.
+//   kInt8  oneDNN inner product on s8 weights, one scale per output (max |w_n| / 127), and u8
+//          activations quantised per call from their own range (dynamic quantisation: no
+//          calibration file): over [0, max] when the input has no negative value, else over
+//          [-max, max] around a zero point (128; the zero point's share of each output, zero x
+//          the weight row's sum, is taken off through the bias). Without VNNI
+//          (int8_full_range() false) the u8 values keep to 7 bits, as the int8 backbones do: the
+//          16-bit pair sums of vpmaddubsw saturate above 2 x 127 x 127.
 //
 // y [M, N] = x [M, K] weight [N, K]^T + bias [N] (bias optional), fp32 in and out, no autograd.
 #include <torch/torch.h>
@@ -63,12 +65,14 @@ class PackedLinearCache {
   TensorStamp stamp_;  // of (weight, bias) when packed_ was made
 };
 
-// Quantises x (any shape, fp32) per tensor for PackedLinear's kInt8: u8 = round(x / scale) over
-// [0, levels] when min(x) >= 0, else s8 over [-127, 127] (scale = max |x| / levels). For tests
-// and for what the int8 products see.
+// Quantises x (any shape, fp32) per tensor for PackedLinear's kInt8: u8 = round(x / scale) + zero
+// over [0, levels] (levels 255, or 127 without full_range); zero = 0 when min(x) >= 0, else
+// (levels + 1) / 2 with scale = max |x| / (zero - 1). x ~ (values - zero) * scale. For tests and
+// for what the int8 products see.
 struct QuantisedActivations {
-  torch::Tensor values;  // kByte or kChar, x's shape, contiguous
+  torch::Tensor values;  // kByte, x's shape, contiguous
   float scale = 1.0f;
+  int zero = 0;
 };
 QuantisedActivations quantise_activations(const torch::Tensor& x, bool full_range);
 

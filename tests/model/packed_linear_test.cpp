@@ -42,7 +42,7 @@ TEST(PackedLinear, Fp32MatchesLinearForAnyRowCount) {
 
 // bf16 and int8 against fp32, for rows 1..161, with and without bias, inputs of either sign.
 // Bounds: bf16 rounds weights and inputs to 8 significant bits (relative 2^-8 each); int8 to
-// 1/127 of each weight row's and 1/255 (1/127 signed or without VNNI) of the input's range.
+// 1/127 of each weight row's and 1/255 (1/127 without VNNI) of the input's range.
 TEST(PackedLinear, Bf16AndInt8StayCloseToFp32) {
   torch::manual_seed(5);
   torch::NoGradGuard no_grad;
@@ -77,8 +77,9 @@ TEST(PackedLinear, Int8IsTheProductOfItsQuantisedOperands) {
   for (bool signed_input : {false, true}) {
     const torch::Tensor x = signed_input ? torch::randn({7, 256}) : torch::rand({7, 256});
     const QuantisedActivations q = quantise_activations(x, int8_full_range());
-    EXPECT_EQ(q.values.scalar_type(), signed_input ? torch::kChar : torch::kByte);
-    const torch::Tensor xq = q.values.to(torch::kFloat) * q.scale;
+    EXPECT_EQ(q.values.scalar_type(), torch::kByte);
+    EXPECT_EQ(q.zero, signed_input ? (int8_full_range() ? 128 : 64) : 0);
+    const torch::Tensor xq = (q.values.to(torch::kFloat) - q.zero) * q.scale;
     EXPECT_LE((xq - x).abs().max().item<double>(), 0.5 * q.scale * 1.0001);
     EXPECT_LE(relative_error(packed.forward(x), torch::nn::functional::linear(xq, wq, b)), 1e-5);
   }
@@ -91,8 +92,12 @@ TEST(PackedLinear, QuantisationUsesTheInputsOwnRange) {
   const QuantisedActivations seven = quantise_activations(torch::tensor({0.0f, 1.27f}), false);
   EXPECT_EQ(seven.values[1].item<int>(), 127);
   const QuantisedActivations s = quantise_activations(torch::tensor({-1.27f, 0.5f}), true);
-  EXPECT_EQ(s.values.scalar_type(), torch::kChar);
-  EXPECT_EQ(s.values[0].item<int>(), -127);
+  EXPECT_EQ(s.zero, 128);
+  EXPECT_EQ(s.values[0].item<int>(), 1);  // -127 steps below the zero point
+  const QuantisedActivations s7 = quantise_activations(torch::tensor({-0.63f, 0.63f}), false);
+  EXPECT_EQ(s7.zero, 64);
+  EXPECT_EQ(s7.values[0].item<int>(), 1);
+  EXPECT_EQ(s7.values[1].item<int>(), 127);  // within 7 bits
   EXPECT_EQ(quantise_activations(torch::zeros({4}), true).values.sum().item<int>(), 0);
 }
 
