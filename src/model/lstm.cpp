@@ -3,9 +3,9 @@
 #include <ATen/autocast_mode.h>
 
 #include <cmath>
+#include <string>
 
 #include "model/onednn_gemm.h"
-#include <string>
 
 namespace toi::model {
 
