@@ -6,6 +6,8 @@
 
 #include "core/error.h"
 #include "infer/bench.h"
+#include "model/int8_backbone.h"
+#include "model/machine.h"
 #include "model/model_info.h"
 #include "stream_fixture.h"
 
@@ -50,8 +52,17 @@ TEST(Bench, ReportsMachineRateStageFlopsAndStreamingEqualsTheClip) {
   EXPECT_FALSE(doc.at("cpu").get<std::string>().empty());
   EXPECT_GT(doc.at("machine_gflops").at("sgemm").get<double>(), 1.0);
   EXPECT_GT(doc.at("results")[0].at("stages_gflop").at("heads").get<double>(), 0.0);
+  // Each arithmetic stage's share of the in-process rate of its precision (fp32 here).
+  const auto& share = doc.at("results")[0].at("stages_share");
+  for (const char* stage : {"frame_backbone", "flow_backbone", "lstm", "heads"}) {
+    EXPECT_GT(share.at(stage).get<double>(), 0.0) << stage;
+    EXPECT_EQ(doc.at("results")[0].at("stages_precision").at(stage), "fp32") << stage;
+  }
+  EXPECT_DOUBLE_EQ(share.at("heads").get<double>(),
+                   stage_share(report.machine, "fp32", false, r.flops.heads, r.stages.heads_ms));
+  EXPECT_EQ(doc.at("results")[0].at("lstm_precision"), "fp32");
   const std::string table = bench_table(report);
-  EXPECT_NE(table.find("GFLOP/s achieved"), std::string::npos) << table;
+  EXPECT_NE(table.find("share of the in-process rate of its precision"), std::string::npos) << table;
 }
 
 // Precisions side by side on the same weights: int8 backbones (calibrated on the stream) keep the
@@ -67,6 +78,9 @@ TEST(Bench, RunsPrecisionsSideBySide) {
   EXPECT_EQ(report.results[1].backbone_precision, "int8");
   EXPECT_LT(report.results[1].max_abs_diff, 5e-2);
   EXPECT_GT(report.machine.int8_conv3x3_gops, 1.0);
+  // The int8 row's LSTM projection as model.precision=int8 runs it on this CPU.
+  EXPECT_EQ(report.results[1].lstm_precision,
+            model::cpu_has_native_bf16() ? "bf16" : model::int8_full_range() ? "int8" : "fp32");
   EXPECT_FALSE(report.cpu_class.empty());
   const auto doc = nlohmann::json::parse(bench_json(report));
   EXPECT_EQ(doc.at("results")[1].at("precision").get<std::string>(), "int8");
