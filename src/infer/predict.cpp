@@ -201,6 +201,7 @@ std::unique_ptr<StreamingEstimator> make_estimator(const LoadedModel& model) {
   auto estimator = std::make_unique<StreamingEstimator>(model.net, model.config.data, model.config.prep, model.config.infer);
   if (model.cue_reference) estimator->set_cue_reference(*model.cue_reference);
   if (model.calibration) estimator->set_calibration(*model.calibration);
+  estimator->set_threshold(model.config.eval.threshold);
   return estimator;
 }
 

@@ -47,7 +47,7 @@ struct PredictRequest {
 struct PredictSummary {
   int frames = 0;             // frames pushed
   int64_t rows = 0;           // (frame, object) scores written
-  int64_t important = 0;      // of which score >= 0.5
+  int64_t important = 0;      // of which score >= eval.threshold
   int64_t skipped = 0;        // objects dropped by data.degenerate = skip
   std::string jsonl, csv, png, video;  // written files
   int video_frames = 0;       // frames in the video as OpenCV reads it back

@@ -12,7 +12,7 @@ struct ObjectScore {
   int track_id = 0;
   data::Box box;           // pixels of the original frame (after the degenerate-box policy)
   float score = 0;         // importance probability A[:, 1] in [0, 1] (calibrated: eval.calibration)
-  bool important = false;  // score >= 0.5
+  bool important = false;  // score >= eval.threshold (0.5 by default)
   float gate_p = -1;       // TRG gate probability p; -1 when the model has no weighting gate
   float gate_pc = -1;      // p_c applied: 1 (kept) or alpha (penalised); -1 when unused
   int label = -1;          // label given with the box (TOI files), -1 when none

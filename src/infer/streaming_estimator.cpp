@@ -240,7 +240,7 @@ void StreamingEstimator::smooth(FrameResult& result) {
   if (!smoother_) return;
   for (auto& o : result.objects) {
     o.score = static_cast<float>(smoother_->update(history_.id, o.track_id, result.frame, o.score));
-    o.important = o.score >= 0.5f;
+    o.important = o.score >= threshold_;
   }
 }
 
@@ -248,7 +248,7 @@ void StreamingEstimator::calibrate(FrameResult& result) {
   if (!calibration_) return;
   for (auto& o : result.objects) {
     o.score = static_cast<float>(calibration_->apply(o.score));
-    o.important = o.score >= 0.5f;
+    o.important = o.score >= threshold_;
   }
 }
 
@@ -530,7 +530,7 @@ void StreamingEstimator::score_objects(const data::Clip& clip, const StreamFrame
     s.track_id = co.obj_id;
     s.box = co.boxes.back();
     s.score = scores[o].item<float>();
-    s.important = s.score >= 0.5f;
+    s.important = s.score >= threshold_;
     if (gate) {
       s.gate_p = out.gate_p.to(torch::kFloat)[0][o].item<float>();
       s.gate_pc = out.gate_pc.to(torch::kFloat)[0][o].item<float>();

@@ -99,6 +99,9 @@ class StreamingEstimator {
   // after model.smooth, is mapped by it, and `important` follows the calibrated score. The
   // reasons still explain the model's own score.
   void set_calibration(eval::ScoreCalibration calibration) { calibration_ = std::move(calibration); }
+  // An object is `important` when its (smoothed, calibrated) score >= threshold: eval.threshold
+  // (make_estimator sets it from the run's config; 0.5 until set).
+  void set_threshold(double threshold) { threshold_ = static_cast<float>(threshold); }
 
  private:
   struct CachedRoi {
@@ -147,6 +150,7 @@ class StreamingEstimator {
   void calibrate(FrameResult& result);  // the run's score calibration, when set
 
   model::ImportanceNet net_;
+  float threshold_ = 0.5f;  // set_threshold
   std::unique_ptr<eval::TrackScoreSmoother> smoother_;  // null when model.smooth = 0
   model::ImportanceNet heads_net_{nullptr};  // bf16 copy of net_ for heads() (infer.heads_precision=bf16)
   data::DataConfig data_;

@@ -331,6 +331,32 @@ TEST(StreamingEstimator, Int8HeadsScoreCloseToFp32OnASharedNet) {
   EXPECT_GT(worst, 0.0) << "int8 heads ran";
 }
 
+// `important` follows the threshold set (eval.threshold through make_estimator), not 0.5.
+TEST(StreamingEstimator, ImportantFollowsTheThreshold) {
+  ExperimentConfig config = test::tiny_config();
+  config.infer.reasons = false;
+  torch::manual_seed(3);
+  model::ImportanceNet net(config.model);
+  StreamingEstimator all(net, config.data, config.prep, config.infer), none(net, config.data, config.prep, config.infer),
+      half(net, config.data, config.prep, config.infer);
+  all.set_threshold(0.0);
+  none.set_threshold(1.01);
+  for (int f = 0; f < 3; ++f) {
+    StreamFrame in;
+    in.objects = {{1, {10.f + f, 10, 40.f + f, 30}, -1}, {2, {60, 20, 90, 50}, -1}};
+    in.rgb = test::drive_frame(f, in.objects);
+    in.semantic = semantic_image(f, in.objects, config.model.input_size);
+    const auto a = all.push(in), b = none.push(in), c = half.push(in);
+    ASSERT_EQ(a.objects.size(), 2u);
+    for (size_t k = 0; k < a.objects.size(); ++k) {
+      EXPECT_TRUE(a.objects[k].important);
+      EXPECT_FALSE(b.objects[k].important);
+      EXPECT_EQ(c.objects[k].important, c.objects[k].score >= 0.5f);
+      EXPECT_EQ(a.objects[k].score, b.objects[k].score);
+    }
+  }
+}
+
 // infer.reasons with the paper's network: each important object's log-odds drop with each
 // guidance factor off (computed on the important objects alone) and its reason, the factor of the
 // largest drop (bottom_up when none lowers its score); the scores untouched by the passes.
