@@ -97,11 +97,5 @@ BENCHMARK(BM_LstmRecurrences)->ArgName("side_by_side")->Arg(0)->Arg(1)->Unit(ben
 int main(int argc, char** argv) {
   toi::keep_freed_memory();  // as toi's main: MB-sized temporaries reuse their pages
   at::set_num_threads(2);
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  toi::bench::add_build_context();
-  benchmark::AddCustomContext("torch_threads", std::to_string(at::get_num_threads()));
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return toi::bench::run_benchmarks(argc, argv, {{"torch_threads", std::to_string(at::get_num_threads())}});
 }

@@ -151,11 +151,5 @@ BENCHMARK(BM_ForwardTable2Row)->ArgNames({"row", "objects"})
 
 int main(int argc, char** argv) {
   at::set_num_threads(2);
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  toi::bench::add_build_context();
-  benchmark::AddCustomContext("torch_threads", std::to_string(at::get_num_threads()));
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return toi::bench::run_benchmarks(argc, argv, {{"torch_threads", std::to_string(at::get_num_threads())}});
 }

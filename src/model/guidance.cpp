@@ -1,14 +1,12 @@
 #include "model/guidance.h"
 #include "model/fp32_ops.h"
 
-#include <ATen/Parallel.h>
-#include <oneapi/dnnl/dnnl.hpp>
-
-#include <atomic>
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
 #include "model/object_features.h"
+#include "model/onednn_engine.h"
 #include "model/onednn_gemm.h"
 
 namespace toi::model {
@@ -47,7 +45,7 @@ void strided_matmul(const float* src, const dnnl::memory::dims& src_dims, const 
                     const float* weights, const dnnl::memory::dims& w_dims, const dnnl::memory::dims& w_strides, float* dst,
                     const dnnl::memory::dims& dst_dims, const dnnl::memory::dims& dst_strides) {
   using dnnl::memory;
-  static dnnl::engine engine(dnnl::engine::kind::cpu, 0);
+  dnnl::engine& engine = onednn_engine();
   const memory::desc sd(src_dims, memory::data_type::f32, src_strides), wd(w_dims, memory::data_type::f32, w_strides),
       dd(dst_dims, memory::data_type::f32, dst_strides);
   const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(sd, wd, dd), engine);  // oneDNN caches the primitive

@@ -1,7 +1,5 @@
 #include "model/packed_linear.h"
 
-#include <oneapi/dnnl/dnnl.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -12,19 +10,12 @@
 
 #include "core/error.h"
 #include "model/int8_backbone.h"
+#include "model/onednn_engine.h"
 #include "model/onednn_gemm.h"
 
 namespace toi::model {
-namespace {
 
 using dnnl::memory;
-
-dnnl::engine& engine() {
-  static dnnl::engine e(dnnl::engine::kind::cpu, 0);
-  return e;
-}
-
-}  // namespace
 
 const char* linear_precision_name(LinearPrecision p) {
   switch (p) {
@@ -61,7 +52,7 @@ struct PackedLinear::State {
   // kFp32: one matmul primitive with a runtime row count.
   dnnl::matmul matmul;
   memory fp32_weights;  // [K, N] in the primitive's layout
-  memory::desc src, dst, bias_md;
+  memory::desc bias_md;
   torch::Tensor bias;   // [1, N] fp32 (zeros when none was given)
 
   // kBf16 / kInt8: inner-product primitives per row count, built when first asked.
@@ -98,16 +89,15 @@ PackedLinear::PackedLinear(const torch::Tensor& weight, const torch::Tensor& bia
     return;
   }
   const memory::dim runtime = DNNL_RUNTIME_DIM_VAL;
-  state_->src = memory::desc({runtime, in_}, memory::data_type::f32, memory::format_tag::ab);
-  state_->dst = memory::desc({runtime, out_}, memory::data_type::f32, memory::format_tag::ab);
+  const memory::desc src({runtime, in_}, memory::data_type::f32, memory::format_tag::ab);
+  const memory::desc dst({runtime, out_}, memory::data_type::f32, memory::format_tag::ab);
   state_->bias_md = memory::desc({1, out_}, memory::data_type::f32, memory::format_tag::ab);
   const memory::desc any_weights({in_, out_}, memory::data_type::f32, memory::format_tag::any);
-  const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(state_->src, any_weights, state_->bias_md, state_->dst),
-                                        engine());
+  const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(src, any_weights, state_->bias_md, dst), onednn_engine());
   state_->matmul = dnnl::matmul(pd);
-  memory plain({{in_, out_}, memory::data_type::f32, memory::format_tag::ba}, engine(), w.data_ptr());  // [N, K] = [K, N] "ba"
-  state_->fp32_weights = memory(pd.weights_desc(), engine());
-  dnnl::stream stream(engine());
+  memory plain({{in_, out_}, memory::data_type::f32, memory::format_tag::ba}, onednn_engine(), w.data_ptr());  // [N, K] = [K, N] "ba"
+  state_->fp32_weights = memory(pd.weights_desc(), onednn_engine());
+  dnnl::stream stream(onednn_engine());
   dnnl::reorder(plain, state_->fp32_weights).execute(stream, plain, state_->fp32_weights);
   stream.wait();
 }
@@ -129,15 +119,15 @@ Product make_product(const torch::Tensor& plain, std::vector<std::unique_ptr<mem
   dnnl::primitive_attr attr;
   if (int8) attr.set_output_scales(1 << 1, {DNNL_RUNTIME_F32_VAL});  // one scale per output
   const dnnl::inner_product_forward::primitive_desc pd(
-      {dnnl::prop_kind::forward_inference, src, weights, bias, dst}, attr, engine());
+      {dnnl::prop_kind::forward_inference, src, weights, bias, dst}, attr, onednn_engine());
   Product p;
   p.primitive = dnnl::inner_product_forward(pd);
   for (const auto& m : layouts)
     if (m->get_desc() == pd.weights_desc()) p.weights = m.get();
   if (p.weights) return p;
-  layouts.push_back(std::make_unique<memory>(pd.weights_desc(), engine()));
-  memory source({{out, in}, weight_type, memory::format_tag::oi}, engine(), plain.data_ptr());
-  dnnl::stream stream(engine());
+  layouts.push_back(std::make_unique<memory>(pd.weights_desc(), onednn_engine()));
+  memory source({{out, in}, weight_type, memory::format_tag::oi}, onednn_engine(), plain.data_ptr());
+  dnnl::stream stream(onednn_engine());
   dnnl::reorder(source, *layouts.back()).execute(stream, source, *layouts.back());
   stream.wait();
   p.weights = layouts.back().get();
@@ -152,12 +142,12 @@ torch::Tensor PackedLinear::forward(const torch::Tensor& x) const {
   const int64_t m = x.size(0);
   torch::Tensor out = torch::empty({m, out_}, x.options().dtype(torch::kFloat));
   if (m == 0) return out;
-  dnnl::stream stream(engine());
-  const memory dst({{m, out_}, memory::data_type::f32, memory::format_tag::ab}, engine(), out.data_ptr());
+  dnnl::stream stream(onednn_engine());
+  const memory dst({{m, out_}, memory::data_type::f32, memory::format_tag::ab}, onednn_engine(), out.data_ptr());
   if (precision_ == LinearPrecision::kFp32) {
     const torch::Tensor input = x.to(torch::kFloat).contiguous();
-    const memory src({{m, in_}, memory::data_type::f32, memory::format_tag::ab}, engine(), input.data_ptr());
-    const memory bias(state_->bias_md, engine(), state_->bias.data_ptr());
+    const memory src({{m, in_}, memory::data_type::f32, memory::format_tag::ab}, onednn_engine(), input.data_ptr());
+    const memory bias(state_->bias_md, onednn_engine(), state_->bias.data_ptr());
     state_->matmul.execute(stream, {{DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, state_->fp32_weights},
                                     {DNNL_ARG_BIAS, bias}, {DNNL_ARG_DST, dst}});
     stream.wait();
@@ -184,11 +174,11 @@ torch::Tensor PackedLinear::forward(const torch::Tensor& x) const {
       it = state_->products.emplace(m, make_product<State::Product>(state_->plain, state_->layouts, m, in_, out_, src_type, int8)).first;
     product = &it->second;
   }
-  const memory src({{m, in_}, src_type, memory::format_tag::nc}, engine(), input.data_ptr());
-  const memory bias_m({{out_}, memory::data_type::f32, memory::format_tag::a}, engine(), bias.data_ptr());
+  const memory src({{m, in_}, src_type, memory::format_tag::nc}, onednn_engine(), input.data_ptr());
+  const memory bias_m({{out_}, memory::data_type::f32, memory::format_tag::a}, onednn_engine(), bias.data_ptr());
   std::unordered_map<int, memory> args{
       {DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, *product->weights}, {DNNL_ARG_BIAS, bias_m}, {DNNL_ARG_DST, dst}};
-  if (int8) args[DNNL_ARG_ATTR_OUTPUT_SCALES] = memory({{out_}, memory::data_type::f32, memory::format_tag::a}, engine(),
+  if (int8) args[DNNL_ARG_ATTR_OUTPUT_SCALES] = memory({{out_}, memory::data_type::f32, memory::format_tag::a}, onednn_engine(),
                                                       scales.data_ptr());
   product->primitive.execute(stream, args);
   stream.wait();

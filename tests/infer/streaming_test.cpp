@@ -37,6 +37,41 @@ cv::Mat semantic_image(int f, const std::vector<TrackedBox>& boxes, int size) {
   return out;
 }
 
+// Frame f of three boxes moving apart, with its RGB and semantic images at input size `size`.
+StreamFrame moving_frame(int f, int size) {
+  StreamFrame in;
+  in.objects = {{1, {10.f + f, 10, 40.f + f, 30}, -1}, {2, {60, 20, 90, 50}, -1}, {3, {5, 40, 30, 60.f - f}, -1}};
+  in.rgb = test::drive_frame(f, in.objects);
+  in.semantic = semantic_image(f, in.objects, size);
+  return in;
+}
+
+// Frames 0..count-1 of moving_frame pushed into each estimator: per estimator, its results.
+std::vector<std::vector<FrameResult>> push_moving_frames(const std::vector<StreamingEstimator*>& estimators, int count,
+                                                         int size) {
+  std::vector<std::vector<FrameResult>> out(estimators.size());
+  for (int f = 0; f < count; ++f) {
+    const StreamFrame in = moving_frame(f, size);
+    for (size_t e = 0; e < estimators.size(); ++e) out[e].push_back(estimators[e]->push(in));
+  }
+  return out;
+}
+
+// The largest |score a - score b| over two estimators' results of the same frames, which must
+// hold the same objects in the same order with finite scores.
+double worst_score_gap(const std::vector<FrameResult>& a, const std::vector<FrameResult>& b) {
+  double worst = 0;
+  for (size_t f = 0; f < a.size(); ++f) {
+    EXPECT_EQ(a[f].objects.size(), b[f].objects.size()) << "frame " << f;
+    for (size_t k = 0; k < std::min(a[f].objects.size(), b[f].objects.size()); ++k) {
+      EXPECT_EQ(a[f].objects[k].track_id, b[f].objects[k].track_id);
+      EXPECT_TRUE(std::isfinite(b[f].objects[k].score));
+      worst = std::max(worst, std::abs(static_cast<double>(a[f].objects[k].score) - b[f].objects[k].score));
+    }
+  }
+  return worst;
+}
+
 struct Variant {
   const char* name;
   void (*apply)(ExperimentConfig&);
@@ -283,21 +318,8 @@ TEST(StreamingEstimator, Bf16HeadsScoreCloseToFp32) {
   bf16.infer.heads_precision = "bf16";
   StreamingEstimator exact(net, config.data, config.prep, config.infer);
   StreamingEstimator fast(net, bf16.data, bf16.prep, bf16.infer);
-  const int T = config.data.clip_length;
-  double worst = 0;
-  for (int f = 0; f < T + 3; ++f) {
-    StreamFrame in;
-    in.objects = {{1, {10.f + f, 10, 40.f + f, 30}, -1}, {2, {60, 20, 90, 50}, -1}, {3, {5, 40, 30, 60.f - f}, -1}};
-    in.rgb = test::drive_frame(f, in.objects);
-    in.semantic = semantic_image(f, in.objects, config.model.input_size);
-    const auto a = exact.push(in), b = fast.push(in);
-    ASSERT_EQ(a.objects.size(), b.objects.size()) << "frame " << f;
-    for (size_t k = 0; k < a.objects.size(); ++k) {
-      EXPECT_EQ(a.objects[k].track_id, b.objects[k].track_id);
-      EXPECT_TRUE(std::isfinite(b.objects[k].score));
-      worst = std::max(worst, std::abs(static_cast<double>(a.objects[k].score) - b.objects[k].score));
-    }
-  }
+  const auto results = push_moving_frames({&exact, &fast}, config.data.clip_length + 3, config.model.input_size);
+  const double worst = worst_score_gap(results[0], results[1]);
   EXPECT_LT(worst, 0.05) << "bf16 heads drift from fp32";
 }
 
@@ -313,20 +335,9 @@ TEST(StreamingEstimator, Int8HeadsScoreCloseToFp32OnASharedNet) {
   StreamingEstimator exact(net, config.data, config.prep, config.infer);
   StreamingEstimator fast(net, int8.data, int8.prep, int8.infer);
   StreamingEstimator again(net, config.data, config.prep, config.infer);
-  const int T = config.data.clip_length;
-  double worst = 0;
-  for (int f = 0; f < T + 3; ++f) {
-    StreamFrame in;
-    in.objects = {{1, {10.f + f, 10, 40.f + f, 30}, -1}, {2, {60, 20, 90, 50}, -1}, {3, {5, 40, 30, 60.f - f}, -1}};
-    in.rgb = test::drive_frame(f, in.objects);
-    in.semantic = semantic_image(f, in.objects, config.model.input_size);
-    const auto a = exact.push(in), b = fast.push(in), c = again.push(in);
-    ASSERT_EQ(a.objects.size(), b.objects.size()) << "frame " << f;
-    for (size_t k = 0; k < a.objects.size(); ++k) {
-      EXPECT_EQ(a.objects[k].score, c.objects[k].score) << "fp32 estimators agree exactly";
-      worst = std::max(worst, std::abs(static_cast<double>(a.objects[k].score) - b.objects[k].score));
-    }
-  }
+  const auto results = push_moving_frames({&exact, &fast, &again}, config.data.clip_length + 3, config.model.input_size);
+  EXPECT_EQ(worst_score_gap(results[0], results[2]), 0.0) << "fp32 estimators agree exactly";
+  const double worst = worst_score_gap(results[0], results[1]);
   EXPECT_LT(worst, 0.05) << "int8 heads drift from fp32";
   EXPECT_GT(worst, 0.0) << "int8 heads ran";
 }

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <functional>
+
 #include "core/error.h"
 #include "model/importance_net.h"
 #include "model/model_test_util.h"
@@ -35,6 +37,15 @@ void expect_close(const torch::Tensor& a, const torch::Tensor& b, double tol = 1
   EXPECT_LE((a - b).abs().max().item<double>(), tol * scale);
 }
 
+// f() on oneDNN equals f() on the system BLAS, and oneDNN computed exactly one product.
+void expect_onednn_matches_blas(const std::function<torch::Tensor()>& f) {
+  const torch::Tensor ref = with_backend(GemmBackend::kBlas, f);
+  const int64_t before = onednn_gemm_calls();
+  const torch::Tensor got = with_backend(GemmBackend::kOneDnn, f);
+  EXPECT_EQ(onednn_gemm_calls(), before + 1);
+  expect_close(got, ref);
+}
+
 TEST(OnednnGemm, MmMatchesBlasForEveryOperandLayout) {
   torch::manual_seed(1);
   const torch::Tensor a = torch::randn({37, 53}), b = torch::randn({53, 29});
@@ -48,13 +59,7 @@ TEST(OnednnGemm, MmMatchesBlasForEveryOperandLayout) {
       {torch::randn({1, 53}), b},                          // one row
       {a, torch::randn({53, 1})},                          // one column
   };
-  for (const auto& [x, y] : cases) {
-    const torch::Tensor ref = with_backend(GemmBackend::kBlas, [&] { return torch::mm(x, y); });
-    const int64_t before = onednn_gemm_calls();
-    const torch::Tensor got = with_backend(GemmBackend::kOneDnn, [&] { return torch::mm(x, y); });
-    EXPECT_EQ(onednn_gemm_calls(), before + 1);
-    expect_close(got, ref);
-  }
+  for (const auto& [x, y] : cases) expect_onednn_matches_blas([&] { return torch::mm(x, y); });
 }
 
 // bmm: the layouts of the attention heads (transposed views, a batch stride that is not the
@@ -70,13 +75,7 @@ TEST(OnednnGemm, BmmMatchesBlasForEveryOperandLayout) {
       {a, torch::randn({1, 23, 13}).expand({6, 23, 13})},                // batch stride 0
       {torch::randn({6, 17, 46}).slice(2, 0, 46, 2), b},                 // strided columns: copied
   };
-  for (const auto& [x, y] : cases) {
-    const torch::Tensor ref = with_backend(GemmBackend::kBlas, [&] { return torch::bmm(x, y); });
-    const int64_t before = onednn_gemm_calls();
-    const torch::Tensor got = with_backend(GemmBackend::kOneDnn, [&] { return torch::bmm(x, y); });
-    EXPECT_EQ(onednn_gemm_calls(), before + 1);
-    expect_close(got, ref);
-  }
+  for (const auto& [x, y] : cases) expect_onednn_matches_blas([&] { return torch::bmm(x, y); });
   const torch::Tensor empty = with_backend(GemmBackend::kOneDnn, [&] { return torch::bmm(a.narrow(0, 0, 0), b.narrow(0, 0, 0)); });
   EXPECT_EQ(empty.sizes(), (std::vector<int64_t>{0, 17, 13}));
 }
@@ -87,14 +86,7 @@ TEST(OnednnGemm, AddmmHonoursBetaAlphaAndBroadcastBias) {
   const std::vector<torch::Tensor> selves = {torch::randn({9}), torch::randn({12, 9}), torch::randn({1, 9}),
                                              torch::randn({12, 1})};
   for (const auto& self : selves) {
-    for (double beta : {1.0, 0.5, 0.0}) {
-      const auto f = [&] { return torch::addmm(self, a, b, beta, 2.0); };
-      const torch::Tensor ref = with_backend(GemmBackend::kBlas, f);
-      const int64_t before = onednn_gemm_calls();
-      const torch::Tensor got = with_backend(GemmBackend::kOneDnn, f);
-      EXPECT_EQ(onednn_gemm_calls(), before + 1);
-      expect_close(got, ref);
-    }
+    for (double beta : {1.0, 0.5, 0.0}) expect_onednn_matches_blas([&] { return torch::addmm(self, a, b, beta, 2.0); });
   }
   // beta = 0 ignores self entirely, NaN included (BLAS semantics).
   const torch::Tensor nan_self = torch::full({12, 9}, std::nan(""));
