@@ -16,7 +16,9 @@ model:
 # 81.2 % with the default 4, which was chosen on MOT15's public detections; docs/tracking.md).
 # The rest keeps the tracker the demo's figures were measured with (before the MOT15 LOSO
 # defaults): births from score 0.4, 3 s lost (30 frames at 10 fps), the detection's box, no
-# OC-SORT direction term. With the LOSO defaults and min_hits 1 the test drives 0011-0012 give
+# OC-SORT direction term, every match reported (no report threshold: the simulated detector's
+# scores say nothing of a box's quality, docs/tracking.md), ByteTrack's Kalman noise per frame.
+# With the LOSO defaults and min_hits 1 the test drives 0011-0012 give
 # MOTA 71.3 / recall 87.3 % against 75.2 / 96.0 % with these.
 track:
   min_hits: 1
@@ -24,3 +26,7 @@ track:
   max_lost_s: 3.0
   report_box: "detection"
   oc_direction_weight: 0.0
+  report_score: 0.0
+  report_quantile: 0.0
+  aspect_noise: 0.01
+  noise_fps: 0.0

@@ -4,8 +4,8 @@
 # sequence's public detections (the frame rate from its seqinfo.ini), scores each point with
 # `toi track-eval --json`, then, for each held-out sequence, picks the point with the highest
 # summed MOTA over the other five (tie: summed IDF1) and scores it on the held-out one; last, the
-# point chosen on all six (the defaults) and the OC-SORT ablation (the same LOSO with the grid
-# restricted to each mechanism off / on). Prints markdown tables; every score is kept in
+# point chosen on all six (the defaults) and the ablation (the same LOSO with the grid restricted
+# to each mechanism off, or to it alone). Prints markdown tables; every score is kept in
 # OUT/scores.tsv, so a rerun with the same OUT only runs the points not scored yet.
 #
 #   scripts/track_select.sh [--toi BUILD/apps/toi/toi] [--data ../shared/data/mot15] [--out DIR]
@@ -14,10 +14,11 @@
 # --synth: the output of `toi synth --drives 12 --frames 150 --seed 1` (detections/, annotations/toi/).
 # A point is then admissible only if, on the simulated detections of the training drives
 # 0001-0010, it beats ByteTrack's own values (min_hits 2, high 0.6, new 0.7, match 0.2, low match
-# 0.5, filtered boxes) in MOTA and IDF1; each choice takes the best admissible point (scored lazily,
+# 0.5, filtered boxes, 30 frames lost, ByteTrack's Kalman noise, every match reported) in MOTA
+# and IDF1; each choice takes the best admissible point (scored lazily,
 # best first). Drives 0011-0012 are never looked at here (docs/tracking.md checks them).
 #
-# --quick: a 12-point grid (a smoke test of the procedure, not the defaults' search).
+# --quick: an 8-point grid (a smoke test of the procedure, not the defaults' search).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 TOI="$ROOT/build/apps/toi/toi"
@@ -42,20 +43,23 @@ SEQS=(KITTI-17 ETH-Sunnyday ETH-Bahnhof PETS09-S2L1 ADL-Rundle-6 Venice-2)
 for s in "${SEQS[@]}"; do [[ -f "$DATA/$s/det/det.txt" ]] || { echo "track_select.sh: no $DATA/$s/det/det.txt" >&2; exit 2; }; done
 mkdir -p "$OUT"
 
-# The grid: one line per point, its track.* overrides separated by spaces. The OC-SORT
-# mechanisms enter one at a time and all together (none, re-update, recovery, direction, all).
+# The grid: one line per point, its track.* overrides separated by spaces (216 points). The keys
+# the first search (docs/tracking.md, "History") settled in every fold stay at its choice:
+# high_score 0.4, new_track_score 0.6, refind_hits 1, report_box filtered, OC-SORT's direction
+# term 0.2, no re-update or recovery. This second search adds the report threshold (an absolute
+# score, or a quantile of the stream's scores), the aspect's process noise and the per-second
+# process noise.
 grid() {
-  local mh sc ml rh rb oc
-  local mhs=(3 5) scs=("0.4 0.6" "0.6 0.6" "0.6 0.8") mls=(0.5 2) rhs=(1 3) rbs=(detection filtered)
-  local ocs=("false false 0" "true false 0" "false true 0" "false false 0.2" "true true 0.2")
-  if [[ $QUICK == 1 ]]; then mhs=(3 5); scs=("0.4 0.6"); mls=(0.5 2); rhs=(1 3); rbs=(filtered); ocs=("false false 0"); fi
-  for mh in "${mhs[@]}"; do for sc in "${scs[@]}"; do for ml in "${mls[@]}"; do for rh in "${rhs[@]}"; do
-    for rb in "${rbs[@]}"; do for oc in "${ocs[@]}"; do
-      set -- $sc $oc
-      echo "track.min_hits=$mh track.high_score=$1 track.new_track_score=$2 track.max_lost_s=$ml" \
-           "track.refind_hits=$rh track.report_box=$rb track.oc_reupdate=$3 track.oc_recovery=$4" \
-           "track.oc_direction_weight=$5"
-    done; done
+  local mh ml rp an nf
+  local mhs=(3 5) mls=(0.5 2) an nf ans=(0.01 0.03 0.1) nfs=(0 10)
+  local rps=("0 0" "0.7 0" "0.8 0" "0.85 0" "0.9 0" "0 0.1" "0 0.15" "0 0.2" "0 0.25")
+  if [[ $QUICK == 1 ]]; then mhs=(3 5); mls=(0.5); rps=("0 0" "0.8 0"); ans=(0.01 0.1); nfs=(0); fi
+  for mh in "${mhs[@]}"; do for ml in "${mls[@]}"; do for rp in "${rps[@]}"; do for an in "${ans[@]}"; do
+    for nf in "${nfs[@]}"; do
+      set -- $rp
+      echo "track.min_hits=$mh track.max_lost_s=$ml track.report_score=$1 track.report_quantile=$2" \
+           "track.aspect_noise=$an track.aspect_measurement_noise=0.1 track.noise_fps=$nf track.oc_direction_weight=0.2"
+    done
   done; done; done; done
 }
 
@@ -111,7 +115,9 @@ from collections import defaultdict
 scores_path, grid_path, data, toi, synth, out_dir = sys.argv[1:7]
 SYNTH_DRIVES = [f"{d:04d}" for d in range(1, 11)]  # the demo's training drives; 0011-0012 are the check
 BYTETRACK = ("track.min_hits=2 track.high_score=0.6 track.new_track_score=0.7 track.match_iou=0.2 "
-             "track.low_match_iou=0.5 track.report_box=filtered")
+             "track.low_match_iou=0.5 track.report_box=filtered track.max_lost_s=0 track.max_lost=30 "
+             "track.oc_direction_weight=0 track.report_score=0 track.report_quantile=0 track.aspect_noise=0.01 "
+             "track.noise_fps=0")  # every key pinned: the reference must not move with toi's defaults
 synth_cache_path = os.path.join(out_dir, "synth.json")
 synth_cache = json.load(open(synth_cache_path)) if os.path.exists(synth_cache_path) else {}
 
@@ -127,7 +133,8 @@ def synth_score(point):  # overall MOTA, IDF1 on the synthetic training drives
         j = json.loads(subprocess.run([toi, "track-eval", "--gt-format", "toi", "--json"] + gts + tracks,
                                       check=True, capture_output=True, text=True).stdout)
         synth_cache[point] = [j["overall"]["MOTA"], j["overall"]["IDF1"]]
-        json.dump(synth_cache, open(synth_cache_path, "w"), indent=0)
+        with open(synth_cache_path + ".tmp", "w") as f: json.dump(synth_cache, f, indent=0)
+        os.replace(synth_cache_path + ".tmp", synth_cache_path)  # a killed run keeps the cache
     return synth_cache[point]
 
 def admissible(point):
@@ -190,16 +197,23 @@ if synth:
     m, i = synth_score(final); bm, bi = synth_score(BYTETRACK)
     print(f"synthetic training drives 0001-0010: final point MOTA {m:.1f} IDF1 {i:.1f}; ByteTrack's own values {bm:.1f} / {bi:.1f}")
 
-print("\n### OC-SORT ablation: LOSO overall with the grid restricted to each mechanism setting\n")
-print("| OC-SORT mechanisms | LOSO MOTA | LOSO IDF1 | folds won vs SORT (MOTA / IDF1) |")
+print("\n### Ablation: LOSO with the grid restricted to each mechanism off (or alone)\n")
+print("| grid | LOSO MOTA | LOSO IDF1 | folds won vs SORT (MOTA / IDF1) |")
 print("|---|---|---|---|")
-def has(p, kv): return kv in p.split()
+def has(p, kvs): return all(kv in p.split() for kv in kvs.split())
+OFF = {"report": "track.report_score=0 track.report_quantile=0", "aspect": "track.aspect_noise=0.01", "per_second": "track.noise_fps=0"}
+def only(*on):  # the mechanisms in `on` free, every other one off
+    return lambda p: all(has(p, kv) for k, kv in OFF.items() if k not in on)
 variants = [
-    ("none", lambda p: has(p, "track.oc_reupdate=false") and has(p, "track.oc_recovery=false") and has(p, "track.oc_direction_weight=0")),
-    ("re-update (oc_reupdate) only", lambda p: has(p, "track.oc_reupdate=true") and has(p, "track.oc_recovery=false") and has(p, "track.oc_direction_weight=0")),
-    ("recovery (oc_recovery) only", lambda p: has(p, "track.oc_reupdate=false") and has(p, "track.oc_recovery=true") and has(p, "track.oc_direction_weight=0")),
-    ("direction (oc_direction_weight 0.2) only", lambda p: has(p, "track.oc_reupdate=false") and has(p, "track.oc_recovery=false") and has(p, "track.oc_direction_weight=0.2")),
-    ("all three", lambda p: has(p, "track.oc_reupdate=true") and has(p, "track.oc_recovery=true") and has(p, "track.oc_direction_weight=0.2")),
+    ("none of the three (the first search's tracker; min_hits and max_lost_s free)", only()),
+    ("report threshold (report_score or report_quantile) only", only("report")),
+    ("aspect noise (aspect_noise) only", only("aspect")),
+    ("per-second process noise (noise_fps) only", only("per_second")),
+    ("all but the report threshold", only("aspect", "per_second")),
+    ("all but the aspect noise", only("report", "per_second")),
+    ("all but the per-second noise", only("report", "aspect")),
+    ("the report threshold an absolute score (report_quantile 0)", lambda p: has(p, "track.report_quantile=0")),
+    ("the report threshold a quantile (report_score 0)", lambda p: has(p, "track.report_score=0")),
     ("free (the LOSO table above)", lambda p: True),
 ]
 for name, keep in variants:

@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <set>
 
+#include <spdlog/spdlog.h>
+
 #include "common.h"
 #include "core/error.h"
 #include "core/fs.h"
@@ -81,13 +83,16 @@ void run_track(const TrackArgs& args) {
   const auto dets = read_detections(args, config);
   const auto motions = camera_motions(args, config, dets);
   const auto start = std::chrono::steady_clock::now();
-  const auto online = track::track_detections(dets, with_frame_rate(args, config.track), motions);
+  const track::TrackConfig tracking = with_frame_rate(args, config.track);
+  track::TrackStats stats;
+  const auto online = track::track_detections(dets, tracking, motions, &stats);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   const auto rows = args.interpolate > 0 ? track::interpolate_gaps(online, args.interpolate) : online;
   if (args.interpolate > 0)
     std::printf("--interpolate %d: %zu boxes filled in track gaps (offline)\n", args.interpolate,
                 rows.size() - online.size());
   atomic_write(args.out, track::mot_track_rows(rows));
+  if (const std::string w = track::report_score_warning(stats, tracking); !w.empty()) spdlog::warn("{}", w);
   std::set<int> ids;
   int frames = 0;
   for (const auto& r : rows) ids.insert(r.track_id);

@@ -255,7 +255,9 @@ BoxesFile open_boxes(const PredictRequest& request, const ExperimentConfig& conf
                       : detect_frames(in.frames, request.detector_model, config.detect, request.progress);
   track::TrackConfig tracking = config.track;
   if (!(tracking.fps > 0)) tracking.fps = in.frames.fps;  // the per-second keys at the frames' own rate
-  in.tracks = track::track_detections(in.detections, tracking, camera_motions(request, config, in));
+  track::TrackStats stats;
+  in.tracks = track::track_detections(in.detections, tracking, camera_motions(request, config, in), &stats);
+  if (const std::string w = track::report_score_warning(stats, tracking); !w.empty()) spdlog::warn("{}", w);
   return boxes_from_tracks(origin, in.tracks);
 }
 

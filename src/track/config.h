@@ -18,7 +18,7 @@ struct TrackConfig {
   double match_iou = 0.3;      // first association: a pair needs IoU >= this
   double low_match_iou = 0.3;  // second association (low-score detections): IoU >= this
   double tentative_match_iou = 0.3;  // a tentative track vs the high detections left over
-  int min_hits = 5;            // a new track is confirmed (reported) after this many frames with a hit
+  int min_hits = 3;            // a new track is confirmed (reported) after this many frames with a hit
   int refind_hits = 1;         // a lost track matched again is reported from its refind_hits-th hit in a row
   int max_lost = 30;           // frames a confirmed track survives unmatched (when max_lost_s <= 0)
   double max_lost_s = 0.5;     // seconds a confirmed track survives unmatched (x fps, rounded); <= 0: max_lost
@@ -27,6 +27,12 @@ struct TrackConfig {
   bool oc_recovery = false;    // OC-SORT OCR: unmatched tracks' last observed box vs the high dets left
   double oc_direction_weight = 0.2;  // OC-SORT OCM: weight of the motion-direction term in the first association
   int oc_direction_delta = 3;  // OCM: a track's direction is from its observation this many frames back
+  double report_score = 0;     // a matched track is reported only when its detection's score >= this
+  double report_quantile = 0.2;  // ... and only when it is >= this quantile of the stream's detection scores so far
+  double measurement_noise = 1;  // x ByteTrack's measurement std (1/20 of the box height); < 1 trusts boxes more
+  double aspect_noise = 0.1;   // the Kalman filter's process std of the box aspect w/h per frame (ByteTrack's 0.01)
+  double aspect_measurement_noise = 1e-1;  // its measurement std of the aspect (ByteTrack's)
+  double noise_fps = 0;        // > 0: the Kalman weights hold at this frame rate and scale per second; 0: per frame
   bool fuse_score = true;      // association cost 1 - IoU x score (ByteTrack's MOT17 setting)
   std::string report_box = "filtered";  // filtered (the Kalman state) | detection (the matched box)
   bool class_aware = true;     // a track never takes a detection of another type (when both have one)
@@ -65,6 +71,25 @@ struct TrackConfig {
             "angle between the track's observed direction and the direction to the detection; 0: off");
     v.field("oc_direction_delta", oc_direction_delta,
             "frames back of the observation a track's direction (oc_direction_weight) is measured from");
+    v.field("report_score", report_score,
+            "a matched track is reported in a frame only when the matched detection's score >= this (the track lives "
+            "on either way); in the detector's score scale; 0: every match is reported");
+    v.field("report_quantile", report_quantile,
+            "a matched track is reported only when the detection's score is at or above this quantile of all the "
+            "detection scores seen so far in the stream (this frame's included; 0.01 bins); in [0, 1), 0: off. "
+            "Unlike report_score it needs no knowledge of the detector's score scale");
+    v.field("measurement_noise", measurement_noise,
+            "multiplier of the Kalman filter's measurement std (ByteTrack's: 1/20 of the box height); below 1 the "
+            "filtered box follows the detections more closely");
+    v.field("aspect_noise", aspect_noise,
+            "Kalman process std of the box aspect w/h per frame (ByteTrack's 0.01); larger lets the filtered box follow "
+            "a walker's changing width");
+    v.field("aspect_measurement_noise", aspect_measurement_noise,
+            "Kalman measurement std of a detected box's aspect w/h (ByteTrack's 0.1)");
+    v.field("noise_fps", noise_fps,
+            "frame rate at which the Kalman process noise weights (ByteTrack's) hold; at another rate they scale as "
+            "white-noise acceleration does (std x (noise_fps / fps)^1.5), so the noise is per second; 0: per frame at "
+            "any rate");
     v.field("fuse_score", fuse_score, "first association cost 1 - IoU x score instead of 1 - IoU");
     v.choice("report_box", report_box, {"filtered", "detection"},
              "box reported for a matched track: the Kalman state after the update, or the detection itself");

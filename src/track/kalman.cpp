@@ -7,9 +7,6 @@
 namespace toi::track {
 namespace {
 
-constexpr double kStdPosition = 1.0 / 20;   // ByteTrack's _std_weight_position
-constexpr double kStdVelocity = 1.0 / 160;  // ByteTrack's _std_weight_velocity
-
 using Mat4 = std::array<std::array<double, 4>, 4>;
 
 // Inverse of a symmetric positive-definite 4 x 4 matrix (Gauss-Jordan with partial pivoting).
@@ -36,6 +33,18 @@ Mat4 invert(Mat4 a) {
 
 }  // namespace
 
+KalmanNoise KalmanNoise::scaled_to(double fps, double reference_fps) const {
+  if (!(fps > 0) || !(reference_fps > 0)) throw Error("kalman: frame rates must be > 0");
+  const double dt_ratio = reference_fps / fps;  // this rate's frame time over the reference's
+  KalmanNoise out = *this;
+  out.position *= std::pow(dt_ratio, 1.5);
+  out.velocity *= std::pow(dt_ratio, 1.5);
+  out.aspect *= std::pow(dt_ratio, 1.5);
+  out.aspect_velocity *= std::pow(dt_ratio, 1.5);
+  out.initial_velocity *= dt_ratio;
+  return out;
+}
+
 Vec4 box_to_measurement(const data::Box& box) {
   const double w = box.width(), h = box.height();
   return {box.x1 + w / 2, box.y1 + h / 2, h > 0 ? w / h : 0, h};
@@ -51,21 +60,19 @@ data::Box state_box(const KalmanState& state) {
   return measurement_to_box({state.mean[0], state.mean[1], state.mean[2], state.mean[3]});
 }
 
-KalmanState kalman_initiate(const data::Box& box) {
+KalmanState kalman_initiate(const data::Box& box, const KalmanNoise& noise) {
   const Vec4 z = box_to_measurement(box);
-  const double h = z[3];
-  const Vec8 std_dev = {2 * kStdPosition * h, 2 * kStdPosition * h, 1e-2, 2 * kStdPosition * h,
-                        10 * kStdVelocity * h, 10 * kStdVelocity * h, 1e-5, 10 * kStdVelocity * h};
+  const double h = z[3], p = 2 * noise.measurement * h, v = noise.initial_velocity * h;
+  const Vec8 std_dev = {p, p, 1e-2, p, v, v, 1e-5, v};
   KalmanState s;
   for (int i = 0; i < 4; ++i) s.mean[i] = z[i];
   for (int i = 0; i < 8; ++i) s.covariance[i][i] = std_dev[i] * std_dev[i];
   return s;
 }
 
-void kalman_predict(KalmanState& s) {
-  const double h = s.mean[3];
-  const Vec8 std_dev = {kStdPosition * h, kStdPosition * h, 1e-2, kStdPosition * h,
-                        kStdVelocity * h, kStdVelocity * h, 1e-5, kStdVelocity * h};
+void kalman_predict(KalmanState& s, const KalmanNoise& noise) {
+  const double h = s.mean[3], sp = noise.position * h, sv = noise.velocity * h;
+  const Vec8 std_dev = {sp, sp, noise.aspect, sp, sv, sv, noise.aspect_velocity, sv};
   // F = [[I, I], [0, I]]: position += velocity.
   for (int i = 0; i < 4; ++i) s.mean[i] += s.mean[i + 4];
   Mat8& p = s.covariance;
@@ -79,10 +86,10 @@ void kalman_predict(KalmanState& s) {
   p = fpf;
 }
 
-void kalman_update(KalmanState& s, const data::Box& box) {
+void kalman_update(KalmanState& s, const data::Box& box, const KalmanNoise& noise) {
   const Vec4 z = box_to_measurement(box);
-  const double h = s.mean[3];
-  const Vec4 r_std = {kStdPosition * h, kStdPosition * h, 1e-1, kStdPosition * h};
+  const double h = s.mean[3], m = noise.measurement * h;
+  const Vec4 r_std = {m, m, noise.aspect_measurement, m};
   const Mat8& p = s.covariance;
   // H = [I 0]: S = P[:4, :4] + R, P H^T = P[:, :4].
   Mat4 innovation_cov{};

@@ -53,6 +53,31 @@ int max_lost_frames(const TrackConfig& config) {
   return static_cast<int>(std::lround(config.max_lost_s * tracking_fps(config)));
 }
 
+void ScoreQuantile::add(double score) {
+  const int bin = static_cast<int>(std::clamp(score, 0.0, 1.0) * bins_.size());
+  ++bins_[std::min(bin, static_cast<int>(bins_.size()) - 1)];
+  ++count_;
+}
+
+double ScoreQuantile::quantile(double q) const {
+  if (count_ == 0) return 0;
+  const double wanted = q * static_cast<double>(count_);
+  long below = 0;
+  for (size_t b = 0; b < bins_.size(); ++b) {
+    if (static_cast<double>(below + bins_[b]) > wanted) return static_cast<double>(b) / bins_.size();
+    below += bins_[b];
+  }
+  return 1.0;
+}
+
+KalmanNoise kalman_noise(const TrackConfig& config) {
+  KalmanNoise noise;
+  noise.measurement *= config.measurement_noise;
+  noise.aspect = config.aspect_noise;
+  noise.aspect_measurement = config.aspect_measurement_noise;
+  return config.noise_fps > 0 ? noise.scaled_to(tracking_fps(config), config.noise_fps) : noise;
+}
+
 double iou(const data::Box& a, const data::Box& b) {
   return box_iou_xyxy(a.x1, a.y1, a.x2, a.y2, b.x1, b.y1, b.x2, b.y2);
 }
@@ -64,7 +89,14 @@ Tracker::Tracker(TrackConfig config)
   if (config_.max_lost < 0) throw Error("track.max_lost must be >= 0");
   if (config_.refind_hits < 1) throw Error("track.refind_hits must be >= 1");
   if (config_.oc_direction_delta < 1) throw Error("track.oc_direction_delta must be >= 1");
+  if (!(config_.measurement_noise > 0)) throw Error("track.measurement_noise must be > 0");
+  if (!(config_.aspect_noise > 0) || !(config_.aspect_measurement_noise > 0))
+    throw Error("track.aspect_noise and track.aspect_measurement_noise must be > 0");
+  if (!(config_.report_quantile >= 0 && config_.report_quantile < 1))
+    throw Error("track.report_quantile must be in [0, 1) (0: off)");
+  if (config_.noise_fps < 0) throw Error("track.noise_fps must be >= 0 (0: per frame)");
   max_lost_frames_ = max_lost_frames(config_);
+  noise_ = kalman_noise(config_);
 }
 
 void Tracker::compensate(const CameraMotion& motion) {
@@ -85,6 +117,8 @@ void Tracker::compensate(const CameraMotion& motion) {
 
 void Tracker::reset() {
   tracks_.clear();
+  stats_ = {};
+  scores_seen_ = {};
   frame_ = 0;
   next_id_ = 1;
 }
@@ -99,7 +133,7 @@ std::vector<TrackedObject> Tracker::update(const std::vector<data::Detection>& d
   // 2. Predict every track one frame ahead (a lost box stops growing, as ByteTrack's).
   for (Track& t : tracks_) {
     if (t.status != TrackStatus::kTracked) t.state.mean[7] = 0;
-    kalman_predict(t.state);
+    kalman_predict(t.state, noise_);
   }
   std::vector<char> track_hit(tracks_.size(), 0), det_used(dets.size(), 0);
   auto take = [&](const Matches& matches) {
@@ -132,7 +166,7 @@ std::vector<TrackedObject> Tracker::update(const std::vector<data::Detection>& d
   retire_tracks(track_hit);
   // 7. Births: high detections nobody took, confident enough to start a track.
   start_tracks(dets, indices_where(dets.size(), [&](int i) { return dets[i].score >= config_.high_score && !det_used[i]; }));
-  return report();
+  return report(report_threshold(dets));
 }
 
 // Confirmed tracks still unmatched against the high detections still free, by IoU (>= match_iou)
@@ -191,7 +225,7 @@ void Tracker::apply_hit(Track& t, const data::Detection& d) {
   if (config_.oc_reupdate && t.frames_unmatched > 0 && t.status != TrackStatus::kTentative)
     reupdate_over_gap(t, d.box);
   else
-    kalman_update(t.state, d.box);
+    kalman_update(t.state, d.box, noise_);
   t.observed_state = t.state;
   remember_observation(t, d.box);
   ++t.hits;
@@ -215,11 +249,11 @@ void Tracker::reupdate_over_gap(Track& t, const data::Box& box) const {
   const int gap = t.frames_unmatched;  // frames without a match before this one
   t.state = t.observed_state;
   for (int k = 1; k <= gap; ++k) {
-    kalman_predict(t.state);
-    kalman_update(t.state, lerp_box(t.detection, box, static_cast<double>(k) / (gap + 1)));
+    kalman_predict(t.state, noise_);
+    kalman_update(t.state, lerp_box(t.detection, box, static_cast<double>(k) / (gap + 1)), noise_);
   }
-  kalman_predict(t.state);
-  kalman_update(t.state, box);
+  kalman_predict(t.state, noise_);
+  kalman_update(t.state, box, noise_);
 }
 
 // Keeps the observations OC-SORT's direction needs (the last oc_direction_delta + 1 frames) and
@@ -255,7 +289,7 @@ void Tracker::start_tracks(const std::vector<data::Detection>& dets, const std::
     const data::Detection& d = dets[c];
     if (d.score < config_.new_track_score) continue;
     Track t;
-    t.state = kalman_initiate(d.box);
+    t.state = kalman_initiate(d.box, noise_);
     t.hits = 1;
     t.streak = 1;
     t.score = d.score;
@@ -273,12 +307,26 @@ void Tracker::start_tracks(const std::vector<data::Detection>& dets, const std::
   }
 }
 
-std::vector<TrackedObject> Tracker::report() const {
+// The score a match needs to be reported this frame: track.report_score, and the
+// track.report_quantile of every score seen so far (this frame's included).
+double Tracker::report_threshold(const std::vector<data::Detection>& dets) {
+  if (!(config_.report_quantile > 0)) return config_.report_score;
+  for (const auto& d : dets) scores_seen_.add(d.score);
+  return std::max(config_.report_score, scores_seen_.quantile(config_.report_quantile));
+}
+
+std::vector<TrackedObject> Tracker::report(double min_score) {
   std::vector<TrackedObject> out;
-  for (const Track& t : tracks_)
-    if (t.status == TrackStatus::kTracked && t.frames_unmatched == 0 &&
-        (!t.found_again || t.streak >= config_.refind_hits))
-      out.push_back({t.id, report_detection_ ? t.detection : state_box(t.state), t.score, t.type});
+  for (const Track& t : tracks_) {
+    if (t.status != TrackStatus::kTracked || t.frames_unmatched != 0) continue;
+    if (t.found_again && t.streak < config_.refind_hits) continue;
+    ++stats_.matched;
+    if (t.score < min_score) {
+      ++stats_.hidden_by_score;
+      continue;
+    }
+    out.push_back({t.id, report_detection_ ? t.detection : state_box(t.state), t.score, t.type});
+  }
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.track_id < b.track_id; });
   return out;
 }
@@ -289,7 +337,7 @@ std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& d
 }
 
 std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& detections, const TrackConfig& config,
-                                           const std::vector<CameraMotion>& motions) {
+                                           const std::vector<CameraMotion>& motions, TrackStats* stats) {
   Tracker tracker(config);
   std::vector<data::MotRow> rows;
   int last = -1;
@@ -300,7 +348,21 @@ std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& d
     if (static_cast<size_t>(f) < motions.size()) tracker.compensate(motions[f]);
     for (const auto& o : tracker.update(by_frame[f])) rows.push_back({f, o.track_id, o.box, o.score});
   }
+  if (stats != nullptr) *stats = tracker.stats();
   return rows;
+}
+
+std::string report_score_warning(const TrackStats& stats, const TrackConfig& config) {
+  if (stats.hidden_by_score < 10 || 2 * stats.hidden_by_score < stats.matched) return {};
+  char buf[640];
+  std::snprintf(buf, sizeof buf,
+                "track.report_score=%g / track.report_quantile=%g kept back %ld of the %ld matched boxes (%.0f %%: "
+                "their detections scored below the threshold). track.report_score is in the detector's score scale "
+                "and was chosen on MOT15's public detections, which score from 0.5; for this detector lower it, e.g. "
+                "--set track.report_score=0",
+                config.report_score, config.report_quantile, stats.hidden_by_score, stats.matched,
+                100.0 * static_cast<double>(stats.hidden_by_score) / static_cast<double>(stats.matched));
+  return buf;
 }
 
 std::vector<data::MotRow> interpolate_gaps(std::vector<data::MotRow> rows, int max_gap) {

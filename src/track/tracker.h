@@ -30,6 +30,27 @@ struct TrackedObject {
 
 enum class TrackStatus { kTentative, kTracked, kLost };
 
+// What `update` reported over a stream: the confirmed tracks matched in a frame, and how many of
+// those track.report_score kept back.
+struct TrackStats {
+  long matched = 0;          // (track, frame) pairs that could be reported
+  long hidden_by_score = 0;  // of them, not reported: the detection's score < track.report_score,
+                             // or below track.report_quantile of the scores seen
+};
+
+// The quantiles of every detection score a stream has shown: a histogram of 1,000 bins over
+// [0, 1] (scores outside it are clamped), so a long stream costs no more memory than a short one.
+class ScoreQuantile {
+ public:
+  void add(double score);
+  // The lower edge of the bin where the share q of the scores seen is reached (0 when none yet).
+  double quantile(double q) const;
+
+ private:
+  std::array<long, 1000> bins_{};
+  long count_ = 0;
+};
+
 // One track's memory: its filter, its status, and the counts the tracker's rules look at.
 struct Track {
   int id = 0;                 // 0 until confirmed
@@ -68,6 +89,7 @@ class Tracker {
   void reset();
 
   const std::vector<Track>& tracks() const { return tracks_; }
+  const TrackStats& stats() const { return stats_; }
   int frames_seen() const { return frame_; }
 
  private:
@@ -85,12 +107,16 @@ class Tracker {
   void remember_observation(Track& track, const data::Box& box) const;
   void retire_tracks(const std::vector<char>& hit);
   void start_tracks(const std::vector<data::Detection>& dets, const std::vector<int>& unmatched);
-  std::vector<TrackedObject> report() const;
+  double report_threshold(const std::vector<data::Detection>& dets);
+  std::vector<TrackedObject> report(double min_score);
 
   TrackConfig config_;
   bool report_detection_ = false;  // track.report_box == "detection"
   int max_lost_frames_ = 0;        // track.max_lost_s x the frame rate, or track.max_lost
+  KalmanNoise noise_;              // track.measurement_noise, track.noise_fps at the frame rate
   std::vector<Track> tracks_;
+  TrackStats stats_;
+  ScoreQuantile scores_seen_;  // track.report_quantile
   int frame_ = 0;    // frames consumed
   int next_id_ = 1;
 };
@@ -100,6 +126,9 @@ double tracking_fps(const TrackConfig& config);
 // Frames a confirmed track survives unmatched: round(max_lost_s x fps) when max_lost_s > 0, else
 // track.max_lost.
 int max_lost_frames(const TrackConfig& config);
+// The Kalman noise a config tracks with: ByteTrack's weights, the measurement std x
+// track.measurement_noise, the aspect's from track.aspect_noise / aspect_measurement_noise, scaled from track.noise_fps to the frame rate when noise_fps > 0.
+KalmanNoise kalman_noise(const TrackConfig& config);
 
 // Runs a fresh tracker over a whole file of detections (data::parse_detections), frame by frame
 // from frame 0 to the last one (frames without detections included), as a stream would. Returns
@@ -109,7 +138,13 @@ std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& d
 // The same with the camera's motion: motions[f] (frame f-1 -> f) moves every track before frame
 // f's association (Tracker::compensate); frames past the end of `motions` count as still.
 std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& detections, const TrackConfig& config,
-                                           const std::vector<CameraMotion>& motions);
+                                           const std::vector<CameraMotion>& motions, TrackStats* stats = nullptr);
+
+// A warning when track.report_score kept back most of a stream's matched boxes (at least half,
+// and at least 10): its threshold is in the detector's score scale, and a detector whose scores
+// sit lower than MOT15's public detections, which it was chosen on, loses most of its tracks.
+// Empty otherwise.
+std::string report_score_warning(const TrackStats& stats, const TrackConfig& config);
 
 // Offline step after tracking: a track's gaps of up to max_gap frames filled with boxes linearly
 // interpolated between the matches on either side (conf = the lower of the two scores). Rows come

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/error.h"
+
 namespace toi::track {
 namespace {
 
@@ -53,6 +55,30 @@ TEST(Kalman, PredictionWidensAndUpdateNarrowsTheUncertainty) {
   // The covariance stays symmetric.
   for (int i = 0; i < 8; ++i)
     for (int j = 0; j < 8; ++j) EXPECT_NEAR(s.covariance[i][j], s.covariance[j][i], 1e-9);
+}
+
+// The per-second process noise (track.noise_fps): the weights scaled to the reference rate are
+// the weights themselves, and one second of predictions from an exact state adds the same
+// velocity variance, in pixels per second, at 10 fps and at 30 fps.
+TEST(Kalman, NoiseScaledPerSecondGrowsTheSameOverOneSecond) {
+  const KalmanNoise bytetrack;
+  const KalmanNoise same = bytetrack.scaled_to(10, 10);
+  EXPECT_DOUBLE_EQ(same.position, bytetrack.position);
+  EXPECT_DOUBLE_EQ(same.velocity, bytetrack.velocity);
+  EXPECT_DOUBLE_EQ(same.initial_velocity, bytetrack.initial_velocity);
+  auto velocity_variance_per_second = [&](double fps) {
+    const KalmanNoise noise = bytetrack.scaled_to(fps, 10);
+    KalmanState s;
+    s.mean = {0, 0, 0.5, 80, 0, 0, 0, 0};  // h = 80, zero covariance
+    for (int k = 0; k < static_cast<int>(fps); ++k) kalman_predict(s, noise);
+    return s.covariance[4][4] * fps * fps;  // (px / frame)^2 -> (px / s)^2
+  };
+  EXPECT_NEAR(velocity_variance_per_second(30), velocity_variance_per_second(10), 1e-9);
+  // Per frame, the filter at 30 fps is noisier than none and quieter than at 10 fps.
+  const KalmanNoise fast = bytetrack.scaled_to(30, 10);
+  EXPECT_LT(fast.velocity, bytetrack.velocity);
+  EXPECT_NEAR(fast.initial_velocity, bytetrack.initial_velocity / 3, 1e-12);
+  EXPECT_THROW(bytetrack.scaled_to(0, 10), toi::Error);
 }
 
 }  // namespace

@@ -55,20 +55,20 @@ TEST_P(RealDataTracker, DefaultsBeatSortWhereDocumented) {
   if (q.beats_idf1) EXPECT_GT(s.ours.idf1, s.sort.idf1);
 }
 
-// What holds (docs/tracking.md, final defaults): MOTA is lost on KITTI-17 (58.7 vs 60.2),
-// ETH-Bahnhof (44.0 vs 44.7) and Venice-2 (18.5 vs 18.6); IDF1 on ETH-Bahnhof (60.6 vs 60.9).
+// What holds (docs/tracking.md, final defaults): MOTA is lost on PETS09-S2L1 (61.5 vs 61.9),
+// IDF1 on ETH-Bahnhof (60.8 vs 60.9); both are won on the other four.
 INSTANTIATE_TEST_SUITE_P(Mot15, RealDataTracker,
-                         testing::Values(Sequence{"KITTI-17", "Kitti17", false, true},
+                         testing::Values(Sequence{"KITTI-17", "Kitti17", true, true},
                                          Sequence{"ETH-Sunnyday", "EthSunnyday", true, true},
-                                         Sequence{"ETH-Bahnhof", "EthBahnhof", false, false},
-                                         Sequence{"PETS09-S2L1", "Pets09S2L1", true, true},
+                                         Sequence{"ETH-Bahnhof", "EthBahnhof", true, false},
+                                         Sequence{"PETS09-S2L1", "Pets09S2L1", false, true},
                                          Sequence{"ADL-Rundle-6", "AdlRundle6", true, true},
-                                         Sequence{"Venice-2", "Venice2", false, true}),
+                                         Sequence{"Venice-2", "Venice2", true, true}),
                          [](const auto& info) { return std::string(info.param.test_name); });
 
-// The overall row (counts summed over the six, as the devkit's): IDF1 above SORT's; MOTA within
-// 0.1 of it (lost by 7 errors in 24,582 boxes, docs/tracking.md).
-TEST(RealDataTrackerOverall, DefaultsBeatSortInIdf1OverTheSixSequences) {
+// The overall row (counts summed over the six, as the devkit's): MOTA and IDF1 above SORT's
+// (42.5 / 50.6 against 40.4 / 46.0, docs/tracking.md).
+TEST(RealDataTrackerOverall, DefaultsBeatSortInMotaAndIdf1OverTheSixSequences) {
   TOI_REQUIRE_SHARED_DATA();
   std::vector<eval::MotMetrics> ours, sort;
   for (const char* name : {"KITTI-17", "ETH-Sunnyday", "ETH-Bahnhof", "PETS09-S2L1", "ADL-Rundle-6", "Venice-2"}) {
@@ -78,7 +78,7 @@ TEST(RealDataTrackerOverall, DefaultsBeatSortInIdf1OverTheSixSequences) {
   const eval::MotMetrics o = eval::overall_mot_metrics(ours), t = eval::overall_mot_metrics(sort);
   std::printf("toi track overall: MOTA %.2f IDF1 %.2f; SORT: MOTA %.2f IDF1 %.2f\n", o.mota, o.idf1, t.mota, t.idf1);
   EXPECT_GT(o.idf1, t.idf1);
-  EXPECT_NEAR(o.mota, t.mota, 0.1);
+  EXPECT_GT(o.mota, t.mota + 1.0);
 }
 
 }  // namespace

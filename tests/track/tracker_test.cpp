@@ -56,6 +56,7 @@ TEST(Tracker, AConstructedSceneWithACrossingAnOcclusionAndALowScoreBox) {
   // at frame 20 A's box comes with score 0.3 (partly occluded): only the second association
   // (low-score detections against tracks still unmatched) keeps A's track alive and reported.
   TrackConfig c;
+  c.report_quantile = 0;  // report the low-score match (the default report threshold would hide it)
   Tracker t(c);
   std::set<int> ids_a, ids_b;
   bool a_reported_at_low = false;
@@ -145,6 +146,14 @@ TEST(Tracker, RefusesInconsistentConfig) {
   c.low_score = 0.9;
   c.high_score = 0.5;
   EXPECT_THROW(Tracker{c}, toi::Error);
+  for (auto bad : {&TrackConfig::measurement_noise, &TrackConfig::aspect_noise, &TrackConfig::aspect_measurement_noise}) {
+    TrackConfig n;
+    n.*bad = 0;
+    EXPECT_THROW(Tracker{n}, toi::Error);
+  }
+  TrackConfig f;
+  f.noise_fps = -1;
+  EXPECT_THROW(Tracker{f}, toi::Error);
 }
 
 TEST(Tracker, MaxLostInSecondsScalesWithTheFrameRate) {
@@ -234,6 +243,99 @@ TEST(Tracker, ObservationCentricDirectionPrefersTheBoxAlongTheMotion) {
   };
   EXPECT_FLOAT_EQ(taken_x(0), 120);
   EXPECT_FLOAT_EQ(taken_x(2), 126);
+}
+
+// One object, its detection's score 0.9 but 0.5 in frames 5-7: with report_score 0.8 those
+// three frames are not reported, yet the track lives on through them and keeps its id.
+TEST(Tracker, ReportScoreHidesLowScoreMatchesButKeepsTheTrack) {
+  auto run = [](double report_score) {
+    TrackConfig c;
+    c.min_hits = 1;
+    c.high_score = 0.4;
+    c.report_quantile = 0;
+    c.report_score = report_score;
+    Tracker t(c);
+    std::vector<int> reported;
+    std::set<int> ids;
+    for (int f = 0; f < 12; ++f) {
+      const auto out = t.update({det(5.0f * f, 0, 20, 40, f >= 5 && f <= 7 ? 0.5 : 0.9)});
+      for (const auto& o : out) reported.push_back(f), ids.insert(o.track_id);
+    }
+    EXPECT_EQ(ids.size(), 1u);
+    return reported.size();
+  };
+  EXPECT_EQ(run(0), 12u);
+  EXPECT_EQ(run(0.8), 9u);
+}
+
+// The running quantile of the scores seen: 0.01 ... 1.00 once each, in 1,000 bins.
+TEST(Tracker, ScoreQuantileOfTheScoresSeen) {
+  ScoreQuantile q;
+  EXPECT_DOUBLE_EQ(q.quantile(0.5), 0);
+  for (int k = 1; k <= 100; ++k) q.add(k / 100.0 - 0.0005);  // inside bin 10k - 1
+  EXPECT_NEAR(q.quantile(0.1), 0.109, 1e-9);  // more than 10 scores seen by bin 109 (the 11th, 0.1095)
+  EXPECT_NEAR(q.quantile(0.5), 0.509, 1e-9);
+  EXPECT_NEAR(q.quantile(0), 0.009, 1e-9);   // the lowest score's bin
+  q.add(7.0);                                // clamped to the top bin
+  EXPECT_NEAR(q.quantile(0.999), 0.999, 1e-9);
+}
+
+// With track.report_quantile 0.5 over a stream whose detections score 0.3 (a false positive
+// far away) and 0.9 (the object), only the object's matches are reported.
+TEST(Tracker, ReportQuantileHidesTheLowerScoresOfTheStream) {
+  TrackConfig c;
+  c.min_hits = 1;
+  c.high_score = 0.2;
+  c.new_track_score = 0.2;
+  c.report_quantile = 0.5;
+  Tracker t(c);
+  std::set<double> reported_scores;
+  for (int f = 0; f < 10; ++f)
+    for (const auto& o : t.update({det(5.0f * f, 0, 20, 40, 0.9), det(500, 0, 20, 40, 0.3)}))
+      reported_scores.insert(o.score);
+  EXPECT_EQ(reported_scores, std::set<double>{0.9});
+  EXPECT_EQ(t.stats().hidden_by_score, 10);  // the far box in every frame: half the scores seen are 0.9
+}
+
+// The warning when the threshold keeps back most boxes: a detector whose scores sit at 0.5.
+TEST(Tracker, ReportScoreWarnsWhenItHidesMostBoxes) {
+  TrackConfig c;
+  c.min_hits = 1;
+  c.report_score = 0.8;
+  std::vector<data::Detection> dets;
+  for (int f = 0; f < 20; ++f) dets.push_back({f, data::Box{5.0f * f, 0, 5.0f * f + 20, 40}, f < 2 ? 0.9 : 0.5, ""});
+  TrackStats stats;
+  EXPECT_EQ(track_detections(dets, c, {}, &stats).size(), 2u);
+  EXPECT_EQ(stats.matched, 20);
+  EXPECT_EQ(stats.hidden_by_score, 18);
+  const std::string w = report_score_warning(stats, c);
+  EXPECT_NE(w.find("18 of the 20"), std::string::npos) << w;
+  EXPECT_NE(w.find("track.report_score=0"), std::string::npos) << w;
+  c.report_score = 0.4;
+  EXPECT_EQ(track_detections(dets, c, {}, &stats).size(), 20u);
+  EXPECT_TRUE(report_score_warning(stats, c).empty());
+}
+
+// A walker's box keeps its height while its width swings between 16 and 24 px (aspect 0.2 to
+// 0.3, legs apart and together): with ByteTrack's aspect noise the filtered width lags the swing;
+// ten times the process noise (track.aspect_noise) follows it.
+TEST(Tracker, AspectNoiseLetsTheFilteredBoxFollowAChangingWidth) {
+  auto mean_width_error = [](double aspect_noise) {
+    TrackConfig c;
+    c.min_hits = 1;
+    c.report_box = "filtered";
+    c.aspect_noise = aspect_noise;
+    Tracker t(c);
+    double error = 0;
+    for (int f = 0; f < 40; ++f) {
+      const float w = f % 8 < 4 ? 16 : 24;
+      const auto out = t.update({det(100, 100, w, 80, 0.9)});
+      if (f >= 10 && !out.empty()) error += std::fabs(out[0].box.width() - w);
+    }
+    return error / 30;
+  };
+  const double bytetrack = mean_width_error(0.01), loose = mean_width_error(0.1);
+  EXPECT_LT(loose, 0.5 * bytetrack) << "aspect_noise 0.01: " << bytetrack << " px, 0.1: " << loose << " px";
 }
 
 TEST(Tracker, InterpolateFillsShortGapsOnly) {
