@@ -4,6 +4,7 @@
 // detected with box jitter, 10 % of them missed per frame and one false positive in ten boxes,
 // scores spread over [0.1, 1] so both associations run. A stream of 600 frames is replayed in a
 // loop (the tracker restarts at its end); items_per_second is frames per second.
+// first_search_keys:1 rows run the tracker as the first leave-one-sequence-out search left it.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -40,10 +41,19 @@ std::vector<std::vector<data::Detection>> make_stream(int objects, int frames, u
   return stream;
 }
 
+// The tracker with its defaults (range(1) = 0), or with the keys of the second selection put
+// back to the first search's values (range(1) = 1: no report threshold, ByteTrack's aspect
+// noise, min_hits 5): the A/B of that change in one run.
+TrackConfig bench_config(bool first_search) {
+  TrackConfig c;
+  if (first_search) c.report_quantile = 0, c.aspect_noise = 0.01, c.min_hits = 5;
+  return c;
+}
+
 void BM_TrackerFrame(benchmark::State& state) {
   const int objects = static_cast<int>(state.range(0));
   const auto stream = make_stream(objects, 600, 7);
-  Tracker tracker{TrackConfig{}};
+  Tracker tracker{bench_config(state.range(1) != 0)};
   size_t f = 0;
   for (auto _ : state) {
     if (f == stream.size()) tracker.reset(), f = 0;
@@ -54,7 +64,10 @@ void BM_TrackerFrame(benchmark::State& state) {
   for (const auto& frame : stream) boxes += frame.size();
   state.counters["detections_per_frame"] = static_cast<double>(boxes) / stream.size();
 }
-BENCHMARK(BM_TrackerFrame)->Arg(10)->Arg(50)->Arg(200)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TrackerFrame)
+    ->ArgsProduct({{10, 50, 200}, {0, 1}})
+    ->ArgNames({"objects", "first_search_keys"})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace toi::track
