@@ -9,7 +9,7 @@
 # OUT/scores.tsv, so a rerun with the same OUT only runs the points not scored yet.
 #
 #   scripts/track_select.sh [--toi BUILD/apps/toi/toi] [--data ../shared/data/mot15] [--out DIR]
-#                           [--jobs 2] [--quick] [--synth SYNTH_DIR]
+#                           [--jobs 2] [--quick] [--exemption] [--synth SYNTH_DIR]
 #
 # --synth: the output of `toi synth --drives 12 --frames 150 --seed 1` (detections/, annotations/toi/).
 # A point is then admissible only if, on the simulated detections of the training drives
@@ -19,6 +19,7 @@
 # best first). Drives 0011-0012 are never looked at here (docs/tracking.md checks them).
 #
 # --quick: an 8-point grid (a smoke test of the procedure, not the defaults' search).
+# --exemption: the grid with track.report_keep_quantile (tried, not kept: docs/tracking.md).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 TOI="$ROOT/build/apps/toi/toi"
@@ -26,6 +27,7 @@ DATA="$ROOT/../shared/data/mot15"
 OUT="${TMPDIR:-/tmp}/toi_track_select"
 JOBS=2
 QUICK=0
+EXEMPTION=0
 SYNTH=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -34,6 +36,7 @@ while [[ $# -gt 0 ]]; do
     --out) OUT="$2"; shift 2 ;;
     --jobs) JOBS="$2"; shift 2 ;;
     --quick) QUICK=1; shift ;;
+    --exemption) EXEMPTION=1; shift ;;
     --synth) SYNTH="$2"; shift 2 ;;
     *) echo "track_select.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
@@ -43,22 +46,26 @@ SEQS=(KITTI-17 ETH-Sunnyday ETH-Bahnhof PETS09-S2L1 ADL-Rundle-6 Venice-2)
 for s in "${SEQS[@]}"; do [[ -f "$DATA/$s/det/det.txt" ]] || { echo "track_select.sh: no $DATA/$s/det/det.txt" >&2; exit 2; }; done
 mkdir -p "$OUT"
 
-# The grid: one line per point, its track.* overrides separated by spaces (216 points). The keys
-# the first search (docs/tracking.md, "History") settled in every fold stay at its choice:
-# high_score 0.4, new_track_score 0.6, refind_hits 1, report_box filtered, OC-SORT's direction
-# term 0.2, no re-update or recovery. This second search adds the report threshold (an absolute
-# score, or a quantile of the stream's scores), the aspect's process noise and the per-second
-# process noise.
+# The grid: one line per point, its track.* overrides separated by spaces (216 points; 504 with
+# --exemption). The keys the first search (docs/tracking.md, "First leave-one-sequence-out
+# search") settled in every fold stay at its choice: high_score 0.4, new_track_score 0.6,
+# refind_hits 1, report_box filtered, OC-SORT's direction term 0.2, no re-update or recovery. This
+# second search adds the report threshold (an absolute score, or a quantile of the stream's
+# scores), the aspect's process noise and the per-second process noise; --exemption adds the
+# exemption of confident tracks from the quantile (report_keep_quantile 0.3, 0.4, 0.5).
 grid() {
-  local mh ml rp an nf
-  local mhs=(3 5) mls=(0.5 2) an nf ans=(0.01 0.03 0.1) nfs=(0 10)
-  local rps=("0 0" "0.7 0" "0.8 0" "0.85 0" "0.9 0" "0 0.1" "0 0.15" "0 0.2" "0 0.25")
-  if [[ $QUICK == 1 ]]; then mhs=(3 5); mls=(0.5); rps=("0 0" "0.8 0"); ans=(0.01 0.1); nfs=(0); fi
+  local mh ml rp an nf q k
+  local mhs=(3 5) mls=(0.5 2) ans=(0.01 0.03 0.1) nfs=(0 10)
+  local rps=("0 0 0" "0.7 0 0" "0.8 0 0" "0.85 0 0" "0.9 0 0")
+  local ks=(0); [[ $EXEMPTION == 1 ]] && ks=(0 0.3 0.4 0.5)
+  for q in 0.1 0.15 0.2 0.25; do for k in "${ks[@]}"; do rps+=("0 $q $k"); done; done
+  if [[ $QUICK == 1 ]]; then mhs=(3 5); mls=(0.5); rps=("0 0 0" "0 0.2 0"); ans=(0.01 0.1); nfs=(0); fi
   for mh in "${mhs[@]}"; do for ml in "${mls[@]}"; do for rp in "${rps[@]}"; do for an in "${ans[@]}"; do
     for nf in "${nfs[@]}"; do
       set -- $rp
       echo "track.min_hits=$mh track.max_lost_s=$ml track.report_score=$1 track.report_quantile=$2" \
-           "track.aspect_noise=$an track.aspect_measurement_noise=0.1 track.noise_fps=$nf track.oc_direction_weight=0.2"
+           "track.report_keep_quantile=$3 track.aspect_noise=$an track.aspect_measurement_noise=0.1" \
+           "track.noise_fps=$nf track.oc_direction_weight=0.2"
     done
   done; done; done; done
 }
@@ -75,13 +82,14 @@ score_point() {
     gts+=(--gt "$DATA/$s/gt/gt.txt"); tracks+=(--tracks "$dir/$s.txt")
   done
   "$TOI" track-eval "${gts[@]}" "${tracks[@]}" --json >"$dir/eval.json"
-  /usr/bin/python3 - "$point" "$dir/eval.json" <<'EOF'
+  /usr/bin/python3 - "$point" "$dir/eval.json" >"$dir/rows.tsv" <<'EOF'
 import json, sys
 point, path = sys.argv[1], sys.argv[2]
 for s in json.load(open(path))["sequences"]:
     print("\t".join([point, s["name"]] + [str(s[k]) for k in
           ("MOTA", "IDF1", "FN", "FP", "IDs", "gt_boxes", "track_boxes", "IDTP")]))
 EOF
+  flock "$OUT/scores.lock" cat "$dir/rows.tsv" >>"$OUT/scores.tsv"  # one point's six rows at once
   rm -rf "$dir"
 }
 export -f score_point
@@ -102,10 +110,19 @@ EOF
 
 touch "$OUT/scores.tsv"
 todo="$OUT/todo.txt"
+# A point is scored when it has its six rows; the rows of a point cut short (a killed run) go.
+/usr/bin/python3 - "$OUT/scores.tsv" <<'EOF'
+import collections, os, sys
+path = sys.argv[1]
+lines = [l for l in open(path) if len(l.rstrip("\n").split("\t")) == 10]
+count = collections.Counter(l.split("\t")[0] for l in lines)
+with open(path + ".tmp", "w") as f: f.writelines(l for l in lines if count[l.split("\t")[0]] == 6)
+os.replace(path + ".tmp", path)
+EOF
 grid | while read -r p; do grep -qF "$p	" "$OUT/scores.tsv" || echo "$p"; done >"$todo"
 echo "[track_select] $(grid | wc -l) grid points, $(wc -l <"$todo") to score, $JOBS at a time -> $OUT/scores.tsv" >&2
 # SEQS is an array, which export cannot carry: rebuild it in each worker.
-xargs -a "$todo" -d '\n' -P "$JOBS" -I{} bash -c 'SEQS=($SEQS_LIST); score_point "$1"' _ {} >>"$OUT/scores.tsv"
+xargs -a "$todo" -d '\n' -P "$JOBS" -I{} bash -c 'SEQS=($SEQS_LIST); score_point "$1"' _ {}
 
 grid >"$OUT/grid.txt"
 /usr/bin/python3 - "$OUT/scores.tsv" "$OUT/grid.txt" "$DATA" "$TOI" "$SYNTH" "$OUT" <<'EOF'
@@ -116,7 +133,8 @@ scores_path, grid_path, data, toi, synth, out_dir = sys.argv[1:7]
 SYNTH_DRIVES = [f"{d:04d}" for d in range(1, 11)]  # the demo's training drives; 0011-0012 are the check
 BYTETRACK = ("track.min_hits=2 track.high_score=0.6 track.new_track_score=0.7 track.match_iou=0.2 "
              "track.low_match_iou=0.5 track.report_box=filtered track.max_lost_s=0 track.max_lost=30 "
-             "track.oc_direction_weight=0 track.report_score=0 track.report_quantile=0 track.aspect_noise=0.01 "
+             "track.oc_direction_weight=0 track.report_score=0 track.report_quantile=0 track.report_keep_quantile=0 "
+             "track.aspect_noise=0.01 "
              "track.noise_fps=0")  # every key pinned: the reference must not move with toi's defaults
 synth_cache_path = os.path.join(out_dir, "synth.json")
 synth_cache = json.load(open(synth_cache_path)) if os.path.exists(synth_cache_path) else {}
@@ -201,7 +219,7 @@ print("\n### Ablation: LOSO with the grid restricted to each mechanism off (or a
 print("| grid | LOSO MOTA | LOSO IDF1 | folds won vs SORT (MOTA / IDF1) |")
 print("|---|---|---|---|")
 def has(p, kvs): return all(kv in p.split() for kv in kvs.split())
-OFF = {"report": "track.report_score=0 track.report_quantile=0", "aspect": "track.aspect_noise=0.01", "per_second": "track.noise_fps=0"}
+OFF = {"report": "track.report_score=0 track.report_quantile=0 track.report_keep_quantile=0", "aspect": "track.aspect_noise=0.01", "per_second": "track.noise_fps=0"}
 def only(*on):  # the mechanisms in `on` free, every other one off
     return lambda p: all(has(p, kv) for k, kv in OFF.items() if k not in on)
 variants = [
@@ -214,6 +232,7 @@ variants = [
     ("all but the per-second noise", only("report", "aspect")),
     ("the report threshold an absolute score (report_quantile 0)", lambda p: has(p, "track.report_quantile=0")),
     ("the report threshold a quantile (report_score 0)", lambda p: has(p, "track.report_score=0")),
+    ("the quantile without the exemption of confident tracks", lambda p: has(p, "track.report_keep_quantile=0")),
     ("free (the LOSO table above)", lambda p: True),
 ]
 for name, keep in variants:

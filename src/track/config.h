@@ -29,6 +29,7 @@ struct TrackConfig {
   int oc_direction_delta = 3;  // OCM: a track's direction is from its observation this many frames back
   double report_score = 0;     // a matched track is reported only when its detection's score >= this
   double report_quantile = 0.2;  // ... and only when it is >= this quantile of the stream's detection scores so far
+  double report_keep_quantile = 0;  // a track whose earlier matches score this quantile on average is always reported
   double measurement_noise = 1;  // x ByteTrack's measurement std (1/20 of the box height); < 1 trusts boxes more
   double aspect_noise = 0.1;   // the Kalman filter's process std of the box aspect w/h per frame (ByteTrack's 0.01)
   double aspect_measurement_noise = 1e-1;  // its measurement std of the aspect (ByteTrack's)
@@ -78,6 +79,10 @@ struct TrackConfig {
             "a matched track is reported only when the detection's score is at or above this quantile of all the "
             "detection scores seen so far in the stream (this frame's included; 0.01 bins); in [0, 1), 0: off. "
             "Unlike report_score it needs no knowledge of the detector's score scale");
+    v.field("report_keep_quantile", report_keep_quantile,
+            "a track whose earlier matches scored on average at or above this quantile of the stream's scores is "
+            "reported even when this frame's score is below the report threshold (a confident track's low score is an "
+            "occlusion, not a false box); in [0, 1), 0: off");
     v.field("measurement_noise", measurement_noise,
             "multiplier of the Kalman filter's measurement std (ByteTrack's: 1/20 of the box height); below 1 the "
             "filtered box follows the detections more closely");

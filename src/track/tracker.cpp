@@ -94,6 +94,8 @@ Tracker::Tracker(TrackConfig config)
     throw Error("track.aspect_noise and track.aspect_measurement_noise must be > 0");
   if (!(config_.report_quantile >= 0 && config_.report_quantile < 1))
     throw Error("track.report_quantile must be in [0, 1) (0: off)");
+  if (!(config_.report_keep_quantile >= 0 && config_.report_keep_quantile < 1))
+    throw Error("track.report_keep_quantile must be in [0, 1) (0: off)");
   if (config_.noise_fps < 0) throw Error("track.noise_fps must be >= 0 (0: per frame)");
   max_lost_frames_ = max_lost_frames(config_);
   noise_ = kalman_noise(config_);
@@ -233,6 +235,7 @@ void Tracker::apply_hit(Track& t, const data::Detection& d) {
   if (t.frames_unmatched > 0 && t.status == TrackStatus::kLost) t.found_again = true;
   t.frames_unmatched = 0;
   t.score = d.score;
+  t.score_sum += d.score;
   t.detection = d.box;
   if (!d.type.empty()) t.type = d.type;
   if (t.status == TrackStatus::kLost) t.status = TrackStatus::kTracked;  // found again: same id
@@ -293,6 +296,7 @@ void Tracker::start_tracks(const std::vector<data::Detection>& dets, const std::
     t.hits = 1;
     t.streak = 1;
     t.score = d.score;
+    t.score_sum = d.score;
     t.type = d.type;
     t.detection = d.box;
     t.observed_state = t.state;
@@ -307,21 +311,32 @@ void Tracker::start_tracks(const std::vector<data::Detection>& dets, const std::
   }
 }
 
-// The score a match needs to be reported this frame: track.report_score, and the
-// track.report_quantile of every score seen so far (this frame's included).
-double Tracker::report_threshold(const std::vector<data::Detection>& dets) {
-  if (!(config_.report_quantile > 0)) return config_.report_score;
+// The report threshold of this frame: the score a match needs (track.report_score, and the
+// track.report_quantile of every score seen so far, this frame's included), and the mean score of
+// its earlier matches that exempts a track from it (track.report_keep_quantile; infinite: none).
+Tracker::ReportThreshold Tracker::report_threshold(const std::vector<data::Detection>& dets) {
+  const double none = std::numeric_limits<double>::infinity();
+  if (!(config_.report_quantile > 0) && !(config_.report_keep_quantile > 0)) return {config_.report_score, none};
   for (const auto& d : dets) scores_seen_.add(d.score);
-  return std::max(config_.report_score, scores_seen_.quantile(config_.report_quantile));
+  const double quantile = config_.report_quantile > 0 ? scores_seen_.quantile(config_.report_quantile) : 0;
+  const double keep = config_.report_keep_quantile > 0 ? scores_seen_.quantile(config_.report_keep_quantile) : none;
+  return {std::max(config_.report_score, quantile), keep};
 }
 
-std::vector<TrackedObject> Tracker::report(double min_score) {
+// Whether the threshold keeps a matched track back this frame.
+bool Tracker::below_threshold(const Track& t, const ReportThreshold& threshold) {
+  if (!(t.score < threshold.min_score)) return false;
+  const int earlier = t.hits - 1;  // the matches before this frame's
+  return earlier < 1 || (t.score_sum - t.score) / earlier < threshold.keep_mean;
+}
+
+std::vector<TrackedObject> Tracker::report(const ReportThreshold& threshold) {
   std::vector<TrackedObject> out;
   for (const Track& t : tracks_) {
     if (t.status != TrackStatus::kTracked || t.frames_unmatched != 0) continue;
     if (t.found_again && t.streak < config_.refind_hits) continue;
     ++stats_.matched;
-    if (t.score < min_score) {
+    if (below_threshold(t, threshold)) {
       ++stats_.hidden_by_score;
       continue;
     }

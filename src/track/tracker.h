@@ -60,7 +60,8 @@ struct Track {
   int frames_unmatched = 0;   // frames since the last match
   int streak = 0;             // frames with a hit in a row, up to this one
   bool found_again = false;   // matched again after being lost (track.refind_hits applies)
-  double score = 0;
+  double score = 0;           // the last matched detection's
+  double score_sum = 0;       // of every matched detection's score (births included)
   std::string type;
   data::Box detection;        // the last matched detection's box (its last observation)
   KalmanState observed_state;  // the filter right after the last match (track.oc_reupdate restarts here)
@@ -107,8 +108,13 @@ class Tracker {
   void remember_observation(Track& track, const data::Box& box) const;
   void retire_tracks(const std::vector<char>& hit);
   void start_tracks(const std::vector<data::Detection>& dets, const std::vector<int>& unmatched);
-  double report_threshold(const std::vector<data::Detection>& dets);
-  std::vector<TrackedObject> report(double min_score);
+  struct ReportThreshold {
+    double min_score = 0;  // a match scoring below is kept back ...
+    double keep_mean = 0;  // ... unless its track's earlier matches scored this on average
+  };
+  ReportThreshold report_threshold(const std::vector<data::Detection>& dets);
+  static bool below_threshold(const Track& track, const ReportThreshold& threshold);
+  std::vector<TrackedObject> report(const ReportThreshold& threshold);
 
   TrackConfig config_;
   bool report_detection_ = false;  // track.report_box == "detection"

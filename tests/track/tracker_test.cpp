@@ -297,6 +297,38 @@ TEST(Tracker, ReportQuantileHidesTheLowerScoresOfTheStream) {
   EXPECT_EQ(t.stats().hidden_by_score, 10);  // the far box in every frame: half the scores seen are 0.9
 }
 
+// The exemption of confident tracks (track.report_keep_quantile): object A scores 0.95, object B
+// 0.5, both dip to 0.3 in frames 6-8; four other objects score 0.9 throughout. The stream's 20 %
+// quantile (report_quantile) then sits at 0.9, above both dips: alone it hides them. With
+// report_keep_quantile 0.6 as well, A's first dip frame is reported (its earlier matches average
+// 0.95, above the stream's 60 % quantile, 0.9) and B's is not (0.5); from the second, the dip has
+// brought A's mean down to 0.86 and A is hidden too.
+TEST(Tracker, ReportKeepQuantileReportsAConfidentTracksLowScores) {
+  auto reported_in_dip = [](double keep) {
+    TrackConfig c;
+    c.min_hits = 1;
+    c.high_score = 0.2;
+    c.new_track_score = 0.2;
+    c.report_quantile = 0.2;
+    c.report_keep_quantile = keep;
+    Tracker t(c);
+    int a = 0, b = 0;  // frames of the dip in which A, B were reported
+    for (int f = 0; f < 12; ++f) {
+      const bool dip = f >= 6 && f <= 8;
+      std::vector<data::Detection> dets = {det(5.0f * f, 0, 20, 40, dip ? 0.3 : 0.95),
+                                           det(5.0f * f, 300, 20, 40, dip ? 0.3 : 0.5)};
+      for (int k = 0; k < 4; ++k) dets.push_back(det(600.0f + 100 * k, 150, 20, 40, 0.9));
+      for (const auto& o : t.update(dets)) {
+        if (!dip || o.box.x1 > 500) continue;
+        (o.box.y1 < 150 ? a : b) += 1;
+      }
+    }
+    return std::make_pair(a, b);
+  };
+  EXPECT_EQ(reported_in_dip(0), std::make_pair(0, 0));
+  EXPECT_EQ(reported_in_dip(0.6), std::make_pair(1, 0));
+}
+
 // The warning when the threshold keeps back most boxes: a detector whose scores sit at 0.5.
 TEST(Tracker, ReportScoreWarnsWhenItHidesMostBoxes) {
   TrackConfig c;
