@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <set>
 
 #include "core/error.h"
@@ -215,6 +216,7 @@ struct PredictInputs {
   std::string yaw_source;
   std::vector<data::Detection> detections;  // with detections or a detector: the tracker's input
   std::vector<data::MotRow> tracks;         // ... and what the tracker made of them
+  std::optional<YawRates> yaw;              // resolved for the tracker (track.camera_motion=yaw): reused
 };
 
 // The detections of each frame as a boxes file without ids (what the yaw estimate masks).
@@ -235,9 +237,9 @@ std::vector<track::CameraMotion> camera_motions(const PredictRequest& request, c
   const std::string& mode = config.track.camera_motion;
   if (mode == "frames") return background_motions(in.frames, in.detections, config.prep.ego, request.progress);
   if (mode != "yaw") return {};
-  const YawRates yaw = resolve_yaw_rates(request.yaw, in.frames, detection_boxes(in.detections), config.prep.ego,
-                                         config.model.beta, request.progress);
-  return yaw_motions(yaw.deg_s, in.frames.fps, focal_or_kitti(config.track.focal_px, in.frames.drive.image_width));
+  in.yaw = resolve_yaw_rates(request.yaw, in.frames, detection_boxes(in.detections), config.prep.ego,
+                             config.model.beta, request.progress);
+  return yaw_motions(in.yaw->deg_s, in.frames.fps, focal_or_kitti(config.track.focal_px, in.frames.drive.image_width));
 }
 
 // The boxes to score: a file of tracks, or the tracks the online tracker makes of detections
@@ -273,8 +275,10 @@ PredictInputs open_inputs(const PredictRequest& request, const ExperimentConfig&
   if (request.png_frame >= drive.num_frames)
     throw Error("--png-frame " + std::to_string(request.png_frame) + " is beyond the drive's " +
                 std::to_string(drive.num_frames) + " frames");
-  YawRates yaw =
-      resolve_yaw_rates(request.yaw, in.frames, in.boxes, config.prep.ego, config.model.beta, request.progress);
+  // Resolved once: the tracker's camera motion may have read (or estimated) them already.
+  YawRates yaw = in.yaw ? std::move(*in.yaw)
+                        : resolve_yaw_rates(request.yaw, in.frames, in.boxes, config.prep.ego, config.model.beta,
+                                            request.progress);
   drive.yaw_rate_deg_s = std::move(yaw.deg_s);
   in.yaw_source = yaw.source;
   in.png_frame = request.png_frame;

@@ -334,6 +334,17 @@ TEST(Predict, DetectionsAreTrackedScoredAndMatchedToTheTruth) {
   const auto scored = eval::parse_scores_csv(read_file(s.truth_csv), s.truth_csv);
   EXPECT_EQ(scored.size(), data::parse_toi(read_file(tmp / "0042.txt"), "0042.txt").size());
 
+  // With the yaw rate's camera motion (track.camera_motion=yaw) the tracker reads the drive's
+  // OXTS, and importance is scored with the same rates (resolved once): the same rows, the same
+  // yaw source.
+  ExperimentConfig with_yaw = c;
+  with_yaw.track.camera_motion = "yaw";
+  fs::remove_all(tmp / "out");
+  const auto y = run_predict("", with_yaw, {}, req);
+  EXPECT_EQ(y.rows, s.rows);
+  EXPECT_EQ(y.yaw_source, s.yaw_source);
+  EXPECT_TRUE(y.has_oxts);
+
   // One way to give the boxes: both is an error, before anything is written.
   req.boxes_file = tmp / "0042.txt";
   fs::remove_all(tmp / "out");
