@@ -74,10 +74,4 @@ BENCHMARK(BM_PredictWithDetector)->Unit(benchmark::kMillisecond)->UseRealTime()-
 }  // namespace
 }  // namespace toi::detect
 
-int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  toi::bench::add_build_context();
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return toi::bench::run_benchmarks(argc, argv); }

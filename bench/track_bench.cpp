@@ -72,10 +72,4 @@ BENCHMARK(BM_TrackerFrame)
 }  // namespace
 }  // namespace toi::track
 
-int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  toi::bench::add_build_context();
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return toi::bench::run_benchmarks(argc, argv); }
