@@ -13,7 +13,7 @@ model:
 # The tracker of `toi predict --detections` (step 6): with toi synth's simulated detector, whose
 # false positives score below track.new_track_score, a birth is reported at once (min_hits 1:
 # MOTA 75.4 and important-object recall 95.4 % on the training drives 0001-0010, against 69.3 and
-# 81.2 % with the default 4, which was chosen on MOT15's public detections; docs/tracking.md).
+# 81.2 % with the then default 4, which was chosen on MOT15's public detections; docs/tracking.md).
 # The rest keeps the tracker the demo's figures were measured with (before the MOT15 LOSO
 # defaults): births from score 0.4, 3 s lost (30 frames at 10 fps), the detection's box, no
 # OC-SORT direction term, every match reported (no report threshold: the simulated detector's
