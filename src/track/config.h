@@ -74,7 +74,7 @@ struct TrackConfig {
             "frames back of the observation a track's direction (oc_direction_weight) is measured from");
     v.field("report_score", report_score,
             "a matched track is reported in a frame only when the matched detection's score >= this (the track lives "
-            "on either way); in the detector's score scale; 0: every match is reported");
+            "on either way); in the detector's score scale; 0: no absolute floor (track.report_quantile still applies)");
     v.field("report_quantile", report_quantile,
             "a matched track is reported only when the detection's score is at or above this quantile of all the "
             "detection scores seen so far in the stream (this frame's included; 0.01 bins); in [0, 1), 0: off. "
