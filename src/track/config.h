@@ -77,7 +77,7 @@ struct TrackConfig {
             "on either way); in the detector's score scale; 0: no absolute floor (track.report_quantile still applies)");
     v.field("report_quantile", report_quantile,
             "a matched track is reported only when the detection's score is at or above this quantile of all the "
-            "detection scores seen so far in the stream (this frame's included; 0.01 bins); in [0, 1), 0: off. "
+            "detection scores seen so far in the stream (this frame's included; bins of 0.001); in [0, 1), 0: off. "
             "Unlike report_score it needs no knowledge of the detector's score scale");
     v.field("report_keep_quantile", report_keep_quantile,
             "a track whose earlier matches scored on average at or above this quantile of the stream's scores is "

@@ -36,11 +36,12 @@ Mat4 invert(Mat4 a) {
 KalmanNoise KalmanNoise::scaled_to(double fps, double reference_fps) const {
   if (!(fps > 0) || !(reference_fps > 0)) throw Error("kalman: frame rates must be > 0");
   const double dt_ratio = reference_fps / fps;  // this rate's frame time over the reference's
+  const double process = std::pow(dt_ratio, 1.5);  // every process std
   KalmanNoise out = *this;
-  out.position *= std::pow(dt_ratio, 1.5);
-  out.velocity *= std::pow(dt_ratio, 1.5);
-  out.aspect *= std::pow(dt_ratio, 1.5);
-  out.aspect_velocity *= std::pow(dt_ratio, 1.5);
+  out.position *= process;
+  out.velocity *= process;
+  out.aspect *= process;
+  out.aspect_velocity *= process;
   out.initial_velocity *= dt_ratio;
   return out;
 }

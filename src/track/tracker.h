@@ -31,7 +31,7 @@ struct TrackedObject {
 enum class TrackStatus { kTentative, kTracked, kLost };
 
 // What `update` reported over a stream: the confirmed tracks matched in a frame, and how many of
-// those track.report_score kept back.
+// those the report threshold (track.report_score, track.report_quantile) kept back.
 struct TrackStats {
   long matched = 0;          // (track, frame) pairs that could be reported
   long hidden_by_score = 0;  // of them, not reported: the detection's score < track.report_score,
@@ -133,7 +133,8 @@ double tracking_fps(const TrackConfig& config);
 // track.max_lost.
 int max_lost_frames(const TrackConfig& config);
 // The Kalman noise a config tracks with: ByteTrack's weights, the measurement std x
-// track.measurement_noise, the aspect's from track.aspect_noise / aspect_measurement_noise, scaled from track.noise_fps to the frame rate when noise_fps > 0.
+// track.measurement_noise, the aspect's from track.aspect_noise / aspect_measurement_noise,
+// scaled from track.noise_fps to the frame rate when noise_fps > 0.
 KalmanNoise kalman_noise(const TrackConfig& config);
 
 // Runs a fresh tracker over a whole file of detections (data::parse_detections), frame by frame
@@ -146,7 +147,7 @@ std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& d
 std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& detections, const TrackConfig& config,
                                            const std::vector<CameraMotion>& motions, TrackStats* stats = nullptr);
 
-// A warning when track.report_score kept back most of a stream's matched boxes (at least half,
+// A warning when the report threshold kept back most of a stream's matched boxes (at least half,
 // and at least 10): its threshold is in the detector's score scale, and a detector whose scores
 // sit lower than MOT15's public detections, which it was chosen on, loses most of its tracks.
 // Empty otherwise.

@@ -280,15 +280,21 @@ TEST(Tracker, ScoreQuantileOfTheScoresSeen) {
   EXPECT_NEAR(q.quantile(0.999), 0.999, 1e-9);
 }
 
-// With track.report_quantile 0.5 over a stream whose detections score 0.3 (a false positive
-// far away) and 0.9 (the object), only the object's matches are reported.
-TEST(Tracker, ReportQuantileHidesTheLowerScoresOfTheStream) {
+// A tracker that starts and reports a track from any box scoring 0.2 or more, behind the report
+// quantile q (the quantile tests).
+TrackConfig quantile_config(double q) {
   TrackConfig c;
   c.min_hits = 1;
   c.high_score = 0.2;
   c.new_track_score = 0.2;
-  c.report_quantile = 0.5;
-  Tracker t(c);
+  c.report_quantile = q;
+  return c;
+}
+
+// With track.report_quantile 0.5 over a stream whose detections score 0.3 (a false positive
+// far away) and 0.9 (the object), only the object's matches are reported.
+TEST(Tracker, ReportQuantileHidesTheLowerScoresOfTheStream) {
+  Tracker t(quantile_config(0.5));
   std::set<double> reported_scores;
   for (int f = 0; f < 10; ++f)
     for (const auto& o : t.update({det(5.0f * f, 0, 20, 40, 0.9), det(500, 0, 20, 40, 0.3)}))
@@ -305,11 +311,7 @@ TEST(Tracker, ReportQuantileHidesTheLowerScoresOfTheStream) {
 // brought A's mean down to 0.86 and A is hidden too.
 TEST(Tracker, ReportKeepQuantileReportsAConfidentTracksLowScores) {
   auto reported_in_dip = [](double keep) {
-    TrackConfig c;
-    c.min_hits = 1;
-    c.high_score = 0.2;
-    c.new_track_score = 0.2;
-    c.report_quantile = 0.2;
+    TrackConfig c = quantile_config(0.2);
     c.report_keep_quantile = keep;
     Tracker t(c);
     int a = 0, b = 0;  // frames of the dip in which A, B were reported
