@@ -3,7 +3,8 @@
 #   1. the demo's synthetic set (toi synth --drives 12 --frames 150 --seed 1, prepared as the demo
 #      prepares it), drives 0011-0012 held out: configs/boxes.yaml, its two members alone,
 #      configs/demo.yaml and configs/testbed.yaml trained and evaluated (`toi eval` checks the
-#      reasons against the rules); a table of the agreement per rule;
+#      reasons against the rules), and the three box models again on the cue features
+#      (baseline.cue_features); a table of the agreement per rule;
 #   2. the 14 shared TOI drives (../shared/data/toi), two by-drive folds of configs/boxes.yaml: the
 #      reasons of the objects scored important on the drives each fold holds out, pooled; and the
 #      six real KITTI frames of drive 0001 (497 x 150, the TOI boxes scaled to them) annotated
@@ -49,6 +50,10 @@ run image_free_net "$ROOT/configs/image_free/net.yaml"
 run image_free_xgb "$ROOT/configs/image_free/xgb.yaml"
 run demo "$ROOT/configs/demo.yaml" --cache "$OUT/cache"
 run testbed "$ROOT/configs/testbed.yaml" --cache "$OUT/cache"
+# The same box models on the 31 columns of baseline.cue_features (docs/reasons.md "Cue features").
+run image_free_net_xgb_cues "$ROOT/configs/image_free/net_xgb_cues.yaml"
+run image_free_net_cues "$ROOT/configs/image_free/net_cues.yaml"
+run image_free_xgb_cues "$ROOT/configs/image_free/xgb_cues.yaml"
 
 # Part 2: the real drives, two by-drive folds.
 TOI_ANN="$SHARED/toi/annotation"
@@ -130,7 +135,8 @@ def ci(c):
 rules = ["bottom_up", "semantic_context", "intention", "static_roadside", "traffic_rule"]
 print("| run | method | " + " | ".join(rules) + " | overall [95 % CI] | chance |")
 print("|---|---|" + "---|" * len(rules) + "---|---|")
-for name in ["boxes", "image_free_net", "image_free_xgb", "demo", "testbed"]:
+for name in ["boxes", "image_free_net", "image_free_xgb", "demo", "testbed", "image_free_net_xgb_cues",
+             "image_free_net_cues", "image_free_xgb_cues"]:
     j = json.load(open(os.path.join(out, name, "eval", "reasons.json")))
     cells = []
     for r in rules:

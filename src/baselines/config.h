@@ -11,6 +11,8 @@ namespace toi::baselines {
 struct BaselineConfig {
   std::string heuristic = "area";   // heuristic kind: area | area_centrality | bottom | corridor
   int motion_window = 5;            // frames back for the 12-feature motion terms
+  bool cue_features = false;        // the "box" set gains path_ground, toward_path, turn_side
+                                    // (features.h): 31 columns instead of 28
   double logreg_c = 1.0;            // L2 logistic regression: inverse regularisation strength C
                                     // (liblinear convention: loss sum * C + 0.5 ||w||^2)
   int mlp_hidden = 64;              // MLP: width of each hidden layer
@@ -36,6 +38,7 @@ struct BaselineConfig {
   void visit(V& v) {
     v.choice("heuristic", heuristic, {"area", "area_centrality", "bottom", "corridor"}, "heuristic kind: box area, area x centrality, bottom y, share inside the ego corridor");
     v.field("motion_window", motion_window, "frames back for the motion features of the box set");
+    v.field("cue_features", cue_features, "box set: add path_ground, toward_path, turn_side (31 columns, not 28)");
     v.field("logreg_c", logreg_c, "logistic regression: inverse L2 strength C (loss * C + 0.5 |w|^2)");
     v.field("mlp_hidden", mlp_hidden, "MLP: width of each hidden layer");
     v.field("mlp_layers", mlp_layers, "MLP: number of hidden ReLU layers");

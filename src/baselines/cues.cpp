@@ -17,10 +17,10 @@ const std::map<std::string, int>& group_of_feature() {
     for (const char* f : {"w", "h", "area", "cy", "bottom", "aspect", "rank_height", "rank_bottom", "is_tallest",
                           "rank_area", "is_largest", "height_rel", "area_rel"})
       g[f] = 0;
-    for (const char* f : {"cx", "center_offset", "rank_center"}) g[f] = 1;
+    for (const char* f : {"cx", "center_offset", "rank_center", "path_ground"}) g[f] = 1;
     for (const char* f : {"dh", "dbottom", "dh_clip", "dbottom_clip"}) g[f] = 2;
-    for (const char* f : {"dcx", "dcx_clip"}) g[f] = 3;
-    g["ego_yaw"] = kTurnCue;
+    for (const char* f : {"dcx", "dcx_clip", "toward_path"}) g[f] = 3;
+    g["ego_yaw"] = g["turn_side"] = kTurnCue;
     for (const char* f : {"age", "has_past", "has_past_clip"}) g[f] = 5;
     for (const char* f : {"log_objects", "nearest"}) g[f] = 6;
     return g;

@@ -1,13 +1,15 @@
 #pragma once
 // Reasons: which cue of an object's boxes made a model score it important (docs/reasons.md).
-// The 28 "box" features (features.h) fall into seven named cue groups:
+// The 28 "box" features (features.h), and the 3 of baseline.cue_features, fall into seven named
+// cue groups:
 //   distance  how near it is: w, h, area, cy, bottom, aspect and the ranks / shares of size and
 //             height among the frame's objects (rank_height, rank_bottom, is_tallest, rank_area,
 //             is_largest, height_rel, area_rel)
-//   path      where it is against the ego path: cx, center_offset, rank_center
+//   path      where it is against the ego path: cx, center_offset, rank_center (path_ground)
 //   closing   how fast it comes nearer: dh, dbottom, dh_clip, dbottom_clip
-//   lateral   its sideways motion (towards or away from the path): dcx, dcx_clip
-//   turn      the ego turning (towards it or not): ego_yaw, and a network's yaw-rate input E
+//   lateral   its sideways motion (towards or away from the path): dcx, dcx_clip (toward_path)
+//   turn      the ego turning (towards it or not): ego_yaw (turn_side), and a network's
+//             yaw-rate input E
 //   age       how long it has been tracked: age, has_past, has_past_clip
 //   scene     the crowd around it: log_objects, nearest
 // An attribution gives each group a contribution on the log-odds scale, logit(score), with

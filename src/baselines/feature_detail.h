@@ -29,7 +29,7 @@ double ego_yaw_feature(const data::Clip& clip);
 // Throws toi::Error unless the object has T >= 1 boxes and as many observed flags.
 void check_object(const data::Clip& clip, const data::ClipObject& object);
 
-std::vector<std::string> box_feature_names();
+std::vector<std::string> box_feature_names(const BaselineConfig& config);
 std::vector<std::string> ohnbar_feature_names(int window);
 
 // One row per object of the clip, pushed onto `out` ([objects * cols] floats).

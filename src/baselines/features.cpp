@@ -30,7 +30,7 @@ void check_object(const data::Clip& clip, const data::ClipObject& object) {
                     " observed flags (expected T >= 1 of each)");
 }
 
-std::vector<std::string> box_feature_names() {
+std::vector<std::string> box_feature_names(const BaselineConfig& config) {
   // geometry now
   std::vector<std::string> names = {"cx",     "cy",    "w", "h", "area", "center_offset",
                                     "bottom", "aspect"};
@@ -41,6 +41,7 @@ std::vector<std::string> box_feature_names() {
                {"log_objects", "rank_height", "rank_bottom", "rank_center", "is_tallest",
                 "rank_area", "is_largest", "height_rel", "area_rel", "nearest"});
   names.insert(names.end(), {"ego_yaw"});
+  if (config.cue_features) names.insert(names.end(), {"path_ground", "toward_path", "turn_side"});
   return names;
 }
 
@@ -135,19 +136,39 @@ void push_context(const ClipContext& c, size_t i, std::vector<float>& out) {
   out.push_back(static_cast<float>(nearest_other(c, i)));
 }
 
+// |cx - 0.5| / (bottom - horizon): the lateral offset from the image's centre line over the depth
+// a flat road gives the box's foot, so the same for a static object whatever its distance (in
+// camera heights, up to the focal lengths' ratio); at most kMaxGround.
+double path_ground(const RelBox& b) {
+  constexpr double kMinDepth = 0.02, kMaxGround = 10.0;
+  const double below = std::max(b.bottom() - detail::kHorizon, kMinDepth);
+  return std::min(std::abs(b.cx() - 0.5) / below, kMaxGround);
+}
+
+// path_ground, toward_path, turn_side (features.h) of `now`, with `past` the motion window's box.
+void push_cues(const data::Clip& clip, const data::ClipObject& object, int past, const RelBox& now,
+               FrameSize size, std::vector<float>& out) {
+  const double ground = path_ground(now);
+  const double toward = past < 0 ? 0.0 : path_ground(detail::relative(object.boxes[past], size)) - ground;
+  out.push_back(static_cast<float>(ground));
+  out.push_back(static_cast<float>(toward));
+  out.push_back(static_cast<float>(detail::ego_yaw_feature(clip) * 2.0 * (now.cx() - 0.5)));
+}
+
 void push_box_row(const data::Clip& clip, size_t i, const ClipContext& context, FrameSize size,
                   const BaselineConfig& config, std::vector<float>& out) {
   const data::ClipObject& object = clip.objects[i];
   const int T = static_cast<int>(object.boxes.size());
   const RelBox now = detail::relative(object.boxes.back(), size);
+  const int window_past = earliest_observed(object, T - 1 - config.motion_window, T - 2);
   push_geometry(object.boxes.back(), now, out);
-  push_motion(object, earliest_observed(object, T - 1 - config.motion_window, T - 2), now, size,
-              out);
+  push_motion(object, window_past, now, size, out);
   push_motion(object, earliest_observed(object, 0, T - 2), now, size, out);
   const auto observed = std::count(object.observed.begin(), object.observed.end(), true);
   out.push_back(static_cast<float>(static_cast<double>(observed) / T));
   push_context(context, i, out);
   out.push_back(static_cast<float>(detail::ego_yaw_feature(clip)));
+  if (config.cue_features) push_cues(clip, object, window_past, now, size, out);
 }
 
 void check_size(FrameSize size) {
@@ -173,8 +194,18 @@ void append_box_rows(const data::Clip& clip, FrameSize size, const BaselineConfi
 
 std::vector<std::string> feature_set_names() { return {"box", "ohnbar"}; }
 
+BaselineConfig box_set_of_width(int columns) {
+  BaselineConfig config;
+  config.cue_features = columns != static_cast<int>(detail::box_feature_names(config).size());
+  const int width = static_cast<int>(detail::box_feature_names(config).size());
+  if (columns != width)
+    throw Error("baselines::features", 0,
+                "the 'box' set has 28 columns, or 31 with baseline.cue_features (got " + std::to_string(columns) + ")");
+  return config;
+}
+
 std::vector<std::string> feature_names(const std::string& set, const BaselineConfig& config) {
-  if (set == "box") return detail::box_feature_names();
+  if (set == "box") return detail::box_feature_names(config);
   if (set == "ohnbar") return detail::ohnbar_feature_names(config.ohnbar_window);
   throw Error("baselines::features", 0,
               "unknown feature set '" + set + "' (expected box or ohnbar)");

@@ -39,6 +39,17 @@
 // ego (1):
 //   ego_yaw               clip.yaw_rate_deg_s / 2.2 clipped to [-5, 5] (beta = 2.2 deg/s, the
 //                         paper's turn threshold; 0 when the drive has no OXTS, as the clip's E)
+// with baseline.cue_features, three columns that each state one cue of baselines/cues.h on its
+// own (31 columns):
+//   path_ground           |cx - 0.5| / max(bottom - 0.45, 0.02), at most 10: the offset from the
+//                         image's centre line over the depth a flat road gives the box's foot
+//                         (0.45 = the horizon), that is the lateral offset on the ground in
+//                         camera heights up to a constant; unlike cx it does not drift as a
+//                         static object comes nearer
+//   toward_path           path_ground at the motion window's earliest observed box minus now:
+//                         > 0 while it moves towards the ego path on the ground (0 when no box)
+//   turn_side             ego_yaw * 2 (cx - 0.5): > 0 when the ego turns to the side the object
+//                         is on (yaw > 0 turns left; cx < 0.5 is left), < 0 away from it
 //
 // ---- set "ohnbar" (2 * 12 * (1 + ohnbar_window) columns) -----------------------------------
 // A 2D analogue of Ohn-Bar & Trivedi's 12 per-frame attributes (/work/shared/BASELINES.md
@@ -98,6 +109,10 @@ struct FeatureTable {
 
 // The sets: "box" and "ohnbar" (above).
 std::vector<std::string> feature_set_names();
+
+// The options whose "box" set has `columns` columns: 28 the defaults, 31 with cue_features (a
+// network's model.box_features says which it reads). Throws toi::Error for any other width.
+BaselineConfig box_set_of_width(int columns);
 
 // Column names of a set, in order. Throws toi::Error for an unknown set.
 std::vector<std::string> feature_names(const std::string& set, const BaselineConfig& config);

@@ -62,7 +62,8 @@ struct ModelConfig {
   bool use_geometry = false;   // box-geometry stream: box trajectory over T -> 256, added before OIE
   bool image_free = false;     // only geometry, lanes and E (no frames, no backbones)
   int box_features = 0;        // F: per-object hand features (src/baselines "box" set, filled by
-                               // the batch builder; F must be its column count, 28) fed through
+                               // the batch builder; F must be its column count: 28, or 31 with the
+                               // set's cue features, baselines::box_set_of_width) fed through
                                // BoxFeatureEncoder and added before OIE; 0 = none
   std::string box_norm = "quantile";  // their normalisation, fitted on the training clips:
                                // quantile (each feature -> its training quantile in [-1, 1]) | zscore
@@ -125,7 +126,7 @@ struct ModelConfig {
     v.choice("gate", gate, {"hard", "ste", "soft"}, "interaction weighting gate");
     v.field("use_geometry", use_geometry, "box-geometry stream (beyond the paper)");
     v.field("image_free", image_free, "geometry, lanes and E only: no frames");
-    v.field("box_features", box_features, "F: per-object hand features (baselines 'box' set, 28) added before OIE; 0 = none");
+    v.field("box_features", box_features, "F: per-object hand features (baselines 'box' set: 28, or 31 with its cue features) added before OIE; 0 = none");
     v.choice("box_norm", box_norm, {"quantile", "zscore"}, "normalisation of the hand features, fitted on the training clips");
     v.field("box_dropout", box_dropout, "dropout inside the hand-feature encoder");
     v.field("box_ensemble", box_ensemble, "members of the hand-feature head (scores averaged; needs use_trg=false)");

@@ -62,11 +62,13 @@ BatchBuilder::BatchBuilder(const model::ModelConfig& config,
       box_features_(config.box_features),
       future_frames_(config.future_frames),
       cache_(cache) {
-  const auto names = baselines::feature_names("box", baselines::BaselineConfig{});
-  if (box_features_ > 0 && box_features_ != static_cast<int>(names.size()))
-    throw Error("config: model.box_features is " + std::to_string(box_features_) +
-                " but the hand-feature set 'box' has " + std::to_string(names.size()) +
-                " columns (set model.box_features=" + std::to_string(names.size()) + ", or 0)");
+  if (box_features_ > 0) {
+    try {
+      box_options_ = baselines::box_set_of_width(box_features_);
+    } catch (const Error& e) {
+      throw Error("config: model.box_features is " + std::to_string(box_features_) + ": " + e.what() + " (or 0: none)");
+    }
+  }
   for (const auto& d : drives) {
     if (d.image_width <= 0 || d.image_height <= 0)
       throw Error(d.annotation_file, 0, "drive " + d.id + " has no frame size");
@@ -120,8 +122,7 @@ torch::Tensor BatchBuilder::box_features(const std::vector<const data::Clip*>& c
   for (size_t i = 0; i < clips.size(); ++i) {
     const FrameSize& size = frame_size(clips[i]->drive_id);
     baselines::FeatureTable table;
-    baselines::append_clip_features(*clips[i], {size.width, size.height}, "box",
-                                    baselines::BaselineConfig{}, table);
+    baselines::append_clip_features(*clips[i], {size.width, size.height}, "box", box_options_, table);
     for (int64_t j = 0; j < table.rows(); ++j)
       for (int64_t f = 0; f < box_features_; ++f) a[i][j][f] = table.row(j)[f];
   }

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "baselines/config.h"
 #include "data/types.h"
 #include "model/batch.h"
 #include "model/config.h"
@@ -79,6 +80,7 @@ class BatchBuilder {
   int input_size_ = 320;
   int lanes_ = 4, lane_points_ = 10;
   int box_features_ = 0;  // F (model.box_features)
+  baselines::BaselineConfig box_options_;  // the "box" set of F columns (box_set_of_width)
   int future_frames_ = 10;  // K (model.future_frames)
   // Per drive, per frame OXTS yaw rate (deg/s) and forward speed (m/s); empty without OXTS.
   std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> ego_;

@@ -41,11 +41,12 @@ std::vector<ExperimentConfig> member_configs(const ExperimentConfig& config, con
   return out;
 }
 
-// The feature options the model reads its "box" rows with (the network: the defaults, as
-// BatchBuilder; a baseline: its own baseline section).
+// The feature options the model reads its "box" rows with (the network: the set of its
+// model.box_features columns, as BatchBuilder; a baseline: its own baseline section).
 baselines::BaselineConfig feature_config(const ExperimentConfig& config) {
   if (is_box_baseline(config.model)) return learner_config(config);
-  return baselines::BaselineConfig{};
+  return config.model.box_features > 0 ? baselines::box_set_of_width(config.model.box_features)
+                                       : baselines::BaselineConfig{};
 }
 
 // The image-free network of RUN/checkpoint.pt scoring rows as one-object clips.
@@ -171,8 +172,9 @@ std::string explain_unsupported(const ExperimentConfig& config, const std::strin
     for (const auto& member : members) {
       const std::string why = explain_unsupported(member, "");
       if (!why.empty()) return "ensemble member " + member.name + ": " + why;
-      if (feature_config(member).motion_window != feature_config(members.front()).motion_window)
-        return "the ensemble's members read the box features with different motion windows";
+      const baselines::BaselineConfig a = feature_config(member), b = feature_config(members.front());
+      if (a.motion_window != b.motion_window || a.cue_features != b.cue_features)
+        return "the ensemble's members read different box features (motion windows or baseline.cue_features)";
     }
     return "";
   }

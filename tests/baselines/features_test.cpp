@@ -165,6 +165,44 @@ TEST(BoxFeatures, SingleObjectRanksAreZeroAndEgoIsClipped) {
   EXPECT_EQ(r["ego_yaw"], -5.f);
 }
 
+TEST(BoxFeatures, CueFeaturesAreThreeMoreColumnsAtTheEnd) {
+  BaselineConfig config;
+  config.cue_features = true;
+  const auto names = feature_names("box", config);
+  ASSERT_EQ(names.size(), 31u);
+  EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + 28), feature_names("box", BaselineConfig{}));
+  EXPECT_EQ(std::vector<std::string>(names.begin() + 28, names.end()),
+            (std::vector<std::string>{"path_ground", "toward_path", "turn_side"}));
+  EXPECT_FALSE(box_set_of_width(28).cue_features);
+  EXPECT_TRUE(box_set_of_width(31).cue_features);
+  EXPECT_THROW(box_set_of_width(30), Error);
+}
+
+TEST(BoxFeatures, CueFeaturesOnTheGround) {
+  BaselineConfig config;
+  config.cue_features = true;
+  config.motion_window = 2;
+  FeatureTable t;
+  append_clip_features(box_clip(), kSize, "box", config, t);
+  // Object 1 now: cx 0.3, bottom 0.7 -> 0.2 / 0.25; its window's earliest box (t = 1): cx 0.22,
+  // bottom 0.6 -> 0.28 / 0.15. Object 2: on the centre line, no past. Object 3: cx 0.8, bottom
+  // 0.8, still. ego_yaw 2 (4.4 deg/s, a left turn): turn_side = 2 * 2 (cx - 0.5).
+  const std::vector<float> ground = {0.8f, 0.f, 0.3f / 0.35f}, toward = {0.28f / 0.15f - 0.8f, 0.f, 0.f},
+                           side = {-0.8f, 0.f, 1.2f};
+  for (int i = 0; i < 3; ++i) {
+    auto r = row_of(t, i);
+    EXPECT_NEAR(r["path_ground"], ground[i], 1e-5f) << i;
+    EXPECT_NEAR(r["toward_path"], toward[i], 1e-5f) << i;
+    EXPECT_NEAR(r["turn_side"], side[i], 1e-5f) << i;
+  }
+  // A foot above the horizon: the depth floors at 0.02 and the offset caps at 10.
+  data::Clip far = box_clip();
+  far.objects = {track(4, {{85, 5, 95, 15}}, {true})};  // cx 0.9, bottom 0.3
+  FeatureTable f;
+  append_clip_features(far, kSize, "box", config, f);
+  EXPECT_EQ(row_of(f, 0)["path_ground"], 10.f);
+}
+
 TEST(FeatureTable, RowsFollowClipsThenObjectsAndUseEachDrivesSize) {
   data::Clip a = box_clip(), b = box_clip();
   b.drive_id = "0002";

@@ -34,12 +34,20 @@ class ExplainRun : public ::testing::Test {
                  "train:\n  epochs: 2\n  batch_size: 4\n  lr: 0.01\n  optimizer: adamw\n  threads: 1\n  eval_every: 0\n");
     atomic_write(*dir_ / "cfg/pair.yaml", data + "model:\n  kind: ensemble\n  members: [net.yaml, xgb.yaml]\n"
                  "  combine: rank_mean\n  smooth: 0.8\n");
-    TrainRequest r;
-    r.sources.annotations_dir = *dir_ / "ann";
-    r.run_dir = *dir_ / "pair";
-    TrainHooks hooks;
-    hooks.progress = false;
-    run_training(load_config(*dir_ / "cfg/pair.yaml"), r, hooks);
+    // The same pair on the 31 columns of baseline.cue_features, and a pair that mixes the widths.
+    atomic_write(*dir_ / "cfg/net_cues.yaml", "inherit: net.yaml\nmodel:\n  box_features: 31\n");
+    atomic_write(*dir_ / "cfg/xgb_cues.yaml", "inherit: xgb.yaml\nbaseline:\n  cue_features: true\n");
+    atomic_write(*dir_ / "cfg/pair_cues.yaml", data + "model:\n  kind: ensemble\n  members: [net_cues.yaml, xgb_cues.yaml]\n"
+                 "  combine: rank_mean\n");
+    atomic_write(*dir_ / "cfg/mixed.yaml", data + "model:\n  kind: ensemble\n  members: [net.yaml, xgb_cues.yaml]\n");
+    for (const char* run : {"pair", "pair_cues"}) {
+      TrainRequest r;
+      r.sources.annotations_dir = *dir_ / "ann";
+      r.run_dir = *dir_ / run;
+      TrainHooks hooks;
+      hooks.progress = false;
+      run_training(load_config(*dir_ / ("cfg/" + std::string(run) + ".yaml")), r, hooks);
+    }
   }
   static void TearDownTestSuite() { delete dir_; }
 
@@ -62,9 +70,9 @@ class ExplainRun : public ::testing::Test {
 test::TempDir* ExplainRun::dir_ = nullptr;
 
 TEST_F(ExplainRun, TrainingWritesEachMembersCueReference) {
-  for (const char* m : {"pair/members/1", "pair/members/2"}) {
+  for (const char* m : {"pair/members/1", "pair/members/2", "pair_cues/members/1", "pair_cues/members/2"}) {
     const auto ref = run::read_cue_reference(*dir_ / m);
-    EXPECT_EQ(ref.feature_names.size(), 28u) << m;
+    EXPECT_EQ(ref.feature_names.size(), std::string(m).find("cues") == std::string::npos ? 28u : 31u) << m;
     EXPECT_GT(ref.objects, 0) << m;
   }
   EXPECT_FALSE(file_exists(*dir_ / "pair/cue_reference.json"));  // the ensemble reads member 1's
@@ -72,7 +80,7 @@ TEST_F(ExplainRun, TrainingWritesEachMembersCueReference) {
 }
 
 TEST_F(ExplainRun, RowScorersGiveTheRunsOwnScores) {
-  for (const char* run : {"pair/members/1", "pair/members/2", "pair"}) {
+  for (const char* run : {"pair/members/1", "pair/members/2", "pair", "pair_cues"}) {
     const std::string dir = *dir_ / run;
     const ExperimentConfig config = load_config(dir + "/config.yaml");
     const Clips c = clips_of(config, dir);
@@ -85,7 +93,7 @@ TEST_F(ExplainRun, RowScorersGiveTheRunsOwnScores) {
 }
 
 TEST_F(ExplainRun, ContributionsAddUpToEveryScore) {
-  for (const char* run : {"pair/members/1", "pair/members/2", "pair"}) {
+  for (const char* run : {"pair/members/1", "pair/members/2", "pair", "pair_cues/members/1", "pair_cues"}) {
     const std::string dir = *dir_ / run;
     const ExperimentConfig config = load_config(dir + "/config.yaml");
     const Clips c = clips_of(config, dir);
@@ -112,6 +120,7 @@ TEST_F(ExplainRun, WhichModelsHaveReasonsAndWhyNot) {
   ohnbar.model.kind = "ohnbar";
   EXPECT_FALSE(run::explain_unsupported(ohnbar).empty());
   EXPECT_TRUE(run::explain_unsupported(load_config(*dir_ / "cfg/pair.yaml")).empty());
+  EXPECT_NE(run::explain_unsupported(load_config(*dir_ / "cfg/mixed.yaml")).find("cue_features"), std::string::npos);
   const Clips c = clips_of(load_config(*dir_ / "pair/config.yaml"), *dir_ / "pair");
   EXPECT_THROW(run::explain_run_clips(geometry, *dir_ / "pair", c.data.drives, c.test), Error);
   EXPECT_THROW(run::explain_run_clips(paper, *dir_ / "pair", c.data.drives, c.test), Error);  // no checkpoint
