@@ -72,6 +72,20 @@ set(TOI_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Real sa
 
 include(cmake/ToiHelpers.cmake)
 
+# The commit the binaries are built from (TOI_BUILD_COMMIT in toi_build_commit.h), regenerated
+# at every build: what `toi bench` and the benchmark programs record, whichever tree they run in.
+set(TOI_GENERATED_DIR "${CMAKE_BINARY_DIR}/generated")
+add_custom_target(toi_build_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${TOI_GENERATED_DIR}/toi_build_commit.h
+          -P ${CMAKE_SOURCE_DIR}/cmake/ToiBuildCommit.cmake
+  BYPRODUCTS ${TOI_GENERATED_DIR}/toi_build_commit.h
+  VERBATIM)
+# toi_use_build_commit(TARGET): TARGET's sources may include "toi_build_commit.h".
+function(toi_use_build_commit target)
+  target_include_directories(${target} PRIVATE ${TOI_GENERATED_DIR})
+  add_dependencies(${target} toi_build_commit)
+endfunction()
+
 # ---- modules: dependencies run one way ---------------------------------------
 #   core  <- eval (std only; nlohmann_json for the score calibration file)
 #   core  <- data <- synth, prep (OpenCV, no LibTorch)

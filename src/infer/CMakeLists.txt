@@ -18,5 +18,5 @@ toi_library(toi_infer SOURCES
   DEPS toi_detect toi_track toi_eval toi_run toi_model toi_prep toi_prep_torch toi_config toi_data toi_core opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
        nlohmann_json::nlohmann_json spdlog::spdlog
   TORCH)
-# `toi bench` records the commit of the source tree it was built from (git describe at run time).
-set_source_files_properties(bench.cpp PROPERTIES COMPILE_DEFINITIONS TOI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# `toi bench` records the commit it was built from (toi_build_commit.h).
+toi_use_build_commit(toi_infer)

@@ -23,6 +23,7 @@
 #include "model/model_info.h"
 #include "prep/semantic.h"
 #include "run/batch_builder.h"
+#include "toi_build_commit.h"
 
 namespace toi::infer {
 
@@ -206,10 +207,6 @@ StageFlops stage_flops(const model::ModelConfig& c, int clip_length, int objects
   return f;
 }
 
-// "git describe" of the source tree this binary was built from ("" when it is not a checkout).
-std::string source_commit() {
-  return command_output("git -C '" TOI_SOURCE_DIR "' describe --always --dirty --abbrev=7 2>/dev/null");
-}
 
 }  // namespace
 
@@ -362,7 +359,7 @@ BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& option
   report.lanes_source = "detect";
   report.cpu = model::cpu_description();
   report.cpu_class = cpu_class();
-  report.commit = source_commit();
+  report.commit = TOI_BUILD_COMMIT;
   const std::vector<PrecisionRun> runs = precision_runs(config, options.precisions, report.skipped);
   const bool bf16 = model::cpu_has_bf16_kernels() && std::any_of(runs.begin(), runs.end(), [](const PrecisionRun& r) {
     return r.config.model.precision != "fp32" || r.config.infer.heads_precision != "fp32";  // int8 too: bf16 LSTM projection
