@@ -26,11 +26,13 @@ if grep -q -- "-I$SRC/src" "$WORK/example/build.ninja"; then
 fi
 
 # A deployed program carries no training code: toi::infer's link interface names no toi::train,
-# and the example holds no function of toi::train (TrainConfig's field visitor is config data).
+# and the example holds no function of toi::train (TrainConfig's field visitor and its implicit
+# destructor, which the compiler may emit out of line wherever an ExperimentConfig dies, are
+# config data).
 targets=$(find "$P/lib" -name toiTargets.cmake)
 infer_links=$(grep -A3 'set_target_properties(toi::infer ' "$targets" | grep INTERFACE_LINK_LIBRARIES)
 if [[ "$infer_links" == *"toi::train"* ]]; then echo "toi::infer links toi::train: $infer_links" >&2; exit 1; fi
-if nm -C "$WORK/example/toi_stream" | grep ' toi::train::' | grep -v 'TrainConfig::visit'; then
+if nm -C "$WORK/example/toi_stream" | grep ' toi::train::' | grep -v -E 'TrainConfig::(visit|~TrainConfig)'; then
   echo "the example carries training code (above)" >&2; exit 1
 fi
 
