@@ -24,7 +24,11 @@ torch::Tensor FoldedSpatialPath::product(PackedLinearCache& cache, bool memory_b
                                          const torch::Tensor& w, const torch::Tensor& b) {
   if (precision_ == LinearPrecision::kFp32) return F::linear(x, w, b);
   LinearPrecision p = precision_;
-  if (p == LinearPrecision::kInt8 && memory_bound && cpu_has_native_bf16()) p = LinearPrecision::kBf16;
+  const int64_t rows = x.numel() / std::max<int64_t>(x.size(-1), 1);
+  // A memory-bound product runs in bf16 on a native-bf16 CPU unless it has few enough rows for
+  // the VNNI kernel, which reads int8 weights faster still.
+  if (p == LinearPrecision::kInt8 && memory_bound && cpu_has_native_bf16() && !few_row_int8_applies(rows))
+    p = LinearPrecision::kBf16;
   std::vector<int64_t> shape = x.sizes().vec();  // [..., K] -> [M, K] -> [..., N]
   shape.back() = w.size(0);
   const torch::Tensor y = cache.linear(x.reshape({-1, x.size(-1)}), w, b, p).view(shape);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "model/few_row_int8.h"
 #include "model/int8_backbone.h"
 #include "model/onednn_engine.h"
 #include "model/onednn_gemm.h"
@@ -23,6 +24,10 @@ const char* linear_precision_name(LinearPrecision p) {
     case LinearPrecision::kInt8: return "int8";
     default: return "fp32";
   }
+}
+
+bool few_row_int8_applies(int64_t rows) {
+  return rows <= kFewRows && int8_full_range() && few_row_int8_available();
 }
 
 QuantisedActivations quantise_activations(const torch::Tensor& x, bool full_range) {
@@ -66,6 +71,7 @@ struct PackedLinear::State {
   torch::Tensor weight_sum;    // [N] fp32 (kInt8): the sum of each row of the s8 weights
   std::map<int64_t, Product> products;  // per row count
   std::vector<std::unique_ptr<memory>> layouts;
+  std::unique_ptr<FewRowWeights> few_rows;  // kInt8 calls of at most kFewRows rows with VNNI
   std::mutex mutex;
 };
 
@@ -154,6 +160,7 @@ torch::Tensor PackedLinear::forward(const torch::Tensor& x) const {
     return out;
   }
   const bool int8 = precision_ == LinearPrecision::kInt8;
+  if (int8 && few_row_int8_applies(m)) return few_row_forward(x);
   torch::Tensor input, bias = state_->bias, scales;
   const memory::data_type src_type = int8 ? memory::data_type::u8 : memory::data_type::bf16;
   if (int8) {
@@ -183,6 +190,17 @@ torch::Tensor PackedLinear::forward(const torch::Tensor& x) const {
   product->primitive.execute(stream, args);
   stream.wait();
   return out;
+}
+
+torch::Tensor PackedLinear::few_row_forward(const torch::Tensor& x) const {
+  {
+    std::lock_guard<std::mutex> lock(state_->mutex);
+    if (!state_->few_rows) state_->few_rows = std::make_unique<FewRowWeights>(pack_few_row_weights(state_->plain));
+  }
+  const QuantisedActivations q = quantise_activations(x, /*full_range=*/true);  // VNNI: all 8 bits
+  const torch::Tensor acc = few_row_product(q.values, *state_->few_rows).to(torch::kFloat);  // [M, N]
+  // x w^T ~ (u - zero) s_x (w_q s_w)^T = (acc - zero sum_k w_q) s_x s_w
+  return (acc - state_->weight_sum * static_cast<float>(q.zero)) * (state_->weight_scale * q.scale) + state_->bias;
 }
 
 torch::Tensor PackedLinearCache::linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,

@@ -13,7 +13,9 @@
 //          [-max, max] around a zero point (128; the zero point's share of each output, zero x
 //          the weight row's sum, is taken off through the bias). Without VNNI
 //          (int8_full_range() false) the u8 values keep to 7 bits, as the int8 backbones do: the
-//          16-bit pair sums of vpmaddubsw saturate above 2 x 127 x 127.
+//          16-bit pair sums of vpmaddubsw saturate above 2 x 127 x 127. Calls of at most
+//          kFewRows rows on a CPU with AVX-512 VNNI run toi's own kernel (model/few_row_int8.h):
+//          the same quantisation, read at the memory's speed.
 //
 // y [M, N] = x [M, K] weight [N, K]^T + bias [N] (bias optional), fp32 in and out, no autograd.
 #include <torch/torch.h>
@@ -22,6 +24,7 @@
 #include <memory>
 #include <string>
 
+#include "model/few_row_int8.h"
 #include "model/tensor_stamp.h"
 
 namespace toi::model {
@@ -44,6 +47,7 @@ class PackedLinear {
   LinearPrecision precision() const { return precision_; }
 
  private:
+  torch::Tensor few_row_forward(const torch::Tensor& x) const;  // kInt8, <= kFewRows rows, VNNI
   struct State;
   std::unique_ptr<State> state_;
   int64_t in_ = 0, out_ = 0;
@@ -64,6 +68,11 @@ class PackedLinearCache {
   std::shared_ptr<PackedLinear> packed_;
   TensorStamp stamp_;  // of (weight, bias) when packed_ was made
 };
+
+// Whether a kInt8 call of `rows` rows runs the few-row VNNI kernel (model/few_row_int8.h): at most
+// kFewRows rows, AVX-512 VNNI, and oneDNN not capped below it (int8_full_range). Such a call
+// reads int8 weights at the memory's speed, faster than bf16 for the same few rows.
+bool few_row_int8_applies(int64_t rows);
 
 // Quantises x (any shape, fp32) per tensor for PackedLinear's kInt8: u8 = round(x / scale) + zero
 // over [0, levels] (levels 255, or 127 without full_range); zero = 0 when min(x) >= 0, else
