@@ -1,5 +1,8 @@
 #include "model/packed_linear.h"
 
+#include <ATen/Parallel.h>
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -30,13 +33,69 @@ bool few_row_int8_applies(int64_t rows) {
   return rows <= kFewRows && int8_full_range() && few_row_int8_available();
 }
 
+namespace {
+
+// min and max of x[begin, end), and u8 = clamp(round(x * inv) + zero, 0, levels) of it (round
+// half to even, as LibTorch's round), in AVX-512 (the build has no -march: these carry their own
+// target and are called only where the CPU has it; the callers thread them).
+__attribute__((target("avx512f,avx512bw"))) void min_max_avx512(const float* x, int64_t begin, int64_t end, float& lo,
+                                                              float& hi) {
+  __m512 mn = _mm512_set1_ps(x[begin]), mx = mn;
+  int64_t i = begin;
+  for (; i + 16 <= end; i += 16) {
+    const __m512 v = _mm512_loadu_ps(x + i);
+    mn = _mm512_min_ps(mn, v);
+    mx = _mm512_max_ps(mx, v);
+  }
+  lo = _mm512_reduce_min_ps(mn);
+  hi = _mm512_reduce_max_ps(mx);
+  for (; i < end; ++i) lo = std::min(lo, x[i]), hi = std::max(hi, x[i]);
+}
+
+__attribute__((target("avx512f,avx512bw"))) void quantise_avx512(const float* x, int64_t begin, int64_t end, float inv,
+                                                               float zero, float levels, uint8_t* out) {
+  const __m512 vinv = _mm512_set1_ps(inv), vzero = _mm512_set1_ps(zero), vtop = _mm512_set1_ps(levels),
+               vbottom = _mm512_setzero_ps();
+  int64_t i = begin;
+  for (; i + 16 <= end; i += 16) {
+    __m512 v = _mm512_roundscale_ps(_mm512_mul_ps(_mm512_loadu_ps(x + i), vinv), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    v = _mm512_min_ps(_mm512_max_ps(_mm512_add_ps(v, vzero), vbottom), vtop);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), _mm512_cvtusepi32_epi8(_mm512_cvtps_epi32(v)));
+  }
+  for (; i < end; ++i) out[i] = static_cast<uint8_t>(std::clamp(std::nearbyint(x[i] * inv) + zero, 0.0f, levels));
+}
+
+constexpr int64_t kQuantiseGrain = 1 << 16;  // values a thread takes at least
+
+void min_max(const float* x, int64_t n, float& lo, float& hi) {
+  std::mutex mutex;
+  lo = hi = x[0];
+  at::parallel_for(0, n, kQuantiseGrain, [&](int64_t begin, int64_t end) {
+    float a = 0, b = 0;
+    min_max_avx512(x, begin, end, a, b);
+    std::lock_guard<std::mutex> lock(mutex);
+    lo = std::min(lo, a);
+    hi = std::max(hi, b);
+  });
+}
+
+bool has_avx512() {
+  static const bool ok = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
+  return ok;
+}
+
+}  // namespace
+
 QuantisedActivations quantise_activations(const torch::Tensor& x, bool full_range) {
-  // LibTorch's vectorised, threaded ops: plain loops here compile to scalar code (the build has
-  // no -march), 2.3 ms for a million values against 0.3.
-  const torch::Tensor in = x.to(torch::kFloat);
+  // AVX-512: one pass for the range, one to quantise. Elsewhere LibTorch's vectorised, threaded
+  // ops (plain loops here compile to scalar code: 2.3 ms for a million values against 0.3).
+  const torch::Tensor in = x.to(torch::kFloat).contiguous();
+  const bool fused = has_avx512() && in.numel() > 0;
   QuantisedActivations q;
   float lo = 0.0f, hi = 0.0f;
-  if (in.numel() > 0) {
+  if (fused) {
+    min_max(in.data_ptr<float>(), in.numel(), lo, hi);
+  } else if (in.numel() > 0) {
     const auto [mn, mx] = torch::aminmax(in);
     lo = mn.item<float>();
     hi = mx.item<float>();
@@ -47,7 +106,16 @@ QuantisedActivations quantise_activations(const torch::Tensor& x, bool full_rang
   const float top = unsigned_range ? hi : std::max(-lo, hi);
   const float steps = unsigned_range ? levels : static_cast<float>(q.zero - 1);  // 255 / 127, or 127 / 63 a side
   q.scale = top > 0.0f ? top / steps : 1.0f;
-  q.values = in.mul(1.0f / q.scale).round_().add_(q.zero).clamp_(0.0f, levels).to(torch::kByte).contiguous();
+  if (!fused) {
+    q.values = in.mul(1.0f / q.scale).round_().add_(q.zero).clamp_(0.0f, levels).to(torch::kByte).contiguous();
+    return q;
+  }
+  q.values = torch::empty(in.sizes(), torch::kByte);
+  const float* src = in.data_ptr<float>();
+  uint8_t* dst = q.values.data_ptr<uint8_t>();
+  const float inv = 1.0f / q.scale, zero = static_cast<float>(q.zero);
+  at::parallel_for(0, in.numel(), kQuantiseGrain,
+                   [&](int64_t begin, int64_t end) { quantise_avx512(src, begin, end, inv, zero, levels, dst); });
   return q;
 }
 

@@ -101,6 +101,29 @@ TEST(PackedLinear, QuantisationUsesTheInputsOwnRange) {
   EXPECT_EQ(quantise_activations(torch::zeros({4}), true).values.sum().item<int>(), 0);
 }
 
+// Whatever path computes it (AVX-512 passes or LibTorch's ops), the quantisation is its formula
+// to the bit: the range from min and max, u8 = clamp(round(x / scale) + zero, 0, levels) with
+// round half to even; sizes with and without a tail of 16, both signs, 8 and 7 bits.
+TEST(PackedLinear, QuantisationIsItsFormulaExactly) {
+  torch::manual_seed(9);
+  for (int64_t n : {1, 17, 100003}) {
+    for (bool signed_input : {false, true}) {
+      for (bool full : {true, false}) {
+        torch::Tensor x = signed_input ? torch::randn({n}) : torch::rand({n});
+        if (n > 4) x.narrow(0, 0, 4).copy_(torch::tensor({0.5f, 1.5f, 2.5f, -0.0f}) * (signed_input ? 0.01f : 0.001f));
+        const QuantisedActivations q = quantise_activations(x, full);
+        const float levels = full ? 255.f : 127.f, lo = x.min().item<float>(), hi = x.max().item<float>();
+        const int zero = lo >= 0 ? 0 : static_cast<int>(levels + 1) / 2;
+        const float top = lo >= 0 ? hi : std::max(-lo, hi), steps = lo >= 0 ? levels : static_cast<float>(zero - 1);
+        EXPECT_EQ(q.zero, zero);
+        EXPECT_EQ(q.scale, top / steps);
+        const torch::Tensor expected = x.mul(1.0f / q.scale).round().add(zero).clamp(0.0f, levels).to(torch::kByte);
+        EXPECT_TRUE(torch::equal(q.values, expected)) << n << " signed " << signed_input << " full " << full;
+      }
+    }
+  }
+}
+
 TEST(PackedLinear, CacheFollowsWeightChangesAndPrecision) {
   torch::manual_seed(7);
   OnednnBackend backend;
