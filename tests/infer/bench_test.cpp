@@ -9,6 +9,7 @@
 #include "model/int8_backbone.h"
 #include "model/machine.h"
 #include "model/model_info.h"
+#include "model/packed_linear.h"
 #include "stream_fixture.h"
 
 namespace toi::infer {
@@ -78,9 +79,13 @@ TEST(Bench, RunsPrecisionsSideBySide) {
   EXPECT_EQ(report.results[1].backbone_precision, "int8");
   EXPECT_LT(report.results[1].max_abs_diff, 5e-2);
   EXPECT_GT(report.machine.int8_conv3x3_gops, 1.0);
-  // The int8 row's LSTM projection as model.precision=int8 runs it on this CPU.
-  EXPECT_EQ(report.results[1].lstm_precision,
-            model::cpu_has_native_bf16() ? "bf16" : model::int8_full_range() ? "int8" : "fp32");
+  // The int8 row's LSTM projection as model.precision=int8 runs it on this CPU for a new frame:
+  // int8 where the few-row VNNI kernel applies, else bf16 on native bf16, else int8 with VNNI.
+  const char* lstm = model::few_row_int8_applies(model::kFewRows) ? "int8"
+                     : model::cpu_has_native_bf16()              ? "bf16"
+                     : model::int8_full_range()                  ? "int8"
+                                                                 : "fp32";
+  EXPECT_EQ(report.results[1].lstm_precision, lstm);
   EXPECT_FALSE(report.cpu_class.empty());
   const auto doc = nlohmann::json::parse(bench_json(report));
   EXPECT_EQ(doc.at("results")[1].at("precision").get<std::string>(), "int8");
