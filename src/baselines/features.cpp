@@ -196,12 +196,12 @@ std::vector<std::string> feature_set_names() { return {"box", "ohnbar"}; }
 
 BaselineConfig box_set_of_width(int columns) {
   BaselineConfig config;
-  config.cue_features = columns != static_cast<int>(detail::box_feature_names(config).size());
-  const int width = static_cast<int>(detail::box_feature_names(config).size());
-  if (columns != width)
-    throw Error("baselines::features", 0,
-                "the 'box' set has 28 columns, or 31 with baseline.cue_features (got " + std::to_string(columns) + ")");
-  return config;
+  for (bool cues : {false, true}) {
+    config.cue_features = cues;
+    if (static_cast<int>(detail::box_feature_names(config).size()) == columns) return config;
+  }
+  throw Error("baselines::features", 0,
+              "the 'box' set has 28 columns, or 31 with baseline.cue_features (got " + std::to_string(columns) + ")");
 }
 
 std::vector<std::string> feature_names(const std::string& set, const BaselineConfig& config) {

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "model/machine.h"
 
 namespace toi::model {
 namespace {
@@ -46,9 +47,7 @@ int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
 }  // namespace
 
 bool few_row_int8_available() {
-  static const bool ok = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                         __builtin_cpu_supports("avx512vnni");
-  return ok;
+  return cpu_has_flag("avx512f") && cpu_has_flag("avx512bw") && cpu_has_flag("avx512_vnni");
 }
 
 FewRowWeights pack_few_row_weights(const torch::Tensor& weights) {

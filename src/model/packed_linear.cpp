@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "model/few_row_int8.h"
 #include "model/int8_backbone.h"
+#include "model/machine.h"
 #include "model/onednn_engine.h"
 #include "model/onednn_gemm.h"
 
@@ -35,6 +36,11 @@ bool few_row_int8_applies(int64_t rows) {
 
 namespace {
 
+// GCC 12 warns of its own intrinsics' undefined pass-through operands inlined under a target
+// attribute (the undefined lanes it leaves on purpose): a false positive, silenced for these two only.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 // min and max of x[begin, end), and u8 = clamp(round(x * inv) + zero, 0, levels) of it (round
 // half to even, as LibTorch's round), in AVX-512 (the build has no -march: these carry their own
 // target and are called only where the CPU has it; the callers thread them).
@@ -64,6 +70,7 @@ __attribute__((target("avx512f,avx512bw"))) void quantise_avx512(const float* x,
   }
   for (; i < end; ++i) out[i] = static_cast<uint8_t>(std::clamp(std::nearbyint(x[i] * inv) + zero, 0.0f, levels));
 }
+#pragma GCC diagnostic pop
 
 constexpr int64_t kQuantiseGrain = 1 << 16;  // values a thread takes at least
 
@@ -79,10 +86,7 @@ void min_max(const float* x, int64_t n, float& lo, float& hi) {
   });
 }
 
-bool has_avx512() {
-  static const bool ok = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
-  return ok;
-}
+bool has_avx512() { return cpu_has_flag("avx512f") && cpu_has_flag("avx512bw"); }
 
 }  // namespace
 
@@ -214,6 +218,7 @@ torch::Tensor PackedLinear::forward(const torch::Tensor& x) const {
   if (x.dim() != 2 || x.size(1) != in_ || !x.is_floating_point())
     throw Error("PackedLinear: expected x [M, " + std::to_string(in_) + "] floating point");
   const int64_t m = x.size(0);
+  if (precision_ == LinearPrecision::kInt8 && m > 0 && few_row_int8_applies(m)) return few_row_forward(x);
   torch::Tensor out = torch::empty({m, out_}, x.options().dtype(torch::kFloat));
   if (m == 0) return out;
   dnnl::stream stream(onednn_engine());
@@ -228,7 +233,6 @@ torch::Tensor PackedLinear::forward(const torch::Tensor& x) const {
     return out;
   }
   const bool int8 = precision_ == LinearPrecision::kInt8;
-  if (int8 && few_row_int8_applies(m)) return few_row_forward(x);
   torch::Tensor input, bias = state_->bias, scales;
   const memory::data_type src_type = int8 ? memory::data_type::u8 : memory::data_type::bf16;
   if (int8) {

@@ -29,7 +29,7 @@ struct KalmanNoise {
   // driven by white-noise acceleration: a frame of dt = 1 / fps adds a velocity variance
   // proportional to dt (so dt^3 in per-frame units, std x (reference_fps / fps)^1.5) and the
   // same power to the position; a new track's velocity std, in per-frame units, scales with dt.
-    // Over one second the velocity uncertainty grows the same at any rate. The aspect's process
+  // Over one second the velocity uncertainty grows the same at any rate. The aspect's process
   // noise scales as the position's. The measurement noise is the detector's and does not change.
   KalmanNoise scaled_to(double fps, double reference_fps) const;
 };
