@@ -372,9 +372,9 @@ std::string report_score_warning(const TrackStats& stats, const TrackConfig& con
   char buf[640];
   std::snprintf(buf, sizeof buf,
                 "track.report_score=%g / track.report_quantile=%g kept back %ld of the %ld matched boxes (%.0f %%: "
-                "their detections scored below the threshold). track.report_score is in the detector's score scale "
-                "and was chosen on MOT15's public detections, which score from 0.5; for this detector lower it, e.g. "
-                "--set track.report_score=0",
+                "their detections scored below the threshold). track.report_score is in the detector's score scale, "
+                "track.report_quantile relative to this stream's scores; to report them, lower the one that is set, "
+                "e.g. --set track.report_score=0 --set track.report_quantile=0",
                 config.report_score, config.report_quantile, stats.hidden_by_score, stats.matched,
                 100.0 * static_cast<double>(stats.hidden_by_score) / static_cast<double>(stats.matched));
   return buf;

@@ -148,9 +148,8 @@ std::vector<data::MotRow> track_detections(const std::vector<data::Detection>& d
                                            const std::vector<CameraMotion>& motions, TrackStats* stats = nullptr);
 
 // A warning when the report threshold kept back most of a stream's matched boxes (at least half,
-// and at least 10): its threshold is in the detector's score scale, and a detector whose scores
-// sit lower than MOT15's public detections, which it was chosen on, loses most of its tracks.
-// Empty otherwise.
+// and at least 10), naming both keys and how to lower them: an absolute track.report_score in
+// another detector's score scale can hide most of its tracks. Empty otherwise.
 std::string report_score_warning(const TrackStats& stats, const TrackConfig& config);
 
 // Offline step after tracking: a track's gaps of up to max_gap frames filled with boxes linearly
