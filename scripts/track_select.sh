@@ -3,13 +3,14 @@
 # (docs/tracking.md). Runs `toi track` at every point of a grid of track.* keys on every
 # sequence's public detections (the frame rate from its seqinfo.ini), scores each point with
 # `toi track-eval --json`, then, for each held-out sequence, picks the point with the highest
-# summed MOTA over the other five (tie: summed IDF1) and scores it on the held-out one; last, the
-# point chosen on all six (the defaults) and the ablation (the same LOSO with the grid restricted
-# to each mechanism off, or to it alone). Prints markdown tables; every score is kept in
+# summed MOTA + IDF1 over the other five (--by mota: summed MOTA, tie: summed IDF1, the rule of the
+# searches before the third) and scores it on the held-out one; last, the point chosen on all six
+# (the defaults) and the ablation (the same LOSO with the grid restricted to each mechanism off, or
+# to the coarser grid). Prints markdown tables; every score is kept in
 # OUT/scores.tsv, so a rerun with the same OUT only runs the points not scored yet.
 #
 #   scripts/track_select.sh [--toi BUILD/apps/toi/toi] [--data ../shared/data/mot15] [--out DIR]
-#                           [--jobs 2] [--quick] [--exemption] [--synth SYNTH_DIR]
+#                           [--jobs 2] [--quick] [--exemption] [--synth SYNTH_DIR] [--by mota+idf1|mota]
 #
 # --synth: the output of `toi synth --drives 12 --frames 150 --seed 1` (detections/, annotations/toi/).
 # A point is then admissible only if, on the simulated detections of the training drives
@@ -29,6 +30,7 @@ JOBS=2
 QUICK=0
 EXEMPTION=0
 SYNTH=""
+BY="mota+idf1"
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --toi) TOI="$2"; shift 2 ;;
@@ -38,34 +40,41 @@ while [[ $# -gt 0 ]]; do
     --quick) QUICK=1; shift ;;
     --exemption) EXEMPTION=1; shift ;;
     --synth) SYNTH="$2"; shift 2 ;;
+    --by) BY="$2"; shift 2 ;;
     *) echo "track_select.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
 SEQS=(KITTI-17 ETH-Sunnyday ETH-Bahnhof PETS09-S2L1 ADL-Rundle-6 Venice-2)
+[[ $BY == mota+idf1 || $BY == mota ]] || { echo "track_select.sh: --by '$BY': expected mota+idf1 or mota" >&2; exit 2; }
 [[ -x "$TOI" ]] || { echo "track_select.sh: no toi binary at $TOI (--toi)" >&2; exit 2; }
 for s in "${SEQS[@]}"; do [[ -f "$DATA/$s/det/det.txt" ]] || { echo "track_select.sh: no $DATA/$s/det/det.txt" >&2; exit 2; }; done
 mkdir -p "$OUT"
 
-# The grid: one line per point, its track.* overrides separated by spaces (216 points; 504 with
+# The grid: one line per point, its track.* overrides separated by spaces (156 points; 468 with
 # --exemption). The keys the first search (docs/tracking.md, "First leave-one-sequence-out
 # search") settled in every fold stay at its choice: high_score 0.4, new_track_score 0.6,
-# refind_hits 1, report_box filtered, OC-SORT's direction term 0.2, no re-update or recovery. This
-# second search adds the report threshold (an absolute score, or a quantile of the stream's
-# scores), the aspect's process noise and the per-second process noise; --exemption adds the
-# exemption of confident tracks from the quantile (report_keep_quantile 0.3, 0.4, 0.5).
+# refind_hits 1, report_box filtered, OC-SORT's direction term 0.2, no re-update or recovery. The
+# second search (this script at commit 1bbbce6) added the report threshold (an absolute score, or
+# a quantile of the stream's scores), the aspect's process noise and the per-second process
+# noise; every fold took aspect_noise 0.1, and by its ablation the per-second noise was worth
+# nothing, so both stay there (0.1; noise_fps 0, per frame). This third search adds the cap of the
+# quantile (report_always_score 0.9) and a finer min_hits (3, 4, 5) and max_lost_s (0.5, 0.7, 1,
+# 2); --exemption adds the exemption of confident tracks from the quantile (report_keep_quantile
+# 0.3, 0.4, 0.5).
 grid() {
   local mh ml rp an nf q k
-  local mhs=(3 5) mls=(0.5 2) ans=(0.01 0.03 0.1) nfs=(0 10)
-  local rps=("0 0 0" "0.7 0 0" "0.8 0 0" "0.85 0 0" "0.9 0 0")
+  local mhs=(3 4 5) mls=(0.5 0.7 1 2) ans=(0.1) nfs=(0)
+  local rps=("0 0 0 0" "0.7 0 0 0" "0.8 0 0 0" "0.85 0 0 0" "0.9 0 0 0")
   local ks=(0); [[ $EXEMPTION == 1 ]] && ks=(0 0.3 0.4 0.5)
-  for q in 0.1 0.15 0.2 0.25; do for k in "${ks[@]}"; do rps+=("0 $q $k"); done; done
-  if [[ $QUICK == 1 ]]; then mhs=(3 5); mls=(0.5); rps=("0 0 0" "0 0.2 0"); ans=(0.01 0.1); nfs=(0); fi
+  # The cap (report_always_score 0.9) only binds on a quantile: the absolute floors are below it.
+  for q in 0.1 0.15 0.2 0.25; do for k in "${ks[@]}"; do rps+=("0 $q $k 0" "0 $q $k 0.9"); done; done
+  if [[ $QUICK == 1 ]]; then mhs=(3 5); mls=(0.5); rps=("0 0 0 0" "0 0.2 0 0"); ans=(0.01 0.1); nfs=(0); fi
   for mh in "${mhs[@]}"; do for ml in "${mls[@]}"; do for rp in "${rps[@]}"; do for an in "${ans[@]}"; do
     for nf in "${nfs[@]}"; do
       set -- $rp
       echo "track.min_hits=$mh track.max_lost_s=$ml track.report_score=$1 track.report_quantile=$2" \
            "track.report_keep_quantile=$3 track.aspect_noise=$an track.aspect_measurement_noise=0.1" \
-           "track.noise_fps=$nf track.oc_direction_weight=0.2"
+           "track.noise_fps=$nf track.oc_direction_weight=0.2 track.report_always_score=$4"
     done
   done; done; done; done
 }
@@ -125,17 +134,17 @@ echo "[track_select] $(grid | wc -l) grid points, $(wc -l <"$todo") to score, $J
 xargs -a "$todo" -d '\n' -P "$JOBS" -I{} bash -c 'SEQS=($SEQS_LIST); score_point "$1"' _ {}
 
 grid >"$OUT/grid.txt"
-/usr/bin/python3 - "$OUT/scores.tsv" "$OUT/grid.txt" "$DATA" "$TOI" "$SYNTH" "$OUT" <<'EOF'
+/usr/bin/python3 - "$OUT/scores.tsv" "$OUT/grid.txt" "$DATA" "$TOI" "$SYNTH" "$OUT" "$BY" <<'EOF'
 import json, os, subprocess, sys
 from collections import defaultdict
 
-scores_path, grid_path, data, toi, synth, out_dir = sys.argv[1:7]
+scores_path, grid_path, data, toi, synth, out_dir, by = sys.argv[1:8]
 SYNTH_DRIVES = [f"{d:04d}" for d in range(1, 11)]  # the demo's training drives; 0011-0012 are the check
 BYTETRACK = ("track.min_hits=2 track.high_score=0.6 track.new_track_score=0.7 track.match_iou=0.2 "
              "track.low_match_iou=0.5 track.report_box=filtered track.max_lost_s=0 track.max_lost=30 "
              "track.oc_direction_weight=0 track.report_score=0 track.report_quantile=0 track.report_keep_quantile=0 "
              "track.aspect_noise=0.01 "
-             "track.noise_fps=0")  # every key pinned: the reference must not move with toi's defaults
+             "track.noise_fps=0 track.report_always_score=0")  # every key pinned: the reference must not move with toi's defaults
 synth_cache_path = os.path.join(out_dir, "synth.json")
 synth_cache = json.load(open(synth_cache_path)) if os.path.exists(synth_cache_path) else {}
 
@@ -174,10 +183,12 @@ def overall(cs):  # the devkit's overall row: counts summed, ratios recomputed
     mota = 100 * (1 - sum(c["FN"] + c["FP"] + c["IDs"] for c in cs) / gt)
     return {"MOTA": mota, "IDF1": 100 * 2 * sum(c["IDTP"] for c in cs) / (gt + trk)}
 
-def best(candidates, on):  # the admissible point of highest summed MOTA over `on`, tie: summed IDF1
-    ranked = sorted(candidates, key=lambda p: (round(sum(rows[p][s]["MOTA"] for s in on), 6),
-                                               round(sum(rows[p][s]["IDF1"] for s in on), 6)), reverse=True)
-    return next(p for p in ranked if admissible(p))
+def merit(p, on):  # --by mota+idf1: both target metrics alike; mota: MOTA first, tie: IDF1
+    mota = round(sum(rows[p][s]["MOTA"] for s in on), 6); idf1 = round(sum(rows[p][s]["IDF1"] for s in on), 6)
+    return (round(mota + idf1, 6),) if by == "mota+idf1" else (mota, idf1)
+
+def best(candidates, on):  # the admissible point of highest merit over `on`
+    return next(p for p in sorted(candidates, key=lambda p: merit(p, on), reverse=True) if admissible(p))
 
 def sort_scores():  # SORT's own output, scored by `toi track-eval` earlier in this script
     out = {}
@@ -206,7 +217,7 @@ def table(title, chosen_of):
     ours = overall([rows[chosen_of[s]][s] for s in SEQS]); theirs = overall([sort[s] for s in SEQS])
     print(f"| OVERALL | | {ours['MOTA']:.1f} | {theirs['MOTA']:.1f} | {ours['IDF1']:.1f} | {theirs['IDF1']:.1f} |")
 
-print(f"{len(points)} grid points scored on all six sequences")
+print(f"{len(points)} grid points scored on all six sequences; each choice by {'summed MOTA + IDF1' if by == 'mota+idf1' else 'summed MOTA (tie: summed IDF1)'}")
 table("Leave-one-sequence-out: chosen on the other five, scored on the held-out one", loso(points))
 final = best(points, SEQS)
 table("Final defaults: chosen on all six", {s: final for s in SEQS})
@@ -215,24 +226,20 @@ if synth:
     m, i = synth_score(final); bm, bi = synth_score(BYTETRACK)
     print(f"synthetic training drives 0001-0010: final point MOTA {m:.1f} IDF1 {i:.1f}; ByteTrack's own values {bm:.1f} / {bi:.1f}")
 
-print("\n### Ablation: LOSO with the grid restricted to each mechanism off (or alone)\n")
+print("\n### Ablation: LOSO with the grid restricted to each mechanism off, or to the coarser grid\n")
 print("| grid | LOSO MOTA | LOSO IDF1 | folds won vs SORT (MOTA / IDF1) |")
 print("|---|---|---|---|")
 def has(p, kvs): return all(kv in p.split() for kv in kvs.split())
-OFF = {"report": "track.report_score=0 track.report_quantile=0 track.report_keep_quantile=0", "aspect": "track.aspect_noise=0.01", "per_second": "track.noise_fps=0"}
-def only(*on):  # the mechanisms in `on` free, every other one off
-    return lambda p: all(has(p, kv) for k, kv in OFF.items() if k not in on)
+def any_of(p, *kvs): return any(has(p, kv) for kv in kvs)
 variants = [
-    ("none of the three (the first search's tracker; min_hits and max_lost_s free)", only()),
-    ("report threshold (report_score or report_quantile) only", only("report")),
-    ("aspect noise (aspect_noise) only", only("aspect")),
-    ("per-second process noise (noise_fps) only", only("per_second")),
-    ("all but the report threshold", only("aspect", "per_second")),
-    ("all but the aspect noise", only("report", "per_second")),
-    ("all but the per-second noise", only("report", "aspect")),
+    ("no report threshold (min_hits, max_lost_s free)",
+     lambda p: has(p, "track.report_score=0 track.report_quantile=0 track.report_keep_quantile=0")),
     ("the report threshold an absolute score (report_quantile 0)", lambda p: has(p, "track.report_quantile=0")),
     ("the report threshold a quantile (report_score 0)", lambda p: has(p, "track.report_score=0")),
+    ("the quantile without its cap (report_always_score 0)", lambda p: has(p, "track.report_always_score=0")),
     ("the quantile without the exemption of confident tracks", lambda p: has(p, "track.report_keep_quantile=0")),
+    ("the second search's min_hits (3, 5) and max_lost_s (0.5, 2) only",
+     lambda p: any_of(p, "track.min_hits=3", "track.min_hits=5") and any_of(p, "track.max_lost_s=0.5", "track.max_lost_s=2")),
     ("free (the LOSO table above)", lambda p: True),
 ]
 for name, keep in variants:

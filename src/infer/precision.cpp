@@ -35,6 +35,29 @@ std::string auto_heads(const model::ModelConfig& m, std::string& reason) {
   return "fp32";
 }
 
+// auto's backbones: int8 when RUN is calibrated, else bf16 on native bf16 for a large enough
+// model, else fp32; with the reason.
+std::string auto_backbones(const model::ModelConfig& m, bool backbones, const std::string& run_dir,
+                           std::string& reason) {
+  const bool native_bf16 = model::cpu_has_native_bf16();
+  if (!backbones) {  // model.precision still sets the precision of an LSTM over the box features
+    reason = "no backbones";
+    return native_bf16 && m.backbone_width >= kReducedMinWidth ? "bf16" : "fp32";
+  }
+  if (!run_dir.empty() && file_exists(run::calibration_path(run_dir))) {
+    reason = std::string("int8 backbones (RUN is calibrated, ") +
+             (model::int8_full_range() ? "8-bit activations" : "7-bit activations: no VNNI") + ")";
+    return "int8";
+  }
+  if (native_bf16 && m.backbone_width >= kReducedMinWidth) {
+    reason = "bf16 backbones (native bf16 on this CPU; no RUN/int8_calibration.json)";
+    return "bf16";
+  }
+  reason = native_bf16 ? "fp32 backbones (no RUN/int8_calibration.json; backbone_width < 32 is too small for bf16 to pay)"
+                       : "fp32 backbones (no RUN/int8_calibration.json, no native bf16 on this CPU)";
+  return "fp32";
+}
+
 }  // namespace
 
 PrecisionChoice choose_precision(const std::string& choice, const ExperimentConfig& config, const std::string& run_dir) {
@@ -52,18 +75,10 @@ PrecisionChoice choose_precision(const std::string& choice, const ExperimentConf
     c.backbones = c.heads = "int8";
     c.reason = "--precision int8";
   } else if (choice == "auto") {
-    const bool calibrated = backbones && !run_dir.empty() && file_exists(run::calibration_path(run_dir));
-    const bool bf16 = model::cpu_has_native_bf16() && config.model.backbone_width >= kReducedMinWidth;
-    c.backbones = calibrated ? "int8" : bf16 ? "bf16" : "fp32";
-    std::string heads_reason;
+    std::string backbones_reason, heads_reason;
+    c.backbones = auto_backbones(config.model, backbones, run_dir, backbones_reason);
     c.heads = auto_heads(config.model, heads_reason);
-    c.reason = std::string("auto: ") +
-               (calibrated ? std::string("int8 backbones (RUN is calibrated, ") +
-                                 (model::int8_full_range() ? "8-bit activations" : "7-bit activations: no VNNI") + ")"
-                : bf16     ? std::string("bf16 backbones (native bf16 on this CPU; no RUN/int8_calibration.json)")
-                           : std::string(backbones ? "fp32 backbones (no RUN/int8_calibration.json, no native bf16)"
-                                                   : "no backbones")) +
-               heads_reason;
+    c.reason = "auto: " + backbones_reason + heads_reason;
   } else {
     throw Error("--precision '" + choice + "': expected auto | config | fp32 | bf16 | int8");
   }

@@ -268,7 +268,7 @@ PredictInputs open_inputs(const PredictRequest& request, const ExperimentConfig&
     throw Error("predict: give the frames one way: a KITTI drive folder (--raw) or a video file (--video)");
   PredictInputs in{request.video_in.empty() ? FrameSource::open_folder(request.drive_dir)
                                             : FrameSource::open_video(request.video_in),
-                   BoxesFile{}};
+                   BoxesFile{}, 0, {}, {}, {}, std::nullopt};  // every field: -Wmissing-field-initializers
   in.boxes = open_boxes(request, config, in);
   data::Drive& drive = in.frames.drive;
   check_boxes_match_drive(in.boxes, drive.num_frames, drive.id);

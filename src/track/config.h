@@ -21,7 +21,7 @@ struct TrackConfig {
   int min_hits = 3;            // a new track is confirmed (reported) after this many frames with a hit
   int refind_hits = 1;         // a lost track matched again is reported from its refind_hits-th hit in a row
   int max_lost = 30;           // frames a confirmed track survives unmatched (when max_lost_s <= 0)
-  double max_lost_s = 0.5;     // seconds a confirmed track survives unmatched (x fps, rounded); <= 0: max_lost
+  double max_lost_s = 0.7;     // seconds a confirmed track survives unmatched (x fps, rounded); <= 0: max_lost
   double fps = 0;              // the stream's frame rate; <= 0: toi track's --fps / seqinfo.ini / its frames' rate, else 10
   bool oc_reupdate = false;    // OC-SORT ORU: a track found again re-runs its filter over the gap
   bool oc_recovery = false;    // OC-SORT OCR: unmatched tracks' last observed box vs the high dets left
@@ -30,6 +30,7 @@ struct TrackConfig {
   double report_score = 0;     // a matched track is reported only when its detection's score >= this
   double report_quantile = 0.2;  // ... and only when it is >= this quantile of the stream's detection scores so far
   double report_keep_quantile = 0;  // a track whose earlier matches score this quantile on average is always reported
+  double report_always_score = 0.9;  // the report threshold never exceeds this: a match scoring >= it is reported; 0: off
   double measurement_noise = 1;  // x ByteTrack's measurement std (1/20 of the box height); < 1 trusts boxes more
   double aspect_noise = 0.1;   // the Kalman filter's process std of the box aspect w/h per frame (ByteTrack's 0.01)
   double aspect_measurement_noise = 1e-1;  // its measurement std of the aspect (ByteTrack's)
@@ -83,6 +84,11 @@ struct TrackConfig {
             "a track whose earlier matches scored on average at or above this quantile of the stream's scores is "
             "reported even when this frame's score is below the report threshold (a confident track's low score is an "
             "occlusion, not a false box); in [0, 1), 0: off");
+    v.field("report_always_score", report_always_score,
+            "a match whose detection scores at or above this is always reported, whatever track.report_score and "
+            "track.report_quantile say: on a stream of confident detections the quantile would otherwise hide "
+            "confident boxes. It can only report more; on a detector whose scores stay below it, it does nothing. "
+            "In the detector's score scale, (0, 1]; 0: off");
     v.field("measurement_noise", measurement_noise,
             "multiplier of the Kalman filter's measurement std (ByteTrack's: 1/20 of the box height); below 1 the "
             "filtered box follows the detections more closely");

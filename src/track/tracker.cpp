@@ -96,6 +96,8 @@ Tracker::Tracker(TrackConfig config)
     throw Error("track.report_quantile must be in [0, 1) (0: off)");
   if (!(config_.report_keep_quantile >= 0 && config_.report_keep_quantile < 1))
     throw Error("track.report_keep_quantile must be in [0, 1) (0: off)");
+  if (!(config_.report_always_score >= 0 && config_.report_always_score <= 1))
+    throw Error("track.report_always_score must be in [0, 1] (0: off)");
   if (config_.noise_fps < 0) throw Error("track.noise_fps must be >= 0 (0: per frame)");
   max_lost_frames_ = max_lost_frames(config_);
   noise_ = kalman_noise(config_);
@@ -312,15 +314,18 @@ void Tracker::start_tracks(const std::vector<data::Detection>& dets, const std::
 }
 
 // The report threshold of this frame: the score a match needs (track.report_score, and the
-// track.report_quantile of every score seen so far, this frame's included), and the mean score of
-// its earlier matches that exempts a track from it (track.report_keep_quantile; infinite: none).
+// track.report_quantile of every score seen so far, this frame's included; never above
+// track.report_always_score), and the mean score of its earlier matches that exempts a track from
+// it (track.report_keep_quantile; infinite: none).
 Tracker::ReportThreshold Tracker::report_threshold(const std::vector<data::Detection>& dets) {
   const double none = std::numeric_limits<double>::infinity();
-  if (!(config_.report_quantile > 0) && !(config_.report_keep_quantile > 0)) return {config_.report_score, none};
+  const double cap = config_.report_always_score > 0 ? config_.report_always_score : none;
+  if (!(config_.report_quantile > 0) && !(config_.report_keep_quantile > 0))
+    return {std::min(config_.report_score, cap), none};
   for (const auto& d : dets) scores_seen_.add(d.score);
   const double quantile = config_.report_quantile > 0 ? scores_seen_.quantile(config_.report_quantile) : 0;
   const double keep = config_.report_keep_quantile > 0 ? scores_seen_.quantile(config_.report_keep_quantile) : none;
-  return {std::max(config_.report_score, quantile), keep};
+  return {std::min(std::max(config_.report_score, quantile), cap), keep};
 }
 
 // Whether the threshold keeps a matched track back this frame.

@@ -41,6 +41,8 @@ TEST(Precision, AutoTakesInt8BackbonesOnlyForACalibratedRunAndInt8HeadsWithVnni)
   ::toi::test::TempDir folder;
   PrecisionChoice c = choose_precision("auto", config, folder.str());
   EXPECT_EQ(c.backbones, "fp32") << "1/8 width: too small for bf16 to pay; " << c.reason;
+  const std::string why_fp32 = model::cpu_has_native_bf16() ? "too small for bf16" : "no native bf16";
+  EXPECT_NE(c.reason.find(why_fp32), std::string::npos) << c.reason;
   EXPECT_EQ(c.heads, "fp32") << c.reason;
   config.model.backbone_width = 64;
   c = choose_precision("auto", config, folder.str());

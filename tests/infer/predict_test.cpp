@@ -222,8 +222,11 @@ TEST(Predict, BoxBaselineRunScoresEveryBox) {
   }
   for (auto& [f, v] : by_frame) {
     std::sort(v.begin(), v.end());
-    for (size_t i = 1; i < v.size(); ++i)
-      if (v[i].first > v[i - 1].first) EXPECT_GT(v[i].second, v[i - 1].second) << "frame " << f;
+    for (size_t i = 1; i < v.size(); ++i) {
+      if (v[i].first > v[i - 1].first) {
+        EXPECT_GT(v[i].second, v[i - 1].second) << "frame " << f;
+      }
+    }
   }
   // A baseline of another kind than the run's is refused.
   ExperimentConfig other = c;

@@ -51,23 +51,26 @@ TEST_P(RealDataTracker, DefaultsBeatSortWhereDocumented) {
   const Sequence q = GetParam();
   const Scores s = score_sequence(q.name);
   std::printf("toi track:\n%sSORT:\n%s", eval::mot_table({s.ours}).c_str(), eval::mot_table({s.sort}).c_str());
-  if (q.beats_mota) EXPECT_GT(s.ours.mota, s.sort.mota);
-  if (q.beats_idf1) EXPECT_GT(s.ours.idf1, s.sort.idf1);
+  if (q.beats_mota) {
+    EXPECT_GT(s.ours.mota, s.sort.mota);
+  }
+  if (q.beats_idf1) {
+    EXPECT_GT(s.ours.idf1, s.sort.idf1);
+  }
 }
 
-// What holds (docs/tracking.md, final defaults): MOTA is lost on PETS09-S2L1 (61.5 vs 61.9),
-// IDF1 on ETH-Bahnhof (60.8 vs 60.9); both are won on the other four.
+// What holds (docs/tracking.md, final defaults): both metrics above SORT's on all six.
 INSTANTIATE_TEST_SUITE_P(Mot15, RealDataTracker,
                          testing::Values(Sequence{"KITTI-17", "Kitti17", true, true},
                                          Sequence{"ETH-Sunnyday", "EthSunnyday", true, true},
-                                         Sequence{"ETH-Bahnhof", "EthBahnhof", true, false},
-                                         Sequence{"PETS09-S2L1", "Pets09S2L1", false, true},
+                                         Sequence{"ETH-Bahnhof", "EthBahnhof", true, true},
+                                         Sequence{"PETS09-S2L1", "Pets09S2L1", true, true},
                                          Sequence{"ADL-Rundle-6", "AdlRundle6", true, true},
                                          Sequence{"Venice-2", "Venice2", true, true}),
                          [](const auto& info) { return std::string(info.param.test_name); });
 
 // The overall row (counts summed over the six, as the devkit's): MOTA and IDF1 above SORT's
-// (42.5 / 50.6 against 40.4 / 46.0, docs/tracking.md).
+// (42.8 / 51.2 against 40.4 / 46.0, docs/tracking.md).
 TEST(RealDataTrackerOverall, DefaultsBeatSortInMotaAndIdf1OverTheSixSequences) {
   TOI_REQUIRE_SHARED_DATA();
   std::vector<eval::MotMetrics> ours, sort;

@@ -46,7 +46,9 @@ TEST(Tracker, ConfirmsAfterMinHitsAndKeepsIds) {
     const auto out = t.update({det(2.0f * f, 0, 20, 40, 0.9), det(200, 0, 20, 40, 0.9)});
     ASSERT_EQ(out.size(), f >= 4 ? 2u : 1u) << "frame " << f;
     EXPECT_EQ(out[0].track_id, 1);
-    if (f >= 4) EXPECT_EQ(out[1].track_id, 2);
+    if (f >= 4) {
+      EXPECT_EQ(out[1].track_id, 2);
+    }
   }
 }
 
@@ -86,7 +88,9 @@ TEST(Tracker, AConstructedSceneWithACrossingAnOcclusionAndALowScoreBox) {
   for (int f = 0; f <= 20; ++f) {
     const data::Box a{static_cast<float>(100 + 10 * f), 100, static_cast<float>(140 + 10 * f), 200};
     const auto out = t2.update({{f, a, f == 20 ? 0.3 : 0.9, ""}});
-    if (f == 20) EXPECT_TRUE(out.empty());
+    if (f == 20) {
+      EXPECT_TRUE(out.empty());
+    }
   }
 }
 
@@ -301,6 +305,33 @@ TEST(Tracker, ReportQuantileHidesTheLowerScoresOfTheStream) {
       reported_scores.insert(o.score);
   EXPECT_EQ(reported_scores, std::set<double>{0.9});
   EXPECT_EQ(t.stats().hidden_by_score, 10);  // the far box in every frame: half the scores seen are 0.9
+}
+
+// The cap of the report threshold (track.report_always_score): a stream of confident detections,
+// six objects at 0.99 and one at 0.92. Its 20 % quantile is 0.99's bin, so alone it hides the
+// 0.92 object in every frame; with the cap at 0.9 that object is reported, also over an absolute
+// report_score of 0.95, and a cap above its score (0.95) changes nothing.
+TEST(Tracker, ReportAlwaysScoreCapsTheReportThreshold) {
+  auto reported = [](double cap, double report_score) {
+    TrackConfig c = quantile_config(0.2);
+    c.report_always_score = cap;
+    c.report_score = report_score;
+    Tracker t(c);
+    std::multiset<double> scores;
+    for (int f = 0; f < 10; ++f) {
+      std::vector<data::Detection> dets = {det(5.0f * f, 300, 20, 40, 0.92)};
+      for (int k = 0; k < 6; ++k) dets.push_back(det(100.0f * k, 0, 20, 40, 0.99));
+      for (const auto& o : t.update(dets)) scores.insert(o.score);
+    }
+    return std::make_pair(scores.count(0.99), scores.count(0.92));
+  };
+  EXPECT_EQ(reported(0, 0), std::make_pair(size_t{60}, size_t{0}));
+  EXPECT_EQ(reported(0.9, 0), std::make_pair(size_t{60}, size_t{10}));
+  EXPECT_EQ(reported(0.95, 0), std::make_pair(size_t{60}, size_t{0}));
+  EXPECT_EQ(reported(0.9, 0.95), std::make_pair(size_t{60}, size_t{10}));
+  TrackConfig bad;
+  bad.report_always_score = 1.5;
+  EXPECT_THROW(Tracker{bad}, toi::Error);
 }
 
 // The exemption of confident tracks (track.report_keep_quantile): object A scores 0.95, object B
