@@ -1,5 +1,6 @@
 #include "model/int8_backbone.h"
 
+#include <ATen/Parallel.h>
 #include <ATen/core/dispatch/Dispatcher.h>
 #include <ATen/native/quantized/PackedParams.h>
 
@@ -58,6 +59,24 @@ torch::Tensor folded_conv(ConvBn& c, const torch::Tensor& x) {
   return torch::conv2d(x, w, b, c.stride(), c.padding());
 }
 
+// nearbyint(v) for |v| < 2^22 under the default rounding (to nearest, ties to even): adding and
+// taking away 1.5 x 2^23 rounds v at the units. Plain float adds, so the compiler vectorises it.
+inline float round_to_even(float v) {
+  constexpr float kMagic = 12582912.0f;  // not folded away: the build has no -ffast-math
+  return (v + kMagic) - kMagic;
+}
+
+// One row of n values, clamped to [lo, hi] and quantised as LibTorch's quantize_per_tensor does
+// (zero point + nearbyint(value x (1 / scale)), within [0, 255]), every `step`-th byte of out.
+void quantise_row(const float* in, int64_t n, float lo, float hi, float inv_scale, float zero_point, uint8_t* out,
+                  int64_t step) {
+  for (int64_t i = 0; i < n; ++i) {
+    const float v = std::min(std::max(in[i], lo), hi);
+    const float q = std::min(std::max(zero_point + round_to_even(v * inv_scale), 0.0f), 255.0f);
+    out[i * step] = static_cast<uint8_t>(q);
+  }
+}
+
 bool has_vnni_isa_cap() {  // only ISAs from AVX2_VNNI on multiply in 32 bits
   const std::string isa = onednn_isa_cap();
   return isa.empty() || isa.find("VNNI") != std::string::npos || isa.find("BF16") != std::string::npos ||
@@ -65,6 +84,33 @@ bool has_vnni_isa_cap() {  // only ISAs from AVX2_VNNI on multiply in 32 bits
 }
 
 }  // namespace
+
+// LibTorch's clamp, channels-last copy and quantize_per_tensor (one scalar loop without FBGEMM)
+// took 1.3 ms of a 6.8 ms backbone at 320 x 320 and batch 1.
+torch::Tensor quantise_input(const torch::Tensor& images, float lo, float hi, double scale, int64_t zero_point) {
+  torch::Tensor x = images.to(torch::kFloat);
+  const bool planes = x.is_contiguous();  // NCHW: each channel's row is read apart
+  if (!planes) x = x.contiguous(at::MemoryFormat::ChannelsLast);
+  const int64_t k = x.size(0), c = x.size(1), h = x.size(2), w = x.size(3);
+  torch::Tensor q = at::_empty_affine_quantized({k, c, h, w}, x.options().dtype(torch::kQUInt8), scale, zero_point,
+                                                at::MemoryFormat::ChannelsLast);
+  const float* src = x.data_ptr<float>();
+  auto* dst = reinterpret_cast<uint8_t*>(q.data_ptr<c10::quint8>());
+  const float inv_scale = 1.0f / static_cast<float>(scale), zp = static_cast<float>(zero_point);
+  at::parallel_for(0, k * h, 16, [&](int64_t begin, int64_t end) {
+    for (int64_t r = begin; r < end; ++r) {  // r = image x h + row
+      uint8_t* out = dst + r * w * c;
+      if (!planes) {
+        quantise_row(src + r * w * c, w * c, lo, hi, inv_scale, zp, out, 1);
+        continue;
+      }
+      const int64_t image = r / h, row = r % h;
+      for (int64_t ch = 0; ch < c; ++ch)
+        quantise_row(src + ((image * c + ch) * h + row) * w, w, lo, hi, inv_scale, zp, out + ch, c);
+    }
+  });
+  return q;
+}
 
 void ActivationRange::include(const torch::Tensor& x) {
   const auto [mn, mx] = torch::aminmax(x);
@@ -157,8 +203,7 @@ Int8Backbone::~Int8Backbone() = default;
 torch::Tensor Int8Backbone::forward(const torch::Tensor& normalised) const {
   torch::NoGradGuard no_grad;
   // Clamped to the calibrated range, so that no input level leaves the 7 bits of a CPU without VNNI.
-  torch::Tensor x = normalised.to(torch::kFloat).clamp(input_lo_, input_hi_).contiguous(at::MemoryFormat::ChannelsLast);
-  torch::Tensor q = torch::quantize_per_tensor(x, input_scale_, input_zero_point_, torch::kQUInt8);
+  torch::Tensor q = quantise_input(normalised, input_lo_, input_hi_, input_scale_, input_zero_point_);
   q = stem_->run(q);
   q = torch::max_pool2d(q, {3, 3}, {2, 2}, {1, 1}, {1, 1});
   for (const Block& b : blocks_) {

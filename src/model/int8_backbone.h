@@ -43,6 +43,11 @@ bool int8_full_range();
 void use_onednn_qengine();
 bool onednn_qengine_available();
 
+// images [K, C, S, S] fp32 (contiguous or channels-last), clamped to [lo, hi] and quantised to u8
+// per tensor, channels-last, in one pass: equal to the bit to torch::quantize_per_tensor(
+// images.clamp(lo, hi), scale, zero_point, kQUInt8) (tested). The backbones' input.
+torch::Tensor quantise_input(const torch::Tensor& images, float lo, float hi, double scale, int64_t zero_point);
+
 class Int8Backbone {
  public:
   // Quantises the backbone's current eval-mode folded weights. ranges: one per point (29);

@@ -91,6 +91,28 @@ TEST_F(RealDataInt8Backbone, CalibrationIsDeterministicAndOrderIndependentOfBatc
   EXPECT_EQ(ranges_[1].lo, 0.0f);  // after the stem's ReLU
 }
 
+// The fused input quantisation equals LibTorch's clamp + quantize_per_tensor to the bit, from a
+// contiguous and a channels-last input, 255 and 127 levels, with values on the rounding ties.
+TEST(Int8Backbone, InputQuantisationIsLibTorchsToTheBit) {
+  torch::manual_seed(3);
+  torch::Tensor x = torch::randn({2, 3, 37, 41}) * 2.5;
+  const float lo = -2.1f, hi = 2.6f;
+  for (const auto& [scale, zero_point] : {std::pair<double, int64_t>{(hi - lo) / 255.0, 115},
+                                          std::pair<double, int64_t>{(hi - lo) / 127.0, 57}}) {
+    torch::Tensor ties = x.clone();  // every tenth value exactly halfway between two levels
+    ties.view(-1).slice(0, 0, c10::nullopt, 10).copy_((torch::randint(-100, 100, {ties.numel() / 10 + 1}) + 0.5)
+                                                          .slice(0, 0, (ties.numel() + 9) / 10) * scale);
+    for (const torch::Tensor& in : {ties, ties.contiguous(at::MemoryFormat::ChannelsLast)}) {
+      const torch::Tensor ours = quantise_input(in, lo, hi, scale, zero_point);
+      const torch::Tensor theirs = torch::quantize_per_tensor(in.clamp(lo, hi), scale, zero_point, torch::kQUInt8);
+      EXPECT_TRUE(ours.is_contiguous(at::MemoryFormat::ChannelsLast));
+      EXPECT_EQ(ours.q_scale(), scale);
+      EXPECT_EQ(ours.q_zero_point(), zero_point);
+      EXPECT_TRUE(torch::equal(ours.int_repr(), theirs.int_repr())) << "scale " << scale;
+    }
+  }
+}
+
 TEST(Int8Backbone, RefusesRangesOfAnotherGraph) {
   ResNet18Backbone backbone(8);
   backbone->eval();
