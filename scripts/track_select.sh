@@ -87,7 +87,11 @@ score_point() {
   mkdir -p "$dir"
   for s in $point; do sets+=(--set "$s"); done
   for s in "${SEQS[@]}"; do
-    "$TOI" track --quiet --detections "$DATA/$s/det/det.txt" --out "$dir/$s.txt" "${sets[@]}" >/dev/null
+    # A report threshold warns of the boxes it hides at every such point: shown only when a run fails.
+    if ! "$TOI" track --quiet --detections "$DATA/$s/det/det.txt" --out "$dir/$s.txt" "${sets[@]}" \
+         >/dev/null 2>"$dir/$s.err"; then
+      cat "$dir/$s.err" >&2; return 1
+    fi
     gts+=(--gt "$DATA/$s/gt/gt.txt"); tracks+=(--tracks "$dir/$s.txt")
   done
   "$TOI" track-eval "${gts[@]}" "${tracks[@]}" --json >"$dir/eval.json"
@@ -154,8 +158,9 @@ def synth_score(point):  # overall MOTA, IDF1 on the synthetic training drives
         for d in SYNTH_DRIVES:
             t = os.path.join(out_dir, f"synth_{d}.txt")
             sets = [a for kv in point.split() for a in ("--set", kv)]
-            subprocess.run([toi, "track", "--quiet", "--detections", f"{synth}/detections/{d}.txt", "--out", t] + sets,
-                           check=True, stdout=subprocess.DEVNULL)
+            r = subprocess.run([toi, "track", "--quiet", "--detections", f"{synth}/detections/{d}.txt", "--out", t] + sets,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            if r.returncode: sys.exit(f"track_select.sh: toi track failed on {synth}/detections/{d}.txt:\n{r.stderr}")
             gts += ["--gt", f"{synth}/annotations/toi/{d}.txt"]; tracks += ["--tracks", t]
         j = json.loads(subprocess.run([toi, "track-eval", "--gt-format", "toi", "--json"] + gts + tracks,
                                       check=True, capture_output=True, text=True).stdout)

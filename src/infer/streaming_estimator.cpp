@@ -37,12 +37,7 @@ int intention_of(double yaw_rate_deg_s, double beta) {
 
 torch::Tensor image_tensor(const cv::Mat& rgb) {
   if (rgb.empty() || rgb.type() != CV_8UC3) throw Error("image_tensor: expected a CV_8UC3 RGB image");
-  cv::Mat contiguous = rgb.isContinuous() ? rgb : rgb.clone();
-  return torch::from_blob(contiguous.data, {contiguous.rows, contiguous.cols, 3}, torch::kUInt8)
-      .permute({2, 0, 1})
-      .to(torch::kFloat)
-      .div_(255.0f)
-      .contiguous();
+  return run::rgb_to_chw_float(rgb);
 }
 
 void set_batch_lanes(model::ClipBatch& batch, const prep::FrameLanes& lanes) {

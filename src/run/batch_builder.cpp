@@ -1,5 +1,7 @@
 #include "run/batch_builder.h"
 
+#include <ATen/Parallel.h>
+
 #include <algorithm>
 
 #include "baselines/features.h"
@@ -18,14 +20,29 @@ torch::Tensor to_chw_float(const cv::Mat& rgb, int size, const std::string& what
                 "expected a " + std::to_string(size) + "x" + std::to_string(size) +
                     " 8-bit RGB image, got " + std::to_string(rgb.cols) + "x" +
                     std::to_string(rgb.rows) + " type " + std::to_string(rgb.type()));
-  const cv::Mat contiguous = rgb.isContinuous() ? rgb : rgb.clone();
-  return torch::from_blob(contiguous.data, {size, size, 3}, torch::kUInt8)
-      .permute({2, 0, 1})
-      .to(torch::kFloat)
-      .div_(255.0f);
+  return rgb_to_chw_float(rgb);
 }
 
 }  // namespace
+
+torch::Tensor rgb_to_chw_float(const cv::Mat& rgb) {
+  if (rgb.empty() || rgb.type() != CV_8UC3) throw Error("rgb_to_chw_float: expected a CV_8UC3 RGB image");
+  const int64_t h = rgb.rows, w = rgb.cols, plane = h * w;
+  torch::Tensor out = torch::empty({3, h, w});
+  float* dst = out.data_ptr<float>();
+  at::parallel_for(0, h, 16, [&](int64_t begin, int64_t end) {
+    for (int64_t y = begin; y < end; ++y) {
+      const auto* src = rgb.ptr<uint8_t>(static_cast<int>(y));
+      float* r = dst + y * w;
+      for (int64_t x = 0; x < w; ++x) {
+        r[x] = static_cast<float>(src[3 * x]) / 255.0f;
+        r[plane + x] = static_cast<float>(src[3 * x + 1]) / 255.0f;
+        r[2 * plane + x] = static_cast<float>(src[3 * x + 2]) / 255.0f;
+      }
+    }
+  });
+  return out;
+}
 
 void TrainBatch::to(torch::Device device) {
   auto move = [&](torch::Tensor& t) {

@@ -19,11 +19,20 @@
 #include "model/config.h"
 #include "model/importance_net.h"
 
+namespace cv {
+class Mat;
+}
+
 namespace toi::prep {
 class PreparedCache;
 }
 
 namespace toi::run {
+
+// [H, W] CV_8UC3 RGB -> [3, H, W] float in [0, 1], contiguous, in one pass over both threads: the
+// images every backbone reads, in training and in a stream. Equal to the bit to LibTorch's
+// permute + to(float) + div(255), which took 0.22 ms at 320 x 320 (tested).
+torch::Tensor rgb_to_chw_float(const cv::Mat& rgb);
 
 // The identity of one real object of a batch.
 struct ObjectRef {

@@ -3,10 +3,28 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/core.hpp>
+
 #include "core/error.h"
 
 namespace toi::run {
 namespace {
+
+// The one-pass conversion equals LibTorch's permute + to(float) + div(255) to the bit, on a frame
+// that is not square and on a region of a larger image (rows not continuous).
+TEST(RgbToChwFloat, EqualsLibTorchsConversionToTheBit) {
+  cv::Mat big(40, 70, CV_8UC3);
+  cv::randu(big, 0, 256);
+  for (const cv::Mat& rgb : {big, big(cv::Rect(5, 3, 33, 21))}) {
+    const cv::Mat dense = rgb.clone();
+    const torch::Tensor theirs =
+        torch::from_blob(dense.data, {dense.rows, dense.cols, 3}, torch::kUInt8).permute({2, 0, 1}).to(torch::kFloat).div_(255.0f);
+    const torch::Tensor ours = rgb_to_chw_float(rgb);
+    EXPECT_TRUE(ours.is_contiguous());
+    EXPECT_TRUE(torch::equal(ours, theirs)) << rgb.cols << "x" << rgb.rows;
+  }
+  EXPECT_THROW(rgb_to_chw_float(cv::Mat(4, 4, CV_8UC1)), Error);
+}
 
 data::Drive drive(const std::string& id, int width, int height) {
   data::Drive d;

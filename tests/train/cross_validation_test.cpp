@@ -32,7 +32,7 @@ std::vector<data::Drive> counted_drives(const std::vector<std::pair<int, int>>& 
   std::vector<data::Drive> drives;
   for (size_t d = 0; d < counts.size(); ++d) {
     data::Drive drive;
-    char id[8];
+    char id[24];  // room for any size_t: GCC warns of truncation otherwise
     std::snprintf(id, sizeof id, "%04zu", d + 1);
     drive.id = id;
     int frame = 0;
@@ -292,7 +292,9 @@ TEST(BaselineConfigs, EveryOneTrainsAndEvaluates) {
     const auto scored = evaluate_run(c, eval);
     EXPECT_EQ(scored.evaluation.overall.objects, 8 * 3) << entry.path();
     EXPECT_NEAR(scored.evaluation.overall.ap, r.history.back().test.ap, 1e-9) << entry.path();
-    if (!network) EXPECT_GT(scored.evaluation.overall.ap, 0.99) << entry.path();
+    if (!network) {
+      EXPECT_GT(scored.evaluation.overall.ap, 0.99) << entry.path();
+    }
   }
   EXPECT_EQ(seen, 8 + 5);
 }

@@ -50,7 +50,7 @@ class Ensemble : public ::testing::Test {
     return evaluate_run(config, e).objects;
   }
   test::TempDir tmp_;
-  TrainHooks hooks_{false};
+  TrainHooks hooks_{false, true, {}};
 };
 
 TEST_F(Ensemble, MembersAreResolvedAgainstTheFileThatNamesThem) {
