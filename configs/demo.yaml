@@ -14,19 +14,20 @@ model:
 # false positives score below track.new_track_score, a birth is reported at once (min_hits 1:
 # MOTA 75.4 and important-object recall 95.4 % on the training drives 0001-0010, against 69.3 and
 # 81.2 % with the then default 4, which was chosen on MOT15's public detections; docs/tracking.md).
-# The rest keeps the tracker the demo's figures were measured with (before the MOT15 LOSO
-# defaults): births from score 0.4, 3 s lost (30 frames at 10 fps), the detection's box, no
-# OC-SORT direction term, every match reported (no report threshold: the simulated detector's
-# scores say nothing of a box's quality, docs/tracking.md), ByteTrack's Kalman noise per frame.
-# With the LOSO defaults and min_hits 1 the test drives 0011-0012 give
-# MOTA 71.3 / recall 87.3 % against 75.2 / 96.0 % with these.
+# The rest: births from score 0.4, 3 s lost (30 frames at 10 fps), no OC-SORT direction term,
+# every match reported (no report threshold: the simulated detector's scores say nothing of a
+# box's quality, docs/tracking.md), the Kalman noise per frame. The box reported is the filtered
+# one with the looser aspect noise 0.1 (toi's defaults), not the detection: chosen on the training
+# drives 0001-0010 by the AP of the demo run's scores from detections against from the true boxes
+# (79.6 against 79.0, ratio 0.873 against 0.867; 7 of 10 drives better, mean +0.9 AP a drive).
+# On the held-out 0011-0012 that is 76.5 against 76.1 (0.902 and 0.896 of the true boxes' 84.8).
 track:
   min_hits: 1
   new_track_score: 0.4
   max_lost_s: 3.0
-  report_box: "detection"
+  report_box: "filtered"
   oc_direction_weight: 0.0
   report_score: 0.0
   report_quantile: 0.0
-  aspect_noise: 0.01
+  aspect_noise: 0.1
   noise_fps: 0.0
