@@ -138,8 +138,8 @@ StreamedDrive stream_frames(StreamingEstimator& estimator, const SyntheticStream
     for (const auto& b : in.objects) d.drive.rows.push_back({f, b.track_id, b.box, 0});
     d.drive.yaw_rate_deg_s.push_back(0.0);
     d.drive.num_frames = f + 1;
-    d.v_images.push_back(image_tensor(estimator.last_frame_image()));
-    d.m_images.push_back(image_tensor(estimator.last_flow_image()));
+    d.v_images.push_back(run::rgb_to_chw_float(estimator.last_frame_image()));
+    d.m_images.push_back(run::rgb_to_chw_float(estimator.last_flow_image()));
     while (static_cast<int>(d.v_images.size()) > clip_length) d.v_images.pop_front(), d.m_images.pop_front();
     if (f >= clip_length + options.warmup) {
       d.total_ms.push_back(estimator.last_times().total_ms);
@@ -180,7 +180,7 @@ model::ModelOutput clip_from_scratch(model::ImportanceNet& net, const StreamedDr
   set_batch_lanes(batch, estimator.last_lanes());
   batch.frames = torch::stack(std::vector<torch::Tensor>(d.v_images.begin(), d.v_images.end())).unsqueeze(0);
   batch.flows = torch::stack(std::vector<torch::Tensor>(d.m_images.begin(), d.m_images.end())).unsqueeze(0);
-  if (estimator.needs_semantic()) batch.semantic = image_tensor(d.semantic).unsqueeze(0);
+  if (estimator.needs_semantic()) batch.semantic = run::rgb_to_chw_float(d.semantic).unsqueeze(0);
   torch::NoGradGuard no_grad;
   model::ModelOutput out;
   for (int i = 0; i < options.warmup + options.clip_repetitions; ++i) {
@@ -270,9 +270,9 @@ void install_int8_from_stream(model::ImportanceNet& net, const PrecisionRun& run
     in.objects = stream.boxes(f);
     in.semantic = stream.semantic(f);
     estimator.push(in);
-    images[model::BackboneKind::kFrame].push_back(image_tensor(estimator.last_frame_image()));
-    images[model::BackboneKind::kFlow].push_back(image_tensor(estimator.last_flow_image()));
-    images[model::BackboneKind::kSemantic].push_back(image_tensor(in.semantic));
+    images[model::BackboneKind::kFrame].push_back(run::rgb_to_chw_float(estimator.last_frame_image()));
+    images[model::BackboneKind::kFlow].push_back(run::rgb_to_chw_float(estimator.last_flow_image()));
+    images[model::BackboneKind::kSemantic].push_back(run::rgb_to_chw_float(in.semantic));
   }
   std::map<model::BackboneKind, model::BackboneRanges> ranges;
   for (auto& [kind, list] : images)

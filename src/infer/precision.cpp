@@ -40,16 +40,17 @@ std::string auto_heads(const model::ModelConfig& m, std::string& reason) {
 std::string auto_backbones(const model::ModelConfig& m, bool backbones, const std::string& run_dir,
                            std::string& reason) {
   const bool native_bf16 = model::cpu_has_native_bf16();
+  const bool bf16_pays = native_bf16 && m.backbone_width >= kReducedMinWidth;
   if (!backbones) {  // model.precision still sets the precision of an LSTM over the box features
     reason = "no backbones";
-    return native_bf16 && m.backbone_width >= kReducedMinWidth ? "bf16" : "fp32";
+    return bf16_pays ? "bf16" : "fp32";
   }
   if (!run_dir.empty() && file_exists(run::calibration_path(run_dir))) {
     reason = std::string("int8 backbones (RUN is calibrated, ") +
              (model::int8_full_range() ? "8-bit activations" : "7-bit activations: no VNNI") + ")";
     return "int8";
   }
-  if (native_bf16 && m.backbone_width >= kReducedMinWidth) {
+  if (bf16_pays) {
     reason = "bf16 backbones (native bf16 on this CPU; no RUN/int8_calibration.json)";
     return "bf16";
   }

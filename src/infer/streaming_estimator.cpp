@@ -35,11 +35,6 @@ int intention_of(double yaw_rate_deg_s, double beta) {
 
 }  // namespace
 
-torch::Tensor image_tensor(const cv::Mat& rgb) {
-  if (rgb.empty() || rgb.type() != CV_8UC3) throw Error("image_tensor: expected a CV_8UC3 RGB image");
-  return run::rgb_to_chw_float(rgb);
-}
-
 void set_batch_lanes(model::ClipBatch& batch, const prep::FrameLanes& lanes) {
   batch.lanes = torch::from_blob(const_cast<float*>(lanes.points.data()), {1, prep::kMaxLanes, prep::kLaneRows, 2})
                     .clone();
@@ -298,21 +293,21 @@ StreamingEstimator::Slot StreamingEstimator::backbone_slot(const StreamFrame& in
   if (!backbones_) return slot;
   const int S = prep_.input_size;
   auto t0 = Clock::now();
-  auto v = image_tensor(last_v_).unsqueeze(0);  // [1, 3, S, S]
+  auto v = run::rgb_to_chw_float(last_v_).unsqueeze(0);  // [1, 3, S, S]
   times_.resize_ms += ms_since(t0);
   t0 = Clock::now();
   slot.frame_map = net_->backbone_maps(model::BackboneKind::kFrame, v)[0];  // [C, h, w]
   times_.frame_backbone_ms = ms_since(t0);
   if (flow_stream_) {
     t0 = Clock::now();
-    slot.flow_map = net_->backbone_maps(model::BackboneKind::kFlow, image_tensor(last_m_).unsqueeze(0))[0];
+    slot.flow_map = net_->backbone_maps(model::BackboneKind::kFlow, run::rgb_to_chw_float(last_m_).unsqueeze(0))[0];
     times_.flow_backbone_ms = ms_since(t0);
   }
   if (needs_semantic_ && !in.objects.empty()) {
     if (in.semantic.rows != S || in.semantic.cols != S || in.semantic.type() != CV_8UC3)
       throw Error("StreamingEstimator::push: the semantic image must be [S, S] CV_8UC3 RGB");
     t0 = Clock::now();
-    semantic_map_ = net_->backbone_maps(model::BackboneKind::kSemantic, image_tensor(in.semantic).unsqueeze(0))[0];
+    semantic_map_ = net_->backbone_maps(model::BackboneKind::kSemantic, run::rgb_to_chw_float(in.semantic).unsqueeze(0))[0];
     times_.semantic_backbone_ms = ms_since(t0);
   }
   return slot;

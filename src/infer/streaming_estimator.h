@@ -175,8 +175,6 @@ class StreamingEstimator {
   model::ImportanceNetImpl::HeadParts parts_;  // the last heads() pass's, for the guidance passes
 };
 
-// [S, S] CV_8UC3 RGB -> [3, S, S] float in [0, 1] (train's image conversion).
-torch::Tensor image_tensor(const cv::Mat& rgb);
 
 // Sets batch.lanes [1, 4, 10, 2] and batch.lane_valid [1, 4] from L (the cache's layout, which
 // train's batch builder copies the same way).

@@ -115,11 +115,11 @@ TEST_P(StreamingEqualsClip, OverAWholeDrive) {
     in.semantic = semantic_image(f, in.objects, S);
     const FrameResult r = stream.push(in);
 
-    v_images.push_back(image_tensor(prep::resize_frame(in.rgb, S)));
+    v_images.push_back(run::rgb_to_chw_float(prep::resize_frame(in.rgb, S)));
     const cv::Mat flow_ref = reference_flow.compute_image(f == 0 ? prep::resize_frame(in.rgb, S) : prep::resize_frame(test::drive_frame(f - 1, boxes.at(f - 1)), S),
                                                    prep::resize_frame(in.rgb, S));
-    m_images.push_back(image_tensor(f == 0 ? cv::Mat(S, S, CV_8UC3, cv::Scalar(0, 0, 0)) : flow_ref));
-    ASSERT_TRUE(torch::equal(m_images.back(), image_tensor(stream.last_flow_image()))) << "flow of frame " << f;
+    m_images.push_back(run::rgb_to_chw_float(f == 0 ? cv::Mat(S, S, CV_8UC3, cv::Scalar(0, 0, 0)) : flow_ref));
+    ASSERT_TRUE(torch::equal(m_images.back(), run::rgb_to_chw_float(stream.last_flow_image()))) << "flow of frame " << f;
     EXPECT_EQ(r.frame, f);
     if (in.objects.empty()) {
       EXPECT_TRUE(r.objects.empty());
@@ -143,7 +143,7 @@ TEST_P(StreamingEqualsClip, OverAWholeDrive) {
     }
     batch.frames = torch::stack(v).unsqueeze(0);
     batch.flows = torch::stack(m).unsqueeze(0);
-    batch.semantic = image_tensor(in.semantic).unsqueeze(0);
+    batch.semantic = run::rgb_to_chw_float(in.semantic).unsqueeze(0);
     model::ModelOutput out;
     {
       torch::NoGradGuard no_grad;

@@ -3,7 +3,7 @@
 // seqinfo.ini, as `toi track` reads it), scored by the MOTChallenge metrics (eval/mot_metrics.h)
 // against the MOT15 ground truth. The default track.* values (chosen by leave-one-sequence-out,
 // scripts/track_select.sh) must beat SORT's own output on the same detections in MOTA and IDF1
-// wherever docs/tracking.md says they do.
+// on every sequence, as docs/tracking.md says they do.
 #include <gtest/gtest.h>
 
 #include "core/text.h"
@@ -37,36 +37,28 @@ Scores score_sequence(const std::string& name) {
           eval::evaluate_mot_sequence(name + " (SORT)", gt, sort)};
 }
 
-// A sequence and what the defaults achieve on it against SORT (docs/tracking.md, final defaults).
+// A sequence: its folder name and its test name.
 struct Sequence {
   const char* name;
   const char* test_name;
-  bool beats_mota, beats_idf1;
 };
 
 class RealDataTracker : public testing::TestWithParam<Sequence> {};
 
-TEST_P(RealDataTracker, DefaultsBeatSortWhereDocumented) {
+TEST_P(RealDataTracker, DefaultsBeatSortInMotaAndIdf1) {
   TOI_REQUIRE_SHARED_DATA();
   const Sequence q = GetParam();
   const Scores s = score_sequence(q.name);
   std::printf("toi track:\n%sSORT:\n%s", eval::mot_table({s.ours}).c_str(), eval::mot_table({s.sort}).c_str());
-  if (q.beats_mota) {
-    EXPECT_GT(s.ours.mota, s.sort.mota);
-  }
-  if (q.beats_idf1) {
-    EXPECT_GT(s.ours.idf1, s.sort.idf1);
-  }
+  EXPECT_GT(s.ours.mota, s.sort.mota);
+  EXPECT_GT(s.ours.idf1, s.sort.idf1);
 }
 
 // What holds (docs/tracking.md, final defaults): both metrics above SORT's on all six.
 INSTANTIATE_TEST_SUITE_P(Mot15, RealDataTracker,
-                         testing::Values(Sequence{"KITTI-17", "Kitti17", true, true},
-                                         Sequence{"ETH-Sunnyday", "EthSunnyday", true, true},
-                                         Sequence{"ETH-Bahnhof", "EthBahnhof", true, true},
-                                         Sequence{"PETS09-S2L1", "Pets09S2L1", true, true},
-                                         Sequence{"ADL-Rundle-6", "AdlRundle6", true, true},
-                                         Sequence{"Venice-2", "Venice2", true, true}),
+                         testing::Values(Sequence{"KITTI-17", "Kitti17"}, Sequence{"ETH-Sunnyday", "EthSunnyday"},
+                                         Sequence{"ETH-Bahnhof", "EthBahnhof"}, Sequence{"PETS09-S2L1", "Pets09S2L1"},
+                                         Sequence{"ADL-Rundle-6", "AdlRundle6"}, Sequence{"Venice-2", "Venice2"}),
                          [](const auto& info) { return std::string(info.param.test_name); });
 
 // The overall row (counts summed over the six, as the devkit's): MOTA and IDF1 above SORT's
