@@ -266,21 +266,30 @@ void StreamingEstimator::validate(const StreamFrame& in, int frame) {
 const prep::FrameLanes& StreamingEstimator::frame_inputs(const StreamFrame& in) {
   const int S = prep_.input_size;
   auto t0 = Clock::now();
-  last_v_ = prep::resize_frame(in.rgb, S);  // [S, S] RGB
+  last_v_ = prep::resize_frame(in.rgb, S);  // [S, S] RGB; the flow estimator reads it as it is
   times_.resize_ms = ms_since(t0);
-  t0 = Clock::now();
-  if (!in.flow.empty()) {
-    if (in.flow.rows != S || in.flow.cols != S || in.flow.type() != CV_8UC3)
-      throw Error("StreamingEstimator::push: the given flow image must be [S, S] CV_8UC3 RGB");
-    last_m_ = in.flow;
-    flow_->push(in.rgb);  // keep the estimator's previous frame in step
-  } else {
-    last_m_ = flow_->push(in.rgb);
+  if (!in.flow.empty() && (in.flow.rows != S || in.flow.cols != S || in.flow.type() != CV_8UC3))
+    throw Error("StreamingEstimator::push: the given flow image must be [S, S] CV_8UC3 RGB");
+  // M and L side by side, one thread each: both are mostly single-threaded OpenCV work (at paper
+  // size on KITTI frames 4-6 ms and 2-5 ms). Each stage's time is its own thread's.
+  const bool detect_lanes = !in.lanes;
+  at::parallel_for(0, detect_lanes ? 2 : 1, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t job = begin; job < end; ++job) {
+      const auto start = Clock::now();
+      if (job == 0) {
+        cv::Mat flow = flow_->push(last_v_);  // keeps the estimator's previous frame in step
+        last_m_ = in.flow.empty() ? flow : in.flow;
+        times_.flow_ms = ms_since(start);
+      } else {
+        last_lanes_ = lanes_->detect(in.rgb);
+        times_.lanes_ms = ms_since(start);
+      }
+    }
+  });
+  if (!detect_lanes) {
+    last_lanes_ = *in.lanes;
+    times_.lanes_ms = 0;
   }
-  times_.flow_ms = ms_since(t0);
-  t0 = Clock::now();
-  last_lanes_ = in.lanes ? *in.lanes : lanes_->detect(in.rgb);
-  times_.lanes_ms = in.lanes ? 0 : ms_since(t0);
   return last_lanes_;
 }
 
