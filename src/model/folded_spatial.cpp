@@ -1,5 +1,8 @@
 #include "model/folded_spatial.h"
 
+#include <ATen/Parallel.h>
+
+#include <algorithm>
 #include <cmath>
 
 #include "model/fp32_ops.h"
@@ -18,6 +21,32 @@ double query_scaling(const torch::nn::MultiheadAttention& a) {
 // of E contiguous values move; the OIE's own (channel, cell) order would transpose every object).
 torch::Tensor cell_major(const torch::Tensor& x) { return x.transpose(0, 1).reshape({x.size(1), -1}); }
 
+// frame, flow: [V, C, R, R] -> [R*R, V, 2C] contiguous (frame's channels, then flow's): the cat and
+// the permute that the spatial MHSA's rows need, in one blocked pass (LibTorch's strided copy of
+// the permuted cat took 0.5 ms at paper size).
+torch::Tensor cells_first(const torch::Tensor& frame, const torch::Tensor& flow) {
+  if (frame.scalar_type() != torch::kFloat || flow.scalar_type() != torch::kFloat)
+    return torch::cat({frame, flow}, 1).flatten(2).permute({2, 0, 1}).contiguous();
+  const torch::Tensor a = frame.contiguous(), b = flow.contiguous();
+  const int64_t v = a.size(0), c = a.size(1), cells = a.size(2) * a.size(3);
+  torch::Tensor out = torch::empty({cells, v, 2 * c});
+  float* dst = out.data_ptr<float>();
+  constexpr int64_t kBlock = 16;  // channels a job moves: 16 source rows stay in L1 across the cells
+  const int64_t blocks = (c + kBlock - 1) / kBlock;
+  at::parallel_for(0, 2 * v * blocks, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t job = begin; job < end; ++job) {
+      const int64_t o = job / (2 * blocks), s = (job / blocks) % 2, c0 = (job % blocks) * kBlock;
+      const int64_t c1 = std::min(c, c0 + kBlock);
+      const float* src = (s == 0 ? a : b).data_ptr<float>() + o * c * cells;
+      for (int64_t r = 0; r < cells; ++r) {
+        float* row = dst + (r * v + o) * 2 * c + s * c;
+        for (int64_t ch = c0; ch < c1; ++ch) row[ch] = src[ch * cells + r];
+      }
+    }
+  });
+  return out;
+}
+
 }  // namespace
 
 torch::Tensor FoldedSpatialPath::product(PackedLinearCache& cache, bool memory_bound, const torch::Tensor& x,
@@ -33,6 +62,10 @@ torch::Tensor FoldedSpatialPath::product(PackedLinearCache& cache, bool memory_b
   shape.back() = w.size(0);
   const torch::Tensor y = cache.linear(x.reshape({-1, x.size(-1)}), w, b, p).view(shape);
   return x.scalar_type() == torch::kFloat ? y : y.to(x.scalar_type());
+}
+
+bool FoldedSpatialPath::bf16_attention() const {
+  return precision_ != LinearPrecision::kFp32 && cpu_has_native_bf16();
 }
 
 void FoldedSpatialPath::refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
@@ -86,9 +119,9 @@ torch::Tensor FoldedSpatialPath::cell_heads(ObjectFeatureExtractorImpl& ofe, Dri
     refold(ofe, disg, oie);
     stamp_ = std::move(stamp);
   }
-  torch::Tensor x = torch::cat({frame_roi_mean, flow_roi_mean}, 1).flatten(2).permute({2, 0, 1});  // [R*R, V, 2C]
+  const torch::Tensor x = cells_first(frame_roi_mean, flow_roi_mean);  // [R*R, V, 2C]
   auto qkv = product(qkv_, false, x, sa->in_proj_weight, sa->in_proj_bias).chunk(3, -1);
-  return attention_heads(sa, qkv[0] * query_scaling(sa), qkv[1], qkv[2]);  // [R*R, V, 2C]
+  return attention_heads(sa, qkv[0] * query_scaling(sa), qkv[1], qkv[2], {}, bf16_attention());  // [R*R, V, 2C]
 }
 
 torch::Tensor FoldedSpatialPath::embedding_from(DriverIntentionSemanticsGuidanceImpl* disg,
@@ -113,7 +146,7 @@ std::vector<torch::Tensor> FoldedSpatialPath::embeddings_from(DriverIntentionSem
   for (const auto& tokens : scene_tokens) {
     const int64_t e = da->options.embed_dim();  // the scene's keys and values, once per clip: 2 x [Lk, B, E]
     const auto kv = product(scene_kv_, false, tokens, da->in_proj_weight.slice(0, e), da->in_proj_bias.slice(0, e)).chunk(2, -1);
-    a_d.push_back(cell_major(attention_heads(da, q, kv[0], kv[1], clip_index)));
+    a_d.push_back(cell_major(attention_heads(da, q, kv[0], kv[1], clip_index, bf16_attention())));
   }
   const int64_t v = a_s.size(1);
   const torch::Tensor guided = product(oie_d_, true, torch::cat(a_d, 0), oie_weight_d_, {});  // [k V, H]: one read of W_d

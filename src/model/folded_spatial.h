@@ -55,11 +55,13 @@ class FoldedSpatialPath {
   //          ranges), the OIE's two products over 2C*R*R inputs, which read 26 M weights each for a
   //          few rows, in bf16 on a native-bf16 CPU, else int8;
   //   kBf16  all five in bf16.
-  // Everything else (attention, softmax, LayerNorm) stays in the dtype it was.
+  // With kInt8 or kBf16 on a CPU with native bf16, the two attentions' products read bf16 too
+  // (fp32 sums and softmax). Everything else (softmax, LayerNorm) stays in the dtype it was.
   void set_precision(LinearPrecision p) { precision_ = p; }
   LinearPrecision precision() const { return precision_; }
 
  private:
+  bool bf16_attention() const;  // the attentions' products in bf16 (see set_precision)
   void refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
               ObjectImportanceEstimationImpl& oie);
 

@@ -40,49 +40,83 @@ bool fused_attention_applies(const torch::nn::MultiheadAttention& attention, con
          k.sizes() == v.sizes() && q.size(0) > 0 && k.size(0) > 0;
 }
 
-// One oneDNN matmul: dst = src x weights, each given as (dims, strides) over the same batch dims.
-void strided_matmul(const float* src, const dnnl::memory::dims& src_dims, const dnnl::memory::dims& src_strides,
-                    const float* weights, const dnnl::memory::dims& w_dims, const dnnl::memory::dims& w_strides, float* dst,
-                    const dnnl::memory::dims& dst_dims, const dnnl::memory::dims& dst_strides) {
+// One oneDNN matmul: dst (fp32) = src x weights (both `type`: f32 or bf16), each given as
+// (dims, strides) over the same batch dims.
+void strided_matmul(dnnl::memory::data_type type, const void* src, const dnnl::memory::dims& src_dims,
+                    const dnnl::memory::dims& src_strides, const void* weights, const dnnl::memory::dims& w_dims,
+                    const dnnl::memory::dims& w_strides, float* dst, const dnnl::memory::dims& dst_dims,
+                    const dnnl::memory::dims& dst_strides) {
   using dnnl::memory;
   dnnl::engine& engine = onednn_engine();
-  const memory::desc sd(src_dims, memory::data_type::f32, src_strides), wd(w_dims, memory::data_type::f32, w_strides),
+  const memory::desc sd(src_dims, type, src_strides), wd(w_dims, type, w_strides),
       dd(dst_dims, memory::data_type::f32, dst_strides);
   const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(sd, wd, dd), engine);  // oneDNN caches the primitive
   dnnl::stream stream(engine);
-  dnnl::matmul(pd).execute(stream, {{DNNL_ARG_SRC, memory(sd, engine, const_cast<float*>(src))},
-                                    {DNNL_ARG_WEIGHTS, memory(wd, engine, const_cast<float*>(weights))},
+  dnnl::matmul(pd).execute(stream, {{DNNL_ARG_SRC, memory(sd, engine, const_cast<void*>(src))},
+                                    {DNNL_ARG_WEIGHTS, memory(wd, engine, const_cast<void*>(weights))},
                                     {DNNL_ARG_DST, memory(dd, engine, dst)}});
   stream.wait();
 }
 
+// q, k, v of the fused path in the products' type: as they are (fp32), or converted to bf16
+// once (each keeps its [L, B, E] shape, contiguous); P = softmax(S) likewise.
+struct AttentionOperands {
+  torch::Tensor q, k, v;
+  dnnl::memory::data_type type;
+  // scores [..., Lk] fp32, contiguous -> P = softmax over Lk in `type` (oneDNN's softmax: about
+  // half LibTorch's time at these sizes, and it writes bf16 without a second pass).
+  torch::Tensor probabilities(const torch::Tensor& scores) const {
+    using dnnl::memory;
+    const int64_t lk = scores.size(-1), rows = scores.numel() / lk;
+    torch::Tensor p = torch::empty(scores.sizes(), type == memory::data_type::bf16 ? torch::kBFloat16 : torch::kFloat);
+    dnnl::engine& engine = onednn_engine();
+    const memory::desc sd({rows, lk}, memory::data_type::f32, memory::format_tag::ab), dd({rows, lk}, type, memory::format_tag::ab);
+    const dnnl::softmax_v2_forward::primitive_desc pd(
+        {dnnl::prop_kind::forward_inference, dnnl::algorithm::softmax_accurate, sd, dd, 1}, engine);
+    dnnl::stream stream(engine);
+    dnnl::softmax_v2_forward(pd).execute(stream, {{DNNL_ARG_SRC, memory(sd, engine, scores.data_ptr())},
+                                                  {DNNL_ARG_DST, memory(dd, engine, p.data_ptr())}});
+    stream.wait();
+    return p;
+  }
+};
+
+AttentionOperands attention_operands(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v, bool bf16) {
+  if (!bf16) return {q, k, v, dnnl::memory::data_type::f32};
+  return {q.to(torch::kBFloat16), k.to(torch::kBFloat16), v.to(torch::kBFloat16), dnnl::memory::data_type::bf16};
+}
+
+const void* at_element(const torch::Tensor& x, int64_t offset) {
+  return static_cast<const char*>(x.data_ptr()) + offset * x.element_size();
+}
+
 // The fast path of attention_heads for objects [o0, o1), as batched products over (object,
 // head): S = Q K^T [.., Lq, Lk], P = softmax(S), O = P V, reading q, k and v in place through
-// strides and writing O into out [Lq, V, E]. own: object o attends to k[:, o] (the spatial
+// strides and writing O into out [Lq, V, E] (fp32). own: object o attends to k[:, o] (the spatial
 // MHSA's cells); else every object of the range to k[:, 0] (one clip's scene).
-void attend(int64_t heads, const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v, bool own, int64_t o0,
-            int64_t o1, torch::Tensor& out) {
+void attend(int64_t heads, const AttentionOperands& x, bool own, int64_t o0, int64_t o1, torch::Tensor& out) {
+  const torch::Tensor &q = x.q, &k = x.k, &v = x.v;
   const int64_t lq = q.size(0), n = o1 - o0, e = q.size(2), lk = k.size(0), hd = e / heads, total = out.size(1);
-  const float* qp = q.data_ptr<float>() + o0 * q.stride(1);
-  const float* kp = k.data_ptr<float>() + (own ? o0 * k.stride(1) : 0);
-  const float* vp = v.data_ptr<float>() + (own ? o0 * v.stride(1) : 0);
+  const void* qp = at_element(q, o0 * q.stride(1));
+  const void* kp = at_element(k, own ? o0 * k.stride(1) : 0);
+  const void* vp = at_element(v, own ? o0 * v.stride(1) : 0);
   // A batch dimension of one object (own false) still needs a plain stride: oneDNN takes 0 for a
   // reference kernel hundreds of times slower.
   const int64_t ks = own ? k.stride(1) : heads * hd * lk, vs = own ? v.stride(1) : heads * hd * lk;
   torch::Tensor scores = torch::empty({n, heads, lq, lk});
-  strided_matmul(qp, {n, heads, lq, hd}, {q.stride(1), hd, q.stride(0), 1}, kp, {n, heads, hd, lk},
+  strided_matmul(x.type, qp, {n, heads, lq, hd}, {q.stride(1), hd, q.stride(0), 1}, kp, {n, heads, hd, lk},
                  {ks, hd, 1, k.stride(0)}, scores.data_ptr<float>(), {n, heads, lq, lk}, {heads * lq * lk, lq * lk, lk, 1});
-  const torch::Tensor p = torch::softmax(scores, -1);
-  strided_matmul(p.data_ptr<float>(), {n, heads, lq, lk}, {heads * lq * lk, lq * lk, lk, 1}, vp, {n, heads, lk, hd},
+  const torch::Tensor p = x.probabilities(scores);
+  strided_matmul(x.type, p.data_ptr(), {n, heads, lq, lk}, {heads * lq * lk, lq * lk, lk, 1}, vp, {n, heads, lk, hd},
                  {vs, hd, v.stride(0), 1}, out.data_ptr<float>() + o0 * e, {n, heads, lq, hd}, {e, hd, total * e, 1});
 }
 
-torch::Tensor fused_attention_heads(int64_t heads, const torch::Tensor& q, const torch::Tensor& k,
-                                    const torch::Tensor& v, const torch::Tensor& kv_index) {
+torch::Tensor fused_attention_heads(int64_t heads, const AttentionOperands& x, const torch::Tensor& kv_index) {
+  const torch::Tensor &q = x.q, &k = x.k, &v = x.v;
   const int64_t lq = q.size(0), n = q.size(1), e = q.size(2);
-  torch::Tensor out = torch::empty({lq, n, e}, q.options());
+  torch::Tensor out = torch::empty({lq, n, e});
   if (!kv_index.defined()) {
-    attend(heads, q, k, v, true, 0, n, out);
+    attend(heads, x, true, 0, n, out);
     return out;
   }
   const torch::Tensor idx = kv_index.to(torch::kLong).contiguous();
@@ -90,27 +124,28 @@ torch::Tensor fused_attention_heads(int64_t heads, const torch::Tensor& q, const
   if (std::all_of(source, source + n, [&](int64_t b) { return b == source[0]; }) && q.stride(0) == n * q.stride(1)) {
     // One key set for all (a single clip): the (cell, object) rows of q are one strided matrix.
     const int64_t hd = e / heads, lk = k.size(0), rows = lq * n;
-    const float* kp = k.data_ptr<float>() + source[0] * k.stride(1);
-    const float* vp = v.data_ptr<float>() + source[0] * v.stride(1);
+    const void* kp = at_element(k, source[0] * k.stride(1));
+    const void* vp = at_element(v, source[0] * v.stride(1));
     torch::Tensor scores = torch::empty({heads, rows, lk});
-    strided_matmul(q.data_ptr<float>(), {heads, rows, hd}, {hd, q.stride(1), 1}, kp, {heads, hd, lk}, {hd, 1, k.stride(0)},
-                   scores.data_ptr<float>(), {heads, rows, lk}, {rows * lk, lk, 1});
-    const torch::Tensor p = torch::softmax(scores, -1);
-    strided_matmul(p.data_ptr<float>(), {heads, rows, lk}, {rows * lk, lk, 1}, vp, {heads, lk, hd}, {hd, v.stride(0), 1},
-                   out.data_ptr<float>(), {heads, rows, hd}, {hd, e, 1});
+    strided_matmul(x.type, q.data_ptr(), {heads, rows, hd}, {hd, q.stride(1), 1}, kp, {heads, hd, lk},
+                   {hd, 1, k.stride(0)}, scores.data_ptr<float>(), {heads, rows, lk}, {rows * lk, lk, 1});
+    const torch::Tensor p = x.probabilities(scores);
+    strided_matmul(x.type, p.data_ptr(), {heads, rows, lk}, {rows * lk, lk, 1}, vp, {heads, lk, hd},
+                   {hd, v.stride(0), 1}, out.data_ptr<float>(), {heads, rows, hd}, {hd, e, 1});
     return out;
   }
   for (int64_t o = 0; o < n; ++o)
-    attend(heads, q, k.narrow(1, source[o], 1), v.narrow(1, source[o], 1), false, o, o + 1, out);
+    attend(heads, {q, k.narrow(1, source[o], 1), v.narrow(1, source[o], 1), x.type}, false, o, o + 1, out);
   return out;
 }
 
 }  // namespace
 
 torch::Tensor attention_heads(torch::nn::MultiheadAttention attention, const torch::Tensor& q, const torch::Tensor& k,
-                              const torch::Tensor& v, const torch::Tensor& kv_index) {
+                              const torch::Tensor& v, const torch::Tensor& kv_index, bool bf16) {
   namespace F = torch::nn::functional;
-  if (fused_attention_applies(attention, q, k, v)) return fused_attention_heads(attention->options.num_heads(), q, k, v, kv_index);
+  if (fused_attention_applies(attention, q, k, v))
+    return fused_attention_heads(attention->options.num_heads(), attention_operands(q, k, v, bf16), kv_index);
   if (kv_index.defined()) return attention_heads(attention, q, k.index_select(1, kv_index), v.index_select(1, kv_index));
   const int64_t e = q.size(2), heads = attention->options.num_heads(), head_dim = e / heads;
   const int64_t lq = q.size(0), n = q.size(1);

@@ -44,12 +44,14 @@ TORCH_MODULE(DriverIntentionSemanticsGuidance);
 // q [Lq, V, E] already scaled by 1 / sqrt(E / heads), k / v [Lk, B, E] -> [Lq, V, E] (the heads'
 // outputs concatenated); object o attends to the keys of kv_index[o] ([V] int64; undefined: B == V
 // and o attends to its own); dropout as the module's options and mode say.
-// fp32 inference on the oneDNN backend (no grad, no dropout, unit stride in E) runs each
-// (object, head) pair as two single-threaded products and a softmax, the pairs split over the
-// threads, reading q, k and v where they lie (no per-head copies, no gathered keys); equal to
-// the operations of LibTorch's MultiheadAttention up to float summation order (test).
+// fp32 inference on the oneDNN backend (no grad, no dropout, unit stride in E) runs as two oneDNN
+// matmuls batched over (object, head) and a softmax, reading q, k and v where they lie through
+// strides (no per-head copies, no gathered keys); equal to
+// the operations of LibTorch's MultiheadAttention up to float summation order (test). bf16 (that
+// path only): the two products read q, k, v and P in bf16 (fp32 sums, softmax and output), for
+// the reduced-precision heads on a CPU with native bf16.
 torch::Tensor attention_heads(torch::nn::MultiheadAttention attention, const torch::Tensor& q, const torch::Tensor& k,
-                              const torch::Tensor& v, const torch::Tensor& kv_index = {});
+                              const torch::Tensor& v, const torch::Tensor& kv_index = {}, bool bf16 = false);
 // The scene's keys and values, projected once per clip: kv [Lk, B, E] -> 2 x [Lk, B, E] (views).
 std::vector<torch::Tensor> scene_keys_values(torch::nn::MultiheadAttention attention, const torch::Tensor& kv);
 

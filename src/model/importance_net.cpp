@@ -482,6 +482,15 @@ std::vector<ModelOutput> ImportanceNetImpl::heads_without(const HeadInputs& in, 
 
 ModelOutput ImportanceNetImpl::forward(const ClipBatch& batch) { return heads(prepare(batch)); }
 
+void ImportanceNetImpl::set_heads_precision(LinearPrecision p) {
+  folded_->set_precision(p);
+  const LinearPrecision recurrence =
+      p != LinearPrecision::kFp32 && cpu_has_native_bf16() ? LinearPrecision::kBf16 : LinearPrecision::kFp32;
+  if (!ofe_) return;
+  for (Lstm lstm : {ofe_->frame_lstm(), ofe_->flow_lstm()})
+    if (lstm) lstm->set_recurrent_precision(recurrence);
+}
+
 bool ImportanceNetImpl::folds_spatial() const {
   return config_.fold_heads && spatial_ && !baseline_ && !is_training() && !torch::GradMode::is_enabled();
 }

@@ -151,8 +151,10 @@ class ImportanceNetImpl : public torch::nn::Module {
 
   // ---- heads' large products (infer.heads_precision int8; model/folded_spatial.h) ------------
   // The precision of the folded spatial path's products at inference (model.fold_heads, eval
-  // mode, no grad): kFp32 by default, kInt8 or kBf16 for speed. The rest of heads() is unchanged.
-  void set_heads_precision(LinearPrecision p) { folded_->set_precision(p); }
+  // mode, no grad): kFp32 by default, kInt8 or kBf16 for speed. With either, on a CPU with native
+  // bf16, the temporal LSTMs' recurrences run their products in bf16 too (Lstm
+  // set_recurrent_precision). The rest of heads() is unchanged.
+  void set_heads_precision(LinearPrecision p);
   LinearPrecision heads_precision() const { return folded_->precision(); }
 
   // ---- introspection -------------------------------------------------------------------------

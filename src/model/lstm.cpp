@@ -76,19 +76,23 @@ torch::Tensor LstmImpl::forward_projected(const torch::Tensor& projection) {
 
 torch::Tensor LstmImpl::forward_fused(const torch::Tensor& projection) {
   const int64_t m = projection.size(0), steps = projection.size(1);
-  if (w_hh_packed_.size() != static_cast<size_t>(layers_)) w_hh_packed_.resize(static_cast<size_t>(layers_));
+  const auto layers = static_cast<size_t>(layers_);
+  if (w_hh_packed_.size() != layers) w_hh_packed_.resize(layers);
+  if (w_ih_packed_.size() != layers) w_ih_packed_.resize(layers);
   torch::Tensor input = projection.contiguous();  // [M, T, 4H] input part of the gates
   torch::Tensor h;
-  for (int64_t k = 0; k < layers_; ++k) {
+  for (size_t k = 0; k < layers; ++k) {
     h = torch::zeros({m, hidden_});
     torch::Tensor c = torch::zeros({m, hidden_});
-    torch::Tensor outputs = k + 1 < layers_ ? torch::empty({m, steps, hidden_}) : torch::Tensor();
+    torch::Tensor outputs = k + 1 < layers ? torch::empty({m, steps, hidden_}) : torch::Tensor();
     for (int64_t t = 0; t < steps; ++t) {
-      torch::Tensor gates = w_hh_packed_[static_cast<size_t>(k)].linear(h, w_hh_[k], b_hh_[k]).add_(input.select(1, t));
+      torch::Tensor gates = w_hh_packed_[k].linear(h, w_hh_[k], b_hh_[k], recurrent_).add_(input.select(1, t));
       lstm_cell_step(gates, hidden_, c, h);
       if (outputs.defined()) outputs.select(1, t).copy_(h);
     }
-    if (outputs.defined()) input = torch::nn::functional::linear(outputs, w_ih_[k + 1], b_ih_[k + 1]).contiguous();
+    if (outputs.defined())  // [M, T, H] -> [M, T, 4H]
+      input = w_ih_packed_[k + 1].linear(outputs.view({m * steps, hidden_}), w_ih_[k + 1], b_ih_[k + 1], recurrent_)
+                  .view({m, steps, -1});
   }
   return h;
 }

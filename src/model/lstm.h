@@ -24,6 +24,11 @@ class LstmImpl : public torch::nn::Module {
   // last step [M, H] (zero initial state). fp32 inference on the oneDNN backend runs each step
   // as one packed product and one fused cell loop (forward_fused); otherwise LibTorch's ops.
   torch::Tensor forward_projected(const torch::Tensor& projection);
+  // The precision of forward_fused's products (the recurrent W_hh h and the upper layers' input
+  // projections): kFp32 (the default) or kBf16 (a CPU with native bf16; gates, cell state and
+  // sums stay fp32). At M = 10 a step's product takes 15 us in bf16 against 48 in fp32.
+  void set_recurrent_precision(LinearPrecision p) { recurrent_ = p; }
+  LinearPrecision recurrent_precision() const { return recurrent_; }
   // x: [M, T, in] -> [M, H]; == forward_projected(input_projection(x)).
   torch::Tensor forward(const torch::Tensor& x);
 
@@ -38,6 +43,8 @@ class LstmImpl : public torch::nn::Module {
 
   PackedLinearCache w_ih0_packed_;               // inference
   std::vector<PackedLinearCache> w_hh_packed_;  // per layer, fused inference steps
+  std::vector<PackedLinearCache> w_ih_packed_;  // per layer (from the second), fused inference
+  LinearPrecision recurrent_ = LinearPrecision::kFp32;
 };
 TORCH_MODULE(Lstm);
 

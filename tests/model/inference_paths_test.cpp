@@ -45,6 +45,27 @@ TEST(FusedAttention, EqualsTheOperationsForOwnAndSharedKeys) {
   }
 }
 
+// bf16 products (a CPU with native bf16): near the fp32 path, not equal to it; P's softmax and
+// the sums stay fp32, so each output is a convex mix of bf16-rounded values.
+TEST(FusedAttention, Bf16ProductsStayCloseToFp32) {
+  if (!cpu_has_native_bf16()) GTEST_SKIP() << "no native bf16 on this CPU";
+  set_gemm_backend(GemmBackend::kOneDnn);
+  torch::manual_seed(24);
+  torch::nn::MultiheadAttention a(torch::nn::MultiheadAttentionOptions(32, 4));
+  a->eval();
+  torch::NoGradGuard no_grad;
+  const auto qkv = torch::randn({9, 5, 96}).chunk(3, -1);
+  const torch::Tensor fp32 = attention_heads(a, qkv[0], qkv[1], qkv[2]);
+  const torch::Tensor bf16 = attention_heads(a, qkv[0], qkv[1], qkv[2], {}, /*bf16=*/true);
+  EXPECT_EQ(bf16.scalar_type(), torch::kFloat);
+  EXPECT_LT(max_diff(bf16, fp32), 0.05);
+  EXPECT_GT(max_diff(bf16, fp32), 0.0) << "the bf16 products ran";
+  const torch::Tensor q = torch::randn({9, 5, 32});
+  const auto kv = torch::randn({7, 3, 64}).chunk(2, -1);
+  for (const torch::Tensor& index : {torch::tensor({0, 0, 1, 2, 2}, torch::kLong), torch::zeros({5}, torch::kLong)})
+    EXPECT_LT(max_diff(attention_heads(a, q, kv[0], kv[1], index, true), attention_heads(a, q, kv[0], kv[1], index)), 0.05);
+}
+
 TEST(FusedLstm, EqualsTheOperationsAndRunsBothStreamsAlike) {
   set_gemm_backend(GemmBackend::kOneDnn);
   torch::manual_seed(22);
@@ -56,6 +77,14 @@ TEST(FusedLstm, EqualsTheOperationsAndRunsBothStreamsAlike) {
     ops = lstm->forward_projected(projection).detach();
   }
   torch::NoGradGuard no_grad;
+  EXPECT_LT(max_diff(lstm->forward_projected(projection), ops), 1e-5);
+  if (!cpu_has_native_bf16()) return;
+  // bf16 recurrent products (the reduced-precision heads): near, not equal; fp32 again after.
+  lstm->set_recurrent_precision(LinearPrecision::kBf16);
+  const torch::Tensor bf16 = lstm->forward_projected(projection);
+  EXPECT_LT(max_diff(bf16, ops), 0.02);
+  EXPECT_GT(max_diff(bf16, ops), 0.0) << "the bf16 products ran";
+  lstm->set_recurrent_precision(LinearPrecision::kFp32);
   EXPECT_LT(max_diff(lstm->forward_projected(projection), ops), 1e-5);
 }
 
@@ -79,6 +108,9 @@ TEST(FoldedSpatialPath, Int8AndBf16ProductsStayCloseToFp32) {
     {
       HeadsPrecisionScope scope(*net, p);
       EXPECT_EQ(net->heads_precision(), p);
+      const LinearPrecision recurrence = cpu_has_native_bf16() ? LinearPrecision::kBf16 : LinearPrecision::kFp32;
+      for (const std::string lstm : {"frame_lstm", "flow_lstm"})
+        EXPECT_EQ(net->named_modules()["ofe." + lstm]->as<LstmImpl>()->recurrent_precision(), recurrence) << lstm;
       const torch::Tensor got = net->heads(in).scores;
       EXPECT_LT(max_diff(got, fp32), 0.05) << linear_precision_name(p);
       EXPECT_GT(max_diff(got, fp32), 0.0) << linear_precision_name(p) << ": the reduced products ran";
@@ -88,6 +120,7 @@ TEST(FoldedSpatialPath, Int8AndBf16ProductsStayCloseToFp32) {
       for (size_t k = 0; k < without.size(); ++k) EXPECT_LT(max_diff(without[k].scores, fp32_without[k].scores), 0.05);
     }
     EXPECT_EQ(net->heads_precision(), LinearPrecision::kFp32);
+    EXPECT_EQ(net->named_modules()["ofe.frame_lstm"]->as<LstmImpl>()->recurrent_precision(), LinearPrecision::kFp32);
     EXPECT_TRUE(torch::equal(net->heads(in).scores, fp32));
   }
 }
