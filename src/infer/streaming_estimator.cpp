@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <map>
 #include <set>
 
@@ -430,13 +431,16 @@ void StreamingEstimator::cache_rois(const data::Clip& clip, const torch::Tensor&
     if (flow_stream_) mproj = net_->lstm_input_projection(model::Stream::kFlow, mroi.flatten(1));
     times_.lstm_ms = ms_since(t0);
   }
+  // Reduced-precision heads quantise the T-means of these features anyway: kept in bf16, they
+  // halve what gather_features reads (the mean itself is summed in fp32).
+  const auto roi_dtype = heads_products() == model::LinearPrecision::kFp32 ? torch::kFloat : torch::kBFloat16;
   for (size_t k = 0; k < missing.size(); ++k) {
     const auto [s, row] = missing[k];
     CachedRoi c;
     c.box = box_key(acc[row / T][row % T]);
     if (spatial_) {  // contiguous rows: gather_features reads them as plain arrays
-      c.frame_roi = froi[k].to(torch::kFloat).contiguous();
-      if (flow_stream_) c.flow_roi = mroi[k].to(torch::kFloat).contiguous();
+      c.frame_roi = froi[k].to(roi_dtype).contiguous();
+      if (flow_stream_) c.flow_roi = mroi[k].to(roi_dtype).contiguous();
     }
     if (temporal_) {
       c.frame_projection = fproj[k];
@@ -449,19 +453,39 @@ void StreamingEstimator::cache_rois(const data::Clip& clip, const torch::Tensor&
 
 namespace {
 
-// out [N, D] = the mean of rows[o * T + t] over t (each row D contiguous floats), summed in t
-// order and divided by T as ATen's add_ then div would; the (object, stream) jobs split over the
-// threads. At N = 10 this reads 64 MB of ROI features (2 streams x 160 x 200 KB).
-void mean_over_t(const std::vector<const float*>& rows, int64_t n, int T, int64_t d, float* out) {
+// acc[i] (+)= row[i] for a row of fp32 or bf16 values (bf16: the high half of an fp32, a shift).
+// Cloned per instruction set (the build has no -march): the AVX-512 clone keeps the mean
+// bound by memory, where SSE2 code was bound by its adds.
+#define TOI_ROW_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+TOI_ROW_CLONES void add_row(float* acc, const float* row, int64_t d, bool first) {
+  if (first) std::copy(row, row + d, acc);
+  else
+    for (int64_t i = 0; i < d; ++i) acc[i] += row[i];
+}
+TOI_ROW_CLONES void add_row(float* acc, const uint16_t* row, int64_t d, bool first) {
+  for (int64_t i = 0; i < d; ++i) {
+    const uint32_t bits = static_cast<uint32_t>(row[i]) << 16;
+    float f;
+    std::memcpy(&f, &bits, sizeof f);
+    acc[i] = first ? f : acc[i] + f;
+  }
+}
+TOI_ROW_CLONES void divide_row(float* acc, int64_t d, float by) {
+  for (int64_t i = 0; i < d; ++i) acc[i] /= by;
+}
+#undef TOI_ROW_CLONES
+
+// out [N, D] fp32 = the mean of rows[o * T + t] over t (each row D contiguous values: float, or
+// uint16_t holding bf16), summed in t order and divided by T as ATen's add_ then div would; the
+// objects split over the threads. At N = 10 this reads 64 MB of fp32 ROI features (2 streams x
+// 160 x 200 KB), half that in bf16.
+template <typename Value>
+void mean_over_t(const std::vector<const void*>& rows, int64_t n, int T, int64_t d, float* out) {
   at::parallel_for(0, n, 1, [&](int64_t begin, int64_t end) {
     for (int64_t o = begin; o < end; ++o) {
       float* acc = out + o * d;
-      std::copy(rows[static_cast<size_t>(o * T)], rows[static_cast<size_t>(o * T)] + d, acc);
-      for (int t = 1; t < T; ++t) {
-        const float* src = rows[static_cast<size_t>(o * T + t)];
-        for (int64_t i = 0; i < d; ++i) acc[i] += src[i];
-      }
-      for (int64_t i = 0; i < d; ++i) acc[i] /= static_cast<float>(T);
+      for (int t = 0; t < T; ++t) add_row(acc, static_cast<const Value*>(rows[static_cast<size_t>(o * T + t)]), d, t == 0);
+      divide_row(acc, d, static_cast<float>(T));
     }
   });
 }
@@ -482,12 +506,21 @@ void StreamingEstimator::gather_features(const data::Clip& clip, model::HeadInpu
   for (int64_t o = 0; o < n; ++o)
     for (int t = 0; t < T; ++t) entries.push_back(cached(clip.frames[t] - first_frame, box_key(acc[o][t])));
   if (spatial_) {
-    auto mean = [&](torch::Tensor CachedRoi::*field) {  // [1, N, C, R, R]
+    auto mean = [&](torch::Tensor CachedRoi::*field) {  // [1, N, C, R, R] fp32
       const torch::Tensor& first = entries.front()->*field;
-      std::vector<const float*> rows;
-      for (const CachedRoi* c : entries) rows.push_back((c->*field).data_ptr<float>());
+      const auto dtype = first.scalar_type();
+      std::vector<torch::Tensor> converted;  // rows cached in the other dtype (the heads' precision changed)
+      std::vector<const void*> rows;
+      for (const CachedRoi* c : entries) {
+        const torch::Tensor& r = c->*field;
+        if (r.scalar_type() != dtype) converted.push_back(r.to(dtype).contiguous());
+        rows.push_back(r.scalar_type() == dtype ? r.data_ptr() : converted.back().data_ptr());
+      }
       torch::Tensor out = torch::empty({n, first.size(0), first.size(1), first.size(2)});
-      mean_over_t(rows, n, T, first.numel(), out.data_ptr<float>());
+      if (dtype == torch::kBFloat16)
+        mean_over_t<uint16_t>(rows, n, T, first.numel(), out.data_ptr<float>());
+      else
+        mean_over_t<float>(rows, n, T, first.numel(), out.data_ptr<float>());
       return out.unsqueeze(0);
     };
     heads_in.frame_roi_mean = mean(&CachedRoi::frame_roi);

@@ -106,7 +106,7 @@ class StreamingEstimator {
  private:
   struct CachedRoi {
     std::array<float, 4> box;                    // input pixels, as in the batch
-    torch::Tensor frame_roi, flow_roi;           // [C, R, R] (spatial path)
+    torch::Tensor frame_roi, flow_roi;           // [C, R, R] (spatial path): fp32, or bf16 under reduced-precision heads
     torch::Tensor frame_projection, flow_projection;  // [4H] (temporal path)
   };
   struct Slot {
