@@ -407,18 +407,22 @@ void StreamingEstimator::cache_rois(const data::Clip& clip, const torch::Tensor&
   if (missing.empty()) return;
 
   auto t0 = Clock::now();
+  // The maps of the slots these boxes lie in (at a steady state the newest one only), stacked.
+  std::vector<int64_t> slots;  // distinct ring slots, in first-use order
+  std::vector<int64_t> slot_index, rows;
+  for (const auto& [s, row] : missing) {
+    auto it = std::find(slots.begin(), slots.end(), s);
+    if (it == slots.end()) it = slots.insert(slots.end(), s);
+    slot_index.push_back(it - slots.begin());
+    rows.push_back(row);
+  }
   std::vector<torch::Tensor> frame_maps, flow_maps;
-  for (const auto& s : ring_) {
-    frame_maps.push_back(s.frame_map);
-    if (flow_stream_) flow_maps.push_back(s.flow_map);
+  for (const int64_t s : slots) {
+    frame_maps.push_back(ring_[static_cast<size_t>(s)].frame_map);
+    if (flow_stream_) flow_maps.push_back(ring_[static_cast<size_t>(s)].flow_map);
   }
   const torch::Tensor fmaps = torch::stack(frame_maps);  // [slots, C, h, w]
   const torch::Tensor mmaps = flow_stream_ ? torch::stack(flow_maps) : torch::Tensor();
-  std::vector<int64_t> slot_index, rows;
-  for (const auto& [s, row] : missing) {
-    slot_index.push_back(s);
-    rows.push_back(row);
-  }
   const torch::Tensor map_index = torch::tensor(slot_index, torch::kLong);
   const torch::Tensor miss_boxes = boxes.view({n * T, 4}).index_select(0, torch::tensor(rows, torch::kLong));
   const torch::Tensor froi = net_->roi_features(fmaps, miss_boxes, map_index);  // [K, C, R, R]
