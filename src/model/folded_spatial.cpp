@@ -52,16 +52,12 @@ torch::Tensor cells_first(const torch::Tensor& frame, const torch::Tensor& flow)
 torch::Tensor FoldedSpatialPath::product(PackedLinearCache& cache, bool memory_bound, const torch::Tensor& x,
                                          const torch::Tensor& w, const torch::Tensor& b) {
   if (precision_ == LinearPrecision::kFp32) return F::linear(x, w, b);
-  LinearPrecision p = precision_;
-  const int64_t rows = x.numel() / std::max<int64_t>(x.size(-1), 1);
-  // A memory-bound product runs in bf16 on a native-bf16 CPU unless it has few enough rows for
-  // the VNNI kernel, which reads int8 weights faster still.
-  if (p == LinearPrecision::kInt8 && memory_bound && cpu_has_native_bf16() && !few_row_int8_applies(rows))
-    p = LinearPrecision::kBf16;
   std::vector<int64_t> shape = x.sizes().vec();  // [..., K] -> [M, K] -> [..., N]
   shape.back() = w.size(0);
-  const torch::Tensor y = cache.linear(x.reshape({-1, x.size(-1)}), w, b, p).view(shape);
-  return x.scalar_type() == torch::kFloat ? y : y.to(x.scalar_type());
+  const torch::Tensor rows = x.reshape({-1, x.size(-1)});
+  const torch::Tensor y = memory_bound ? cache.memory_bound_linear(rows, w, b, memory_bound_precision(precision_))
+                                       : cache.linear(rows, w, b, precision_);
+  return x.scalar_type() == torch::kFloat ? y.view(shape) : y.view(shape).to(x.scalar_type());
 }
 
 bool FoldedSpatialPath::bf16_attention() const {

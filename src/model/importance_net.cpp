@@ -237,14 +237,15 @@ torch::Tensor ImportanceNetImpl::lstm_input_projection(Stream stream, const torc
                         : stream == Stream::kFrame ? ofe_->frame_lstm() : ofe_->flow_lstm();
   require(!lstm.is_empty(), "lstm_input_projection: this config has no LSTM of that stream");
   PrecisionScope precision(config_.precision);  // with grad (training): autocast's bf16
-  return lstm->input_projection(roi, lstm_projection_precision(roi.numel() / std::max<int64_t>(roi.size(-1), 1)));
+  return lstm->input_projection(roi, lstm_projection_precision());
 }
 
-LinearPrecision ImportanceNetImpl::lstm_projection_precision(int64_t rows) const {
+LinearPrecision ImportanceNetImpl::lstm_projection_precision() const {
   if (config_.precision == "bf16") return LinearPrecision::kBf16;
   if (config_.precision != "int8") return LinearPrecision::kFp32;
-  if (few_row_int8_applies(rows)) return LinearPrecision::kInt8;  // a new frame's objects: the VNNI kernel
-  return cpu_has_native_bf16() ? LinearPrecision::kBf16 : int8_full_range() ? LinearPrecision::kInt8 : LinearPrecision::kFp32;
+  if (few_row_int8_applies(1)) return LinearPrecision::kInt8;  // the VNNI kernel, in chunks of its rows
+  if (cpu_has_native_bf16()) return LinearPrecision::kBf16;
+  return int8_full_range() ? LinearPrecision::kInt8 : LinearPrecision::kFp32;
 }
 
 HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {

@@ -89,11 +89,11 @@ class ImportanceNetImpl : public torch::nn::Module {
                              const torch::Tensor& map_index = {}) const;
   // roi: [K, C * R * R] flattened ROI features -> [K, 4H] = W_ih_l0 x + b_ih_l0 of that stream.
   torch::Tensor lstm_input_projection(Stream stream, const torch::Tensor& roi);
-  // The precision that projection runs in at inference for `rows` rows, from model.precision:
-  // bf16 with bf16; with int8 the fastest: int8 where the few-row VNNI kernel applies (a new
-  // frame's objects, few_row_int8_applies), else bf16 on a native-bf16 CPU, int8 with VNNI, else
-  // fp32 (docs/inference.md).
-  LinearPrecision lstm_projection_precision(int64_t rows = kFewRows) const;
+  // The precision that projection runs in at inference, from model.precision, the same for every
+  // row count: bf16 with bf16; with int8 the fastest: int8 with the few-row VNNI kernel (in
+  // chunks of its rows), else bf16 on a native-bf16 CPU, int8 with VNNI, else fp32
+  // (docs/inference.md).
+  LinearPrecision lstm_projection_precision() const;
   // heads() in parts: each [B, N, H] embedding when present, TRG's refinement and gate.
   struct HeadParts {
     torch::Tensor u, temporal, g, h, f_ol, gate_p, gate_pc;

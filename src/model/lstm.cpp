@@ -33,8 +33,8 @@ torch::Tensor LstmImpl::input_projection(const torch::Tensor& x, LinearPrecision
   std::vector<int64_t> shape = x.sizes().vec();  // [..., in] -> [M, in] -> [..., 4H]
   shape.back() = w_ih_[0].size(0);
   const torch::Tensor rows = x.reshape({-1, x.size(-1)});
-  return w_ih0_packed_.linear(precision == LinearPrecision::kFp32 ? rows.to(torch::kFloat) : rows, w_ih_[0], b_ih_[0],
-                              precision)
+  return w_ih0_packed_.memory_bound_linear(precision == LinearPrecision::kFp32 ? rows.to(torch::kFloat) : rows, w_ih_[0],
+                                           b_ih_[0], precision)
       .to(torch::kFloat)
       .view(shape);
 }

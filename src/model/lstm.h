@@ -17,8 +17,8 @@ class LstmImpl : public torch::nn::Module {
 
   // x: [K, in] -> [K, 4H] fp32 = x W_ih_l0^T + b_ih_l0 (any leading shape [..., in] -> [..., 4H]).
   // Without grad (inference) it multiplies with a packed copy of W_ih_l0 in `precision`
-  // (model/packed_linear.h; kFp32 packs only on the oneDNN backend); with grad, LibTorch's
-  // linear (autocast applies).
+  // (model/packed_linear.h memory_bound_linear: kInt8 in chunks of the few-row kernel's rows;
+  // kFp32 packs only on the oneDNN backend); with grad, LibTorch's linear (autocast applies).
   torch::Tensor input_projection(const torch::Tensor& x, LinearPrecision precision = LinearPrecision::kFp32);
   // projection: [M, T, 4H] layer-1 input projections -> hidden state of the last layer at the
   // last step [M, H] (zero initial state). fp32 inference on the oneDNN backend runs each step

@@ -34,6 +34,11 @@ bool few_row_int8_applies(int64_t rows) {
   return rows <= kFewRows && int8_full_range() && few_row_int8_available();
 }
 
+LinearPrecision memory_bound_precision(LinearPrecision wanted) {
+  if (wanted != LinearPrecision::kInt8 || few_row_int8_applies(1)) return wanted;
+  return cpu_has_native_bf16() ? LinearPrecision::kBf16 : LinearPrecision::kInt8;
+}
+
 namespace {
 
 // GCC 12 warns of its own intrinsics' undefined pass-through operands inlined under a target
@@ -289,8 +294,18 @@ torch::Tensor PackedLinearCache::linear(const torch::Tensor& x, const torch::Ten
   if (!packed_ || stamp != stamp_ || packed_->precision() != precision) {
     packed_ = std::make_shared<PackedLinear>(weight, bias, precision);
     stamp_ = std::move(stamp);
+    ++packs_;
   }
   return packed_->forward(x);
+}
+
+torch::Tensor PackedLinearCache::memory_bound_linear(const torch::Tensor& x, const torch::Tensor& weight,
+                                                     const torch::Tensor& bias, LinearPrecision precision) {
+  const int64_t m = x.size(0);
+  if (precision != LinearPrecision::kInt8 || m <= kFewRows || !few_row_int8_applies(1)) return linear(x, weight, bias, precision);
+  std::vector<torch::Tensor> chunks;
+  for (int64_t r = 0; r < m; r += kFewRows) chunks.push_back(linear(x.narrow(0, r, std::min(kFewRows, m - r)), weight, bias, precision));
+  return torch::cat(chunks);
 }
 
 }  // namespace toi::model

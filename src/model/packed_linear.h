@@ -63,16 +63,30 @@ class PackedLinearCache {
   // always pack (inference only: throws under grad mode).
   torch::Tensor linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                        LinearPrecision precision = LinearPrecision::kFp32);
+  // linear() for a product bound by reading its weights (few rows for many weights: the LSTM
+  // input projection, the OIE's). kInt8 where the few-row kernel is available runs it in chunks
+  // of kFewRows rows, one read of the weights each, whatever M: oneDNN 2.6's int8 inner product
+  // took 2-5x as long at every M from 20 to 1,024 on the LSTM projection (51,200 -> 1,024).
+  torch::Tensor memory_bound_linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
+                                    LinearPrecision precision);
+  int64_t packs() const { return packs_; }  // times a PackedLinear was (re)built
 
  private:
   std::shared_ptr<PackedLinear> packed_;
   TensorStamp stamp_;  // of (weight, bias) when packed_ was made
+  int64_t packs_ = 0;
 };
 
 // Whether a kInt8 call of `rows` rows runs the few-row VNNI kernel (model/few_row_int8.h): at most
 // kFewRows rows, AVX-512 VNNI, and oneDNN not capped below it (int8_full_range). Such a call
 // reads int8 weights at the memory's speed, faster than bf16 for the same few rows.
 bool few_row_int8_applies(int64_t rows);
+
+// The precision a memory-bound product asked for in kInt8 runs in, the same for every row count
+// (so that one packed copy serves a new frame's 10 rows and a new track's 16 more): kInt8 with the
+// few-row kernel (memory_bound_linear), else kBf16 on a native-bf16 CPU (half fp32's bytes, and
+// oneDNN's int8 is slow at few rows), else kInt8. Other precisions are returned as they are.
+LinearPrecision memory_bound_precision(LinearPrecision wanted);
 
 // Quantises x (any shape, fp32) per tensor for PackedLinear's kInt8: u8 = round(x / scale) + zero
 // over [0, levels] (levels 255, or 127 without full_range); zero = 0 when min(x) >= 0, else

@@ -142,6 +142,34 @@ TEST(PackedLinear, CacheFollowsWeightChangesAndPrecision) {
   EXPECT_LE(relative_error(cache.linear(x, w2, b), torch::nn::functional::linear(x, w2, b)), 1e-5);
 }
 
+// A memory-bound product keeps one precision and one packed copy whatever its row count: a new
+// frame's 10 rows and the 10 + 30 of a frame where two tracks start (before, 30 rows switched it
+// to bf16 and back, repacking 52 M weights twice a frame); with the few-row kernel, in chunks of
+// kFewRows rows, each the product of its rows.
+TEST(PackedLinear, MemoryBoundProductsKeepOnePackedCopyForAnyRowCount) {
+  torch::manual_seed(8);
+  OnednnBackend backend;
+  torch::NoGradGuard no_grad;
+  const torch::Tensor w = torch::randn({48, 256}), b = torch::randn({48});
+  const LinearPrecision p = memory_bound_precision(LinearPrecision::kInt8);
+  EXPECT_EQ(p, few_row_int8_applies(1) || !cpu_has_native_bf16() ? LinearPrecision::kInt8 : LinearPrecision::kBf16);
+  EXPECT_EQ(memory_bound_precision(LinearPrecision::kFp32), LinearPrecision::kFp32);
+  PackedLinearCache cache;
+  for (int64_t rows : std::vector<int64_t>{10, 40, 10, 3 * kFewRows, 1}) {
+    const torch::Tensor x = torch::rand({rows, 256});
+    const torch::Tensor y = cache.memory_bound_linear(x, w, b, p);
+    EXPECT_LE(relative_error(y, torch::nn::functional::linear(x, w, b)), 0.04) << rows << " rows";
+    if (p == LinearPrecision::kInt8 && few_row_int8_applies(1) && rows > kFewRows) {
+      PackedLinearCache chunk;  // the rows of a chunk are quantised over that chunk's own range
+      const torch::Tensor tail = x.narrow(0, kFewRows, rows - kFewRows);
+      EXPECT_TRUE(torch::equal(y.narrow(0, 0, kFewRows), chunk.linear(x.narrow(0, 0, kFewRows), w, b, p)));
+      EXPECT_TRUE(torch::equal(y.narrow(0, kFewRows, std::min(kFewRows, rows - kFewRows)),
+                               chunk.linear(tail.narrow(0, 0, std::min(kFewRows, rows - kFewRows)), w, b, p)));
+    }
+  }
+  EXPECT_EQ(cache.packs(), 1) << "one packed copy served every row count";
+}
+
 TEST(PackedLinear, ReducedPrecisionIsInferenceOnly) {
   PackedLinearCache cache;
   const torch::Tensor w = torch::randn({4, 8}, torch::requires_grad()), b = torch::randn({4});
