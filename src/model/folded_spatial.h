@@ -53,7 +53,8 @@ class FoldedSpatialPath {
   //   kFp32  LibTorch's linear, as trained (the default);
   //   kInt8  the spatial MHSA's Q/K/V, DISG's folded query and scene keys / values in int8 (dynamic activation
   //          ranges), the OIE's two products over 2C*R*R inputs, which read 26 M weights each for a
-  //          few rows, in bf16 on a native-bf16 CPU, else int8;
+  //          few rows, as memory_bound_precision says (int8 with the few-row kernel, else bf16 on
+  //          a native-bf16 CPU, else int8) for every row count;
   //   kBf16  all five in bf16.
   // With kInt8 or kBf16 on a CPU with native bf16, the two attentions' products read bf16 too
   // (fp32 sums and softmax). Everything else (softmax, LayerNorm) stays in the dtype it was.

@@ -15,7 +15,8 @@
 //          (int8_full_range() false) the u8 values keep to 7 bits, as the int8 backbones do: the
 //          16-bit pair sums of vpmaddubsw saturate above 2 x 127 x 127. Calls of at most
 //          kFewRows rows on a CPU with AVX-512 VNNI run toi's own kernel (model/few_row_int8.h):
-//          the same quantisation, read at the memory's speed.
+//          the same quantisation, read at the memory's speed; memory-bound products run it in
+//          chunks of kFewRows rows for any M (PackedLinearCache::memory_bound_linear).
 //
 // y [M, N] = x [M, K] weight [N, K]^T + bias [N] (bias optional), fp32 in and out, no autograd.
 #include <torch/torch.h>
