@@ -60,9 +60,11 @@ class FoldedSpatialPath {
   // (fp32 sums and softmax). Everything else (softmax, LayerNorm) stays in the dtype it was.
   void set_precision(LinearPrecision p) { precision_ = p; }
   LinearPrecision precision() const { return precision_; }
+  // Whether the heads' small products run in bf16: the two attentions' here, and the LSTM
+  // recurrences' (ImportanceNet::set_heads_precision): kInt8 or kBf16 on a native-bf16 CPU.
+  bool bf16_small_products() const;
 
  private:
-  bool bf16_attention() const;  // the attentions' products in bf16 (see set_precision)
   void refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
               ObjectImportanceEstimationImpl& oie);
 

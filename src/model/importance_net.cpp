@@ -243,9 +243,10 @@ torch::Tensor ImportanceNetImpl::lstm_input_projection(Stream stream, const torc
 LinearPrecision ImportanceNetImpl::lstm_projection_precision() const {
   if (config_.precision == "bf16") return LinearPrecision::kBf16;
   if (config_.precision != "int8") return LinearPrecision::kFp32;
-  if (few_row_int8_applies(1)) return LinearPrecision::kInt8;  // the VNNI kernel, in chunks of its rows
-  if (cpu_has_native_bf16()) return LinearPrecision::kBf16;
-  return int8_full_range() ? LinearPrecision::kInt8 : LinearPrecision::kFp32;
+  // The memory-bound rule (int8 with the VNNI kernel, else bf16 on native bf16), and fp32 where
+  // only 7-bit int8 would be left.
+  const LinearPrecision p = memory_bound_precision(LinearPrecision::kInt8);
+  return p == LinearPrecision::kInt8 && !int8_full_range() ? LinearPrecision::kFp32 : p;
 }
 
 HeadInputs ImportanceNetImpl::prepare(const ClipBatch& batch) {
@@ -485,8 +486,7 @@ ModelOutput ImportanceNetImpl::forward(const ClipBatch& batch) { return heads(pr
 
 void ImportanceNetImpl::set_heads_precision(LinearPrecision p) {
   folded_->set_precision(p);
-  const LinearPrecision recurrence =
-      p != LinearPrecision::kFp32 && cpu_has_native_bf16() ? LinearPrecision::kBf16 : LinearPrecision::kFp32;
+  const LinearPrecision recurrence = folded_->bf16_small_products() ? LinearPrecision::kBf16 : LinearPrecision::kFp32;
   if (!ofe_) return;
   for (Lstm lstm : {ofe_->frame_lstm(), ofe_->flow_lstm()})
     if (lstm) lstm->set_recurrent_precision(recurrence);

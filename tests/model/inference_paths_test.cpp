@@ -26,7 +26,10 @@ torch::Tensor reference_heads(torch::nn::MultiheadAttention a, const torch::Tens
   return attention_heads(a, q, k, v, index).detach();
 }
 
-TEST(FusedAttention, EqualsTheOperationsForOwnAndSharedKeys) {
+// fp32: equal to the operations. bf16 products (a CPU with native bf16): near the fp32 path, not
+// equal to it; P's softmax and the sums stay fp32, so each output is a convex mix of
+// bf16-rounded values.
+TEST(FusedAttention, EqualsTheOperationsForOwnAndSharedKeysAndBf16StaysClose) {
   set_gemm_backend(GemmBackend::kOneDnn);
   torch::manual_seed(21);
   torch::nn::MultiheadAttention a(torch::nn::MultiheadAttentionOptions(32, 4));
@@ -34,35 +37,23 @@ TEST(FusedAttention, EqualsTheOperationsForOwnAndSharedKeys) {
   torch::NoGradGuard no_grad;
   // Spatial: q, k, v are chunks of one projection [L, V, 3E] (strided views, read in place).
   const auto qkv = torch::randn({9, 5, 96}).chunk(3, -1);
-  EXPECT_LT(max_diff(attention_heads(a, qkv[0], qkv[1], qkv[2]), reference_heads(a, qkv[0], qkv[1], qkv[2])), 1e-5);
+  const torch::Tensor fp32 = attention_heads(a, qkv[0], qkv[1], qkv[2]);
+  EXPECT_LT(max_diff(fp32, reference_heads(a, qkv[0], qkv[1], qkv[2])), 1e-5);
   // DISG: the keys of each object's clip, several clips (one call per object) and one clip
   // (one strided matrix for all objects).
   const torch::Tensor q = torch::randn({9, 5, 32});
   const auto kv = torch::randn({7, 3, 64}).chunk(2, -1);
-  for (const torch::Tensor& index : {torch::tensor({0, 0, 1, 2, 2}, torch::kLong), torch::zeros({5}, torch::kLong)}) {
+  const std::vector<torch::Tensor> indices{torch::tensor({0, 0, 1, 2, 2}, torch::kLong), torch::zeros({5}, torch::kLong)};
+  for (const torch::Tensor& index : indices) {
     const torch::Tensor got = attention_heads(a, q, kv[0], kv[1], index);
     EXPECT_LT(max_diff(got, reference_heads(a, q, kv[0], kv[1], index)), 1e-5);
   }
-}
-
-// bf16 products (a CPU with native bf16): near the fp32 path, not equal to it; P's softmax and
-// the sums stay fp32, so each output is a convex mix of bf16-rounded values.
-TEST(FusedAttention, Bf16ProductsStayCloseToFp32) {
-  if (!cpu_has_native_bf16()) GTEST_SKIP() << "no native bf16 on this CPU";
-  set_gemm_backend(GemmBackend::kOneDnn);
-  torch::manual_seed(24);
-  torch::nn::MultiheadAttention a(torch::nn::MultiheadAttentionOptions(32, 4));
-  a->eval();
-  torch::NoGradGuard no_grad;
-  const auto qkv = torch::randn({9, 5, 96}).chunk(3, -1);
-  const torch::Tensor fp32 = attention_heads(a, qkv[0], qkv[1], qkv[2]);
+  if (!cpu_has_native_bf16()) return;
   const torch::Tensor bf16 = attention_heads(a, qkv[0], qkv[1], qkv[2], {}, /*bf16=*/true);
   EXPECT_EQ(bf16.scalar_type(), torch::kFloat);
   EXPECT_LT(max_diff(bf16, fp32), 0.05);
   EXPECT_GT(max_diff(bf16, fp32), 0.0) << "the bf16 products ran";
-  const torch::Tensor q = torch::randn({9, 5, 32});
-  const auto kv = torch::randn({7, 3, 64}).chunk(2, -1);
-  for (const torch::Tensor& index : {torch::tensor({0, 0, 1, 2, 2}, torch::kLong), torch::zeros({5}, torch::kLong)})
+  for (const torch::Tensor& index : indices)
     EXPECT_LT(max_diff(attention_heads(a, q, kv[0], kv[1], index, true), attention_heads(a, q, kv[0], kv[1], index)), 0.05);
 }
 
