@@ -200,6 +200,7 @@ StageFlops stage_flops(const model::ModelConfig& c, int clip_length, int objects
     if (part == "lstm_projection") f.lstm = flops / clip_length;  // the new frame's N boxes
     else if (part != "backbones") f.heads += flops;
   }
+  f.lstm_weights = f.lstm / (2.0 * objects);  // a linear map: 2 FLOPs per weight and row
   if (!c.image_free) {
     f.frame_backbone = f.flow_backbone = 2.0 * model::resnet18_macs(c.backbone_width, c.input_size);
     if (c.use_spatial && c.use_disg && c.use_semantics) f.semantic_backbone = f.frame_backbone;
@@ -334,6 +335,18 @@ double stage_share(const model::MachineRate& machine, const std::string& precisi
   return rate > 0 && ms > 0 ? flops / 1e6 / ms / rate : 0.0;
 }
 
+namespace {
+double bytes_per_weight(const std::string& precision) { return precision == "int8" ? 1 : precision == "bf16" ? 2 : 4; }
+}  // namespace
+
+double stage_roofline_share(const model::MachineRate& machine, const std::string& precision, bool convolution,
+                            double flops, double weights, double ms) {
+  const double share = stage_share(machine, precision, convolution, flops, ms);  // compute floor / ms
+  const double bytes = weights * bytes_per_weight(precision);
+  const double read_ms = machine.read_gbps > 0 ? bytes / 1e6 / machine.read_gbps : 0.0;
+  return std::max(share, ms > 0 ? read_ms / ms : 0.0);
+}
+
 std::string cpu_class() {
   // Under ONEDNN_MAX_CPU_ISA the class says what oneDNN was allowed, beside what the CPU has.
   const std::string cap = model::onednn_isa_cap(), capped = cap.empty() ? "" : " (oneDNN capped at " + cap + ")";
@@ -380,6 +393,11 @@ struct RatedStage {
   std::string precision;
   bool convolution;
   double flops, ms;
+  double weights = 0;  // read once per new frame, for the roofline (0: not counted, compute-bound)
+  double share(const model::MachineRate& m) const { return stage_share(m, precision, convolution, flops, ms); }
+  double roofline(const model::MachineRate& m) const {
+    return stage_roofline_share(m, precision, convolution, flops, weights, ms);
+  }
 };
 std::vector<RatedStage> rated_stages(const BenchResult& r) {
   const auto& s = r.stages;
@@ -387,9 +405,11 @@ std::vector<RatedStage> rated_stages(const BenchResult& r) {
   return {{"frame_backbone", r.backbone_precision, true, f.frame_backbone, s.frame_backbone_ms},
           {"flow_backbone", r.backbone_precision, true, f.flow_backbone, s.flow_backbone_ms},
           {"semantic_backbone", r.backbone_precision, true, f.semantic_backbone, s.semantic_backbone_ms},
-          {"lstm", r.lstm_precision, false, f.lstm, s.lstm_ms},
+          {"lstm", r.lstm_precision, false, f.lstm, s.lstm_ms, f.lstm_weights},
           {"heads", r.heads_precision, false, f.heads, s.heads_ms}};
 }
+
+std::string roofline_table(const BenchReport& rep);
 
 std::string stage_rate_table(const BenchReport& rep) {
   std::string out =
@@ -399,9 +419,8 @@ std::string stage_rate_table(const BenchReport& rep) {
   char line[768];
   auto cell = [&](const RatedStage& st) {
     char c[96];
-    const double share = stage_share(rep.machine, st.precision, st.convolution, st.flops, st.ms);
     std::snprintf(c, sizeof c, "%5.2f @ %6.1f %-4s %3.0f%%", st.flops / 1e9, st.ms > 0 ? st.flops / 1e6 / st.ms : 0.0,
-                  st.precision.c_str(), 100.0 * share);
+                  st.precision.c_str(), 100.0 * st.share(rep.machine));
     return std::string(c);
   };
   for (const auto& r : rep.results) {
@@ -409,6 +428,26 @@ std::string stage_rate_table(const BenchReport& rep) {
     std::snprintf(line, sizeof line, "%-6s %2d | %s | %s | %s | %s | %s | %5.2f @ %6.1f\n", r.precision.c_str(), r.objects,
                   cell(st[0]).c_str(), cell(st[1]).c_str(), cell(st[2]).c_str(), cell(st[3]).c_str(), cell(st[4]).c_str(),
                   r.flops.per_frame() / 1e9, r.stream_ms.median > 0 ? r.flops.per_frame() / 1e6 / r.stream_ms.median : 0.0);
+    out += line;
+  }
+  out += roofline_table(rep);
+  return out;
+}
+
+// The LSTM projection against its roofline: its weights read once per frame at the read rate.
+std::string roofline_table(const BenchReport& rep) {
+  if (rep.machine.read_gbps <= 0) return "";
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "\nLSTM projection against the roofline (in-process read rate %.1f GB/s): its weights, MB, read once a "
+                "new frame -> the floor they set, ms; share of the roofline (the larger floor over the time taken)\n",
+                rep.machine.read_gbps);
+  std::string out = line;
+  for (const auto& r : rep.results) {
+    const RatedStage lstm = rated_stages(r)[3];
+    const double mb = lstm.weights * bytes_per_weight(lstm.precision) / 1e6;
+    std::snprintf(line, sizeof line, "%-6s %2d | %6.1f MB %-4s -> %5.2f ms | %5.2f ms taken | %3.0f%%\n", r.precision.c_str(),
+                  r.objects, mb, lstm.precision.c_str(), mb / rep.machine.read_gbps, lstm.ms, 100.0 * lstm.roofline(rep.machine));
     out += line;
   }
   return out;
@@ -425,12 +464,13 @@ std::string bench_table(const BenchReport& rep) {
                 rep.input_size, rep.clip_length, rep.backbone_width, rep.parameters / 1e6, rep.threads,
                 rep.precision.c_str(), rep.heads_precision.c_str(), rep.flow_method.c_str(), rep.lanes_source.c_str());
   out += line;
-  std::snprintf(line, sizeof line, "CPU %s [class %s], commit %s; measured here: SGEMM %.0f GFLOP/s, 3x3 convolution %.0f GFLOP/s, bf16 GEMM %s, int8 3x3 convolution %s\n",
+  std::snprintf(line, sizeof line, "CPU %s [class %s], commit %s; measured here: SGEMM %.0f GFLOP/s, 3x3 convolution %.0f GFLOP/s, bf16 GEMM %s, int8 3x3 convolution %s, read %.1f GB/s\n",
                 rep.cpu.c_str(), rep.cpu_class.c_str(), rep.commit.c_str(), rep.machine.sgemm_gflops, rep.machine.conv3x3_gflops,
                 rep.machine.bf16_gemm_gflops > 0 ? (std::to_string(static_cast<int>(rep.machine.bf16_gemm_gflops)) + " GFLOP/s").c_str()
                                                  : "not measured (fp32 run, or no bf16 kernels on this CPU)",
                 rep.machine.int8_conv3x3_gops > 0 ? (std::to_string(static_cast<int>(rep.machine.int8_conv3x3_gops)) + " GOP/s").c_str()
-                                                  : "not measured");
+                                                  : "not measured",
+                rep.machine.read_gbps);
   out += line;
   for (const auto& s : rep.skipped) out += "skipped " + s + "\n";
   out += "\n";
@@ -502,12 +542,15 @@ std::string bench_json(const BenchReport& rep) {
                          {"lstm", r.flops.lstm / 1e9},
                          {"heads", r.flops.heads / 1e9},
                          {"clip", r.flops.clip / 1e9}}}});
-    json share, precision;  // per arithmetic stage: share of the in-process rate of its precision
+    json share, roofline, precision;  // per arithmetic stage: share of the in-process rate of its precision
     for (const auto& st : rated_stages(r)) {
-      share[st.name] = stage_share(rep.machine, st.precision, st.convolution, st.flops, st.ms);
+      share[st.name] = st.share(rep.machine);
+      roofline[st.name] = st.roofline(rep.machine);
       precision[st.name] = st.precision;
     }
     results.back()["stages_share"] = share;
+    results.back()["stages_roofline_share"] = roofline;
+    results.back()["lstm_weights_m"] = r.flops.lstm_weights / 1e6;
     results.back()["stages_precision"] = precision;
   }
   const auto& m = rep.machine;
@@ -518,6 +561,7 @@ std::string bench_json(const BenchReport& rep) {
            {"machine_gflops",
             {{"sgemm", m.sgemm_gflops}, {"conv3x3", m.conv3x3_gflops}, {"bf16_gemm", m.bf16_gemm_gflops},
              {"int8_conv3x3", m.int8_conv3x3_gops}}},
+           {"machine_read_gbps", m.read_gbps},
            {"results", results},
            {"config",
             {{"input_size", rep.input_size},

@@ -43,6 +43,9 @@ struct StageFlops {
   double lstm = 0;   // layer-1 input projections of the new frame's N boxes, both streams
   double heads = 0;  // everything after the per-frame stages (attentions, DISG, LSTM recurrence, TRG, OIE)
   double clip = 0;   // ImportanceNet::forward on the whole clip
+  // Weights the LSTM projection reads once per new frame (parameters, both streams): with few
+  // rows it is bound by reading them (stage_roofline_share).
+  double lstm_weights = 0;
   double per_frame() const { return frame_backbone + flow_backbone + semantic_backbone + lstm + heads; }
 };
 
@@ -69,6 +72,13 @@ struct BenchResult {
 // rate, a bound none of their fp32 parts could reach.
 double stage_share(const model::MachineRate& machine, const std::string& precision, bool convolution, double flops,
                    double ms);
+// The roofline's view of the same stage: the time it cannot beat on this machine, the larger of
+// its FLOPs at that rate and its weights (`weights` parameters, 4 / 2 / 1 bytes in fp32 / bf16 /
+// int8) read once at the in-process read rate (MachineRate::read_gbps), over the time it took.
+// The LSTM projection at N = 10 reads 2 x 52 M weights for 2 x 1.05 GOP: it is bound by memory,
+// and its share of the int8 rate is capped near read rate x ops per byte / int8 rate.
+double stage_roofline_share(const model::MachineRate& machine, const std::string& precision, bool convolution,
+                            double flops, double weights, double ms);
 
 struct BenchReport {
   std::vector<BenchResult> results;

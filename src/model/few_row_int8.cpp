@@ -3,6 +3,7 @@
 #include <ATen/Parallel.h>
 #include <immintrin.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "core/error.h"
@@ -11,34 +12,46 @@
 namespace toi::model {
 namespace {
 
-constexpr int64_t kBlock = 16;  // outputs a block (int32 lanes of a zmm register)
+constexpr int64_t kBlock = 16;     // outputs a block (int32 lanes of a zmm register)
+constexpr int64_t kPairRows = 12;  // up to here two blocks share a pass: 2 M accumulators + 3 fit 32 registers
+constexpr int64_t kAhead = 64;     // groups of 64 weight bytes prefetched ahead (4 KiB a block)
 
-// One block of 16 outputs for M rows: acc[m][0..16) = sum_k x[m][k] w[n0 + j][k].
-template <int M>
+// Blocks b0 .. b0 + B of 16 outputs for M rows: acc[m][16 i + j] = sum_k x[m][k] w[16 (b0 + i) + j][k].
+// Each row's 4 inputs are broadcast once for all B blocks; with B = 2 that halves the broadcasts,
+// which bound the pass before the weights' reads did (10 rows: 29 -> 50 GB/s of weights).
+template <int M, int B>
 __attribute__((target("avx512f,avx512bw,avx512vnni"))) void block_product(const uint8_t* x, int64_t x_stride,
                                                                            const int8_t* w, int64_t groups,
                                                                            int32_t* acc, int64_t acc_stride) {
-  __m512i sum[M];
+  __m512i sum[B][M];
 #pragma GCC unroll 16
-  for (int m = 0; m < M; ++m) sum[m] = _mm512_setzero_si512();
+  for (int m = 0; m < M; ++m)
+    for (int i = 0; i < B; ++i) sum[i][m] = _mm512_setzero_si512();
   for (int64_t g = 0; g < groups; ++g) {
-    const __m512i wv = _mm512_load_si512(w + g * 64);  // 16 outputs x 4 inputs
+    __m512i wv[B];  // 16 outputs x 4 inputs of each block
+    for (int i = 0; i < B; ++i) {
+      const int8_t* block = w + i * groups * 64;
+      _mm_prefetch(reinterpret_cast<const char*>(block + std::min(g + kAhead, groups - 1) * 64), _MM_HINT_T0);
+      wv[i] = _mm512_load_si512(block + g * 64);
+    }
 #pragma GCC unroll 16
     for (int m = 0; m < M; ++m) {
       int32_t four;  // x[m][4g .. 4g + 4)
       std::memcpy(&four, x + m * x_stride + g * 4, sizeof four);
-      sum[m] = _mm512_dpbusd_epi32(sum[m], _mm512_set1_epi32(four), wv);
+      const __m512i xv = _mm512_set1_epi32(four);
+      for (int i = 0; i < B; ++i) sum[i][m] = _mm512_dpbusd_epi32(sum[i][m], xv, wv[i]);
     }
   }
 #pragma GCC unroll 16
-  for (int m = 0; m < M; ++m) _mm512_storeu_si512(acc + m * acc_stride, sum[m]);
+  for (int m = 0; m < M; ++m)
+    for (int i = 0; i < B; ++i) _mm512_storeu_si512(acc + m * acc_stride + i * kBlock, sum[i][m]);
 }
 
 using BlockFn = void (*)(const uint8_t*, int64_t, const int8_t*, int64_t, int32_t*, int64_t);
 
-template <int... Ms>
+template <int B, int... Ms>
 BlockFn block_for(int m, std::integer_sequence<int, Ms...>) {
-  BlockFn fns[] = {&block_product<Ms + 1>...};
+  BlockFn fns[] = {&block_product<Ms + 1, B>...};
   return fns[m - 1];
 }
 
@@ -79,12 +92,19 @@ torch::Tensor few_row_product(const torch::Tensor& x, const FewRowWeights& weigh
   const torch::Tensor rows = weights.in % 4 == 0 ? x.contiguous()
                                                  : torch::constant_pad_nd(x, {0, groups * 4 - weights.in}).contiguous();
   torch::Tensor acc = torch::empty({m, blocks * kBlock}, torch::kInt);
-  const BlockFn fn = block_for(static_cast<int>(m), std::make_integer_sequence<int, kFewRows>{});
+  const BlockFn one = block_for<1>(static_cast<int>(m), std::make_integer_sequence<int, kFewRows>{});
+  const BlockFn two = m <= kPairRows ? block_for<2>(static_cast<int>(m), std::make_integer_sequence<int, kPairRows>{}) : nullptr;
   const uint8_t* xs = rows.data_ptr<uint8_t>();
   const int8_t* ws = weights.blocks.data_ptr<int8_t>();
   int32_t* out = acc.data_ptr<int32_t>();
-  at::parallel_for(0, blocks, 1, [&](int64_t begin, int64_t end) {
-    for (int64_t b = begin; b < end; ++b) fn(xs, groups * 4, ws + b * groups * 64, groups, out + b * kBlock, blocks * kBlock);
+  // Units of two blocks (the last one alone when their count is odd), or of one past kPairRows rows.
+  const int64_t per_unit = two ? 2 : 1, units = ceil_div(blocks, per_unit);
+  at::parallel_for(0, units, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t u = begin; u < end; ++u) {
+      const int64_t b = u * per_unit;
+      const BlockFn fn = two && b + 1 < blocks ? two : one;
+      fn(xs, groups * 4, ws + b * groups * 64, groups, out + b * kBlock, blocks * kBlock);
+    }
   });
   return acc.narrow(1, 0, weights.out);
 }

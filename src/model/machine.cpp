@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <chrono>
 #include <cstdlib>
@@ -41,6 +42,33 @@ double best_gflops(const std::function<void()>& f, double flops) {
   return flops / best / 1e9;
 }
 
+namespace {
+// Sum of 64-bit words [begin, end), four independent sums so that loads, not adds, set the pace.
+uint64_t sum_words(const uint64_t* w, int64_t begin, int64_t end) {
+  uint64_t s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  for (int64_t i = begin; i + 4 <= end; i += 4) {
+    s0 += w[i];
+    s1 += w[i + 1];
+    s2 += w[i + 2];
+    s3 += w[i + 3];
+  }
+  return s0 + s1 + s2 + s3;
+}
+}  // namespace
+
+double measure_read_gbps(int64_t bytes) {
+  const int64_t words = bytes / 64 * 8;  // whole 64-byte lines
+  torch::Tensor buffer = torch::ones({words}, torch::kInt64);  // written once: every page is mapped
+  const auto* w = reinterpret_cast<const uint64_t*>(buffer.data_ptr<int64_t>());
+  std::atomic<uint64_t> sink{0};
+  const double gigabytes = static_cast<double>(words) * 8;  // best_gflops divides by 1e9
+  return best_gflops(
+      [&] {
+        at::parallel_for(0, words / 8, 1, [&](int64_t b, int64_t e) { sink += sum_words(w, b * 8, e * 8); });
+      },
+      gigabytes);
+}
+
 double MachineRate::peak() const { return std::max({sgemm_gflops, conv3x3_gflops, bf16_gemm_gflops}); }
 
 MachineRate measure_machine_rate(bool with_bf16) {
@@ -62,6 +90,7 @@ MachineRate measure_machine_rate(bool with_bf16) {
     torch::Tensor a16 = a.to(torch::kBFloat16), b16 = b.to(torch::kBFloat16);
     rate.bf16_gemm_gflops = best_gflops([&] { torch::mm(a16, b16); }, gemm_flops);
   }
+  rate.read_gbps = measure_read_gbps();
   return rate;
 }
 

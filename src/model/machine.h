@@ -11,6 +11,8 @@ struct MachineRate {
   double conv3x3_gflops = 0;    // a 3x3 convolution, 128 -> 128 channels, 4 x 80 x 80, channels-last
   double bf16_gemm_gflops = 0;  // a 2048^3 bf16 product in oneDNN; 0 where the CPU has no bf16 kernels
   double int8_conv3x3_gops = 0; // the 3x3 convolution in int8 (ONEDNN quantized engine); 0 when not measured
+  double read_gbps = 0;         // reading a 256 MiB buffer once, all threads: the rate weights too large for
+                                // the caches stream in at (a product with few rows is bound by it)
   double peak() const;          // the largest of the three
 };
 
@@ -21,6 +23,9 @@ double best_gflops(const std::function<void()>& f, double flops);
 // Best of 5 timed calls after a warm-up, at the current number of threads; restores the GEMM
 // backend. About 1 s (fp32 only) to 2 s.
 MachineRate measure_machine_rate(bool with_bf16);
+// GB/s of reading `bytes` (rounded down to whole 64-byte lines) once, split over the current
+// threads: the best of 5 passes after one warm-up pass.
+double measure_read_gbps(int64_t bytes = int64_t{256} << 20);
 
 // The ISA oneDNN is capped at: ONEDNN_MAX_CPU_ISA (or DNNL_MAX_CPU_ISA) upper-cased, e.g.
 // "AVX2", "AVX512_CORE_VNNI"; "" when neither is set (no cap). oneDNN reads it once, at start.

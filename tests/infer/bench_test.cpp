@@ -63,6 +63,19 @@ TEST(Bench, ReportsMachineRateStageFlopsAndStreamingEqualsTheClip) {
                    stage_share(report.machine, "fp32", false, r.flops.heads, r.stages.heads_ms));
   EXPECT_EQ(doc.at("results")[0].at("lstm_precision"), "fp32");
   const std::string table = bench_table(report);
+  // The roofline: the LSTM projection's weights are its FLOPs over 2 N (a linear map); its share
+  // is the larger of the compute share and the read floor over the time taken.
+  EXPECT_GT(report.machine.read_gbps, 0.1);
+  const int64_t h = config.model.hidden, in = 8 * config.model.backbone_width * config.model.roi_size * config.model.roi_size;
+  EXPECT_DOUBLE_EQ(r.flops.lstm_weights, 2.0 * 4 * h * in);  // two streams of [4 H, C R R]
+  const auto& roofline = doc.at("results")[0].at("stages_roofline_share");
+  for (const char* stage : {"lstm", "heads"})
+    EXPECT_GE(roofline.at(stage).get<double>(), share.at(stage).get<double>()) << stage;
+  EXPECT_DOUBLE_EQ(roofline.at("heads").get<double>(), share.at("heads").get<double>());
+  const double read_ms = r.flops.lstm_weights * 4 / 1e6 / report.machine.read_gbps;
+  EXPECT_DOUBLE_EQ(roofline.at("lstm").get<double>(),
+                   std::max(share.at("lstm").get<double>(), read_ms / r.stages.lstm_ms));
+  EXPECT_NE(table.find("against the roofline"), std::string::npos) << table;
   EXPECT_NE(table.find("share of the in-process rate of its precision"), std::string::npos) << table;
 }
 

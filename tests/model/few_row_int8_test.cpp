@@ -1,6 +1,7 @@
-// The few-row VNNI kernel against exact integer products: every row count it takes, output and
-// input counts that are not whole blocks, the extreme values of both operands; and PackedLinear's
-// int8 calls of few rows against many rows (the two paths quantise alike).
+// The few-row VNNI kernel against exact integer products: every row count it takes (one block a
+// pass past 12 rows, two below), output and input counts that are not whole blocks or pairs, the
+// extreme values of both operands; and PackedLinear's int8 calls of few rows against many rows
+// (the two paths quantise alike).
 #include "model/few_row_int8.h"
 
 #include <gtest/gtest.h>
@@ -24,7 +25,7 @@ torch::Tensor exact(const torch::Tensor& x, const torch::Tensor& w) {
 TEST(FewRowInt8, EqualsTheExactIntegerProduct) {
   REQUIRE_VNNI();
   torch::manual_seed(11);
-  for (auto [n, k] : std::vector<std::pair<int64_t, int64_t>>{{16, 64}, {37, 130}, {5, 3}, {100, 1027}}) {
+  for (auto [n, k] : std::vector<std::pair<int64_t, int64_t>>{{16, 64}, {37, 130}, {5, 3}, {100, 1027}, {64, 200}}) {
     const torch::Tensor w = torch::randint(-127, 128, {n, k}, torch::kLong).to(torch::kChar);
     const FewRowWeights packed = pack_few_row_weights(w);
     for (int64_t m = 1; m <= kFewRows; ++m) {
