@@ -60,6 +60,15 @@ torch::Tensor FoldedSpatialPath::product(PackedLinearCache& cache, bool memory_b
   return x.scalar_type() == torch::kFloat ? y.view(shape) : y.view(shape).to(x.scalar_type());
 }
 
+torch::Tensor FoldedSpatialPath::scene_tokens(DriverIntentionSemanticsGuidanceImpl& disg,
+                                              const torch::Tensor& semantic_maps, const torch::Tensor& yaw_rate) {
+  if (precision_ == LinearPrecision::kFp32) return disg.scene_tokens(semantic_maps, yaw_rate);
+  const auto conv = disg.projection();  // weight [2C, C, 1, 1]
+  const torch::Tensor cells = semantic_maps.permute({0, 2, 3, 1});  // [B, h, w, C]
+  const torch::Tensor fs = product(scene_projection_, false, cells, conv->weight.flatten(1), conv->bias);  // [B, h, w, 2C]
+  return disg.guided_tokens(fs.permute({0, 3, 1, 2}), yaw_rate);  // f_s [B, 2C, h, w] -> [h*w, B, 2C]
+}
+
 bool FoldedSpatialPath::bf16_small_products() const {
   return precision_ != LinearPrecision::kFp32 && cpu_has_native_bf16();
 }
@@ -125,7 +134,7 @@ torch::Tensor FoldedSpatialPath::embedding_from(DriverIntentionSemanticsGuidance
                                                 const torch::Tensor& semantic_maps, const torch::Tensor& yaw_rate,
                                                 const torch::Tensor& clip_index) {
   std::vector<torch::Tensor> tokens;
-  if (disg) tokens.push_back(disg->scene_tokens(semantic_maps, yaw_rate));
+  if (disg) tokens.push_back(scene_tokens(*disg, semantic_maps, yaw_rate));
   return embeddings_from(disg, oie, a_s, tokens, clip_index).front();
 }
 

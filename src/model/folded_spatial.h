@@ -47,11 +47,15 @@ class FoldedSpatialPath {
                                              ObjectImportanceEstimationImpl& oie, const torch::Tensor& a_s,
                                              const std::vector<torch::Tensor>& scene_tokens,
                                              const torch::Tensor& clip_index);
+  // DISG's scene tokens [h*w, B, 2C] from semantic_maps [B, C, h, w], its 1x1 projection (C ->
+  // 2C over every cell) a product in this path's precision like the scene's keys and values.
+  torch::Tensor scene_tokens(DriverIntentionSemanticsGuidanceImpl& disg, const torch::Tensor& semantic_maps,
+                             const torch::Tensor& yaw_rate);
   int64_t folds() const { return folds_; }  // times the folded weights were (re)computed
 
   // The precision of the path's five large products (docs/inference.md "int8 heads"):
   //   kFp32  LibTorch's linear, as trained (the default);
-  //   kInt8  the spatial MHSA's Q/K/V, DISG's folded query and scene keys / values in int8 (dynamic activation
+  //   kInt8  the spatial MHSA's Q/K/V, DISG's folded query, scene projection and scene keys / values in int8 (dynamic activation
   //          ranges), the OIE's two products over 2C*R*R inputs, which read 26 M weights each for a
   //          few rows, as memory_bound_precision says (int8 with the few-row kernel, else bf16 on
   //          a native-bf16 CPU, else int8) for every row count;
@@ -76,7 +80,7 @@ class FoldedSpatialPath {
   torch::Tensor product(PackedLinearCache& cache, bool memory_bound, const torch::Tensor& x, const torch::Tensor& w,
                         const torch::Tensor& b);
   LinearPrecision precision_ = LinearPrecision::kFp32;
-  PackedLinearCache qkv_, query_, scene_kv_, oie_s_, oie_d_;
+  PackedLinearCache qkv_, query_, scene_projection_, scene_kv_, oie_s_, oie_d_;
   int64_t folds_ = 0;
 };
 

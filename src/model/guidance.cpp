@@ -202,7 +202,10 @@ torch::Tensor DriverIntentionSemanticsGuidanceImpl::forward(const torch::Tensor&
 
 torch::Tensor DriverIntentionSemanticsGuidanceImpl::scene_tokens(const torch::Tensor& scene_maps,
                                                                  const torch::Tensor& yaw_rate) {
-  torch::Tensor fs = project_->forward(scene_maps);  // f_s: [B, 2C, h, w]
+  return guided_tokens(project_->forward(scene_maps), yaw_rate);  // f_s: [B, 2C, h, w]
+}
+
+torch::Tensor DriverIntentionSemanticsGuidanceImpl::guided_tokens(torch::Tensor fs, const torch::Tensor& yaw_rate) const {
   if (config_.use_intention && !intention_off_) {
     torch::Tensor m = intention_mask(intention_class(yaw_rate, config_.beta), fs.size(2), fs.size(3),
                                      config_.mask_a, config_.mask_b);

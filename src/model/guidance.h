@@ -28,6 +28,10 @@ class DriverIntentionSemanticsGuidanceImpl : public torch::nn::Module {
                         const torch::Tensor& yaw_rate, const torch::Tensor& clip_index);
   // f_{i-s} as attention tokens: scene_maps [B, C, h, w], yaw_rate [B] -> [h*w, B, 2C].
   torch::Tensor scene_tokens(const torch::Tensor& scene_maps, const torch::Tensor& yaw_rate);
+  // The same from f_s [B, 2C, h, w], the projection already made (the folded path makes it in
+  // the heads' precision): the intention mask, then the tokens.
+  torch::Tensor guided_tokens(torch::Tensor fs, const torch::Tensor& yaw_rate) const;
+  torch::nn::Conv2d projection() const { return project_; }
   torch::nn::MultiheadAttention attention() const { return attention_; }
   // Reasons (run/explain.h): m = 1 everywhere while set, as use_intention=false, at inference.
   void set_intention_off(bool off) { intention_off_ = off; }

@@ -448,9 +448,9 @@ std::vector<torch::Tensor> ImportanceNetImpl::guided_embeddings(const HeadInputs
   for (size_t k = 0; k < factors.size(); ++k) {
     if (!changes_disg(factors[k])) continue;
     IntentionOff intention(factors[k] == Guidance::kIntention ? disg_module_.get() : nullptr);
-    tokens.push_back(disg_module_->scene_tokens(factors[k] == Guidance::kSemantics ? without_semantics(in).semantic_maps
-                                                                                     : in.semantic_maps,
-                                                in.yaw_rate));
+    tokens.push_back(folded_->scene_tokens(
+        *disg_module_, factors[k] == Guidance::kSemantics ? without_semantics(in).semantic_maps : in.semantic_maps,
+        in.yaw_rate));
     which.push_back(k);
   }
   if (tokens.empty()) return out;

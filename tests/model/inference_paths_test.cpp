@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include "model/folded_spatial.h"
 #include "model/guidance.h"
 #include "model/importance_net.h"
 #include "model/lstm.h"
@@ -114,6 +115,29 @@ TEST(FoldedSpatialPath, Int8AndBf16ProductsStayCloseToFp32) {
     EXPECT_EQ(net->named_modules()["ofe.frame_lstm"]->as<LstmImpl>()->recurrent_precision(), LinearPrecision::kFp32);
     EXPECT_TRUE(torch::equal(net->heads(in).scores, fp32));
   }
+}
+
+// DISG's 1x1 scene projection in the folded path: LibTorch's convolution in fp32 (the same
+// tokens), a product in the heads' precision otherwise, with the intention mask applied after it
+// as before (and not while intention is off).
+TEST(FoldedSpatialPath, SceneProjectionRunsInTheHeadsPrecision) {
+  ModelConfig config = test::tiny_config();
+  torch::manual_seed(29);
+  DriverIntentionSemanticsGuidance disg(config, 16);
+  disg->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor maps = torch::rand({2, 16, 3, 5}), yaw = torch::tensor({4.0f, -4.0f});
+  const torch::Tensor fp32 = disg->scene_tokens(maps, yaw);  // [15, 2, 32]
+  FoldedSpatialPath path;
+  EXPECT_TRUE(torch::equal(path.scene_tokens(*disg, maps, yaw), fp32));
+  path.set_precision(LinearPrecision::kInt8);
+  const torch::Tensor int8 = path.scene_tokens(*disg, maps, yaw);
+  EXPECT_GT(max_diff(int8, fp32), 0.0) << "the int8 product ran";
+  EXPECT_LT(max_diff(int8, fp32), 0.02 * fp32.abs().max().item<double>());
+  disg->set_intention_off(true);
+  const torch::Tensor unmasked = disg->scene_tokens(maps, yaw);
+  EXPECT_FALSE(torch::allclose(unmasked, fp32)) << "the mask changes the tokens";
+  EXPECT_LT(max_diff(path.scene_tokens(*disg, maps, yaw), unmasked), 0.02 * unmasked.abs().max().item<double>());
 }
 
 }  // namespace
