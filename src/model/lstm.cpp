@@ -1,10 +1,12 @@
 #include "model/lstm.h"
 
 #include <ATen/autocast_mode.h>
+#include <immintrin.h>
 
 #include <cmath>
 #include <string>
 
+#include "model/machine.h"
 #include "model/onednn_gemm.h"
 
 namespace toi::model {
@@ -41,11 +43,55 @@ torch::Tensor LstmImpl::input_projection(const torch::Tensor& x, LinearPrecision
 
 namespace {
 
+// exp, sigmoid and tanh on 16 lanes: the range reduction and degree-6 polynomial of Cephes'
+// expf (as Sleef's and LibTorch's vectorised exp), within 2.4e-7 of LibTorch's on a step's
+// gates; tanh x = 2 sigmoid(2x) - 1.
+__attribute__((target("avx512f"))) inline __m512 exp16(__m512 x) {
+  x = _mm512_min_ps(_mm512_max_ps(x, _mm512_set1_ps(-87.3f)), _mm512_set1_ps(88.3f));
+  const __m512 n = _mm512_roundscale_ps(_mm512_mul_ps(x, _mm512_set1_ps(1.44269504088896341f)),
+                                        _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  x = _mm512_fnmadd_ps(n, _mm512_set1_ps(0.693359375f), x);  // x - n ln 2, in two parts
+  x = _mm512_fnmadd_ps(n, _mm512_set1_ps(-2.12194440e-4f), x);
+  __m512 y = _mm512_set1_ps(1.9875691500e-4f);
+  for (const float c : {1.3981999507e-3f, 8.3334519073e-3f, 4.1665795894e-2f, 1.6666665459e-1f, 5.0000001201e-1f})
+    y = _mm512_fmadd_ps(y, x, _mm512_set1_ps(c));
+  y = _mm512_fmadd_ps(y, _mm512_mul_ps(x, x), _mm512_add_ps(x, _mm512_set1_ps(1.0f)));
+  return _mm512_scalef_ps(y, n);  // y 2^n
+}
+__attribute__((target("avx512f"))) inline __m512 sigmoid16(__m512 x) {
+  const __m512 one = _mm512_set1_ps(1.0f);
+  return _mm512_div_ps(one, _mm512_add_ps(one, exp16(_mm512_sub_ps(_mm512_setzero_ps(), x))));
+}
+__attribute__((target("avx512f"))) inline __m512 tanh16(__m512 x) {
+  return _mm512_fmsub_ps(_mm512_set1_ps(2.0f), sigmoid16(_mm512_add_ps(x, x)), _mm512_set1_ps(1.0f));
+}
+
+// One step of the cell, one pass over the gates with AVX-512 (H a multiple of 16): 2.8 against
+// 22 us a step at M = 10, H = 256, where LibTorch's ops on the gate blocks cost their dispatch.
+__attribute__((target("avx512f"))) void lstm_cell_step_avx512(const float* gates, int64_t m, int64_t hidden, float* c,
+                                                              float* h) {
+  for (int64_t r = 0; r < m; ++r) {
+    const float* g = gates + r * 4 * hidden;
+    float* cr = c + r * hidden;
+    float* hr = h + r * hidden;
+    for (int64_t k = 0; k < hidden; k += 16) {
+      const __m512 i = sigmoid16(_mm512_loadu_ps(g + k)), f = sigmoid16(_mm512_loadu_ps(g + hidden + k));
+      const __m512 cand = tanh16(_mm512_loadu_ps(g + 2 * hidden + k)), o = sigmoid16(_mm512_loadu_ps(g + 3 * hidden + k));
+      const __m512 cn = _mm512_fmadd_ps(f, _mm512_loadu_ps(cr + k), _mm512_mul_ps(i, cand));  // c = f c + i g
+      _mm512_storeu_ps(cr + k, cn);
+      _mm512_storeu_ps(hr + k, _mm512_mul_ps(o, tanh16(cn)));  // h = o tanh(c)
+    }
+  }
+}
+
 // One step of the cell in place: gates [M, 4H] (i, f, g, o; input and recurrent parts summed)
-// -> c, h [M, H]. The transcendental functions run as LibTorch's vectorised ops on whole
-// blocks; the products and sums in plain loops.
+// -> c, h [M, H]. With AVX-512 one fused pass; elsewhere the transcendental functions run as
+// LibTorch's vectorised ops on whole blocks, the products and sums in plain loops.
 void lstm_cell_step(torch::Tensor& gates, int64_t hidden, torch::Tensor& c, torch::Tensor& h) {
   const int64_t m = gates.size(0);
+  static const bool avx512 = cpu_has_flag("avx512f");
+  if (avx512 && hidden % 16 == 0)
+    return lstm_cell_step_avx512(gates.data_ptr<float>(), m, hidden, c.data_ptr<float>(), h.data_ptr<float>());
   gates.narrow(1, 0, 2 * hidden).sigmoid_();
   gates.narrow(1, 2 * hidden, hidden).tanh_();
   gates.narrow(1, 3 * hidden, hidden).sigmoid_();

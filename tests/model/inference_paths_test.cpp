@@ -58,9 +58,21 @@ TEST(FusedAttention, EqualsTheOperationsForOwnAndSharedKeysAndBf16StaysClose) {
     EXPECT_LT(max_diff(attention_heads(a, q, kv[0], kv[1], index, true), attention_heads(a, q, kv[0], kv[1], index)), 0.05);
 }
 
+// Hidden 32 takes the AVX-512 cell (one pass, its own exp) where the CPU has it, 12 LibTorch's ops.
 TEST(FusedLstm, EqualsTheOperationsAndRunsBothStreamsAlike) {
   set_gemm_backend(GemmBackend::kOneDnn);
   torch::manual_seed(22);
+  for (int64_t hidden : {32, 12}) {
+    Lstm wide(40, hidden, 2);
+    const torch::Tensor gates = torch::randn({6, 5, 4 * hidden}) * 4;  // saturating gates too
+    torch::Tensor reference;
+    {
+      torch::AutoGradMode grad(true);
+      reference = wide->forward_projected(gates).detach();
+    }
+    torch::NoGradGuard no_grad;
+    EXPECT_LT(max_diff(wide->forward_projected(gates), reference), 1e-5) << "hidden " << hidden;
+  }
   Lstm lstm(40, 12, 2);
   const torch::Tensor projection = torch::randn({6, 5, 48});
   torch::Tensor ops;
