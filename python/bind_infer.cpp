@@ -112,12 +112,8 @@ class Estimator {
   py::dict last_times() const {
     const auto& t = estimator_->last_times();
     py::dict d;
-    d["resize_ms"] = t.resize_ms, d["flow_ms"] = t.flow_ms, d["lanes_ms"] = t.lanes_ms;
-    d["frame_backbone_ms"] = t.frame_backbone_ms, d["flow_backbone_ms"] = t.flow_backbone_ms;
-    d["semantic_backbone_ms"] = t.semantic_backbone_ms, d["clip_ms"] = t.clip_ms, d["roi_ms"] = t.roi_ms;
-    d["lstm_ms"] = t.lstm_ms, d["gather_ms"] = t.gather_ms, d["heads_ms"] = t.heads_ms;
-    d["reasons_ms"] = t.reasons_ms;
-    d["total_ms"] = t.total_ms, d["objects"] = t.objects;
+    for (const auto& [name, field] : infer::stage_ms_fields()) d[name] = t.*field;
+    d["objects"] = t.objects;
     return d;
   }
 

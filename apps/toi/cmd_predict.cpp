@@ -115,9 +115,10 @@ void add_predict_command(CLI::App& app) {
                 static_cast<long long>(s.skipped), s.ms_per_frame);
     const auto& m = s.mean;
     std::printf("per frame with objects (mean ms): flow %.1f, lanes %.1f, backbones %.1f (V %.1f, M %.1f, G %.1f), "
-                "ROI %.1f, LSTM %.1f, gather %.1f, heads %.1f, reasons %.1f; %d objects\n",
+                "ROI %.1f, LSTM %.1f, gather %.1f, heads %.1f, reasons %.1f, other %.1f; %d objects\n",
                 m.flow_ms, m.lanes_ms, m.backbones_ms(), m.frame_backbone_ms, m.flow_backbone_ms,
-                m.semantic_backbone_ms, m.roi_ms, m.lstm_ms, m.gather_ms, m.heads_ms, m.reasons_ms, m.objects);
+                m.semantic_backbone_ms, m.roi_ms, m.lstm_ms, m.gather_ms, m.heads_ms, m.reasons_ms, m.other_ms,
+                m.objects);
     std::printf("wrote %s\nwrote %s\nwrote %s\n", s.jsonl.c_str(), s.csv.c_str(), s.png.c_str());
     if (!s.detections.empty()) std::printf("wrote %s\n", s.detections.c_str());
     if (!s.tracks.empty()) std::printf("wrote %s (%d tracks)\n", s.tracks.c_str(), s.tracks_made);

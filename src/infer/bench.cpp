@@ -158,11 +158,7 @@ StageTimes median_stages(const std::vector<StageTimes>& all, int objects) {
     return spread_of(v).median;
   };
   StageTimes s;
-  for (auto field : {&StageTimes::resize_ms, &StageTimes::flow_ms, &StageTimes::lanes_ms, &StageTimes::frame_backbone_ms,
-                     &StageTimes::flow_backbone_ms, &StageTimes::semantic_backbone_ms, &StageTimes::clip_ms,
-                     &StageTimes::roi_ms, &StageTimes::lstm_ms, &StageTimes::gather_ms, &StageTimes::heads_ms,
-                     &StageTimes::reasons_ms, &StageTimes::total_ms})
-    s.*field = med(field);
+  for (const auto& [name, field] : stage_ms_fields()) s.*field = med(field);
   std::vector<double> computed;
   for (const auto& t : all) computed.push_back(t.roi_computed);
   s.roi_computed = static_cast<int>(spread_of(computed).median);
@@ -485,12 +481,13 @@ std::string bench_table(const BenchReport& rep) {
     out += line;
   }
   out += "\nstreaming, per stage (median ms per new frame):\n";
-  out += "prec    N |  resize |   flow |  lanes | V backbone | M backbone | G backbone |   clip |   ROI |  LSTM proj | gather |  heads | reasons | ROI computed\n";
+  out += "prec    N |  resize |   flow |  lanes | V backbone | M backbone | G backbone |   clip |   ROI |  LSTM proj | gather |  heads | reasons | other | ROI computed\n";
   for (const auto& r : rep.results) {
     const auto& s = r.stages;
-    std::snprintf(line, sizeof line, "%-6s %2d | %7.1f | %6.1f | %6.1f | %10.1f | %10.1f | %10.1f | %6.1f | %5.1f | %10.1f | %6.1f | %6.1f | %7.1f | %d\n",
+    std::snprintf(line, sizeof line, "%-6s %2d | %7.1f | %6.1f | %6.1f | %10.1f | %10.1f | %10.1f | %6.1f | %5.1f | %10.1f | %6.1f | %6.1f | %7.1f | %5.1f | %d\n",
                   r.precision.c_str(), r.objects, s.resize_ms, s.flow_ms, s.lanes_ms, s.frame_backbone_ms, s.flow_backbone_ms,
-                  s.semantic_backbone_ms, s.clip_ms, s.roi_ms, s.lstm_ms, s.gather_ms, s.heads_ms, s.reasons_ms, s.roi_computed);
+                  s.semantic_backbone_ms, s.clip_ms, s.roi_ms, s.lstm_ms, s.gather_ms, s.heads_ms, s.reasons_ms, s.other_ms,
+                  s.roi_computed);
     out += line;
   }
   out += stage_rate_table(rep);
@@ -533,7 +530,8 @@ std::string bench_json(const BenchReport& rep) {
                          {"lstm", s.lstm_ms},
                          {"gather", s.gather_ms},
                          {"heads", s.heads_ms},
-                         {"reasons", s.reasons_ms}}},
+                         {"reasons", s.reasons_ms},
+                         {"other", s.other_ms}}},
                        {"roi_computed_per_frame", s.roi_computed},
                        {"stages_gflop",
                         {{"frame_backbone", r.flops.frame_backbone / 1e9},

@@ -113,19 +113,7 @@ std::optional<prep::FrameLanes> culane_lanes(const prep::PrepConfig& prep, const
 }
 
 void add_times(StageTimes& sum, const StageTimes& t) {
-  sum.resize_ms += t.resize_ms;
-  sum.flow_ms += t.flow_ms;
-  sum.lanes_ms += t.lanes_ms;
-  sum.frame_backbone_ms += t.frame_backbone_ms;
-  sum.flow_backbone_ms += t.flow_backbone_ms;
-  sum.semantic_backbone_ms += t.semantic_backbone_ms;
-  sum.clip_ms += t.clip_ms;
-  sum.roi_ms += t.roi_ms;
-  sum.lstm_ms += t.lstm_ms;
-  sum.gather_ms += t.gather_ms;
-  sum.heads_ms += t.heads_ms;
-  sum.reasons_ms += t.reasons_ms;
-  sum.total_ms += t.total_ms;
+  for (const auto& [name, field] : stage_ms_fields()) sum.*field += t.*field;
   sum.objects += t.objects;
   sum.roi_computed += t.roi_computed;
 }
@@ -133,10 +121,7 @@ void add_times(StageTimes& sum, const StageTimes& t) {
 StageTimes divided(StageTimes t, int n) {
   if (n <= 0) return t;
   const double d = n;
-  for (double* v : {&t.resize_ms, &t.flow_ms, &t.lanes_ms, &t.frame_backbone_ms, &t.flow_backbone_ms,
-                    &t.semantic_backbone_ms, &t.clip_ms, &t.roi_ms, &t.lstm_ms, &t.gather_ms, &t.heads_ms, &t.reasons_ms,
-                    &t.total_ms})
-    *v /= d;
+  for (const auto& [name, field] : stage_ms_fields()) t.*field /= d;
   t.objects = static_cast<int>(t.objects / d + 0.5);
   t.roi_computed = static_cast<int>(t.roi_computed / d + 0.5);
   return t;

@@ -1,7 +1,9 @@
 #pragma once
 // What inference produces for one frame: every object's importance, the TRG gate and the
 // intention used. Plain data (no LibTorch, no OpenCV): written by writers.h, drawn by draw.h.
+#include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "data/types.h"
@@ -45,11 +47,39 @@ struct StageTimes {
   double gather_ms = 0;        // cached features -> the clip's T-means and [N, T, 4H] projections
   double heads_ms = 0;         // ImportanceNet::heads (attention, LSTM recurrence, DISG, TRG, OIE)
   double reasons_ms = 0;       // infer.reasons: the guidance passes or the cue Shapley values
+  double other_ms = 0;         // the push outside its stages (checks, history, clip, smoothing, calibration)
   double total_ms = 0;         // the whole push()
   int objects = 0;             // objects scored
   int roi_computed = 0;        // (frame, box) ROI features computed in this push
   double backbones_ms() const { return frame_backbone_ms + flow_backbone_ms + semantic_backbone_ms; }
+  // The stages one after the other (flow and lanes run side by side: the longer of the two).
+  double staged_ms() const {
+    return resize_ms + (flow_ms > lanes_ms ? flow_ms : lanes_ms) + backbones_ms() + clip_ms + roi_ms + lstm_ms +
+           gather_ms + heads_ms + reasons_ms;
+  }
 };
+
+// Every millisecond field of StageTimes by its name (Python's last_times keys), for sums, means
+// and medians over pushes.
+inline const std::array<std::pair<const char*, double StageTimes::*>, 14>& stage_ms_fields() {
+  static const std::array<std::pair<const char*, double StageTimes::*>, 14> fields{{
+      {"resize_ms", &StageTimes::resize_ms},
+      {"flow_ms", &StageTimes::flow_ms},
+      {"lanes_ms", &StageTimes::lanes_ms},
+      {"frame_backbone_ms", &StageTimes::frame_backbone_ms},
+      {"flow_backbone_ms", &StageTimes::flow_backbone_ms},
+      {"semantic_backbone_ms", &StageTimes::semantic_backbone_ms},
+      {"clip_ms", &StageTimes::clip_ms},
+      {"roi_ms", &StageTimes::roi_ms},
+      {"lstm_ms", &StageTimes::lstm_ms},
+      {"gather_ms", &StageTimes::gather_ms},
+      {"heads_ms", &StageTimes::heads_ms},
+      {"reasons_ms", &StageTimes::reasons_ms},
+      {"other_ms", &StageTimes::other_ms},
+      {"total_ms", &StageTimes::total_ms},
+  }};
+  return fields;
+}
 
 // "left" | "straight" | "right".
 std::string intention_name(int intention);

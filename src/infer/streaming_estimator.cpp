@@ -144,6 +144,7 @@ FrameResult StreamingEstimator::push(const StreamFrame& in) {
     explain_objects(*clip, heads_in, raw, result);
   }
   times_.total_ms = ms_since(start);
+  times_.other_ms = std::max(0.0, times_.total_ms - times_.staged_ms());
   return result;
 }
 

@@ -207,6 +207,9 @@ TEST(StreamingEstimator, NewFrameReusesCachedRoiFeatures) {
     if (f >= T) {
       EXPECT_EQ(stream.last_times().roi_computed, 2) << "only the new frame's two boxes";
     }
+    const StageTimes& t = stream.last_times();  // the stages and the rest make up the push
+    EXPECT_GE(t.other_ms, 0.0);
+    EXPECT_NEAR(t.staged_ms() + t.other_ms, t.total_ms, 1e-6);
   }
   EXPECT_EQ(stream.frames_pushed(), T + 2);
   stream.reset();
