@@ -332,15 +332,19 @@ double stage_share(const model::MachineRate& machine, const std::string& precisi
 }
 
 namespace {
-double bytes_per_weight(const std::string& precision) { return precision == "int8" ? 1 : precision == "bf16" ? 2 : 4; }
+double weight_megabytes(const std::string& precision, double weights) {
+  return weights * (precision == "int8" ? 1 : precision == "bf16" ? 2 : 4) / 1e6;
+}
+// The time reading `weights` once takes at the in-process read rate (0 when not measured).
+double read_floor_ms(const model::MachineRate& machine, const std::string& precision, double weights) {
+  return machine.read_gbps > 0 ? weight_megabytes(precision, weights) / machine.read_gbps : 0.0;
+}
 }  // namespace
 
 double stage_roofline_share(const model::MachineRate& machine, const std::string& precision, bool convolution,
                             double flops, double weights, double ms) {
   const double share = stage_share(machine, precision, convolution, flops, ms);  // compute floor / ms
-  const double bytes = weights * bytes_per_weight(precision);
-  const double read_ms = machine.read_gbps > 0 ? bytes / 1e6 / machine.read_gbps : 0.0;
-  return std::max(share, ms > 0 ? read_ms / ms : 0.0);
+  return std::max(share, ms > 0 ? read_floor_ms(machine, precision, weights) / ms : 0.0);
 }
 
 std::string cpu_class() {
@@ -376,6 +380,7 @@ BenchReport run_bench(const ExperimentConfig& config, const BenchOptions& option
   report.machine = model::measure_machine_rate(bf16);
   if (std::any_of(runs.begin(), runs.end(), [](const PrecisionRun& r) { return r.int8; }))
     report.machine.int8_conv3x3_gops = model::measure_int8_conv_gops(model::int8_full_range());
+  report.machine.read_gbps = model::measure_read_gbps();  // the LSTM projection's roofline
   for (const PrecisionRun& run : runs) bench_precision(run, options, progress, report);
   return report;
 }
@@ -439,13 +444,14 @@ std::string roofline_table(const BenchReport& rep) {
                 "new frame -> the floor they set, ms; share of the roofline (the larger floor over the time taken)\n",
                 rep.machine.read_gbps);
   std::string out = line;
-  for (const auto& r : rep.results) {
-    const RatedStage lstm = rated_stages(r)[3];
-    const double mb = lstm.weights * bytes_per_weight(lstm.precision) / 1e6;
-    std::snprintf(line, sizeof line, "%-6s %2d | %6.1f MB %-4s -> %5.2f ms | %5.2f ms taken | %3.0f%%\n", r.precision.c_str(),
-                  r.objects, mb, lstm.precision.c_str(), mb / rep.machine.read_gbps, lstm.ms, 100.0 * lstm.roofline(rep.machine));
-    out += line;
-  }
+  for (const auto& r : rep.results)
+    for (const RatedStage& st : rated_stages(r)) {
+      if (std::string(st.name) != "lstm") continue;
+      std::snprintf(line, sizeof line, "%-6s %2d | %6.1f MB %-4s -> %5.2f ms | %5.2f ms taken | %3.0f%%\n",
+                    r.precision.c_str(), r.objects, weight_megabytes(st.precision, st.weights), st.precision.c_str(),
+                    read_floor_ms(rep.machine, st.precision, st.weights), st.ms, 100.0 * st.roofline(rep.machine));
+      out += line;
+    }
   return out;
 }
 

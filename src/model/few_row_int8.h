@@ -9,7 +9,7 @@
 // (zeros past N and K), so that one 64-byte load feeds one vpdpbusd per row. Each block of 16
 // outputs keeps one 16-lane int32 accumulator per row in a register; up to 12 rows, two blocks
 // share a pass, so that each row's broadcast feeds two vpdpbusd, and the weights are prefetched
-// 2 KiB ahead. The blocks (pairs) are split over LibTorch's threads. Standard library and
+// 4 KiB ahead. The blocks (pairs) are split over LibTorch's threads. Standard library and
 // LibTorch only (no oneDNN).
 #include <torch/torch.h>
 

@@ -90,7 +90,6 @@ MachineRate measure_machine_rate(bool with_bf16) {
     torch::Tensor a16 = a.to(torch::kBFloat16), b16 = b.to(torch::kBFloat16);
     rate.bf16_gemm_gflops = best_gflops([&] { torch::mm(a16, b16); }, gemm_flops);
   }
-  rate.read_gbps = measure_read_gbps();
   return rate;
 }
 

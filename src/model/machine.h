@@ -11,8 +11,8 @@ struct MachineRate {
   double conv3x3_gflops = 0;    // a 3x3 convolution, 128 -> 128 channels, 4 x 80 x 80, channels-last
   double bf16_gemm_gflops = 0;  // a 2048^3 bf16 product in oneDNN; 0 where the CPU has no bf16 kernels
   double int8_conv3x3_gops = 0; // the 3x3 convolution in int8 (ONEDNN quantized engine); 0 when not measured
-  double read_gbps = 0;         // reading a 256 MiB buffer once, all threads: the rate weights too large for
-                                // the caches stream in at (a product with few rows is bound by it)
+  double read_gbps = 0;         // reading a 256 MiB buffer once, all threads (measure_read_gbps): the rate
+                                // weights too large for the caches stream in at; 0 when not measured
   double peak() const;          // the largest of the three
 };
 
