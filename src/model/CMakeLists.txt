@@ -31,6 +31,7 @@ toi_library(toi_model TORCH
     baselines/yolo_prior.cpp
     packed_linear.cpp
     few_row_int8.cpp
+    bf16_attention.cpp
   DEPS toi_model_format toi_core
 )
 target_include_directories(toi_model PRIVATE ${TOI_DNNL_INCLUDE_DIR})

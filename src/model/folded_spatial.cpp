@@ -126,7 +126,7 @@ torch::Tensor FoldedSpatialPath::cell_heads(ObjectFeatureExtractorImpl& ofe, Dri
   }
   const torch::Tensor x = cells_first(frame_roi_mean, flow_roi_mean);  // [R*R, V, 2C]
   auto qkv = product(qkv_, false, x, sa->in_proj_weight, sa->in_proj_bias).chunk(3, -1);
-  return attention_heads(sa, qkv[0] * query_scaling(sa), qkv[1], qkv[2], {}, bf16_small_products());  // [R*R, V, 2C]
+  return attention_heads(sa, qkv[0], qkv[1], qkv[2], {}, bf16_small_products(), query_scaling(sa));  // [R*R, V, 2C]
 }
 
 torch::Tensor FoldedSpatialPath::embedding_from(DriverIntentionSemanticsGuidanceImpl* disg,
@@ -146,12 +146,12 @@ std::vector<torch::Tensor> FoldedSpatialPath::embeddings_from(DriverIntentionSem
   auto finish = [&](const torch::Tensor& x) { return torch::relu(layer_norm_fp32(oie.spatial_norm(), x)); };
   if (!disg) return {finish(shared)};
   const auto da = disg->attention();
-  const torch::Tensor q = product(query_, false, a_s, query_weight_, query_bias_) * query_scaling(da);
+  const torch::Tensor q = product(query_, false, a_s, query_weight_, query_bias_);  // scaled in attention_heads
   std::vector<torch::Tensor> a_d;  // per scene: [V, 2C*R*R]
   for (const auto& tokens : scene_tokens) {
     const int64_t e = da->options.embed_dim();  // the scene's keys and values, once per clip: 2 x [Lk, B, E]
     const auto kv = product(scene_kv_, false, tokens, da->in_proj_weight.slice(0, e), da->in_proj_bias.slice(0, e)).chunk(2, -1);
-    a_d.push_back(cell_major(attention_heads(da, q, kv[0], kv[1], clip_index, bf16_small_products())));
+    a_d.push_back(cell_major(attention_heads(da, q, kv[0], kv[1], clip_index, bf16_small_products(), query_scaling(da))));
   }
   const int64_t v = a_s.size(1);
   const torch::Tensor guided = product(oie_d_, true, torch::cat(a_d, 0), oie_weight_d_, {});  // [k V, H]: one read of W_d

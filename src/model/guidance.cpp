@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "model/bf16_attention.h"
 #include "model/object_features.h"
 #include "model/onednn_engine.h"
 #include "model/onednn_gemm.h"
@@ -142,12 +143,16 @@ torch::Tensor fused_attention_heads(int64_t heads, const AttentionOperands& x, c
 }  // namespace
 
 torch::Tensor attention_heads(torch::nn::MultiheadAttention attention, const torch::Tensor& q, const torch::Tensor& k,
-                              const torch::Tensor& v, const torch::Tensor& kv_index, bool bf16) {
+                              const torch::Tensor& v, const torch::Tensor& kv_index, bool bf16, double q_scale) {
   namespace F = torch::nn::functional;
-  if (fused_attention_applies(attention, q, k, v))
-    return fused_attention_heads(attention->options.num_heads(), attention_operands(q, k, v, bf16), kv_index);
+  const bool fused = fused_attention_applies(attention, q, k, v);
+  const int64_t heads = attention->options.num_heads();
+  if (fused && bf16 && bf16_attention_applies(q.size(2) / heads, k.size(0)))  // one pass per (object, head)
+    return bf16_attention(heads, q, k, v, kv_index.defined() ? kv_index : torch::arange(q.size(1)), q_scale);
+  if (q_scale != 1.0) return attention_heads(attention, q * q_scale, k, v, kv_index, bf16);
+  if (fused) return fused_attention_heads(heads, attention_operands(q, k, v, bf16), kv_index);
   if (kv_index.defined()) return attention_heads(attention, q, k.index_select(1, kv_index), v.index_select(1, kv_index));
-  const int64_t e = q.size(2), heads = attention->options.num_heads(), head_dim = e / heads;
+  const int64_t e = q.size(2), head_dim = e / heads;
   const int64_t lq = q.size(0), n = q.size(1);
   auto heads_first = [&](const torch::Tensor& x) {  // [L, V, E] -> [V*heads, L, hd]
     return x.contiguous().view({x.size(0), n * heads, head_dim}).transpose(0, 1);

@@ -45,17 +45,20 @@ class DriverIntentionSemanticsGuidanceImpl : public torch::nn::Module {
 TORCH_MODULE(DriverIntentionSemanticsGuidance);
 
 // Multi-head attention up to (not including) its output projection, on projected inputs:
-// q [Lq, V, E] already scaled by 1 / sqrt(E / heads), k / v [Lk, B, E] -> [Lq, V, E] (the heads'
-// outputs concatenated); object o attends to the keys of kv_index[o] ([V] int64; undefined: B == V
-// and o attends to its own); dropout as the module's options and mode say.
+// queries q [Lq, V, E] times q_scale (1 / sqrt(E / heads) when q is not yet scaled), k / v
+// [Lk, B, E] -> [Lq, V, E] (the heads' outputs concatenated); object o attends to the keys of
+// kv_index[o] ([V] int64; undefined: B == V and o attends to its own); dropout as the module's
+// options and mode say.
 // fp32 inference on the oneDNN backend (no grad, no dropout, unit stride in E) runs as two oneDNN
 // matmuls batched over (object, head) and a softmax, reading q, k and v where they lie through
 // strides (no per-head copies, no gathered keys); equal to
 // the operations of LibTorch's MultiheadAttention up to float summation order (test). bf16 (that
 // path only): the two products read q, k, v and P in bf16 (fp32 sums, softmax and output), for
-// the reduced-precision heads on a CPU with native bf16.
+// the reduced-precision heads on a CPU with native bf16; where the sizes allow, in one pass per
+// (object, head) that keeps the scores in registers (model/bf16_attention.h).
 torch::Tensor attention_heads(torch::nn::MultiheadAttention attention, const torch::Tensor& q, const torch::Tensor& k,
-                              const torch::Tensor& v, const torch::Tensor& kv_index = {}, bool bf16 = false);
+                              const torch::Tensor& v, const torch::Tensor& kv_index = {}, bool bf16 = false,
+                              double q_scale = 1.0);
 // The scene's keys and values, projected once per clip: kv [Lk, B, E] -> 2 x [Lk, B, E] (views).
 std::vector<torch::Tensor> scene_keys_values(torch::nn::MultiheadAttention attention, const torch::Tensor& kv);
 

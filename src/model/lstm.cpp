@@ -1,11 +1,11 @@
 #include "model/lstm.h"
 
 #include <ATen/autocast_mode.h>
-#include <immintrin.h>
 
 #include <cmath>
 #include <string>
 
+#include "model/avx512_math.h"
 #include "model/machine.h"
 #include "model/onednn_gemm.h"
 
@@ -43,21 +43,7 @@ torch::Tensor LstmImpl::input_projection(const torch::Tensor& x, LinearPrecision
 
 namespace {
 
-// exp, sigmoid and tanh on 16 lanes: the range reduction and degree-6 polynomial of Cephes'
-// expf (as Sleef's and LibTorch's vectorised exp), within 2.4e-7 of LibTorch's on a step's
-// gates; tanh x = 2 sigmoid(2x) - 1.
-__attribute__((target("avx512f"))) inline __m512 exp16(__m512 x) {
-  x = _mm512_min_ps(_mm512_max_ps(x, _mm512_set1_ps(-87.3f)), _mm512_set1_ps(88.3f));
-  const __m512 n = _mm512_roundscale_ps(_mm512_mul_ps(x, _mm512_set1_ps(1.44269504088896341f)),
-                                        _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-  x = _mm512_fnmadd_ps(n, _mm512_set1_ps(0.693359375f), x);  // x - n ln 2, in two parts
-  x = _mm512_fnmadd_ps(n, _mm512_set1_ps(-2.12194440e-4f), x);
-  __m512 y = _mm512_set1_ps(1.9875691500e-4f);
-  for (const float c : {1.3981999507e-3f, 8.3334519073e-3f, 4.1665795894e-2f, 1.6666665459e-1f, 5.0000001201e-1f})
-    y = _mm512_fmadd_ps(y, x, _mm512_set1_ps(c));
-  y = _mm512_fmadd_ps(y, _mm512_mul_ps(x, x), _mm512_add_ps(x, _mm512_set1_ps(1.0f)));
-  return _mm512_scalef_ps(y, n);  // y 2^n
-}
+// sigmoid and tanh on 16 lanes from exp16 (model/avx512_math.h); tanh x = 2 sigmoid(2x) - 1.
 __attribute__((target("avx512f"))) inline __m512 sigmoid16(__m512 x) {
   const __m512 one = _mm512_set1_ps(1.0f);
   return _mm512_div_ps(one, _mm512_add_ps(one, exp16(_mm512_sub_ps(_mm512_setzero_ps(), x))));
