@@ -160,9 +160,11 @@ constexpr std::array<RowKernel, sizeof...(KB)> kernels_of(std::integer_sequence<
 }
 
 RowKernel row_kernel(int64_t kb, int64_t hd) {
+  static constexpr auto k16 = kernels_of<1>(std::make_integer_sequence<int, 8>{});
+  static constexpr auto k32 = kernels_of<2>(std::make_integer_sequence<int, 8>{});
   static constexpr auto k64 = kernels_of<4>(std::make_integer_sequence<int, 8>{});
   static constexpr auto k128 = kernels_of<8>(std::make_integer_sequence<int, 8>{});
-  return (hd == 64 ? k64 : k128)[kb - 1];
+  return (hd == 16 ? k16 : hd == 32 ? k32 : hd == 64 ? k64 : k128)[kb - 1];
 }
 
 // One object's rows of one head: its query rows kRows at a time, through the head's packed keys.
@@ -200,7 +202,7 @@ std::vector<std::vector<int64_t>> readers_of(const torch::Tensor& source, int64_
 
 bool bf16_attention_applies(int64_t head_dim, int64_t keys) {
   static const bool cpu = cpu_has_flag("avx512f") && cpu_has_flag("avx512bw") && cpu_has_flag("avx512_bf16");
-  return cpu && (head_dim == 64 || head_dim == 128) && keys >= 1 && keys <= 128;
+  return cpu && (head_dim == 16 || head_dim == 32 || head_dim == 64 || head_dim == 128) && keys >= 1 && keys <= 128;
 }
 
 torch::Tensor bf16_attention(int64_t heads, const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,

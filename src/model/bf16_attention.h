@@ -19,8 +19,9 @@
 
 namespace toi::model {
 
-// Whether this CPU has AVX-512 F, BW and BF16, and the sizes fit the kernel: hd in {64, 128}
-// (hd / 16 output blocks of 16 per row) and 1 <= Lk <= 128 (at most 8 blocks of 16 scores).
+// Whether this CPU has AVX-512 F, BW and BF16, and the sizes fit the kernel: hd in {16, 32, 64,
+// 128} (hd / 16 output blocks of 16 per row; the paper's 1,024 / 8 heads and the testbed's 128 / 4)
+// and 1 <= Lk <= 128 (at most 8 blocks of 16 scores).
 bool bf16_attention_applies(int64_t head_dim, int64_t keys);
 
 // q [Lq, V, E] fp32 (unit stride in E), the queries once times q_scale (1 / sqrt(hd) when q is

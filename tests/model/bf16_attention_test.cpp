@@ -3,7 +3,7 @@
 // P = exp(S - max) rounded to bf16, O = P V / sum(exp). Close to that to 1e-3 (the kernel's exp
 // differs from LibTorch's by ~1e-7, which can flip a rounding of P), and to the fp32 attention to
 // bf16's precision, for every key count the kernel takes (1-128: padded blocks, masked tails),
-// both head widths, own and shared key sets, and query counts that leave a partial row block.
+// every head width, own and shared key sets, and query counts that leave a partial row block.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -41,7 +41,8 @@ torch::Tensor emulated(int64_t heads, const torch::Tensor& q, const torch::Tenso
 }
 
 TEST(Bf16Attention, AppliesOnlyToTheSizesItsKernelsHold) {
-  EXPECT_FALSE(bf16_attention_applies(32, 16));
+  EXPECT_FALSE(bf16_attention_applies(48, 16));
+  EXPECT_FALSE(bf16_attention_applies(8, 16));
   EXPECT_FALSE(bf16_attention_applies(128, 129));
   EXPECT_FALSE(bf16_attention_applies(128, 0));
 }
@@ -51,7 +52,7 @@ TEST(Bf16Attention, EqualsItsArithmeticAndStaysNearFp32) {
   set_gemm_backend(GemmBackend::kOneDnn);
   torch::NoGradGuard no_grad;
   torch::manual_seed(31);
-  for (const int64_t hd : {64, 128}) {
+  for (const int64_t hd : {16, 32, 64, 128}) {
     torch::nn::MultiheadAttention attention(torch::nn::MultiheadAttentionOptions(2 * hd, 2));
     attention->eval();
     const double scale = 1.0 / std::sqrt(static_cast<double>(hd));
@@ -85,7 +86,7 @@ TEST(Bf16Attention, RefusesOperandsItCannotRead) {
   if (!bf16_attention_applies(128, 100)) GTEST_SKIP() << "this CPU has no AVX-512 BF16";
   const torch::Tensor q = torch::randn({4, 2, 256}), k = torch::randn({8, 2, 256});
   EXPECT_THROW(bf16_attention(2, q, k, k, torch::tensor({0, 2}, torch::kLong)), Error);   // set 2 of 2
-  EXPECT_THROW(bf16_attention(8, q, k, k, torch::arange(2)), Error);                       // hd 32
+  EXPECT_THROW(bf16_attention(32, q, k, k, torch::arange(2)), Error);                      // hd 8
   EXPECT_THROW(bf16_attention(2, q, k, torch::randn({8, 2, 128}), torch::arange(2)), Error);  // v's shape
 }
 
