@@ -214,7 +214,7 @@ torch::Tensor bf16_attention(int64_t heads, const torch::Tensor& q, const torch:
   const std::vector<std::vector<int64_t>> readers = readers_of(source, sets);
   const int64_t kb = (lk + 15) / 16, block = 8 * kb * hd;  // uint32 a packed K (or V) of one head
   const float *qp = q.data_ptr<float>(), *kp = k.data_ptr<float>(), *vp = v.data_ptr<float>();
-  torch::Tensor out = torch::empty({lq, n, e});
+  torch::Tensor out = torch::empty({n, lq, e});  // object-major: the folded path reads it so, without a copy
   float* op = out.data_ptr<float>();
   const RowKernel kernel = row_kernel(kb, hd);
   const auto scale = static_cast<float>(q_scale);
@@ -229,10 +229,10 @@ torch::Tensor bf16_attention(int64_t heads, const torch::Tensor& q, const torch:
       pack_keys(kp + set * k.stride(1) + h * hd, k.stride(0), lk, hd, kb, packed.data());
       pack_values(vp + set * v.stride(1) + h * hd, v.stride(0), lk, hd, kb, packed.data() + block);
       for (const int64_t o : readers[set])
-        attend_object(qp + o * q.stride(1) + h * hd, q.stride(0), lq, hd, scale, head, kernel, op + o * e + h * hd, n * e);
+        attend_object(qp + o * q.stride(1) + h * hd, q.stride(0), lq, hd, scale, head, kernel, op + o * lq * e + h * hd, e);
     }
   });
-  return out;
+  return out.transpose(0, 1);
 }
 
 }  // namespace toi::model

@@ -27,7 +27,9 @@ bool bf16_attention_applies(int64_t head_dim, int64_t keys);
 // q [Lq, V, E] fp32 (unit stride in E), the queries once times q_scale (1 / sqrt(hd) when q is
 // not yet scaled; applied before rounding); k, v [Lk, S, E] fp32 (unit stride in E); source [V]
 // int64 in [0, S): the key set object o attends to (the spatial MHSA: o; DISG: its clip) ->
-// O [Lq, V, E] fp32, the heads' outputs concatenated. Requires bf16_attention_applies(E / heads, Lk).
+// O [Lq, V, E] fp32, the heads' outputs concatenated: a transposed view of object-major storage
+// [V, Lq, E] (each object's rows one block, as the OIE reads them). Requires
+// bf16_attention_applies(E / heads, Lk).
 torch::Tensor bf16_attention(int64_t heads, const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v,
                              const torch::Tensor& source, double q_scale = 1.0);
 

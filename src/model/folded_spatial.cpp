@@ -19,7 +19,18 @@ double query_scaling(const torch::nn::MultiheadAttention& a) {
 
 // [R*R, V, E] heads' outputs -> [V, R*R*E] in the folded weights' (cell, channel) order (blocks
 // of E contiguous values move; the OIE's own (channel, cell) order would transpose every object).
+// A view when x lies object-major (bf16_attention's output).
 torch::Tensor cell_major(const torch::Tensor& x) { return x.transpose(0, 1).reshape({x.size(1), -1}); }
+
+// Scenes' rows [V, D] each -> [k V, D]: one copy each (LibTorch's cat took 0.7 ms for one 4 MB
+// input), none for one scene.
+torch::Tensor stacked_rows(const std::vector<torch::Tensor>& parts) {
+  if (parts.size() == 1) return parts.front();
+  const int64_t v = parts.front().size(0);
+  torch::Tensor out = torch::empty({static_cast<int64_t>(parts.size()) * v, parts.front().size(1)});
+  for (size_t k = 0; k < parts.size(); ++k) out.narrow(0, static_cast<int64_t>(k) * v, v).copy_(parts[k]);
+  return out;
+}
 
 // frame, flow: [V, C, R, R] -> [R*R, V, 2C] contiguous (frame's channels, then flow's): the cat and
 // the permute that the spatial MHSA's rows need, in one blocked pass (LibTorch's strided copy of
@@ -101,6 +112,13 @@ void FoldedSpatialPath::refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionS
   ++folds_;
 }
 
+torch::Tensor FoldedSpatialPath::cells_product(PackedLinearCache& cache, const torch::Tensor& x, const torch::Tensor& w,
+                                               const torch::Tensor& b) {
+  const torch::Tensor objects_first = x.transpose(0, 1);  // [V, L, K]
+  if (objects_first.is_contiguous()) return product(cache, false, objects_first, w, b).transpose(0, 1);
+  return product(cache, false, x, w, b);
+}
+
 torch::Tensor FoldedSpatialPath::embedding(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
                                            ObjectImportanceEstimationImpl& oie, const torch::Tensor& frame_roi_mean,
                                            const torch::Tensor& flow_roi_mean, const torch::Tensor& semantic_maps,
@@ -146,7 +164,7 @@ std::vector<torch::Tensor> FoldedSpatialPath::embeddings_from(DriverIntentionSem
   auto finish = [&](const torch::Tensor& x) { return torch::relu(layer_norm_fp32(oie.spatial_norm(), x)); };
   if (!disg) return {finish(shared)};
   const auto da = disg->attention();
-  const torch::Tensor q = product(query_, false, a_s, query_weight_, query_bias_);  // scaled in attention_heads
+  const torch::Tensor q = cells_product(query_, a_s, query_weight_, query_bias_);  // scaled in attention_heads
   std::vector<torch::Tensor> a_d;  // per scene: [V, 2C*R*R]
   for (const auto& tokens : scene_tokens) {
     const int64_t e = da->options.embed_dim();  // the scene's keys and values, once per clip: 2 x [Lk, B, E]
@@ -154,7 +172,7 @@ std::vector<torch::Tensor> FoldedSpatialPath::embeddings_from(DriverIntentionSem
     a_d.push_back(cell_major(attention_heads(da, q, kv[0], kv[1], clip_index, bf16_small_products(), query_scaling(da))));
   }
   const int64_t v = a_s.size(1);
-  const torch::Tensor guided = product(oie_d_, true, torch::cat(a_d, 0), oie_weight_d_, {});  // [k V, H]: one read of W_d
+  const torch::Tensor guided = product(oie_d_, true, stacked_rows(a_d), oie_weight_d_, {});  // [k V, H]: one read of W_d
   std::vector<torch::Tensor> out;
   for (size_t k = 0; k < a_d.size(); ++k) out.push_back(finish(shared + guided.narrow(0, static_cast<int64_t>(k) * v, v)));
   return out;

@@ -79,6 +79,10 @@ class FoldedSpatialPath {
   // y [.., N] = x [.., K] W^T + b through `cache` in the precision of that product.
   torch::Tensor product(PackedLinearCache& cache, bool memory_bound, const torch::Tensor& x, const torch::Tensor& w,
                         const torch::Tensor& b);
+  // product() of x [L, V, K] -> [L, V, N] over its rows in the order they lie: object-major x
+  // (bf16_attention's output, a transposed view) gives object-major y, with no copy either way.
+  torch::Tensor cells_product(PackedLinearCache& cache, const torch::Tensor& x, const torch::Tensor& w,
+                              const torch::Tensor& b);
   LinearPrecision precision_ = LinearPrecision::kFp32;
   PackedLinearCache qkv_, query_, scene_projection_, scene_kv_, oie_s_, oie_d_;
   int64_t folds_ = 0;

@@ -20,9 +20,12 @@ constexpr double kSpatialScale = 1.0 / 32.0;  // layer4 of ResNet18: stride 32
 constexpr float kMean[3] = {0.485f, 0.456f, 0.406f};
 constexpr float kStd[3] = {0.229f, 0.224f, 0.225f};
 
-// Rows [V, ...] of the valid objects of x [B, N, ...] (row-major order).
+// Rows [V, ...] of the valid objects of x [B, N, ...] (row-major order); a view of x when every
+// object is valid (flat_valid, from nonzero(), then lists every row in order), as in a streamed
+// frame's clip, where the copies cost 0.5 ms a heads() pass at paper size.
 torch::Tensor pack_valid(const torch::Tensor& x, const torch::Tensor& flat_valid) {
-  return x.flatten(0, 1).index_select(0, flat_valid);
+  const torch::Tensor rows = x.flatten(0, 1);
+  return flat_valid.size(0) == rows.size(0) ? rows : rows.index_select(0, flat_valid);
 }
 
 void require(bool ok, const std::string& what) {

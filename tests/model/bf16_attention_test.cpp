@@ -65,6 +65,7 @@ TEST(Bf16Attention, EqualsItsArithmeticAndStaysNearFp32) {
         const torch::Tensor got = bf16_attention(2, qkv[0], kk, vv, own, scale);
         const std::string where = "hd " + std::to_string(hd) + " lk " + std::to_string(lk) + " lq " + std::to_string(lq);
         EXPECT_LT(largest_diff(got, emulated(2, qkv[0], kk, vv, own, scale)), 1e-3) << where;
+        EXPECT_TRUE(got.transpose(0, 1).is_contiguous()) << "object-major storage, " << where;
         const torch::Tensor fp32 = attention_heads(attention, qkv[0] * scale, kk, vv);
         EXPECT_LT(largest_diff(got, fp32), 0.05) << where;
         // attention_heads' bf16 path runs this kernel
