@@ -61,7 +61,9 @@ class FoldedSpatialPath {
   //          a native-bf16 CPU, else int8) for every row count;
   //   kBf16  all five in bf16.
   // With kInt8 or kBf16 on a CPU with native bf16, the two attentions' products read bf16 too
-  // (fp32 sums and softmax). Everything else (softmax, LayerNorm) stays in the dtype it was.
+  // (fp32 sums and softmax; model/bf16_attention.h where the sizes allow, whose object-major
+  // output the OIE's rows and DISG's query product read in place). Everything else (softmax,
+  // LayerNorm) stays in the dtype it was.
   void set_precision(LinearPrecision p) { precision_ = p; }
   LinearPrecision precision() const { return precision_; }
   // Whether the heads' small products run in bf16: the two attentions' here, and the LSTM
