@@ -62,6 +62,9 @@ torch::Tensor cells_first(const torch::Tensor& frame, const torch::Tensor& flow)
 
 torch::Tensor FoldedSpatialPath::product(PackedLinearCache& cache, bool memory_bound, const torch::Tensor& x,
                                          const torch::Tensor& w, const torch::Tensor& b) {
+  // Object-major rows (bf16_attention's output): read as they lie, the result stored so too.
+  if (x.dim() == 3 && !x.is_contiguous() && x.transpose(0, 1).is_contiguous())
+    return product(cache, memory_bound, x.transpose(0, 1), w, b).transpose(0, 1);
   if (precision_ == LinearPrecision::kFp32) return F::linear(x, w, b);
   std::vector<int64_t> shape = x.sizes().vec();  // [..., K] -> [M, K] -> [..., N]
   shape.back() = w.size(0);
@@ -112,13 +115,6 @@ void FoldedSpatialPath::refold(ObjectFeatureExtractorImpl& ofe, DriverIntentionS
   ++folds_;
 }
 
-torch::Tensor FoldedSpatialPath::cells_product(PackedLinearCache& cache, const torch::Tensor& x, const torch::Tensor& w,
-                                               const torch::Tensor& b) {
-  const torch::Tensor objects_first = x.transpose(0, 1);  // [V, L, K]
-  if (objects_first.is_contiguous()) return product(cache, false, objects_first, w, b).transpose(0, 1);
-  return product(cache, false, x, w, b);
-}
-
 torch::Tensor FoldedSpatialPath::embedding(ObjectFeatureExtractorImpl& ofe, DriverIntentionSemanticsGuidanceImpl* disg,
                                            ObjectImportanceEstimationImpl& oie, const torch::Tensor& frame_roi_mean,
                                            const torch::Tensor& flow_roi_mean, const torch::Tensor& semantic_maps,
@@ -164,7 +160,7 @@ std::vector<torch::Tensor> FoldedSpatialPath::embeddings_from(DriverIntentionSem
   auto finish = [&](const torch::Tensor& x) { return torch::relu(layer_norm_fp32(oie.spatial_norm(), x)); };
   if (!disg) return {finish(shared)};
   const auto da = disg->attention();
-  const torch::Tensor q = cells_product(query_, a_s, query_weight_, query_bias_);  // scaled in attention_heads
+  const torch::Tensor q = product(query_, false, a_s, query_weight_, query_bias_);  // scaled in attention_heads
   std::vector<torch::Tensor> a_d;  // per scene: [V, 2C*R*R]
   for (const auto& tokens : scene_tokens) {
     const int64_t e = da->options.embed_dim();  // the scene's keys and values, once per clip: 2 x [Lk, B, E]

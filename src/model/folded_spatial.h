@@ -78,13 +78,11 @@ class FoldedSpatialPath {
   torch::Tensor oie_weight_d_, oie_weight_s_;  // [H, R*R*2C] each, (cell, channel) order: the OIE's weight over a_d (with DISG) and a_s
   torch::Tensor oie_bias_;
   TensorStamp stamp_;
-  // y [.., N] = x [.., K] W^T + b through `cache` in the precision of that product.
+  // y [.., N] = x [.., K] W^T + b through `cache` in the precision of that product, over x's rows
+  // in the order they lie: x [L, V, K] stored object-major (bf16_attention's output, a transposed
+  // view) gives y [L, V, N] stored so too, with no copy.
   torch::Tensor product(PackedLinearCache& cache, bool memory_bound, const torch::Tensor& x, const torch::Tensor& w,
                         const torch::Tensor& b);
-  // product() of x [L, V, K] -> [L, V, N] over its rows in the order they lie: object-major x
-  // (bf16_attention's output, a transposed view) gives object-major y, with no copy either way.
-  torch::Tensor cells_product(PackedLinearCache& cache, const torch::Tensor& x, const torch::Tensor& w,
-                              const torch::Tensor& b);
   LinearPrecision precision_ = LinearPrecision::kFp32;
   PackedLinearCache qkv_, query_, scene_projection_, scene_kv_, oie_s_, oie_d_;
   int64_t folds_ = 0;
