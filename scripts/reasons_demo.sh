@@ -50,6 +50,9 @@ run image_free_net "$ROOT/configs/image_free/net.yaml"
 run image_free_xgb "$ROOT/configs/image_free/xgb.yaml"
 run demo "$ROOT/configs/demo.yaml" --cache "$OUT/cache"
 run testbed "$ROOT/configs/testbed.yaml" --cache "$OUT/cache"
+# The testbed with its guidance factors trained on their counterfactual worlds (docs/reasons.md,
+# "Factors trained to mean what they say").
+run testbed_counterfactual "$ROOT/configs/testbed.yaml" --cache "$OUT/cache" --set train.counterfactual_weight=5
 # The same box models on the 31 columns of baseline.cue_features (docs/reasons.md "Cue features").
 run image_free_net_xgb_cues "$ROOT/configs/image_free/net_xgb_cues.yaml"
 run image_free_net_cues "$ROOT/configs/image_free/net_cues.yaml"

@@ -1,6 +1,7 @@
 #include "data/rule_labels.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <tuple>
 
 #include "core/error.h"
@@ -73,6 +74,37 @@ std::vector<RuleLabel> parse_rule_labels(std::string_view text, const std::strin
     rows.push_back(std::move(r));
   }
   return rows;
+}
+
+}  // namespace toi::data
+
+namespace toi::data {
+
+RuleRows read_rule_rows(const std::string& path) {
+  RuleRows rows;
+  for (auto& r : parse_rule_labels(read_file(path), path)) {
+    const auto key = std::make_pair(r.frame, r.obj_id);
+    rows.emplace(key, std::move(r));
+  }
+  return rows;
+}
+
+std::string rules_dir_beside(const std::string& annotations_path) {
+  namespace fs = std::filesystem;
+  fs::path dir = fs::path(annotations_path).lexically_normal();
+  if (dir.filename().empty()) dir = dir.parent_path();
+  return (dir.parent_path() / "rules").string();
+}
+
+int counterfactual_label(const RuleLabel& row, Counterfactual world) {
+  const int clean = row.label ^ static_cast<int>(row.noise_flipped);
+  int there = clean;
+  switch (world) {
+    case Counterfactual::kStraight: there = row.straight; break;
+    case Counterfactual::kSidewalk: there = row.sidewalk; break;
+    case Counterfactual::kSolidLine: there = row.rule == "traffic_rule" ? 0 : clean; break;
+  }
+  return there != clean ? there : row.label;
 }
 
 }  // namespace toi::data

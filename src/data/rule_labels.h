@@ -13,8 +13,10 @@
 // rate 0), had the marking beside an oncoming vehicle been dashed instead of solid, and had a
 // person or cyclist been on the sidewalk instead of the road. Rows are sorted by (frame, obj_id),
 // one per object and frame.
+#include <map>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace toi::data {
@@ -37,5 +39,24 @@ std::string format_rule_labels(const std::vector<RuleLabel>& rows);
 // that is not 0/1, an unknown rule, a negative frame or id, a repeated (frame, obj_id) or rows
 // out of (frame, obj_id) order.
 std::vector<RuleLabel> parse_rule_labels(std::string_view text, const std::string& origin);
+
+// One drive's side file read into (frame, obj_id) -> its row; throws as parse_rule_labels, or
+// toi::Error naming the file when it cannot be read.
+using RuleRows = std::map<std::pair<int, int>, RuleLabel>;
+RuleRows read_rule_rows(const std::string& path);
+
+// DIR/annotations/rules for the annotation folder DIR/annotations/toi: where toi synth writes
+// their side files.
+std::string rules_dir_beside(const std::string& annotations_dir);
+
+// The world a guidance factor's counterfactual changes (train.counterfactual_weight):
+//   kStraight   the ego goes straight (the `straight` column): intention
+//   kSidewalk   a person or cyclist on the sidewalk (the `sidewalk` column): semantic context
+//   kSolidLine  a solid centre line beside every oncoming vehicle: traffic rule (no column; every
+//               case the traffic rule decides is then unimportant, docs/synth.md rule 4)
+enum class Counterfactual { kStraight, kSidewalk, kSolidLine };
+// The label `row` would have had in that world: the rules' noise-free decision there where it
+// differs from their noise-free decision here, else the label itself (its noise kept).
+int counterfactual_label(const RuleLabel& row, Counterfactual world);
 
 }  // namespace toi::data

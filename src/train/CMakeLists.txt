@@ -16,5 +16,6 @@ toi_library(toi_train SOURCES
   cross_validation.cpp
   score_calibration_fit.cpp
   cv_calibration.cpp
+  counterfactual.cpp
   DEPS toi_run toi_baselines toi_model toi_prep toi_data toi_eval toi_config toi_core ${OpenCV_LIBS}
        nlohmann_json::nlohmann_json spdlog::spdlog toi_gloo TORCH)

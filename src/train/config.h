@@ -43,6 +43,9 @@ struct TrainConfig {
                                    // its checkpoint's weights start a fresh run of the same
                                    // model config (pre-training, then fine-tuning); the box
                                    // feature statistics are fitted again on this run's data
+  double counterfactual_weight = 0; // > 0: each guidance factor's pass with it switched off is also
+                                   // trained on its counterfactual world's labels (a set toi synth
+                                   // made: annotations/rules/), weighted so; train/counterfactual.h
   int threads = 2;                 // intra-op threads of LibTorch (of each rank)
   DistributedConfig distributed;   // data-parallel ranks (WORLD_SIZE / --nproc)
 
@@ -69,6 +72,9 @@ struct TrainConfig {
     v.field("init_from", init_from,
             "start from the weights of this network run's checkpoint (same model config; e.g. pre-trained on "
             "toi synth drives), box feature statistics refitted on this run's data");
+    v.field("counterfactual_weight", counterfactual_weight,
+            "weight of the loss that trains each guidance factor's pass with it off on the labels of its "
+            "counterfactual world (toi synth sets; 0 = off; docs/reasons.md)");
     v.field("threads", threads, "LibTorch intra-op threads (of each rank)");
     v.section("distributed", distributed);
   }

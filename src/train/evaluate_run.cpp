@@ -105,23 +105,12 @@ std::string evaluation_json(const eval::Evaluation& e, const std::string& split,
   return j.dump(2);
 }
 
-std::string rules_dir_of(const std::string& annotations_dir) {
-  fs::path dir = fs::path(annotations_dir).lexically_normal();
-  if (dir.filename().empty()) dir = dir.parent_path();
-  return (dir.parent_path() / "rules").string();
-}
-
 std::vector<std::string> object_rules(const std::vector<eval::ScoredObject>& objects, const std::string& annotations_dir) {
-  const std::string dir = rules_dir_of(annotations_dir);
+  const std::string dir = data::rules_dir_beside(annotations_dir);
   if (!fs::is_directory(dir)) return {};
-  std::map<std::string, std::map<std::pair<int, int>, std::string>> by_drive;  // drive -> (frame, obj) -> rule
-  for (const auto& o : objects) {
-    if (by_drive.count(o.drive_id)) continue;
-    const std::string path = dir + "/" + o.drive_id + ".txt";
-    auto& rows = by_drive[o.drive_id];
-    for (const auto& r : data::parse_rule_labels(read_file(path), path))
-      rows[std::make_pair(r.frame, r.obj_id)] = r.rule;
-  }
+  std::map<std::string, data::RuleRows> by_drive;
+  for (const auto& o : objects)
+    if (!by_drive.count(o.drive_id)) by_drive[o.drive_id] = data::read_rule_rows(dir + "/" + o.drive_id + ".txt");
   std::vector<std::string> rules;
   for (const auto& o : objects) {
     const auto& rows = by_drive.at(o.drive_id);
@@ -130,7 +119,7 @@ std::vector<std::string> object_rules(const std::vector<eval::ScoredObject>& obj
       throw Error(dir + "/" + o.drive_id + ".txt", 0,
                   "no row for frame " + std::to_string(o.frame) + ", object " + std::to_string(o.obj_id) +
                       " of the annotations (expected the side file toi synth wrote with them)");
-    rules.push_back(it->second);
+    rules.push_back(it->second.rule);
   }
   return rules;
 }

@@ -26,6 +26,7 @@
 #include "run/batch_builder.h"
 #include "run/explain.h"
 #include "train/distributed.h"
+#include "train/counterfactual.h"
 #include "train/loss.h"
 #include "train/score_calibration_fit.h"
 #include "model/machine.h"
@@ -271,6 +272,7 @@ void validate(const TrainConfig& c) {
   if (c.threads <= 0) bad("threads must be positive");
   if (c.checkpoint_every < 0 || c.eval_every < 0) bad("checkpoint_every and eval_every must be >= 0");
   if (c.feature_cache_mb < 0) bad("feature_cache_mb must be >= 0");
+  if (!(c.counterfactual_weight >= 0)) bad("counterfactual_weight must be >= 0");
 }
 
 // BCE + focal of the batch; with ensemble members, the mean of the members' own losses (each
@@ -334,6 +336,7 @@ struct StepContext {
   torch::Device device;
   const WorldInfo& world;
   GradientReducer* reducer;       // data-parallel; null alone
+  const CounterfactualTargets* counterfactual;  // train.counterfactual_weight > 0; else null
 };
 
 struct StepLoss {
@@ -350,21 +353,34 @@ std::pair<size_t, size_t> shard_of(size_t n, const WorldInfo& world) {
 }
 
 // The step's forward, under bf16 autocast with train.autocast=bf16 (the loss then reads fp32
-// logits, so that BCE and focal terms are computed as in fp32 training).
-model::ModelOutput autocast_forward(const StepContext& ctx, const run::TrainBatch& batch) {
+// logits, so that BCE and focal terms are computed as in fp32 training). With counterfactual
+// supervision, also the passes with each guidance factor off, sharing the first pass's parts.
+struct StepOutputs {
   model::ModelOutput output;
+  std::vector<model::ModelOutput> without;  // [factor] of guidance_factors()
+};
+StepOutputs autocast_forward(const StepContext& ctx, const run::TrainBatch& batch) {
+  StepOutputs out;
   {
     model::PrecisionScope autocast(ctx.tc.autocast);
-    output = ctx.net->forward(batch.inputs);
+    if (!ctx.counterfactual) {
+      out.output = ctx.net->forward(batch.inputs);
+    } else {
+      const model::HeadInputs in = ctx.net->prepare(batch.inputs);
+      model::ImportanceNetImpl::HeadParts parts;
+      out.output = ctx.net->heads(in, model::Guidance::kNone, &parts);
+      out.without = ctx.net->heads_without(in, ctx.net->guidance_factors(), &parts);
+    }
   }
-  if (ctx.tc.autocast == "fp32") return output;
+  if (ctx.tc.autocast == "fp32") return out;
   auto fp32 = [](torch::Tensor& t) {
     if (t.defined()) t = t.to(torch::kFloat);
   };
-  fp32(output.logits);
-  fp32(output.member_logits);
-  fp32(output.aux_loss);
-  return output;
+  fp32(out.output.logits);
+  fp32(out.output.member_logits);
+  fp32(out.output.aux_loss);
+  for (auto& w : out.without) fp32(w.logits);
+  return out;
 }
 
 // Forward and backward of this rank's share of the global batch `clips`; data-parallel, the
@@ -390,8 +406,13 @@ StepLoss batch_gradients(const StepContext& ctx, const std::vector<const data::C
     run::TrainBatch batch = ctx.builder.build(mine, ctx.frozen_maps ? run::InputNeeds{} : ctx.needs);
     if (ctx.frozen_maps) ctx.frozen_maps->fill(batch, mine, ctx.needs);
     batch.to(ctx.device);
-    model::ModelOutput output = autocast_forward(ctx, batch);
+    const StepOutputs step = autocast_forward(ctx, batch);
+    const model::ModelOutput& output = step.output;
     LossTerms loss = training_loss(output, batch, ctx.tc, parallel ? objects : 0);
+    if (ctx.counterfactual)
+      loss.total = loss.total + counterfactual_loss(output, step.without, ctx.net->guidance_factors(), batch,
+                                                    *ctx.counterfactual, ctx.tc.counterfactual_weight,
+                                                    parallel ? objects : 0);
     // Auxiliary supervision of a baseline (Li: ego action and trajectory), already weighted;
     // data-parallel, each rank's share counts by its part of the global batch.
     if (output.aux_loss.defined())
@@ -405,6 +426,20 @@ StepLoss batch_gradients(const StepContext& ctx, const std::vector<const data::C
   StepLoss out{stats[0], stats[1], stats[2], 0};
   if (stats[3] > 0) out.stop_signal = g_stop_signal != 0 ? int(g_stop_signal) : SIGTERM;
   return out;
+}
+
+// The counterfactual targets of train.counterfactual_weight > 0 (null at 0). Throws toi::Error
+// when the model has no guidance factor to supervise.
+std::unique_ptr<CounterfactualTargets> counterfactual_targets(const TrainConfig& tc, const model::ImportanceNet& net,
+                                                              const std::vector<data::Drive>& drives) {
+  if (tc.counterfactual_weight <= 0) return nullptr;
+  if (net->is_baseline() || net->guidance_factors().empty())
+    throw Error("train.counterfactual_weight > 0: this model has no guidance factor (DISG or TRG) whose pass "
+                "without it could be supervised; set it to 0");
+  auto targets = std::make_unique<CounterfactualTargets>(drives);
+  spdlog::info("train: counterfactual supervision of {} guidance factor(s), weight {}, rule side files of {} drives",
+               net->guidance_factors().size(), tc.counterfactual_weight, targets->drives());
+  return targets;
 }
 
 // Training-data identity, compared between ranks (they must shard the same clip list).
@@ -690,8 +725,9 @@ TrainResult train_model(const ExperimentConfig& config, const TrainRequest& requ
   };
   const auto train_clips = pointers(data.train_clips);
   const auto test_clips = pointers(data.test_clips);
+  const std::unique_ptr<CounterfactualTargets> counterfactual = counterfactual_targets(tc, net, data.drives);
   const StepContext ctx{net, optimizer, builder, frozen_maps.get(), needs, tc, device, world,
-                        reducer.get()};
+                        reducer.get(), counterfactual.get()};
 
   while (state.epoch < tc.epochs) {
     const int epoch = state.epoch + 1;

@@ -396,6 +396,28 @@ TEST(ParseRuleLabels, RoundTripsAndRefusesBadRows) {
   expect_error(parse("0 3 1 none 0 1 7 1\n"), "r.txt", 1, "no_solid 0 or 1");
 }
 
+TEST(CounterfactualLabel, ChangesOnlyTheWorldsOwnCasesAndKeepsNoiseElsewhere) {
+  //                         frame obj label rule           flipped straight no_solid sidewalk
+  const RuleLabel crossing{0, 1, 1, "intention", false, 0, 1, 1};        // turned towards: straight -> 0
+  const RuleLabel walker{0, 2, 1, "semantic_context", false, 1, 1, 0};   // on the road: sidewalk -> 0
+  const RuleLabel oncoming{0, 3, 1, "traffic_rule", false, 1, 1, 1};     // no solid line: solid -> 0
+  const RuleLabel noisy{0, 4, 1, "bottom_up", true, 0, 0, 0};            // rules say 0, noise made it 1
+  for (auto world : {Counterfactual::kStraight, Counterfactual::kSidewalk, Counterfactual::kSolidLine})
+    EXPECT_EQ(counterfactual_label(noisy, world), 1) << "the label's noise is kept where no world changes it";
+  EXPECT_EQ(counterfactual_label(crossing, Counterfactual::kStraight), 0);
+  EXPECT_EQ(counterfactual_label(crossing, Counterfactual::kSidewalk), 1);
+  EXPECT_EQ(counterfactual_label(crossing, Counterfactual::kSolidLine), 1);
+  EXPECT_EQ(counterfactual_label(walker, Counterfactual::kSidewalk), 0);
+  EXPECT_EQ(counterfactual_label(walker, Counterfactual::kStraight), 1);
+  EXPECT_EQ(counterfactual_label(oncoming, Counterfactual::kSolidLine), 0);
+  EXPECT_EQ(counterfactual_label(oncoming, Counterfactual::kStraight), 1);
+  // A noise-flipped case of the rule: the world's noise-free decision wins where it differs.
+  const RuleLabel flipped_walker{0, 5, 0, "semantic_context", true, 1, 1, 0};
+  EXPECT_EQ(counterfactual_label(flipped_walker, Counterfactual::kSidewalk), 0);
+  EXPECT_EQ(rules_dir_beside("/d/annotations/toi/"), "/d/annotations/rules");
+  EXPECT_EQ(rules_dir_beside("/d/annotations/toi"), "/d/annotations/rules");
+}
+
 TEST(ReadFile, MissingFileNamesIt) {
   expect_error([] { read_file("/nonexistent/toi/0001.txt"); }, "/nonexistent/toi/0001.txt", 0, "cannot open");
 }
