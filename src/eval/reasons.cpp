@@ -56,14 +56,16 @@ std::vector<const ReasonedObject*> checked_objects(const std::vector<ReasonedObj
 }
 
 ReasonAgreement agreement_row(const std::string& rule, const std::vector<const ReasonedObject*>& checked,
-                              const Accepted& table, const BootstrapOptions& options) {
+                              const Accepted& table, double threshold, const BootstrapOptions& options) {
   ReasonAgreement row;
   row.rule = rule;
   if (rule != "overall") row.accepted = *accepted_by(table, rule);
   std::map<std::string, Counts> per_drive;
   Counts all;
+  int64_t found = 0;
   for (const auto* o : checked) {
     if (rule != "overall" && o->rule != rule) continue;
+    found += o->score >= threshold;
     const bool agree = accepts(*accepted_by(table, o->rule), o->reason);
     Counts& c = per_drive[o->drive_id];
     c.checked += 1;
@@ -73,6 +75,7 @@ ReasonAgreement agreement_row(const std::string& rule, const std::vector<const R
   }
   row.objects = all.checked;
   row.agreement = ratio(all.agree, all.checked);
+  row.found = ratio(found, all.checked);
   row.ci95 = drive_bootstrap(per_drive, options);
   return row;
 }
@@ -107,7 +110,7 @@ ReasonReport reason_report(const std::vector<ReasonedObject>& objects, ReasonKin
   }
   report.drives = static_cast<int>(drives.size());
   for (const auto& [rule, accepted] : table) {
-    ReasonAgreement row = agreement_row(rule, checked, table, options);
+    ReasonAgreement row = agreement_row(rule, checked, table, threshold, options);
     if (row.objects == 0) continue;
     int64_t in_rule = 0;
     for (const auto& [reason, n] : given)
@@ -115,7 +118,7 @@ ReasonReport reason_report(const std::vector<ReasonedObject>& objects, ReasonKin
     row.chance = ratio(in_rule, static_cast<int64_t>(checked.size()));
     report.per_rule.push_back(std::move(row));
   }
-  report.overall = agreement_row("overall", checked, table, options);
+  report.overall = agreement_row("overall", checked, table, threshold, options);
   int64_t best = 0;
   for (const auto& [reason, n] : expected)
     if (n > best) best = n, report.best_constant = reason;
@@ -134,13 +137,14 @@ std::string reasons_markdown(const ReasonReport& report, const std::string& meth
                    std::to_string(report.overall.objects) + " on " + std::to_string(report.drives) +
                    " drive(s); CI: drive bootstrap (" + std::to_string(report.overall.ci95.resamples) +
                    " resamples). Chance per rule: the share of all reasons given that the rule accepts; "
-                   "overall: the best constant answer ('" + report.best_constant + "').\n\n";
-  std::vector<std::vector<std::string>> rows = {{"rule", "accepts", "objects", "agreement", "95 % CI", "chance"}};
+                   "overall: the best constant answer ('" + report.best_constant + "'). Found: the share "
+                   "the model scores important.\n\n";
+  std::vector<std::vector<std::string>> rows = {{"rule", "accepts", "objects", "found", "agreement", "95 % CI", "chance"}};
   auto add = [&](const ReasonAgreement& r) {
     std::string accepted;
     for (const auto& a : r.accepted) accepted += (accepted.empty() ? "" : ", ") + a;
-    rows.push_back({r.rule, accepted.empty() ? "-" : accepted, std::to_string(r.objects), format_percent(r.agreement),
-                    format_interval(r.ci95), format_percent(r.chance)});
+    rows.push_back({r.rule, accepted.empty() ? "-" : accepted, std::to_string(r.objects), format_percent(r.found),
+                    format_percent(r.agreement), format_interval(r.ci95), format_percent(r.chance)});
   };
   for (const auto& r : report.per_rule) add(r);
   add(report.overall);

@@ -51,6 +51,9 @@ struct ReasonAgreement {
   double agreement = 0;              // share whose reason the rule accepts (NaN without objects)
   Interval ci95{0, 0, 0};            // drive bootstrap of the agreement
   double chance = 0;                 // see above
+  double found = 0;                  // share of them the model scores important (score >= the
+                                     // threshold): a reason can name a cue only for a score the
+                                     // model gives (NaN without objects)
 };
 
 struct ReasonReport {
@@ -67,8 +70,8 @@ struct ReasonReport {
 ReasonReport reason_report(const std::vector<ReasonedObject>& objects, ReasonKind kind, double threshold,
                            const BootstrapOptions& options);
 
-// Markdown: the agreement table (rule, objects, agreement, 95 % CI, chance) and the reasons of
-// the objects scored important.
+// Markdown: the agreement table (rule, objects, found, agreement, 95 % CI, chance) and the
+// reasons of the objects scored important.
 std::string reasons_markdown(const ReasonReport& report, const std::string& method);
 
 }  // namespace toi::eval

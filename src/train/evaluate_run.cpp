@@ -194,6 +194,7 @@ nlohmann::ordered_json reason_row_json(const eval::ReasonAgreement& r) {
   j["agreement"] = r.agreement;
   j["ci95"] = {r.ci95.lo, r.ci95.hi};
   j["chance"] = r.chance;
+  j["found"] = r.found;
   return j;
 }
 

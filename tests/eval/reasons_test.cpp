@@ -32,6 +32,10 @@ TEST(Reasons, AgreementPerRuleAndOverallBesideChance) {
   EXPECT_EQ(r.per_rule[1].rule, "intention");
   EXPECT_DOUBLE_EQ(r.per_rule[1].agreement, 1.0 / 3.0);
   EXPECT_DOUBLE_EQ(r.per_rule[1].chance, 1.0 / 6.0);
+  // Found (scored >= 0.5): all 3 bottom_up objects, 1 of the 3 intention ones.
+  EXPECT_DOUBLE_EQ(r.per_rule[0].found, 1.0);
+  EXPECT_DOUBLE_EQ(r.per_rule[1].found, 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(r.overall.found, 4.0 / 6.0);
   EXPECT_EQ(r.overall.objects, 6);
   EXPECT_DOUBLE_EQ(r.overall.agreement, 3.0 / 6.0);
   // The best constant: distance, closing and lateral are each accepted by the 3 bottom_up objects.
@@ -44,7 +48,9 @@ TEST(Reasons, AgreementPerRuleAndOverallBesideChance) {
   EXPECT_EQ(r.scored_important, 6);
   ASSERT_FALSE(r.important_reasons.empty());
   EXPECT_EQ(r.important_reasons[0], (std::pair<std::string, int64_t>{"distance", 3}));
-  EXPECT_NE(reasons_markdown(r, "cue_shapley").find("| bottom_up"), std::string::npos);
+  const std::string md = reasons_markdown(r, "cue_shapley");
+  EXPECT_NE(md.find("| bottom_up"), std::string::npos);
+  EXPECT_NE(md.find("found"), std::string::npos);
 }
 
 TEST(Reasons, GuidanceMappingAndNoBootstrap) {
