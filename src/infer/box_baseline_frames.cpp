@@ -35,8 +35,9 @@ std::map<int, FrameResult> box_baseline_frames(const ExperimentConfig& config,
   auto scored = run::score_run_clips_uncalibrated(config, run_dir, {drive}, pointers);
   run::calibrate_scores(scored, calibration);
   run::RunExplanation reasons;  // infer.reasons, for the kinds that have them (run/explain.h)
-  if (config.infer.reasons && run::explain_unsupported(config, run_dir).empty())
-    reasons = run::explain_run_clips(config, run_dir, {drive}, pointers);
+  const run::ExplainedRun explained = run::open_explained_run(config, run_dir);
+  if (config.infer.reasons && run::explain_unsupported(explained).empty())
+    reasons = run::explain_run_clips(explained, {drive}, pointers);
 
   std::map<int, FrameResult> out;
   size_t next = 0;

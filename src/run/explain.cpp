@@ -34,13 +34,6 @@ bool is_guided_network(const model::ModelConfig& m) {
   return disg || m.use_trg;
 }
 
-std::vector<ExperimentConfig> member_configs(const ExperimentConfig& config, const std::string& run_dir) {
-  std::vector<ExperimentConfig> out;
-  for (size_t k = 0; k < config.model.members.size(); ++k)
-    out.push_back(run_dir.empty() ? member_config(config, k) : load_config(member_dir(run_dir, k) + "/config.yaml"));
-  return out;
-}
-
 // The feature options the model reads its "box" rows with (the network: the set of its
 // model.box_features columns, as BatchBuilder; a baseline: its own baseline section).
 baselines::BaselineConfig feature_config(const ExperimentConfig& config) {
@@ -58,17 +51,16 @@ baselines::RowScorer checkpoint_row_scorer(const ExperimentConfig& config, const
   return network_row_scorer(net, config.data.clip_length);
 }
 
-baselines::RowScorer row_scorer_of(const ExperimentConfig& config, const std::string& run_dir);
-void require_reasons(const ExperimentConfig& config, const std::string& run_dir);
+baselines::RowScorer row_scorer_of(const ExplainedRun& run);
 
-baselines::RowScorer ensemble_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
-  const auto quantiles = std::make_shared<std::vector<std::vector<double>>>(ensemble_quantiles(config, run_dir));
+baselines::RowScorer ensemble_row_scorer(const ExplainedRun& run) {
+  const auto quantiles = std::make_shared<std::vector<std::vector<double>>>(ensemble_quantiles(run.config, run.dir));
+  if (quantiles->size() != run.members.size())
+    throw Error(run.dir, 0, std::to_string(quantiles->size()) + " members' score quantiles for " +
+                                std::to_string(run.members.size()) + " members (expected one per member; retrain the run)");
   std::vector<baselines::RowScorer> members;
-  for (size_t k = 0; k < quantiles->size(); ++k) {
-    const std::string dir = member_dir(run_dir, k);
-    members.push_back(row_scorer_of(load_config(dir + "/config.yaml"), dir));
-  }
-  const std::string how = config.model.combine;
+  for (size_t k = 0; k < run.members.size(); ++k) members.push_back(row_scorer_of({run.members[k], member_dir(run.dir, k), {}}));
+  const std::string how = run.config.model.combine;
   return [members, quantiles, how](const baselines::FeatureTable& rows, const std::vector<double>& yaw) {
     std::vector<std::vector<double>> scored;
     for (const auto& m : members) scored.push_back(m(rows, yaw));
@@ -82,8 +74,8 @@ baselines::RowScorer ensemble_row_scorer(const ExperimentConfig& config, const s
 }
 
 // Where an explainable run keeps its reference: its own folder, or (ensembles) member 1's.
-std::string reference_dir(const ExperimentConfig& config, const std::string& run_dir) {
-  return is_ensemble(config.model) ? member_dir(run_dir, 0) : run_dir;
+std::string reference_dir(const ExplainedRun& run) {
+  return is_ensemble(run.config.model) ? member_dir(run.dir, 0) : run.dir;
 }
 
 // guidance_ablation (explain.h): per batch, heads() as is and with each factor off.
@@ -118,12 +110,13 @@ RunExplanation explain_guidance(const ExperimentConfig& config, const std::strin
 }
 
 // run_row_scorer for a run explain_unsupported accepts (an ensemble's members are accepted with it).
-baselines::RowScorer row_scorer_of(const ExperimentConfig& config, const std::string& run_dir) {
-  if (is_ensemble(config.model)) return ensemble_row_scorer(config, run_dir);
-  if (is_box_network(config.model)) return checkpoint_row_scorer(config, run_dir);
+baselines::RowScorer row_scorer_of(const ExplainedRun& run) {
+  const ExperimentConfig& config = run.config;
+  if (is_ensemble(config.model)) return ensemble_row_scorer(run);
+  if (is_box_network(config.model)) return checkpoint_row_scorer(config, run.dir);
   if (is_guided_network(config.model))
-    throw Error(run_dir, 0, "the network reads more than box features: its reasons are its guidance factors");
-  std::shared_ptr<baselines::BoxModel> model = read_box_model(run_dir, config);
+    throw Error(run.dir, 0, "the network reads more than box features: its reasons are its guidance factors");
+  std::shared_ptr<baselines::BoxModel> model = read_box_model(run.dir, config);
   return [model](const baselines::FeatureTable& rows, const std::vector<double>&) { return model->score(rows); };
 }
 
@@ -165,12 +158,20 @@ std::vector<std::string> guidance_names(const model::ImportanceNet& net) {
   return names;
 }
 
-std::string explain_unsupported(const ExperimentConfig& config, const std::string& run_dir) {
-  const model::ModelConfig& m = config.model;
+ExplainedRun open_explained_run(const ExperimentConfig& config, const std::string& run_dir) {
+  ExplainedRun run{config, run_dir, {}};
+  if (!is_ensemble(config.model)) return run;
+  for (size_t k = 0; k < config.model.members.size(); ++k)
+    run.members.push_back(run_dir.empty() ? member_config(config, k) : load_config(member_dir(run_dir, k) + "/config.yaml"));
+  return run;
+}
+
+std::string explain_unsupported(const ExplainedRun& run) {
+  const model::ModelConfig& m = run.config.model;
   if (is_ensemble(m)) {
-    const auto members = member_configs(config, run_dir);
+    const auto& members = run.members;
     for (const auto& member : members) {
-      const std::string why = explain_unsupported(member, "");
+      const std::string why = explain_unsupported(open_explained_run(member));
       if (!why.empty()) return "ensemble member " + member.name + ": " + why;
       const baselines::BaselineConfig a = feature_config(member), b = feature_config(members.front());
       if (a.motion_window != b.motion_window || a.cue_features != b.cue_features)
@@ -192,9 +193,9 @@ std::string explain_unsupported(const ExperimentConfig& config, const std::strin
 namespace {
 
 // Throws toi::Error with explain_unsupported's reason.
-void require_reasons(const ExperimentConfig& config, const std::string& run_dir) {
-  const std::string why = explain_unsupported(config, run_dir);
-  if (!why.empty()) throw Error(run_dir, 0, "no reasons for this run: " + why);
+void require_reasons(const ExplainedRun& run) {
+  const std::string why = explain_unsupported(run);
+  if (!why.empty()) throw Error(run.dir, 0, "no reasons for this run: " + why);
 }
 
 }  // namespace
@@ -202,10 +203,10 @@ void require_reasons(const ExperimentConfig& config, const std::string& run_dir)
 void write_cue_reference(const std::string& run_dir, const ExperimentConfig& config,
                          const std::vector<data::Drive>& drives, const std::vector<const data::Clip*>& train_clips) {
   if (is_ensemble(config.model) || train_clips.empty()) return;
-  const bool reads_box = is_box_baseline(config.model) ? explain_unsupported(config, run_dir).empty()
-                                                       : config.model.box_features > 0;
+  const ExplainedRun run = open_explained_run(config, run_dir);
+  const bool reads_box = is_box_baseline(config.model) ? explain_unsupported(run).empty() : config.model.box_features > 0;
   if (!reads_box) return;
-  const ExplainedRows rows = explained_rows(config, run_dir, drives, train_clips);
+  const ExplainedRows rows = explained_rows(run, drives, train_clips);
   const baselines::CueReference r = baselines::cue_reference(rows.table, rows.yaw_rate_deg_s);
   nlohmann::ordered_json j;
   j["format"] = kReferenceFormat;
@@ -236,27 +237,28 @@ baselines::CueReference read_cue_reference(const std::string& run_dir) {
   return r;
 }
 
-baselines::RowScorer run_row_scorer(const ExperimentConfig& config, const std::string& run_dir) {
-  require_reasons(config, run_dir);
-  return row_scorer_of(config, run_dir);
+baselines::RowScorer run_row_scorer(const ExplainedRun& run) {
+  require_reasons(run);
+  return row_scorer_of(run);
 }
 
-ExplainedRows explained_rows(const ExperimentConfig& config, const std::string& run_dir,
-                             const std::vector<data::Drive>& drives, const std::vector<const data::Clip*>& clips) {
+ExplainedRows explained_rows(const ExplainedRun& run, const std::vector<data::Drive>& drives,
+                             const std::vector<const data::Clip*>& clips) {
   const baselines::BaselineConfig features =
-      feature_config(is_ensemble(config.model) ? member_configs(config, run_dir).front() : config);
+      feature_config(is_ensemble(run.config.model) ? run.members.front() : run.config);
   ExplainedRows out;
   out.table = baselines::feature_table(clips, frame_sizes(drives), "box", features);
   for (const auto* c : clips) out.yaw_rate_deg_s.insert(out.yaw_rate_deg_s.end(), c->objects.size(), c->yaw_rate_deg_s);
   return out;
 }
 
-RunExplanation explain_run_clips(const ExperimentConfig& config, const std::string& run_dir,
-                                 const std::vector<data::Drive>& drives,
+RunExplanation explain_run_clips(const ExplainedRun& run, const std::vector<data::Drive>& drives,
                                  const std::vector<const data::Clip*>& clips, const prep::PreparedCache* cache) {
-  require_reasons(config, run_dir);
+  require_reasons(run);
+  const ExperimentConfig& config = run.config;
+  const std::string& run_dir = run.dir;
   if (is_guided_network(config.model)) return explain_guidance(config, run_dir, drives, clips, cache);
-  const ExplainedRows rows = explained_rows(config, run_dir, drives, clips);
+  const ExplainedRows rows = explained_rows(run, drives, clips);
   RunExplanation out;
   out.names = baselines::cue_names();
   if (config.model.kind == "xgboost") {
@@ -266,8 +268,8 @@ RunExplanation explain_run_clips(const ExperimentConfig& config, const std::stri
                                                    rows.table.names);
   } else {
     out.method = "cue_shapley";
-    out.objects = baselines::cue_shapley(rows.table, rows.yaw_rate_deg_s,
-                                         read_cue_reference(reference_dir(config, run_dir)), row_scorer_of(config, run_dir));
+    out.objects = baselines::cue_shapley(rows.table, rows.yaw_rate_deg_s, read_cue_reference(reference_dir(run)),
+                                         row_scorer_of(run));
   }
   for (const auto& a : out.objects) out.reasons.push_back(baselines::top_cue(a));
   return out;

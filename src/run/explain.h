@@ -39,10 +39,20 @@ struct RunExplanation {
   std::vector<std::string> reasons;                // per object: the top one ("" none)
 };
 
+// What explaining a run reads, read once and passed on: its config, its folder, and for an
+// ensemble its members' configs (RUN/members/<k>/config.yaml, or model.members when the folder is
+// empty, e.g. before training).
+struct ExplainedRun {
+  ExperimentConfig config;
+  std::string dir;
+  std::vector<ExperimentConfig> members;  // ensembles only, in member order
+};
+// Throws toi::Error naming a member's config that cannot be read.
+ExplainedRun open_explained_run(const ExperimentConfig& config, const std::string& run_dir = "");
+
 // Why the run's model.kind has no cue attribution, or "" when it has one. For an ensemble, the
-// first member that has none (members read from RUN/members/<k>/config.yaml, or from
-// model.members when run_dir is empty).
-std::string explain_unsupported(const ExperimentConfig& config, const std::string& run_dir = "");
+// first member that has none.
+std::string explain_unsupported(const ExplainedRun& run);
 
 // RUN/cue_reference.json from the training clips (their "box" features, frame sizes from
 // `drives`), written atomically. No-op for a config that reads no box features and for an
@@ -54,7 +64,7 @@ baselines::CueReference read_cue_reference(const std::string& run_dir);
 
 // The run's own (raw) scores of rows of box features, as score_run_clips_raw scores the objects
 // those rows describe. Throws toi::Error with explain_unsupported's reason.
-baselines::RowScorer run_row_scorer(const ExperimentConfig& config, const std::string& run_dir);
+baselines::RowScorer run_row_scorer(const ExplainedRun& run);
 
 // An image-free network on box features alone scoring rows as one-object clips of T frames
 // (in eval mode, no grad). Exposed for the streaming estimator.
@@ -74,13 +84,12 @@ struct ExplainedRows {
   baselines::FeatureTable table;
   std::vector<double> yaw_rate_deg_s;
 };
-ExplainedRows explained_rows(const ExperimentConfig& config, const std::string& run_dir,
-                             const std::vector<data::Drive>& drives, const std::vector<const data::Clip*>& clips);
+ExplainedRows explained_rows(const ExplainedRun& run, const std::vector<data::Drive>& drives,
+                             const std::vector<const data::Clip*>& clips);
 
 // Attributions of every object of `clips` (`cache`: the prepared inputs of networks that read
 // images). Throws toi::Error with explain_unsupported's reason.
-RunExplanation explain_run_clips(const ExperimentConfig& config, const std::string& run_dir,
-                                 const std::vector<data::Drive>& drives,
+RunExplanation explain_run_clips(const ExplainedRun& run, const std::vector<data::Drive>& drives,
                                  const std::vector<const data::Clip*>& clips,
                                  const prep::PreparedCache* cache = nullptr);
 

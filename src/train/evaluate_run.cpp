@@ -168,9 +168,10 @@ std::vector<std::string> drive_ids(const std::vector<data::Clip>& clips) {
 // them against the rules where the set has rule side files.
 void explain_objects(const ExperimentConfig& config, const EvalRequest& request, const EvalData& d,
                      EvalRunResult& result) {
-  result.reasons_skipped = run::explain_unsupported(config, request.run_dir);
+  const run::ExplainedRun explained = run::open_explained_run(config, request.run_dir);
+  result.reasons_skipped = run::explain_unsupported(explained);
   if (!result.reasons_skipped.empty()) return;
-  const run::RunExplanation e = run::explain_run_clips(config, request.run_dir, d.drives, pointers(d.clips), d.cache.get());
+  const run::RunExplanation e = run::explain_run_clips(explained, d.drives, pointers(d.clips), d.cache.get());
   result.reasons_method = e.method;
   result.reason_names = e.names;
   std::vector<eval::ReasonedObject> reasoned;

@@ -84,8 +84,8 @@ TEST_F(ExplainRun, RowScorersGiveTheRunsOwnScores) {
     const std::string dir = *dir_ / run;
     const ExperimentConfig config = load_config(dir + "/config.yaml");
     const Clips c = clips_of(config, dir);
-    const auto rows = run::explained_rows(config, dir, c.data.drives, c.test);
-    const auto from_rows = run::run_row_scorer(config, dir)(rows.table, rows.yaw_rate_deg_s);
+    const auto rows = run::explained_rows(run::open_explained_run(config, dir), c.data.drives, c.test);
+    const auto from_rows = run::run_row_scorer(run::open_explained_run(config, dir))(rows.table, rows.yaw_rate_deg_s);
     const auto scored = run::score_run_clips_raw(config, dir, c.data.drives, c.test);
     ASSERT_EQ(from_rows.size(), scored.size()) << run;
     for (size_t i = 0; i < scored.size(); ++i) EXPECT_NEAR(from_rows[i], scored[i].score, 1e-5) << run << " " << i;
@@ -97,7 +97,7 @@ TEST_F(ExplainRun, ContributionsAddUpToEveryScore) {
     const std::string dir = *dir_ / run;
     const ExperimentConfig config = load_config(dir + "/config.yaml");
     const Clips c = clips_of(config, dir);
-    const run::RunExplanation e = run::explain_run_clips(config, dir, c.data.drives, c.test);
+    const run::RunExplanation e = run::explain_run_clips(run::open_explained_run(config, dir), c.data.drives, c.test);
     EXPECT_EQ(e.method, config.model.kind == "xgboost" ? "tree_shap" : "cue_shapley") << run;
     const auto scored = run::score_run_clips_raw(config, dir, c.data.drives, c.test);
     ASSERT_EQ(e.objects.size(), scored.size());
@@ -110,20 +110,20 @@ TEST_F(ExplainRun, ContributionsAddUpToEveryScore) {
 
 TEST_F(ExplainRun, WhichModelsHaveReasonsAndWhyNot) {
   const ExperimentConfig paper;  // DISG + TRG: guidance_ablation
-  EXPECT_TRUE(run::explain_unsupported(paper).empty());
+  EXPECT_TRUE(run::explain_unsupported(run::open_explained_run(paper)).empty());
   ExperimentConfig geometry;     // image-free on box trajectories only: nothing to attribute
   geometry.model.image_free = true;
   geometry.model.use_geometry = true;
   geometry.model.use_trg = false;
-  EXPECT_NE(run::explain_unsupported(geometry).find("neither"), std::string::npos);
+  EXPECT_NE(run::explain_unsupported(run::open_explained_run(geometry)).find("neither"), std::string::npos);
   ExperimentConfig ohnbar;
   ohnbar.model.kind = "ohnbar";
-  EXPECT_FALSE(run::explain_unsupported(ohnbar).empty());
-  EXPECT_TRUE(run::explain_unsupported(load_config(*dir_ / "cfg/pair.yaml")).empty());
-  EXPECT_NE(run::explain_unsupported(load_config(*dir_ / "cfg/mixed.yaml")).find("cue_features"), std::string::npos);
+  EXPECT_FALSE(run::explain_unsupported(run::open_explained_run(ohnbar)).empty());
+  EXPECT_TRUE(run::explain_unsupported(run::open_explained_run(load_config(*dir_ / "cfg/pair.yaml"))).empty());
+  EXPECT_NE(run::explain_unsupported(run::open_explained_run(load_config(*dir_ / "cfg/mixed.yaml"))).find("cue_features"), std::string::npos);
   const Clips c = clips_of(load_config(*dir_ / "pair/config.yaml"), *dir_ / "pair");
-  EXPECT_THROW(run::explain_run_clips(geometry, *dir_ / "pair", c.data.drives, c.test), Error);
-  EXPECT_THROW(run::explain_run_clips(paper, *dir_ / "pair", c.data.drives, c.test), Error);  // no checkpoint
+  EXPECT_THROW(run::explain_run_clips(run::open_explained_run(geometry, *dir_ / "pair"), c.data.drives, c.test), Error);
+  EXPECT_THROW(run::explain_run_clips(run::open_explained_run(paper, *dir_ / "pair"), c.data.drives, c.test), Error);  // no checkpoint
 }
 
 }  // namespace
