@@ -76,10 +76,6 @@ std::vector<RuleLabel> parse_rule_labels(std::string_view text, const std::strin
   return rows;
 }
 
-}  // namespace toi::data
-
-namespace toi::data {
-
 RuleRows read_rule_rows(const std::string& path) {
   RuleRows rows;
   for (auto& r : parse_rule_labels(read_file(path), path)) {

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "train/loss.h"
 
 namespace toi::train {
 

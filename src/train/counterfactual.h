@@ -14,8 +14,9 @@
 //   semantic        the person is on the sidewalk       the `sidewalk` column
 //   traffic_rule    a solid line beside every oncomer   0 for every case the traffic rule decides
 //
-// and, for every other object, its own label: a factor's removal must change only its rule's
-// cases. Objects of drives without a side file (e.g. Ohn-Bar's, data.sources) are not supervised.
+// and, for every other object, the full pass's own score: a factor's removal must change only
+// its rule's cases. Objects of drives without a side file (e.g. Ohn-Bar's, data.sources) are not
+// supervised.
 #include <map>
 #include <string>
 #include <vector>
@@ -24,7 +25,6 @@
 #include "data/types.h"
 #include "model/importance_net.h"
 #include "run/batch_builder.h"
-#include "train/loss.h"
 
 namespace toi::train {
 

@@ -624,6 +624,8 @@ TrainResult train_model(const ExperimentConfig& config, const TrainRequest& requ
   model::ImportanceNet net(config.model);
   if (!request.resume && !tc.init_from.empty()) start_from_run(net, tc.init_from);
   net->to(device);
+  // Before any fitting or caching: a model without guidance or a set without side files is refused first.
+  const std::unique_ptr<CounterfactualTargets> counterfactual = counterfactual_targets(tc, net, data.drives);
   const bool frozen = tc.backbone_mode == "frozen";
   if (tc.autocast == "bf16" && (!frozen || !model::cpu_has_bf16_kernels()))
     throw Error("train.autocast=bf16 needs train.backbone_mode=frozen and a CPU with AVX-512 (this one has " +
@@ -725,7 +727,6 @@ TrainResult train_model(const ExperimentConfig& config, const TrainRequest& requ
   };
   const auto train_clips = pointers(data.train_clips);
   const auto test_clips = pointers(data.test_clips);
-  const std::unique_ptr<CounterfactualTargets> counterfactual = counterfactual_targets(tc, net, data.drives);
   const StepContext ctx{net, optimizer, builder, frozen_maps.get(), needs, tc, device, world,
                         reducer.get(), counterfactual.get()};
 
