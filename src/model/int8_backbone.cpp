@@ -3,6 +3,7 @@
 #include <ATen/Parallel.h>
 #include <ATen/core/dispatch/Dispatcher.h>
 #include <ATen/native/quantized/PackedParams.h>
+#include <immintrin.h>
 
 #include <algorithm>
 #include <cmath>
@@ -27,12 +28,58 @@ Packed prepack(const torch::Tensor& qweight, const torch::Tensor& bias, int64_t 
                  torch::List<int64_t>({1, 1}), 1);
 }
 
-torch::Tensor add_relu(const torch::Tensor& a, const torch::Tensor& b, double scale, int64_t zero_point) {
+torch::Tensor libtorch_add_relu(const torch::Tensor& a, const torch::Tensor& b, double scale, int64_t zero_point) {
   static auto op = c10::Dispatcher::singleton()
                        .findSchemaOrThrow("quantized::add_relu", "")
                        .typed<at::Tensor(at::Tensor, at::Tensor, double, int64_t)>();
   return op.call(a, b, scale, zero_point);
 }
+
+// One u8 operand's dequantisation, v * scale + (-zero point x scale), in LibTorch's vectorised
+// form (an FMA with the product taken first).
+struct Dequantisation {
+  float scale, shift;
+  explicit Dequantisation(const torch::Tensor& q)
+      : scale(static_cast<float>(q.q_scale())), shift(scale * -static_cast<float>(q.q_zero_point())) {}
+};
+
+bool backbone_has_avx512() { return cpu_has_flag("avx512f") && cpu_has_flag("avx512bw"); }
+
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((target("avx512f"))) inline __m512 widen(const uint8_t* p) {  // 16 u8 -> 16 floats
+  return _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))));
+}
+
+// out[i] = clamp(zero point + round(max(a[i]' + b[i]', 0) x inv), 0, 255), a' and b' dequantised.
+__attribute__((target("avx512f,avx512bw"))) void add_relu_avx512(const uint8_t* a, const uint8_t* b, int64_t begin,
+                                                               int64_t end, Dequantisation da, Dequantisation db,
+                                                               float inv, int32_t zero_point, uint8_t* out) {
+  const __m512 sa = _mm512_set1_ps(da.scale), ha = _mm512_set1_ps(da.shift), sb = _mm512_set1_ps(db.scale),
+               hb = _mm512_set1_ps(db.shift), vinv = _mm512_set1_ps(inv), zero = _mm512_setzero_ps(),
+               big = _mm512_set1_ps(1e9f);
+  const __m512i zp = _mm512_set1_epi32(zero_point), lo = _mm512_setzero_si512(), hi = _mm512_set1_epi32(255);
+  int64_t i = begin;
+  for (; i + 16 <= end; i += 16) {
+    const __m512 sum = _mm512_add_ps(_mm512_fmadd_ps(sa, widen(a + i), ha), _mm512_fmadd_ps(sb, widen(b + i), hb));
+    const __m512 scaled = _mm512_min_ps(_mm512_mul_ps(_mm512_max_ps(sum, zero), vinv), big);
+    const __m512i q = _mm512_min_epi32(_mm512_max_epi32(_mm512_add_epi32(_mm512_cvtps_epi32(scaled), zp), lo), hi);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), _mm512_cvtusepi32_epi8(q));
+  }
+  for (; i < end; ++i) {
+    const float sum = std::fma(da.scale, a[i], da.shift) + std::fma(db.scale, b[i], db.shift);
+    const float q = std::nearbyint(std::min(std::max(sum, 0.0f) * inv, 1e9f)) + static_cast<float>(zero_point);
+    out[i] = static_cast<uint8_t>(std::clamp(q, 0.0f, 255.0f));
+  }
+}
+
+// d(in[p x step]) for p < n.
+__attribute__((target("avx512f,fma"))) void dequantise_strided(const uint8_t* in, int64_t step, int64_t n,
+                                                              Dequantisation d, float* out) {
+  for (int64_t p = 0; p < n; ++p) out[p] = std::fma(d.scale, static_cast<float>(in[p * step]), d.shift);
+}
+
+#pragma GCC diagnostic pop
 
 // The interval a range is quantised over: [0, hi] after a ReLU, else [min(lo, 0), max(hi, 0)].
 std::pair<float, float> quantised_interval(const ActivationRange& r, bool relu) {
@@ -85,6 +132,40 @@ bool has_vnni_isa_cap() {  // only ISAs from AVX2_VNNI on multiply in 32 bits
 
 }  // namespace
 
+// LibTorch's quantized::add_relu took 0.4 of a 5.6 ms backbone at 320 x 320, batch 1.
+torch::Tensor residual_add_relu(const torch::Tensor& y, const torch::Tensor& identity, double scale, int64_t zero_point) {
+  static const bool avx512 = backbone_has_avx512();
+  const auto format = at::MemoryFormat::ChannelsLast;
+  if (!avx512 || !y.is_contiguous(format) || !identity.is_contiguous(format) || y.sizes() != identity.sizes())
+    return libtorch_add_relu(y, identity, scale, zero_point);
+  torch::Tensor out = at::_empty_affine_quantized(y.sizes(), y.options(), scale, zero_point, format);
+  const auto* a = reinterpret_cast<const uint8_t*>(y.data_ptr<c10::quint8>());
+  const auto* b = reinterpret_cast<const uint8_t*>(identity.data_ptr<c10::quint8>());
+  auto* o = reinterpret_cast<uint8_t*>(out.data_ptr<c10::quint8>());
+  const Dequantisation da(y), db(identity);
+  const float inv = 1.0f / static_cast<float>(scale);
+  at::parallel_for(0, y.numel(), 1 << 15, [&](int64_t begin, int64_t end) {
+    add_relu_avx512(a, b, begin, end, da, db, inv, static_cast<int32_t>(zero_point), o);
+  });
+  return out;
+}
+
+// Instead of dequantize (0.15 ms at 512 x 10 x 10) and a channels-last-to-planes copy (0.15 ms).
+torch::Tensor dequantise_to_planes(const torch::Tensor& q) {
+  static const bool avx512 = backbone_has_avx512();
+  if (!avx512 || !q.is_contiguous(at::MemoryFormat::ChannelsLast) || q.dim() != 4) return q.dequantize().contiguous();
+  const int64_t k = q.size(0), c = q.size(1), plane = q.size(2) * q.size(3);
+  torch::Tensor out = torch::empty(q.sizes(), q.options().dtype(torch::kFloat));
+  const auto* src = reinterpret_cast<const uint8_t*>(q.data_ptr<c10::quint8>());
+  float* dst = out.data_ptr<float>();
+  const Dequantisation d(q);
+  at::parallel_for(0, k * c, 64, [&](int64_t begin, int64_t end) {
+    for (int64_t kc = begin; kc < end; ++kc) {  // kc = image x C + channel
+      dequantise_strided(src + (kc / c) * c * plane + kc % c, c, plane, d, dst + kc * plane);
+    }
+  });
+  return out;
+}
 // LibTorch's clamp, channels-last copy and quantize_per_tensor (one scalar loop without FBGEMM)
 // took 1.3 ms of a 6.8 ms backbone at 320 x 320 and batch 1.
 torch::Tensor quantise_input(const torch::Tensor& images, float lo, float hi, double scale, int64_t zero_point) {
@@ -209,9 +290,9 @@ torch::Tensor Int8Backbone::forward(const torch::Tensor& normalised) const {
   for (const Block& b : blocks_) {
     torch::Tensor y = b.conv2->run(b.conv1->run(q));
     torch::Tensor identity = b.downsample ? b.downsample->run(q) : q;
-    q = add_relu(y, identity, b.scale, b.zero_point);
+    q = residual_add_relu(y, identity, b.scale, b.zero_point);
   }
-  return q.dequantize().contiguous();
+  return dequantise_to_planes(q);
 }
 
 double measure_int8_conv_gops(bool full_range) {

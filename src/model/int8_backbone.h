@@ -48,6 +48,14 @@ bool onednn_qengine_available();
 // images.clamp(lo, hi), scale, zero_point, kQUInt8) (tested). The backbones' input.
 torch::Tensor quantise_input(const torch::Tensor& images, float lo, float hi, double scale, int64_t zero_point);
 
+// A basic block's output, relu(y + identity) requantised to (scale, zero_point): y, identity u8
+// per tensor, channels-last, of one shape. One AVX-512 pass where the CPU has it, with the
+// arithmetic of LibTorch's vectorised quantized::add_relu (equal to the bit, tested); LibTorch's
+// op elsewhere.
+torch::Tensor residual_add_relu(const torch::Tensor& y, const torch::Tensor& identity, double scale, int64_t zero_point);
+// u8 channels-last maps [K, C, h, w] -> fp32 [K, C, h, w] contiguous, in one pass: equal to the
+// bit to q.dequantize().contiguous() (tested). The backbones' output.
+torch::Tensor dequantise_to_planes(const torch::Tensor& q);
 class Int8Backbone {
  public:
   // Quantises the backbone's current eval-mode folded weights. ranges: one per point (29);

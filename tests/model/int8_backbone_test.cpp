@@ -1,9 +1,11 @@
 // int8 backbones (model/int8_backbone.h): maps within a bound of fp32 on the real torchvision
 // weights, deterministic calibration ranges, 7-bit activations, the net's int8 switch.
+#include <ATen/core/dispatch/Dispatcher.h>
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include <cmath>
+#include <tuple>
 
 #include "core/error.h"
 #include "model/backbone.h"
@@ -109,6 +111,53 @@ TEST(Int8Backbone, InputQuantisationIsLibTorchsToTheBit) {
       EXPECT_EQ(ours.q_scale(), scale);
       EXPECT_EQ(ours.q_zero_point(), zero_point);
       EXPECT_TRUE(torch::equal(ours.int_repr(), theirs.int_repr())) << "scale " << scale;
+    }
+  }
+}
+
+// u8 channels-last maps of shape [k, c, h, w] with every level, at (scale, zero_point).
+torch::Tensor quantised_maps(int64_t k, int64_t c, int64_t h, int64_t w, double scale, int64_t zero_point) {
+  torch::Tensor levels = torch::randint(0, 256, {k, c, h, w}).to(torch::kFloat);
+  return torch::quantize_per_tensor((levels - zero_point) * scale, scale, zero_point, torch::kQUInt8)
+      .contiguous(at::MemoryFormat::ChannelsLast);
+}
+
+TEST(Int8Backbone, ResidualAddReluIsLibTorchsToTheBit) {
+  torch::manual_seed(5);
+  static auto theirs = c10::Dispatcher::singleton()
+                           .findSchemaOrThrow("quantized::add_relu", "")
+                           .typed<at::Tensor(at::Tensor, at::Tensor, double, int64_t)>();
+  // A conv2 output (asymmetric) plus a block input (after a ReLU) or a downsample (asymmetric),
+  // into a ReLU output; the shapes of layer1 and layer4 at 320 x 320, and one not a multiple of 16.
+  for (const auto& [c, h, w] : {std::tuple<int64_t, int64_t, int64_t>{64, 80, 80}, {512, 10, 10}, {3, 7, 5}}) {
+    for (const int64_t identity_zero_point : {0, 131}) {
+      const torch::Tensor y = quantised_maps(1, c, h, w, 0.0137, 118);
+      const torch::Tensor identity = quantised_maps(1, c, h, w, 0.0211, identity_zero_point);
+      const torch::Tensor ours = residual_add_relu(y, identity, 0.0173, 0);
+      const torch::Tensor expected = theirs.call(y, identity, 0.0173, 0);
+      EXPECT_TRUE(ours.is_contiguous(at::MemoryFormat::ChannelsLast));
+      EXPECT_EQ(ours.q_scale(), 0.0173);
+      EXPECT_EQ(ours.q_zero_point(), 0);
+      if (y.numel() % 64 == 0) {  // LibTorch's own scalar tail rounds otherwise (not the vector form)
+        EXPECT_TRUE(torch::equal(ours.int_repr(), expected.int_repr())) << c << " channels";
+      } else {
+        EXPECT_LE((ours.int_repr().to(torch::kInt) - expected.int_repr().to(torch::kInt)).abs().max().item<int>(), 1);
+      }
+    }
+  }
+}
+
+TEST(Int8Backbone, DequantisedPlanesAreLibTorchsToTheBit) {
+  torch::manual_seed(6);
+  for (const int64_t zero_point : {0, 77}) {
+    const torch::Tensor q = quantised_maps(2, 512, 10, 10, 0.0291, zero_point);
+    const torch::Tensor ours = dequantise_to_planes(q);
+    EXPECT_TRUE(ours.is_contiguous());
+    EXPECT_EQ(ours.scalar_type(), torch::kFloat);
+    if (zero_point == 0) {  // the backbones' output (after a ReLU): one product, no rounding apart
+      EXPECT_TRUE(torch::equal(ours, q.dequantize().contiguous()));
+    } else {
+      EXPECT_TRUE(torch::allclose(ours, q.dequantize().contiguous(), 0, 1e-6));
     }
   }
 }
