@@ -34,6 +34,15 @@ int intention_of(double yaw_rate_deg_s, double beta) {
       model::intention_class(torch::tensor({static_cast<float>(yaw_rate_deg_s)}), beta)[0].item<int64_t>());
 }
 
+// An 8-bit RGB image [S, S] as the u8 tensor [1, S, S, 3] backbone_maps_rgb reads (its bytes,
+// without a copy when they are continuous; the tensor lives no longer than the call).
+torch::Tensor rgb_bytes(const cv::Mat& rgb) {
+  if (rgb.type() != CV_8UC3) throw Error("StreamingEstimator: expected a CV_8UC3 RGB image");
+  if (rgb.isContinuous()) return torch::from_blob(rgb.data, {1, rgb.rows, rgb.cols, 3}, torch::kByte);
+  const cv::Mat copy = rgb.clone();
+  return torch::from_blob(copy.data, {1, copy.rows, copy.cols, 3}, torch::kByte).clone();
+}
+
 }  // namespace
 
 void set_batch_lanes(model::ClipBatch& batch, const prep::FrameLanes& lanes) {
@@ -304,21 +313,18 @@ StreamingEstimator::Slot StreamingEstimator::backbone_slot(const StreamFrame& in
   if (!backbones_) return slot;
   const int S = prep_.input_size;
   auto t0 = Clock::now();
-  auto v = run::rgb_to_chw_float(last_v_).unsqueeze(0);  // [1, 3, S, S]
-  times_.resize_ms += ms_since(t0);
-  t0 = Clock::now();
-  slot.frame_map = net_->backbone_maps(model::BackboneKind::kFrame, v)[0];  // [C, h, w]
+  slot.frame_map = net_->backbone_maps_rgb(model::BackboneKind::kFrame, rgb_bytes(last_v_))[0];  // [C, h, w]
   times_.frame_backbone_ms = ms_since(t0);
   if (flow_stream_) {
     t0 = Clock::now();
-    slot.flow_map = net_->backbone_maps(model::BackboneKind::kFlow, run::rgb_to_chw_float(last_m_).unsqueeze(0))[0];
+    slot.flow_map = net_->backbone_maps_rgb(model::BackboneKind::kFlow, rgb_bytes(last_m_))[0];
     times_.flow_backbone_ms = ms_since(t0);
   }
   if (needs_semantic_ && !in.objects.empty()) {
     if (in.semantic.rows != S || in.semantic.cols != S || in.semantic.type() != CV_8UC3)
       throw Error("StreamingEstimator::push: the semantic image must be [S, S] CV_8UC3 RGB");
     t0 = Clock::now();
-    semantic_map_ = net_->backbone_maps(model::BackboneKind::kSemantic, run::rgb_to_chw_float(in.semantic).unsqueeze(0))[0];
+    semantic_map_ = net_->backbone_maps_rgb(model::BackboneKind::kSemantic, rgb_bytes(in.semantic))[0];
     times_.semantic_backbone_ms = ms_since(t0);
   }
   return slot;

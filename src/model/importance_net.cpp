@@ -168,6 +168,16 @@ torch::Tensor ImportanceNetImpl::normalise(const torch::Tensor& images) {
   return (images.to(torch::kFloat) - mean) / std;
 }
 
+const LevelValues& ImportanceNetImpl::level_values() {
+  static const LevelValues levels = [] {
+    LevelValues out;
+    for (size_t c = 0; c < 3; ++c)
+      for (size_t u = 0; u < 256; ++u) out[c][u] = (static_cast<float>(u) / 255.0f - kMean[c]) / kStd[c];
+    return out;
+  }();
+  return levels;
+}
+
 void ImportanceNetImpl::set_int8_backbones(const std::map<BackboneKind, BackboneRanges>& ranges, bool full_range) {
   clear_int8_backbones();
   std::array<std::shared_ptr<const Int8Backbone>, 3> made;
@@ -226,6 +236,19 @@ torch::Tensor ImportanceNetImpl::backbone_maps(BackboneKind kind, const torch::T
     const int64_t cells = config_.input_size / 32;
     return torch::zeros({0, bb->out_channels(), cells, cells});
   }
+  return parts.size() == 1 ? parts[0] : torch::cat(parts, 0);
+}
+
+torch::Tensor ImportanceNetImpl::backbone_maps_rgb(BackboneKind kind, const torch::Tensor& rgb) {
+  require(rgb.dim() == 4 && rgb.size(3) == 3 && rgb.scalar_type() == torch::kByte,
+          "backbone_maps_rgb: expected u8 images [K, S, S, 3]");
+  const std::shared_ptr<const Int8Backbone>& int8 = int8_[static_cast<size_t>(kind)];
+  if (!int8 || rgb.size(0) == 0 || rgb.size(1) != config_.input_size || rgb.size(2) != config_.input_size)
+    return backbone_maps(kind, rgb.permute({0, 3, 1, 2}).to(torch::kFloat).div_(255.0f).contiguous());
+  std::vector<torch::Tensor> parts;
+  for (int64_t s = 0; s < rgb.size(0); s += config_.backbone_batch)
+    parts.push_back(int8->forward_rgb(rgb.narrow(0, s, std::min<int64_t>(config_.backbone_batch, rgb.size(0) - s)).contiguous(),
+                                      level_values()));
   return parts.size() == 1 ? parts[0] : torch::cat(parts, 0);
 }
 

@@ -83,6 +83,11 @@ class ImportanceNetImpl : public torch::nn::Module {
   // the int8 copy when one is installed; the result is contiguous fp32). Runs `backbone_batch`
   // images per backbone call.
   torch::Tensor backbone_maps(BackboneKind kind, const torch::Tensor& images);
+  // backbone_maps() of 8-bit RGB images rgb: u8 [K, S, S, 3] (contiguous), each level taken as
+  // level / 255: equal to the bit to backbone_maps(rgb as [K, 3, S, S] floats / 255) (tested).
+  // An int8 backbone reads the bytes through one table (Int8Backbone::forward_rgb), the others
+  // from the converted floats.
+  torch::Tensor backbone_maps_rgb(BackboneKind kind, const torch::Tensor& rgb);
   // maps: [M, C, h, w]; boxes: [K, 4] x1y1x2y2 input pixels; map_index: [K] int64 (which map
   // each box pools from; undefined: K == M and box k uses map k) -> [K, C, R, R].
   torch::Tensor roi_features(const torch::Tensor& maps, const torch::Tensor& boxes,
@@ -148,6 +153,8 @@ class ImportanceNetImpl : public torch::nn::Module {
   void record_backbone_ranges(BackboneKind kind, const torch::Tensor& images, BackboneRanges& ranges);
   // ImageNet normalisation of images [K, 3, S, S] in [0, 1] (what a backbone sees).
   static torch::Tensor normalise(const torch::Tensor& images);
+  // normalise() of each 8-bit level / 255, per channel: the same float operations.
+  static const LevelValues& level_values();
 
   // ---- heads' large products (infer.heads_precision int8; model/folded_spatial.h) ------------
   // The precision of the folded spatial path's products at inference (model.fold_heads, eval

@@ -79,6 +79,22 @@ __attribute__((target("avx512f,fma"))) void dequantise_strided(const uint8_t* in
   for (int64_t p = 0; p < n; ++p) out[p] = std::fma(d.scale, static_cast<float>(in[p * step]), d.shift);
 }
 
+// One output row of a 3 x 3, stride 2, padding 1 max pool over u8 channels-last rows: in is the
+// image [h, w, c], out its pooled row oy [ow, c]. Max over u8 starts at 0, the smallest level.
+__attribute__((target("avx512f,avx512bw"))) void max_pool_row_avx512(const uint8_t* in, int64_t h, int64_t w,
+                                                                   int64_t c, int64_t oy, int64_t ow, uint8_t* out) {
+  const int64_t y0 = std::max<int64_t>(2 * oy - 1, 0), y1 = std::min<int64_t>(2 * oy + 1, h - 1);
+  for (int64_t ox = 0; ox < ow; ++ox) {
+    const int64_t x0 = std::max<int64_t>(2 * ox - 1, 0), x1 = std::min<int64_t>(2 * ox + 1, w - 1);
+    for (int64_t ch = 0; ch < c; ch += 64) {
+      const __mmask64 lanes = c - ch >= 64 ? ~__mmask64{0} : (__mmask64{1} << (c - ch)) - 1;
+      __m512i m = _mm512_setzero_si512();
+      for (int64_t y = y0; y <= y1; ++y)
+        for (int64_t x = x0; x <= x1; ++x) m = _mm512_max_epu8(m, _mm512_maskz_loadu_epi8(lanes, in + (y * w + x) * c + ch));
+      _mm512_mask_storeu_epi8(out + ox * c + ch, lanes, m);
+    }
+  }
+}
 #pragma GCC diagnostic pop
 
 // The interval a range is quantised over: [0, hi] after a ReLU, else [min(lo, 0), max(hi, 0)].
@@ -146,6 +162,26 @@ torch::Tensor residual_add_relu(const torch::Tensor& y, const torch::Tensor& ide
   const float inv = 1.0f / static_cast<float>(scale);
   at::parallel_for(0, y.numel(), 1 << 15, [&](int64_t begin, int64_t end) {
     add_relu_avx512(a, b, begin, end, da, db, inv, static_cast<int32_t>(zero_point), o);
+  });
+  return out;
+}
+
+// The stem's max pool (3 x 3, stride 2, padding 1) of u8 channels-last maps [K, C, H, W]: one
+// AVX-512 pass where the CPU has it, LibTorch's quantized max pool elsewhere; max is exact, so the
+// two are equal (tested).
+torch::Tensor max_pool_stem(const torch::Tensor& q) {
+  static const bool avx512 = backbone_has_avx512();
+  if (!avx512 || !q.is_contiguous(at::MemoryFormat::ChannelsLast) || q.dim() != 4)
+    return torch::max_pool2d(q, {3, 3}, {2, 2}, {1, 1}, {1, 1});
+  const int64_t k = q.size(0), c = q.size(1), h = q.size(2), w = q.size(3), oh = (h - 1) / 2 + 1,
+                ow = (w - 1) / 2 + 1;
+  torch::Tensor out = at::_empty_affine_quantized({k, c, oh, ow}, q.options(), q.q_scale(), q.q_zero_point(),
+                                                  at::MemoryFormat::ChannelsLast);
+  const auto* src = reinterpret_cast<const uint8_t*>(q.data_ptr<c10::quint8>());
+  auto* dst = reinterpret_cast<uint8_t*>(out.data_ptr<c10::quint8>());
+  at::parallel_for(0, k * oh, 4, [&](int64_t begin, int64_t end) {
+    for (int64_t r = begin; r < end; ++r)  // r = image x oh + output row
+      max_pool_row_avx512(src + (r / oh) * h * w * c, h, w, c, r % oh, ow, dst + r * ow * c);
   });
   return out;
 }
@@ -284,9 +320,33 @@ Int8Backbone::~Int8Backbone() = default;
 torch::Tensor Int8Backbone::forward(const torch::Tensor& normalised) const {
   torch::NoGradGuard no_grad;
   // Clamped to the calibrated range, so that no input level leaves the 7 bits of a CPU without VNNI.
-  torch::Tensor q = quantise_input(normalised, input_lo_, input_hi_, input_scale_, input_zero_point_);
+  return forward_quantised(quantise_input(normalised, input_lo_, input_hi_, input_scale_, input_zero_point_));
+}
+
+torch::Tensor Int8Backbone::forward_rgb(const torch::Tensor& rgb, const LevelValues& levels) const {
+  if (rgb.dim() != 4 || rgb.size(3) != 3 || rgb.scalar_type() != torch::kByte || !rgb.is_contiguous())
+    throw Error("Int8Backbone::forward_rgb: expected u8 images [K, S, S, 3], contiguous");
+  torch::NoGradGuard no_grad;
+  std::array<std::array<uint8_t, 256>, 3> table;  // each level's quantised input, as quantise_input makes it
+  const float inv_scale = 1.0f / static_cast<float>(input_scale_), zp = static_cast<float>(input_zero_point_);
+  for (size_t c = 0; c < 3; ++c)
+    quantise_row(levels[c].data(), 256, input_lo_, input_hi_, inv_scale, zp, table[c].data(), 1);
+  const int64_t k = rgb.size(0), s = rgb.size(1), w = rgb.size(2);
+  torch::Tensor q = at::_empty_affine_quantized({k, 3, s, w}, rgb.options().dtype(torch::kQUInt8), input_scale_,
+                                                input_zero_point_, at::MemoryFormat::ChannelsLast);
+  const uint8_t* src = rgb.data_ptr<uint8_t>();
+  auto* dst = reinterpret_cast<uint8_t*>(q.data_ptr<c10::quint8>());
+  at::parallel_for(0, k * s, 16, [&](int64_t begin, int64_t end) {  // rows of [K, S, W, 3] bytes, the same in both
+    for (int64_t i = begin * w; i < end * w; ++i)
+      for (int64_t c = 0; c < 3; ++c) dst[3 * i + c] = table[c][src[3 * i + c]];
+  });
+  return forward_quantised(std::move(q));
+}
+
+torch::Tensor Int8Backbone::forward_quantised(torch::Tensor q) const {
+  torch::NoGradGuard no_grad;
   q = stem_->run(q);
-  q = torch::max_pool2d(q, {3, 3}, {2, 2}, {1, 1}, {1, 1});
+  q = max_pool_stem(q);
   for (const Block& b : blocks_) {
     torch::Tensor y = b.conv2->run(b.conv1->run(q));
     torch::Tensor identity = b.downsample ? b.downsample->run(q) : q;

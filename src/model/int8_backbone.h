@@ -15,6 +15,7 @@
 // Notation: K images, S = input size, C = 8 * width, h = w = S / 32.
 #include <torch/torch.h>
 
+#include <array>
 #include <memory>
 #include <vector>
 
@@ -53,9 +54,16 @@ torch::Tensor quantise_input(const torch::Tensor& images, float lo, float hi, do
 // arithmetic of LibTorch's vectorised quantized::add_relu (equal to the bit, tested); LibTorch's
 // op elsewhere.
 torch::Tensor residual_add_relu(const torch::Tensor& y, const torch::Tensor& identity, double scale, int64_t zero_point);
+// The stem's 3 x 3, stride 2, padding 1 max pool of u8 channels-last maps [K, C, H, W] ->
+// [K, C, (H + 1) / 2, (W + 1) / 2]: one AVX-512 pass where the CPU has it; equal to LibTorch's
+// quantized max pool (tested).
+torch::Tensor max_pool_stem(const torch::Tensor& q);
 // u8 channels-last maps [K, C, h, w] -> fp32 [K, C, h, w] contiguous, in one pass: equal to the
 // bit to q.dequantize().contiguous() (tested). The backbones' output.
 torch::Tensor dequantise_to_planes(const torch::Tensor& q);
+// The normalised value of each 8-bit level of each RGB channel, [channel][level]: what an
+// 8-bit image's pixel becomes before a backbone (ImportanceNetImpl::level_values).
+using LevelValues = std::array<std::array<float, 256>, 3>;
 class Int8Backbone {
  public:
   // Quantises the backbone's current eval-mode folded weights. ranges: one per point (29);
@@ -67,9 +75,16 @@ class Int8Backbone {
 
   // normalised: [K, 3, S, S] fp32 (channels-last or not) -> layer4 maps [K, C, h, w] fp32.
   torch::Tensor forward(const torch::Tensor& normalised) const;
+  // rgb: u8 [K, S, S, 3] (8-bit RGB images, rows of interleaved channels, contiguous), whose
+  // levels normalise to `levels` -> the maps forward() gives for those normalised images, equal
+  // to the bit (tested): a pixel's quantised input is a table entry, and the image's bytes are
+  // already in the channels-last order of the quantised input, so conversion, normalisation,
+  // layout and quantisation become one lookup a byte.
+  torch::Tensor forward_rgb(const torch::Tensor& rgb, const LevelValues& levels) const;
   bool full_range() const { return full_range_; }
 
  private:
+  torch::Tensor forward_quantised(torch::Tensor q) const;  // from the quantised input on
   struct Conv;  // a prepacked quantized convolution and its output quantisation
   struct Block;
   std::unique_ptr<Conv> stem_;

@@ -147,6 +147,21 @@ TEST(Int8Backbone, ResidualAddReluIsLibTorchsToTheBit) {
   }
 }
 
+TEST(Int8Backbone, StemMaxPoolIsLibTorchs) {
+  torch::manual_seed(7);
+  // The stem's output at 320 x 320; odd sizes and channels that are not a multiple of 64.
+  for (const auto& [k, c, h, w] : {std::tuple<int64_t, int64_t, int64_t, int64_t>{1, 64, 160, 160}, {2, 80, 9, 7},
+                                    {1, 8, 2, 1}}) {
+    const torch::Tensor q = quantised_maps(k, c, h, w, 0.031, 0);
+    const torch::Tensor ours = max_pool_stem(q);
+    const torch::Tensor expected = torch::max_pool2d(q, {3, 3}, {2, 2}, {1, 1}, {1, 1});
+    ASSERT_EQ(ours.sizes(), expected.sizes());
+    EXPECT_TRUE(ours.is_contiguous(at::MemoryFormat::ChannelsLast));
+    EXPECT_EQ(ours.q_scale(), q.q_scale());
+    EXPECT_TRUE(torch::equal(ours.int_repr(), expected.int_repr())) << c << " x " << h << " x " << w;
+  }
+}
+
 TEST(Int8Backbone, DequantisedPlanesAreLibTorchsToTheBit) {
   torch::manual_seed(6);
   for (const int64_t zero_point : {0, 77}) {
@@ -201,6 +216,36 @@ TEST(Int8Backbone, NetworkSwitchesBetweenInt8AndExactFp32Maps) {
   EXPECT_TRUE(torch::equal(net->backbone_maps(BackboneKind::kFrame, images), fp32));
   ranges.erase(BackboneKind::kFlow);
   EXPECT_THROW(net->set_int8_backbones(ranges, true), Error);
+}
+
+// 8-bit images read as bytes give the maps of their floats / 255, to the bit, through the fp32
+// backbones and through the int8 table (every level of every channel appears).
+TEST(Int8Backbone, RgbBytesGiveTheMapsOfTheirFloats) {
+  ModelConfig config = tiny_config();
+  torch::manual_seed(3);
+  ImportanceNet net(config);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(8);
+  const int64_t s = config.input_size;
+  const torch::Tensor rgb = torch::randint(0, 256, {2, s, s, 3}).to(torch::kByte);
+  torch::Tensor floats = torch::empty({2, 3, s, s});  // what run::rgb_to_chw_float makes: level / 255.0f
+  const auto bytes = rgb.accessor<uint8_t, 4>();
+  auto out = floats.accessor<float, 4>();
+  for (int64_t k = 0; k < 2; ++k)
+    for (int64_t y = 0; y < s; ++y)
+      for (int64_t x = 0; x < s; ++x)
+        for (int64_t c = 0; c < 3; ++c) out[k][c][y][x] = static_cast<float>(bytes[k][y][x][c]) / 255.0f;
+  EXPECT_TRUE(torch::equal(net->backbone_maps_rgb(BackboneKind::kFrame, rgb),
+                           net->backbone_maps(BackboneKind::kFrame, floats)));
+  std::map<BackboneKind, BackboneRanges> ranges;
+  for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic})
+    if (net->backbone(kind)) record_ranges(*net->backbone(kind), ImportanceNetImpl::normalise(floats.narrow(0, 0, 1)), ranges[kind]);
+  net->set_int8_backbones(ranges, true);  // ranges of one image: the other's levels are clamped
+  const torch::Tensor int8 = net->backbone_maps(BackboneKind::kFrame, floats);
+  EXPECT_TRUE(torch::equal(net->backbone_maps_rgb(BackboneKind::kFrame, rgb), int8));
+  EXPECT_TRUE(torch::equal(net->backbone_maps_rgb(BackboneKind::kFrame, rgb.narrow(0, 1, 1)), int8.narrow(0, 1, 1)));
+  EXPECT_THROW(net->backbone_maps_rgb(BackboneKind::kFrame, rgb.to(torch::kFloat)), Error);
 }
 
 }  // namespace
