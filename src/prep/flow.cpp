@@ -1,8 +1,10 @@
 #include "prep/flow.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -51,20 +53,65 @@ cv::Mat resize_frame(const cv::Mat& frame, int size) {
   return out;
 }
 
+namespace {
+
+// A pixel's hue (0-179, half degrees of its direction) and value (0-255, its magnitude over
+// max_magnitude) in double, the definition: the flow images of `toi prepare` were made so.
+void exact_levels(float dx, float dy, double max_magnitude, uint8_t& hue, uint8_t& value) {
+  const double mag = std::sqrt(double(dx) * dx + double(dy) * dy);
+  double deg = std::atan2(double(dy), double(dx)) * 180.0 / CV_PI;
+  if (deg < 0) deg += 360.0;
+  hue = uint8_t(int(std::lround(deg / 2.0)) % 180);
+  value = uint8_t(std::lround(std::min(mag / max_magnitude, 1.0) * 255.0));
+}
+
+// The same in float, unrounded, branch-free so that it vectorises: atan by an odd polynomial of
+// degree 11 on [0, 1] (max error 1.8e-6 rad, 5e-5 of a hue level), folded into the octants.
+// Within kMargin of a rounding boundary a level is taken from exact_levels instead.
+constexpr float kMargin = 1e-3f;  // of a level: 20 x the float path's largest error
+#define TOI_FLOW_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+TOI_FLOW_CLONES void approximate_levels(const float* flow, int64_t n, float value_per_unit, float* hue, float* value) {
+  constexpr float kPi = 3.14159265358979f;
+  for (int64_t i = 0; i < n; ++i) {
+    const float dx = flow[2 * i], dy = flow[2 * i + 1];
+    const float ax = std::fabs(dx), ay = std::fabs(dy), hi = std::max(ax, ay), lo = std::min(ax, ay);
+    const float t = hi > 0.0f ? lo / hi : 0.0f, s = t * t;
+    float a = t * (0.99997979f + s * (-0.33265480f + s * (0.19366758f + s * (-0.11664618f + s * (0.05281933f +
+                                                                                              s * -0.01176918f)))));
+    a = ay > ax ? 0.5f * kPi - a : a;
+    a = std::signbit(dx) ? kPi - a : a;  // atan2's quadrants, -0 included
+    a = std::signbit(dy) ? -a : a;
+    const float h = a * (90.0f / kPi);  // half degrees in (-90, 90]
+    hue[i] = h < 0.0f ? h + 180.0f : h;
+    value[i] = std::min(std::sqrt(dx * dx + dy * dy) * value_per_unit, 255.0f);
+  }
+}
+
+// Whether x (>= 0) lies within kMargin of a half-integer, or is not a number.
+inline bool near_half(float x) { return !(std::fabs(x - std::floor(x) - 0.5f) >= kMargin); }
+
+}  // namespace
+
+// The float path gives every pixel the level the double formula gives (tested against it):
+// 2.0 ms in double at 320 x 320, the longer half of the stream's flow-beside-lanes step.
 cv::Mat encode_flow(const cv::Mat& flow, double max_magnitude) {
   CV_Assert(flow.type() == CV_32FC2);
   cv::Mat hsv(flow.size(), CV_8UC3);
+  std::vector<float> hue(flow.cols), value(flow.cols);
+  const auto value_per_unit = static_cast<float>(255.0 / max_magnitude);
   for (int y = 0; y < flow.rows; ++y) {
-    const auto* f = flow.ptr<cv::Vec2f>(y);
-    auto* o = hsv.ptr<cv::Vec3b>(y);
+    const auto* f = flow.ptr<float>(y);
+    auto* o = hsv.ptr<uint8_t>(y);
+    approximate_levels(f, flow.cols, value_per_unit, hue.data(), value.data());
     for (int x = 0; x < flow.cols; ++x) {
-      const float dx = f[x][0], dy = f[x][1];
-      const double mag = std::sqrt(double(dx) * dx + double(dy) * dy);
-      double deg = std::atan2(double(dy), double(dx)) * 180.0 / CV_PI;
-      if (deg < 0) deg += 360.0;
-      int hue = int(std::lround(deg / 2.0)) % 180;
-      const double v = std::min(mag / max_magnitude, 1.0) * 255.0;
-      o[x] = cv::Vec3b(uchar(hue), 255, uchar(std::lround(v)));
+      uint8_t* px = o + 3 * x;
+      if (near_half(hue[x]) || near_half(value[x])) {
+        exact_levels(f[2 * x], f[2 * x + 1], max_magnitude, px[0], px[2]);
+      } else {
+        px[0] = uint8_t(int(hue[x] + 0.5f) % 180);
+        px[2] = uint8_t(value[x] + 0.5f);
+      }
+      px[1] = 255;
     }
   }
   cv::Mat rgb;

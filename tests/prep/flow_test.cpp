@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "core/error.h"
 #include "core/fs.h"
@@ -31,6 +32,46 @@ TEST(FlowEncoding, HueIsDirectionValueIsClippedMagnitude) {
   // Pure right at full magnitude is red in RGB order.
   cv::Mat right(1, 1, CV_32FC2, cv::Scalar(20, 0));
   EXPECT_EQ(encode_flow(right, 20.0).at<cv::Vec3b>(0, 0), cv::Vec3b(255, 0, 0));
+}
+
+// The definition encode_flow keeps: the HSV levels in double, then OpenCV's HSV -> RGB.
+cv::Mat encode_flow_in_double(const cv::Mat& flow, double max_magnitude) {
+  cv::Mat hsv(flow.size(), CV_8UC3);
+  for (int y = 0; y < flow.rows; ++y)
+    for (int x = 0; x < flow.cols; ++x) {
+      const cv::Vec2f f = flow.at<cv::Vec2f>(y, x);
+      const double mag = std::sqrt(double(f[0]) * f[0] + double(f[1]) * f[1]);
+      double deg = std::atan2(double(f[1]), double(f[0])) * 180.0 / CV_PI;
+      if (deg < 0) deg += 360.0;
+      hsv.at<cv::Vec3b>(y, x) = cv::Vec3b(uchar(int(std::lround(deg / 2.0)) % 180), 255,
+                                          uchar(std::lround(std::min(mag / max_magnitude, 1.0) * 255.0)));
+    }
+  cv::Mat rgb;
+  cv::cvtColor(hsv, rgb, cv::COLOR_HSV2RGB);
+  return rgb;
+}
+
+// Every pixel as the double formula gives it: random flows at several scales, directions on the
+// hue levels' boundaries (odd degrees) and centres, magnitudes on the value levels' boundaries,
+// signed zeros and axis directions.
+TEST(FlowEncoding, FloatPathGivesTheLevelsOfTheDoubleFormula) {
+  cv::RNG rng(11);
+  std::vector<cv::Vec2f> v;
+  for (int i = 0; i < 400000; ++i) {
+    const double scale = std::pow(10.0, rng.uniform(-3.0, 2.0));
+    v.emplace_back(float(rng.gaussian(scale)), float(rng.gaussian(scale)));
+  }
+  for (int k = 0; k < 3600; ++k) {  // every tenth of a degree, magnitudes on level boundaries
+    const double a = k * CV_PI / 1800, m = 20.0 * (k % 256 + 0.5) / 255;
+    v.emplace_back(float(m * std::cos(a)), float(m * std::sin(a)));
+  }
+  for (const float z : {0.0f, -0.0f})
+    for (const float w : {0.0f, -0.0f, 3.0f, -3.0f}) v.emplace_back(z, w), v.emplace_back(w, z);
+  cv::Mat flow(1, int(v.size()), CV_32FC2, v.data());
+  for (const double max_magnitude : {20.0, 7.5}) {
+    const cv::Mat ours = encode_flow(flow, max_magnitude), theirs = encode_flow_in_double(flow, max_magnitude);
+    EXPECT_EQ(cv::countNonZero(cv::Mat(ours != theirs).reshape(1)), 0) << "max " << max_magnitude;
+  }
 }
 
 TEST(FlowEncoding, DecodeInvertsEncodeUpToQuantisation) {
