@@ -1,6 +1,7 @@
 #pragma once
 // What inference produces for one frame: every object's importance, the TRG gate and the
 // intention used. Plain data (no LibTorch, no OpenCV): written by writers.h, drawn by draw.h.
+#include <algorithm>
 #include <array>
 #include <string>
 #include <utility>
@@ -37,9 +38,9 @@ struct FrameResult {
 
 // Wall-clock milliseconds of the stages of the last push().
 struct StageTimes {
-  double resize_ms = 0;        // V at input size + image -> tensor
+  double resize_ms = 0;        // V at input size (before M, on M's thread)
   double flow_ms = 0;          // M from the previous frame (prep's flow estimator)
-  double lanes_ms = 0;         // L (prep's lane detector)
+  double lanes_ms = 0;         // L (prep's lane detector), beside V and M
   double frame_backbone_ms = 0, flow_backbone_ms = 0, semantic_backbone_ms = 0;
   double clip_ms = 0;          // build_clip + batch builder (boxes, lanes, E as tensors)
   double roi_ms = 0;           // ROI pooling of the boxes not yet cached
@@ -52,10 +53,10 @@ struct StageTimes {
   int objects = 0;             // objects scored
   int roi_computed = 0;        // (frame, box) ROI features computed in this push
   double backbones_ms() const { return frame_backbone_ms + flow_backbone_ms + semantic_backbone_ms; }
-  // The stages one after the other (flow and lanes run side by side: the longer of the two).
+  // The stages one after the other (resize then flow beside lanes: the longer of the two).
   double staged_ms() const {
-    return resize_ms + (flow_ms > lanes_ms ? flow_ms : lanes_ms) + backbones_ms() + clip_ms + roi_ms + lstm_ms +
-           gather_ms + heads_ms + reasons_ms;
+    return std::max(resize_ms + flow_ms, lanes_ms) + backbones_ms() + clip_ms + roi_ms + lstm_ms + gather_ms +
+           heads_ms + reasons_ms;
   }
 };
 

@@ -276,18 +276,20 @@ void StreamingEstimator::validate(const StreamFrame& in, int frame) {
 
 const prep::FrameLanes& StreamingEstimator::frame_inputs(const StreamFrame& in) {
   const int S = prep_.input_size;
-  auto t0 = Clock::now();
-  last_v_ = prep::resize_frame(in.rgb, S);  // [S, S] RGB; the flow estimator reads it as it is
-  times_.resize_ms = ms_since(t0);
   if (!in.flow.empty() && (in.flow.rows != S || in.flow.cols != S || in.flow.type() != CV_8UC3))
     throw Error("StreamingEstimator::push: the given flow image must be [S, S] CV_8UC3 RGB");
-  // M and L side by side, one thread each: both are mostly single-threaded OpenCV work (at paper
-  // size on KITTI frames 4-6 ms and 2-5 ms). Each stage's time is its own thread's.
+  // V then M beside L, one thread each: all three are mostly single-threaded OpenCV work (at
+  // paper size on KITTI frames: resize 1.7 ms, flow 2.6, lanes 3.1, which reads the full frame).
+  // The resize ran alone before: OpenCV's second thread then waited for the CPU that OpenMP's
+  // spinning worker held (1.7 ms, 0.9 without the spin). Each stage's time is its own thread's.
   const bool detect_lanes = !in.lanes;
   at::parallel_for(0, detect_lanes ? 2 : 1, 1, [&](int64_t begin, int64_t end) {
     for (int64_t job = begin; job < end; ++job) {
-      const auto start = Clock::now();
+      auto start = Clock::now();
       if (job == 0) {
+        last_v_ = prep::resize_frame(in.rgb, S);  // [S, S] RGB; the flow estimator reads it as it is
+        times_.resize_ms = ms_since(start);
+        start = Clock::now();
         cv::Mat flow = flow_->push(last_v_);  // keeps the estimator's previous frame in step
         last_m_ = in.flow.empty() ? flow : in.flow;
         times_.flow_ms = ms_since(start);
