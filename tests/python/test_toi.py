@@ -189,8 +189,8 @@ class BadInput(unittest.TestCase):
         out = est.push(rgb, boxes, np.array([1, 2]), 3.0)  # still works after the errors
         self.assertEqual(out["track_id"].tolist(), [1, 2])
         self.assertEqual(out["intention"], "left")
-        times = est.last_times  # every stage, and the push outside them, add up to the whole push
-        staged = (times["resize_ms"] + max(times["flow_ms"], times["lanes_ms"]) + times["frame_backbone_ms"]
+        times = est.last_times  # every stage (resize then flow beside lanes), and the push outside them, add up to the push
+        staged = (max(times["resize_ms"] + times["flow_ms"], times["lanes_ms"]) + times["frame_backbone_ms"]
                   + times["flow_backbone_ms"] + times["semantic_backbone_ms"] + times["clip_ms"] + times["roi_ms"]
                   + times["lstm_ms"] + times["gather_ms"] + times["heads_ms"] + times["reasons_ms"])
         self.assertGreaterEqual(times["other_ms"], 0.0)
