@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <immintrin.h>
+#include <limits>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -65,30 +67,84 @@ void exact_levels(float dx, float dy, double max_magnitude, uint8_t& hue, uint8_
   value = uint8_t(std::lround(std::min(mag / max_magnitude, 1.0) * 255.0));
 }
 
-// The same in float, unrounded, branch-free so that it vectorises: atan by an odd polynomial of
-// degree 11 on [0, 1] (max error 1.8e-6 rad, 5e-5 of a hue level), folded into the octants.
-// Within kMargin of a rounding boundary a level is taken from exact_levels instead.
+// The same in float: atan by an odd polynomial of degree 11 on [0, 1] (max error 1.8e-6 rad,
+// 5e-5 of a hue level), folded into the octants, then rounded. A pixel whose hue or value lies
+// within kMargin of a rounding boundary is flagged (`exact`), and exact_levels gives its levels
+// instead; so is a NaN (it fails every comparison) and a subnormal larger component (whose
+// ratio the floor at the smallest normal would change).
 constexpr float kMargin = 1e-3f;  // of a level: 20 x the float path's largest error
-#define TOI_FLOW_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-TOI_FLOW_CLONES void approximate_levels(const float* flow, int64_t n, float value_per_unit, float* hue, float* value) {
-  constexpr float kPi = 3.14159265358979f;
+constexpr float kPi = 3.14159265358979f;
+constexpr float kAtan[6] = {0.99997979f, -0.33265480f, 0.19366758f, -0.11664618f, 0.05281933f, -0.01176918f};
+
+void approximate_levels(const float* flow, int64_t n, float value_per_unit, uint8_t* hue, uint8_t* value,
+                        uint8_t* exact) {
+  constexpr float kSmallest = std::numeric_limits<float>::min();
   for (int64_t i = 0; i < n; ++i) {
     const float dx = flow[2 * i], dy = flow[2 * i + 1];
     const float ax = std::fabs(dx), ay = std::fabs(dy), hi = std::max(ax, ay), lo = std::min(ax, ay);
-    const float t = hi > 0.0f ? lo / hi : 0.0f, s = t * t;
-    float a = t * (0.99997979f + s * (-0.33265480f + s * (0.19366758f + s * (-0.11664618f + s * (0.05281933f +
-                                                                                              s * -0.01176918f)))));
+    const float t = lo / std::max(hi, kSmallest), s = t * t;
+    float a = t * (kAtan[0] + s * (kAtan[1] + s * (kAtan[2] + s * (kAtan[3] + s * (kAtan[4] + s * kAtan[5])))));
     a = ay > ax ? 0.5f * kPi - a : a;
     a = std::signbit(dx) ? kPi - a : a;  // atan2's quadrants, -0 included
     a = std::signbit(dy) ? -a : a;
-    const float h = a * (90.0f / kPi);  // half degrees in (-90, 90]
-    hue[i] = h < 0.0f ? h + 180.0f : h;
-    value[i] = std::min(std::sqrt(dx * dx + dy * dy) * value_per_unit, 255.0f);
+    float h = a * (90.0f / kPi);  // half degrees in (-90, 90]
+    h = h < 0.0f ? h + 180.0f : h;
+    const float v = std::min(std::sqrt(dx * dx + dy * dy) * value_per_unit, 255.0f);
+    exact[i] = !(std::fabs(h - std::floor(h) - 0.5f) >= kMargin) || !(std::fabs(v - std::floor(v) - 0.5f) >= kMargin) ||
+               (hi > 0.0f && hi < kSmallest);
+    const int q = static_cast<int>(h + 0.5f);
+    hue[i] = static_cast<uint8_t>(q >= 180 ? q - 180 : q);
+    value[i] = static_cast<uint8_t>(static_cast<int>(v + 0.5f));
   }
 }
 
-// Whether x (>= 0) lies within kMargin of a half-integer, or is not a number.
-inline bool near_half(float x) { return !(std::fabs(x - std::floor(x) - 0.5f) >= kMargin); }
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// !(|frac(x) - 0.5| >= margin) for 16 values (true for NaN too).
+__attribute__((target("avx512f,avx512bw,avx512dq,avx512vl"))) inline __mmask16 near_half16(__m512 x, __m512 half,
+                                                                                        __m512 margin) {
+  const __m512 frac = _mm512_sub_ps(x, _mm512_roundscale_ps(x, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+  return _mm512_cmp_ps_mask(_mm512_abs_ps(_mm512_sub_ps(frac, half)), margin, _CMP_NGE_UQ);
+}
+
+// approximate_levels, 16 pixels a step (n % 16 == 0): the same operations, the polynomial in FMAs.
+__attribute__((target("avx512f,avx512bw,avx512dq,avx512vl"))) void approximate_levels_avx512(
+    const float* flow, int64_t n, float value_per_unit, uint8_t* hue, uint8_t* value, uint8_t* exact) {
+  const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+  const __m512i odd = _mm512_add_epi32(even, _mm512_set1_epi32(1));
+  const __m512 smallest = _mm512_set1_ps(std::numeric_limits<float>::min()), zero = _mm512_setzero_ps(),
+               half = _mm512_set1_ps(0.5f), margin = _mm512_set1_ps(kMargin);
+  for (int64_t i = 0; i < n; i += 16) {
+    const __m512 lo_half = _mm512_loadu_ps(flow + 2 * i), hi_half = _mm512_loadu_ps(flow + 2 * i + 16);
+    const __m512 dx = _mm512_permutex2var_ps(lo_half, even, hi_half), dy = _mm512_permutex2var_ps(lo_half, odd, hi_half);
+    const __m512 ax = _mm512_abs_ps(dx), ay = _mm512_abs_ps(dy), hi = _mm512_max_ps(ax, ay), lo = _mm512_min_ps(ax, ay);
+    const __m512 t = _mm512_div_ps(lo, _mm512_max_ps(hi, smallest)), s = _mm512_mul_ps(t, t);
+    __m512 p = _mm512_set1_ps(kAtan[5]);
+    for (int k = 4; k >= 0; --k) p = _mm512_fmadd_ps(p, s, _mm512_set1_ps(kAtan[k]));
+    __m512 a = _mm512_mul_ps(t, p);
+    a = _mm512_mask_sub_ps(a, _mm512_cmp_ps_mask(ay, ax, _CMP_GT_OQ), _mm512_set1_ps(0.5f * kPi), a);
+    a = _mm512_mask_sub_ps(a, _mm512_movepi32_mask(_mm512_castps_si512(dx)), _mm512_set1_ps(kPi), a);
+    a = _mm512_mask_sub_ps(a, _mm512_movepi32_mask(_mm512_castps_si512(dy)), zero, a);
+    __m512 h = _mm512_mul_ps(a, _mm512_set1_ps(90.0f / kPi));
+    h = _mm512_mask_add_ps(h, _mm512_cmp_ps_mask(h, zero, _CMP_LT_OQ), h, _mm512_set1_ps(180.0f));
+    const __m512 v = _mm512_min_ps(_mm512_mul_ps(_mm512_sqrt_ps(_mm512_fmadd_ps(dx, dx, _mm512_mul_ps(dy, dy))),
+                                                 _mm512_set1_ps(value_per_unit)),
+                                   _mm512_set1_ps(255.0f));
+    const __mmask16 subnormal = _mm512_cmp_ps_mask(hi, zero, _CMP_GT_OQ) & _mm512_cmp_ps_mask(hi, smallest, _CMP_LT_OQ);
+    const __mmask16 flag = near_half16(h, half, margin) | near_half16(v, half, margin) | subnormal;
+    __m512i q = _mm512_cvttps_epi32(_mm512_add_ps(h, half));
+    q = _mm512_mask_sub_epi32(q, _mm512_cmpge_epi32_mask(q, _mm512_set1_epi32(180)), q, _mm512_set1_epi32(180));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(hue + i), _mm512_cvtusepi32_epi8(q));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(value + i), _mm512_cvtusepi32_epi8(_mm512_cvttps_epi32(_mm512_add_ps(v, half))));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(exact + i), _mm_maskz_set1_epi8(flag, 1));
+  }
+}
+#pragma GCC diagnostic pop
+
+bool cpu_flags_have_avx512() {
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+}
 
 }  // namespace
 
@@ -96,25 +152,21 @@ inline bool near_half(float x) { return !(std::fabs(x - std::floor(x) - 0.5f) >=
 // 2.0 ms in double at 320 x 320, the longer half of the stream's flow-beside-lanes step.
 cv::Mat encode_flow(const cv::Mat& flow, double max_magnitude) {
   CV_Assert(flow.type() == CV_32FC2);
-  cv::Mat hsv(flow.size(), CV_8UC3);
-  std::vector<float> hue(flow.cols), value(flow.cols);
+  static const bool avx512 = cpu_flags_have_avx512();
+  cv::Mat hue(flow.size(), CV_8UC1), value(flow.size(), CV_8UC1), exact(flow.size(), CV_8UC1);
   const auto value_per_unit = static_cast<float>(255.0 / max_magnitude);
   for (int y = 0; y < flow.rows; ++y) {
-    const auto* f = flow.ptr<float>(y);
-    auto* o = hsv.ptr<uint8_t>(y);
-    approximate_levels(f, flow.cols, value_per_unit, hue.data(), value.data());
-    for (int x = 0; x < flow.cols; ++x) {
-      uint8_t* px = o + 3 * x;
-      if (near_half(hue[x]) || near_half(value[x])) {
-        exact_levels(f[2 * x], f[2 * x + 1], max_magnitude, px[0], px[2]);
-      } else {
-        px[0] = uint8_t(int(hue[x] + 0.5f) % 180);
-        px[2] = uint8_t(value[x] + 0.5f);
-      }
-      px[1] = 255;
-    }
+    const float* f = flow.ptr<float>(y);
+    uint8_t *h = hue.ptr<uint8_t>(y), *v = value.ptr<uint8_t>(y), *e = exact.ptr<uint8_t>(y);
+    const int64_t vectorised = avx512 ? flow.cols - flow.cols % 16 : 0;
+    if (vectorised > 0) approximate_levels_avx512(f, vectorised, value_per_unit, h, v, e);
+    approximate_levels(f + 2 * vectorised, flow.cols - vectorised, value_per_unit, h + vectorised, v + vectorised,
+                       e + vectorised);
+    for (int x = 0; x < flow.cols; ++x)
+      if (e[x]) exact_levels(f[2 * x], f[2 * x + 1], max_magnitude, h[x], v[x]);
   }
-  cv::Mat rgb;
+  cv::Mat hsv, rgb;
+  cv::merge(std::vector<cv::Mat>{hue, cv::Mat(flow.size(), CV_8UC1, cv::Scalar(255)), value}, hsv);
   cv::cvtColor(hsv, rgb, cv::COLOR_HSV2RGB);
   return rgb;
 }

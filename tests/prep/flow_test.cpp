@@ -67,11 +67,14 @@ TEST(FlowEncoding, FloatPathGivesTheLevelsOfTheDoubleFormula) {
   }
   for (const float z : {0.0f, -0.0f})
     for (const float w : {0.0f, -0.0f, 3.0f, -3.0f}) v.emplace_back(z, w), v.emplace_back(w, z);
-  cv::Mat flow(1, int(v.size()), CV_32FC2, v.data());
-  for (const double max_magnitude : {20.0, 7.5}) {
-    const cv::Mat ours = encode_flow(flow, max_magnitude), theirs = encode_flow_in_double(flow, max_magnitude);
-    EXPECT_EQ(cv::countNonZero(cv::Mat(ours != theirs).reshape(1)), 0) << "max " << max_magnitude;
-  }
+  while (v.size() % 240 != 0) v.emplace_back(float(rng.gaussian(1.0)), float(rng.gaussian(1.0)));
+  // One row: 16 pixels a step where the CPU has AVX-512. Rows of 15: the portable loop only.
+  const cv::Mat one_row(1, int(v.size()), CV_32FC2, v.data());
+  for (const cv::Mat& flow : {one_row, one_row.reshape(2, int(v.size() / 15))})
+    for (const double max_magnitude : {20.0, 7.5}) {
+      const cv::Mat ours = encode_flow(flow, max_magnitude), theirs = encode_flow_in_double(flow, max_magnitude);
+      EXPECT_EQ(cv::countNonZero(cv::Mat(ours != theirs).reshape(1)), 0) << flow.cols << " wide, max " << max_magnitude;
+    }
 }
 
 TEST(FlowEncoding, DecodeInvertsEncodeUpToQuantisation) {
