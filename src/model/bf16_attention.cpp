@@ -201,7 +201,7 @@ std::vector<std::vector<int64_t>> readers_of(const torch::Tensor& source, int64_
 }  // namespace
 
 bool bf16_attention_applies(int64_t head_dim, int64_t keys) {
-  static const bool cpu = cpu_has_flag("avx512f") && cpu_has_flag("avx512bw") && cpu_has_flag("avx512_bf16");
+  static const bool cpu = cpu_has_avx512bw() && cpu_has_flag("avx512_bf16");
   return cpu && (head_dim == 16 || head_dim == 32 || head_dim == 64 || head_dim == 128) && keys >= 1 && keys <= 128;
 }
 

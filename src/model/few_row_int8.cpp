@@ -60,7 +60,7 @@ int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
 }  // namespace
 
 bool few_row_int8_available() {
-  return cpu_has_flag("avx512f") && cpu_has_flag("avx512bw") && cpu_has_flag("avx512_vnni");
+  return cpu_has_avx512bw() && cpu_has_flag("avx512_vnni");
 }
 
 FewRowWeights pack_few_row_weights(const torch::Tensor& weights) {

@@ -32,6 +32,14 @@ void require(bool ok, const std::string& what) {
   if (!ok) throw Error("ImportanceNet: " + what);
 }
 
+// run(first, count) over [0, k) in runs of `batch` images, the results concatenated (k > 0).
+template <typename Run>
+torch::Tensor in_batches(int64_t k, int64_t batch, Run run) {
+  std::vector<torch::Tensor> parts;
+  for (int64_t s = 0; s < k; s += batch) parts.push_back(run(s, std::min(batch, k - s)));
+  return parts.size() == 1 ? parts[0] : torch::cat(parts, 0);
+}
+
 }  // namespace
 
 PrecisionScope::PrecisionScope(const std::string& precision) : enabled_(precision == "bf16") {
@@ -226,17 +234,15 @@ torch::Tensor ImportanceNetImpl::backbone_maps(BackboneKind kind, const torch::T
               std::to_string(config_.input_size) + "]");
   const std::shared_ptr<const Int8Backbone>& int8 = int8_[static_cast<size_t>(kind)];
   PrecisionScope precision(int8 ? "fp32" : config_.precision);
-  std::vector<torch::Tensor> parts;
-  for (int64_t s = 0; s < images.size(0); s += config_.backbone_batch) {
-    torch::Tensor x = normalise(images.narrow(0, s, std::min<int64_t>(config_.backbone_batch, images.size(0) - s)));
-    if (config_.channels_last) x = x.contiguous(at::MemoryFormat::ChannelsLast);
-    parts.push_back(int8 ? int8->forward(x) : bb->forward(x).to(torch::kFloat).contiguous());
-  }
-  if (parts.empty()) {
+  if (images.size(0) == 0) {
     const int64_t cells = config_.input_size / 32;
     return torch::zeros({0, bb->out_channels(), cells, cells});
   }
-  return parts.size() == 1 ? parts[0] : torch::cat(parts, 0);
+  return in_batches(images.size(0), config_.backbone_batch, [&](int64_t s, int64_t n) {
+    torch::Tensor x = normalise(images.narrow(0, s, n));
+    if (config_.channels_last) x = x.contiguous(at::MemoryFormat::ChannelsLast);
+    return int8 ? int8->forward(x) : bb->forward(x).to(torch::kFloat).contiguous();
+  });
 }
 
 torch::Tensor ImportanceNetImpl::backbone_maps_rgb(BackboneKind kind, const torch::Tensor& rgb) {
@@ -245,11 +251,9 @@ torch::Tensor ImportanceNetImpl::backbone_maps_rgb(BackboneKind kind, const torc
   const std::shared_ptr<const Int8Backbone>& int8 = int8_[static_cast<size_t>(kind)];
   if (!int8 || rgb.size(0) == 0 || rgb.size(1) != config_.input_size || rgb.size(2) != config_.input_size)
     return backbone_maps(kind, rgb.permute({0, 3, 1, 2}).to(torch::kFloat).div_(255.0f).contiguous());
-  std::vector<torch::Tensor> parts;
-  for (int64_t s = 0; s < rgb.size(0); s += config_.backbone_batch)
-    parts.push_back(int8->forward_rgb(rgb.narrow(0, s, std::min<int64_t>(config_.backbone_batch, rgb.size(0) - s)).contiguous(),
-                                      level_values()));
-  return parts.size() == 1 ? parts[0] : torch::cat(parts, 0);
+  return in_batches(rgb.size(0), config_.backbone_batch, [&](int64_t s, int64_t n) {
+    return int8->forward_rgb(rgb.narrow(0, s, n).contiguous(), level_values());
+  });
 }
 
 torch::Tensor ImportanceNetImpl::roi_features(const torch::Tensor& maps, const torch::Tensor& boxes,

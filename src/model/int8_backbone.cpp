@@ -43,8 +43,6 @@ struct Dequantisation {
       : scale(static_cast<float>(q.q_scale())), shift(scale * -static_cast<float>(q.q_zero_point())) {}
 };
 
-bool backbone_has_avx512() { return cpu_has_flag("avx512f") && cpu_has_flag("avx512bw"); }
-
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 __attribute__((target("avx512f"))) inline __m512 widen(const uint8_t* p) {  // 16 u8 -> 16 floats
@@ -150,9 +148,8 @@ bool has_vnni_isa_cap() {  // only ISAs from AVX2_VNNI on multiply in 32 bits
 
 // LibTorch's quantized::add_relu took 0.4 of a 5.6 ms backbone at 320 x 320, batch 1.
 torch::Tensor residual_add_relu(const torch::Tensor& y, const torch::Tensor& identity, double scale, int64_t zero_point) {
-  static const bool avx512 = backbone_has_avx512();
   const auto format = at::MemoryFormat::ChannelsLast;
-  if (!avx512 || !y.is_contiguous(format) || !identity.is_contiguous(format) || y.sizes() != identity.sizes())
+  if (!cpu_has_avx512bw() || !y.is_contiguous(format) || !identity.is_contiguous(format) || y.sizes() != identity.sizes())
     return libtorch_add_relu(y, identity, scale, zero_point);
   torch::Tensor out = at::_empty_affine_quantized(y.sizes(), y.options(), scale, zero_point, format);
   const auto* a = reinterpret_cast<const uint8_t*>(y.data_ptr<c10::quint8>());
@@ -170,8 +167,7 @@ torch::Tensor residual_add_relu(const torch::Tensor& y, const torch::Tensor& ide
 // AVX-512 pass where the CPU has it, LibTorch's quantized max pool elsewhere; max is exact, so the
 // two are equal (tested).
 torch::Tensor max_pool_stem(const torch::Tensor& q) {
-  static const bool avx512 = backbone_has_avx512();
-  if (!avx512 || !q.is_contiguous(at::MemoryFormat::ChannelsLast) || q.dim() != 4)
+  if (!cpu_has_avx512bw() || !q.is_contiguous(at::MemoryFormat::ChannelsLast) || q.dim() != 4)
     return torch::max_pool2d(q, {3, 3}, {2, 2}, {1, 1}, {1, 1});
   const int64_t k = q.size(0), c = q.size(1), h = q.size(2), w = q.size(3), oh = (h - 1) / 2 + 1,
                 ow = (w - 1) / 2 + 1;
@@ -188,8 +184,7 @@ torch::Tensor max_pool_stem(const torch::Tensor& q) {
 
 // Instead of dequantize (0.15 ms at 512 x 10 x 10) and a channels-last-to-planes copy (0.15 ms).
 torch::Tensor dequantise_to_planes(const torch::Tensor& q) {
-  static const bool avx512 = backbone_has_avx512();
-  if (!avx512 || !q.is_contiguous(at::MemoryFormat::ChannelsLast) || q.dim() != 4) return q.dequantize().contiguous();
+  if (!cpu_has_avx512bw() || !q.is_contiguous(at::MemoryFormat::ChannelsLast) || q.dim() != 4) return q.dequantize().contiguous();
   const int64_t k = q.size(0), c = q.size(1), plane = q.size(2) * q.size(3);
   torch::Tensor out = torch::empty(q.sizes(), q.options().dtype(torch::kFloat));
   const auto* src = reinterpret_cast<const uint8_t*>(q.data_ptr<c10::quint8>());

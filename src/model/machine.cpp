@@ -125,6 +125,11 @@ bool cpu_has_flag(const std::string& flag) {
   return flags.find(" " + flag + " ") != std::string::npos;
 }
 
+bool cpu_has_avx512bw() {
+  static const bool has = cpu_has_flag("avx512f") && cpu_has_flag("avx512bw");
+  return has;
+}
+
 bool cpu_has_native_bf16() {
   const std::string cap = onednn_isa_cap();
   const bool allowed = cap.empty() || cap == "ALL" || cap == "AVX512_CORE_BF16" || cap == "AVX512_CORE_FP16" ||

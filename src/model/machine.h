@@ -44,5 +44,7 @@ bool cpu_has_native_bf16();
 std::string cpu_description();
 // Whether /proc/cpuinfo lists `flag` (e.g. "avx512_vnni", "avx512_bf16"); false elsewhere.
 bool cpu_has_flag(const std::string& flag);
+// AVX-512 F and BW: what toi's own AVX-512 kernels of floats and bytes need at the least.
+bool cpu_has_avx512bw();
 
 }  // namespace toi::model

@@ -91,15 +91,13 @@ void min_max(const float* x, int64_t n, float& lo, float& hi) {
   });
 }
 
-bool has_avx512() { return cpu_has_flag("avx512f") && cpu_has_flag("avx512bw"); }
-
 }  // namespace
 
 QuantisedActivations quantise_activations(const torch::Tensor& x, bool full_range) {
   // AVX-512: one pass for the range, one to quantise. Elsewhere LibTorch's vectorised, threaded
   // ops (plain loops here compile to scalar code: 2.3 ms for a million values against 0.3).
   const torch::Tensor in = x.to(torch::kFloat).contiguous();
-  const bool fused = has_avx512() && in.numel() > 0;
+  const bool fused = cpu_has_avx512bw() && in.numel() > 0;
   QuantisedActivations q;
   float lo = 0.0f, hi = 0.0f;
   if (fused) {

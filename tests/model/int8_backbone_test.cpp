@@ -188,18 +188,30 @@ TEST(Int8Backbone, RefusesRangesOfAnotherGraph) {
   }
 }
 
-TEST(Int8Backbone, NetworkSwitchesBetweenInt8AndExactFp32Maps) {
-  ModelConfig config = tiny_config();
+// The tiny config's network (seed 3) in eval mode.
+ImportanceNet tiny_eval_net() {
   torch::manual_seed(3);
-  ImportanceNet net(config);
+  ImportanceNet net(tiny_config());
   net->eval();
+  return net;
+}
+
+// Every backbone's activation ranges over `images` [K, 3, S, S] in [0, 1].
+std::map<BackboneKind, BackboneRanges> ranges_of(ImportanceNet& net, const torch::Tensor& images) {
+  std::map<BackboneKind, BackboneRanges> ranges;
+  for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic})
+    if (net->backbone(kind)) record_ranges(*net->backbone(kind), ImportanceNetImpl::normalise(images), ranges[kind]);
+  return ranges;
+}
+
+TEST(Int8Backbone, NetworkSwitchesBetweenInt8AndExactFp32Maps) {
+  ImportanceNet net = tiny_eval_net();
+  const ModelConfig& config = net->config();
   torch::NoGradGuard no_grad;
   torch::manual_seed(4);
   const torch::Tensor images = torch::rand({3, 3, config.input_size, config.input_size});
   const torch::Tensor fp32 = net->backbone_maps(BackboneKind::kFrame, images);
-  std::map<BackboneKind, BackboneRanges> ranges;
-  for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic})
-    if (net->backbone(kind)) record_ranges(*net->backbone(kind), ImportanceNetImpl::normalise(images), ranges[kind]);
+  std::map<BackboneKind, BackboneRanges> ranges = ranges_of(net, images);
   net->set_int8_backbones(ranges, true);
   ASSERT_TRUE(net->has_int8_backbones());
   const torch::Tensor int8 = net->backbone_maps(BackboneKind::kFrame, images);
@@ -221,10 +233,8 @@ TEST(Int8Backbone, NetworkSwitchesBetweenInt8AndExactFp32Maps) {
 // 8-bit images read as bytes give the maps of their floats / 255, to the bit, through the fp32
 // backbones and through the int8 table (every level of every channel appears).
 TEST(Int8Backbone, RgbBytesGiveTheMapsOfTheirFloats) {
-  ModelConfig config = tiny_config();
-  torch::manual_seed(3);
-  ImportanceNet net(config);
-  net->eval();
+  ImportanceNet net = tiny_eval_net();
+  const ModelConfig& config = net->config();
   torch::NoGradGuard no_grad;
   torch::manual_seed(8);
   const int64_t s = config.input_size;
@@ -238,10 +248,7 @@ TEST(Int8Backbone, RgbBytesGiveTheMapsOfTheirFloats) {
         for (int64_t c = 0; c < 3; ++c) out[k][c][y][x] = static_cast<float>(bytes[k][y][x][c]) / 255.0f;
   EXPECT_TRUE(torch::equal(net->backbone_maps_rgb(BackboneKind::kFrame, rgb),
                            net->backbone_maps(BackboneKind::kFrame, floats)));
-  std::map<BackboneKind, BackboneRanges> ranges;
-  for (auto kind : {BackboneKind::kFrame, BackboneKind::kFlow, BackboneKind::kSemantic})
-    if (net->backbone(kind)) record_ranges(*net->backbone(kind), ImportanceNetImpl::normalise(floats.narrow(0, 0, 1)), ranges[kind]);
-  net->set_int8_backbones(ranges, true);  // ranges of one image: the other's levels are clamped
+  net->set_int8_backbones(ranges_of(net, floats.narrow(0, 0, 1)), true);  // one image's: the other's levels are clamped
   const torch::Tensor int8 = net->backbone_maps(BackboneKind::kFrame, floats);
   EXPECT_TRUE(torch::equal(net->backbone_maps_rgb(BackboneKind::kFrame, rgb), int8));
   EXPECT_TRUE(torch::equal(net->backbone_maps_rgb(BackboneKind::kFrame, rgb.narrow(0, 1, 1)), int8.narrow(0, 1, 1)));
