@@ -17,6 +17,7 @@ toi_library(toi_model TORCH
     object_features.cpp
     guidance.cpp
     folded_spatial.cpp
+    cell_layout.cpp
     estimation.cpp
     importance_net.cpp
     weights.cpp

@@ -1,10 +1,9 @@
 #include "model/folded_spatial.h"
 
-#include <ATen/Parallel.h>
-
 #include <algorithm>
 #include <cmath>
 
+#include "model/cell_layout.h"
 #include "model/fp32_ops.h"
 #include "model/machine.h"
 
@@ -29,32 +28,6 @@ torch::Tensor stacked_rows(const std::vector<torch::Tensor>& parts) {
   const int64_t v = parts.front().size(0);
   torch::Tensor out = torch::empty({static_cast<int64_t>(parts.size()) * v, parts.front().size(1)});
   for (size_t k = 0; k < parts.size(); ++k) out.narrow(0, static_cast<int64_t>(k) * v, v).copy_(parts[k]);
-  return out;
-}
-
-// frame, flow: [V, C, R, R] -> [R*R, V, 2C] contiguous (frame's channels, then flow's): the cat and
-// the permute that the spatial MHSA's rows need, in one blocked pass (LibTorch's strided copy of
-// the permuted cat took 0.5 ms at paper size).
-torch::Tensor cells_first(const torch::Tensor& frame, const torch::Tensor& flow) {
-  if (frame.scalar_type() != torch::kFloat || flow.scalar_type() != torch::kFloat)
-    return torch::cat({frame, flow}, 1).flatten(2).permute({2, 0, 1}).contiguous();
-  const torch::Tensor a = frame.contiguous(), b = flow.contiguous();
-  const int64_t v = a.size(0), c = a.size(1), cells = a.size(2) * a.size(3);
-  torch::Tensor out = torch::empty({cells, v, 2 * c});
-  float* dst = out.data_ptr<float>();
-  constexpr int64_t kBlock = 16;  // channels a job moves: 16 source rows stay in L1 across the cells
-  const int64_t blocks = (c + kBlock - 1) / kBlock;
-  at::parallel_for(0, 2 * v * blocks, 1, [&](int64_t begin, int64_t end) {
-    for (int64_t job = begin; job < end; ++job) {
-      const int64_t o = job / (2 * blocks), s = (job / blocks) % 2, c0 = (job % blocks) * kBlock;
-      const int64_t c1 = std::min(c, c0 + kBlock);
-      const float* src = (s == 0 ? a : b).data_ptr<float>() + o * c * cells;
-      for (int64_t r = 0; r < cells; ++r) {
-        float* row = dst + (r * v + o) * 2 * c + s * c;
-        for (int64_t ch = c0; ch < c1; ++ch) row[ch] = src[ch * cells + r];
-      }
-    }
-  });
   return out;
 }
 
