@@ -32,6 +32,7 @@ toi_library(toi_model TORCH
     baselines/yolo_prior.cpp
     packed_linear.cpp
     few_row_int8.cpp
+    few_row_bf16.cpp
     bf16_attention.cpp
   DEPS toi_model_format toi_core
 )

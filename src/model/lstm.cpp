@@ -3,11 +3,18 @@
 #include <ATen/autocast_mode.h>
 
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "model/avx512_math.h"
 #include "model/machine.h"
 #include "model/onednn_gemm.h"
+
+// GCC 12's AVX-512 intrinsics start some results from _mm512_undefined_*(), which -Wuninitialized
+// reports once they are inlined (GCC bug 105593): nothing here reads an undefined value.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 namespace toi::model {
 
@@ -117,16 +124,54 @@ torch::Tensor LstmImpl::forward_fused(const torch::Tensor& projection) {
     h = torch::zeros({m, hidden_});
     torch::Tensor c = torch::zeros({m, hidden_});
     torch::Tensor outputs = k + 1 < layers ? torch::empty({m, steps, hidden_}) : torch::Tensor();
-    for (int64_t t = 0; t < steps; ++t) {
-      torch::Tensor gates = w_hh_packed_[k].linear(h, w_hh_[k], b_hh_[k], recurrent_).add_(input.select(1, t));
-      lstm_cell_step(gates, hidden_, c, h);
-      if (outputs.defined()) outputs.select(1, t).copy_(h);
+    if (recurrent_ == LinearPrecision::kBf16 && few_row_bf16_available() && hidden_ % 16 == 0) {
+      recurrence_bf16(k, input, h, c, outputs);
+    } else {
+      for (int64_t t = 0; t < steps; ++t) {
+        torch::Tensor gates = w_hh_packed_[k].linear(h, w_hh_[k], b_hh_[k], recurrent_).add_(input.select(1, t));
+        lstm_cell_step(gates, hidden_, c, h);
+        if (outputs.defined()) outputs.select(1, t).copy_(h);
+      }
     }
     if (outputs.defined())  // [M, T, H] -> [M, T, 4H]
       input = w_ih_packed_[k + 1].linear(outputs.view({m * steps, hidden_}), w_ih_[k + 1], b_ih_[k + 1], recurrent_)
                   .view({m, steps, -1});
   }
   return h;
+}
+
+const FewRowBf16Weights& LstmImpl::recurrent_bf16_weights(size_t layer) {
+  if (w_hh_bf16_.size() != static_cast<size_t>(layers_)) w_hh_bf16_.resize(static_cast<size_t>(layers_));
+  Bf16Recurrent& r = w_hh_bf16_[layer];
+  TensorStamp stamp = tensor_stamp({&w_hh_[layer]});
+  if (!r.weights.pairs.defined() || stamp != r.stamp) {
+    r.weights = pack_few_row_bf16(w_hh_[layer]);
+    r.stamp = std::move(stamp);
+  }
+  return r.weights;
+}
+
+void LstmImpl::recurrence_bf16(size_t layer, const torch::Tensor& input, torch::Tensor& h, torch::Tensor& c,
+                               torch::Tensor& outputs) {
+  const int64_t m = input.size(0), steps = input.size(1), gates_n = 4 * hidden_;
+  const FewRowBf16Weights& w = recurrent_bf16_weights(layer);
+  const torch::Tensor bias = b_hh_[layer].to(torch::kFloat).contiguous();
+  torch::Tensor gates = torch::empty({kFewBf16Rows, gates_n});
+  const float* in = input.data_ptr<float>();  // [M, T, 4H] contiguous
+  for (int64_t r0 = 0; r0 < m; r0 += kFewBf16Rows) {  // rows recur independently: blocks of rows
+    const int64_t rows = std::min(kFewBf16Rows, m - r0);
+    torch::Tensor hr = h.narrow(0, r0, rows), cr = c.narrow(0, r0, rows), g = gates.narrow(0, 0, rows);
+    for (int64_t t = 0; t < steps; ++t) {
+      // gates = bf16(h) bf16(W_hh)^T + b_hh + the input part of step t
+      few_row_bf16_product(hr.data_ptr<float>(), rows, hidden_, w, bias.data_ptr<float>(), in + (r0 * steps + t) * gates_n,
+                           steps * gates_n, g.data_ptr<float>(), gates_n);
+      lstm_cell_step(g, hidden_, cr, hr);
+      if (!outputs.defined()) continue;
+      float* o = outputs.data_ptr<float>() + (r0 * steps + t) * hidden_;  // [M, T, H] contiguous
+      for (int64_t r = 0; r < rows; ++r)
+        std::memcpy(o + r * steps * hidden_, hr.data_ptr<float>() + r * hidden_, sizeof(float) * hidden_);
+    }
+  }
 }
 
 torch::Tensor LstmImpl::forward_ops(const torch::Tensor& projection) {
@@ -157,3 +202,5 @@ torch::Tensor LstmImpl::forward_ops(const torch::Tensor& projection) {
 torch::Tensor LstmImpl::forward(const torch::Tensor& x) { return forward_projected(input_projection(x)); }
 
 }  // namespace toi::model
+
+#pragma GCC diagnostic pop

@@ -6,6 +6,7 @@
 // cached by the streaming estimator; the recurrence then runs on the cached projections.
 #include <torch/torch.h>
 
+#include "model/few_row_bf16.h"
 #include "model/packed_linear.h"
 #include "model/tensor_stamp.h"
 
@@ -39,11 +40,23 @@ class LstmImpl : public torch::nn::Module {
   int64_t input_, hidden_, layers_;
   std::vector<torch::Tensor> w_ih_, w_hh_, b_ih_, b_hh_;
   torch::Tensor forward_fused(const torch::Tensor& projection);
+  // forward_fused's steps of one layer with recurrent_ kBf16 on an AVX-512 BF16 CPU: each step one
+  // few-row bf16 product (model/few_row_bf16.h: bias and the step's input part added in its pass)
+  // and one cell pass, in blocks of kFewBf16Rows rows. input [M, T, 4H] contiguous; h, c [M, H]
+  // updated in place; outputs [M, T, H] (undefined for the last layer) gets every step's h.
+  void recurrence_bf16(size_t layer, const torch::Tensor& input, torch::Tensor& h, torch::Tensor& c,
+                       torch::Tensor& outputs);
+  const FewRowBf16Weights& recurrent_bf16_weights(size_t layer);  // packed, refreshed when W_hh changes
   torch::Tensor forward_ops(const torch::Tensor& projection);
 
   PackedLinearCache w_ih0_packed_;               // inference
   std::vector<PackedLinearCache> w_hh_packed_;  // per layer, fused inference steps
   std::vector<PackedLinearCache> w_ih_packed_;  // per layer (from the second), fused inference
+  struct Bf16Recurrent {
+    FewRowBf16Weights weights;
+    TensorStamp stamp;
+  };
+  std::vector<Bf16Recurrent> w_hh_bf16_;  // per layer, recurrence_bf16
   LinearPrecision recurrent_ = LinearPrecision::kFp32;
 };
 TORCH_MODULE(Lstm);
