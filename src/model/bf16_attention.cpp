@@ -133,7 +133,8 @@ TOI_BF16_KERNEL void attend_rows(const uint32_t* q, const PackedHead& head, floa
   for (int r = 0; r < kRows; ++r)
 #pragma GCC unroll 8
     for (int b = 0; b < DB; ++b) o[r][b] = _mm512_setzero_ps();
-  for (int i = 0; i < 8 * KB; ++i) {  // O = P V, two keys a step
+  const int64_t key_pairs = (head.lk + 1) / 2;  // P and V are zero past lk: those steps would add zeros
+  for (int64_t i = 0; i < key_pairs; ++i) {  // O = P V, two keys a step
     __m512i a[kRows];
 #pragma GCC unroll 8
     for (int r = 0; r < kRows; ++r) a[r] = _mm512_set1_epi32(static_cast<int>(reinterpret_cast<const uint32_t*>(p[r])[i]));
