@@ -197,6 +197,7 @@ StageFlops stage_flops(const model::ModelConfig& c, int clip_length, int objects
     else if (part != "backbones") f.heads += flops;
   }
   f.lstm_weights = f.lstm / (2.0 * objects);  // a linear map: 2 FLOPs per weight and row
+  f.heads_parts = model::heads_parts(c, clip_length, objects);
   if (!c.image_free) {
     f.frame_backbone = f.flow_backbone = 2.0 * model::resnet18_macs(c.backbone_width, c.input_size);
     if (c.use_spatial && c.use_disg && c.use_semantics) f.semantic_backbone = f.frame_backbone;
@@ -347,6 +348,32 @@ double stage_roofline_share(const model::MachineRate& machine, const std::string
   return std::max(share, ms > 0 ? read_floor_ms(machine, precision, weights) / ms : 0.0);
 }
 
+namespace {
+// The precision each kind of heads part runs in (HeadsFloor).
+std::string part_precision(const std::string& kind, const std::string& heads) {
+  if (heads != "int8") return heads == "bf16" ? "bf16" : "fp32";
+  const std::string small_products = model::cpu_has_native_bf16() ? "bf16" : "fp32";
+  if (kind == "products") return "int8";
+  if (kind == "attention" || kind == "recurrence") return small_products;
+  if (kind == "read") return model::linear_precision_name(model::memory_bound_precision(model::LinearPrecision::kInt8));
+  return "fp32";
+}
+}  // namespace
+
+HeadsFloor heads_floor(const model::MachineRate& machine, const std::vector<model::HeadsPart>& parts,
+                       const std::string& heads_precision) {
+  HeadsFloor floor;
+  for (const model::HeadsPart& p : parts) {
+    const std::string precision = part_precision(p.kind, heads_precision);
+    const double share_per_ms = stage_share(machine, precision, false, p.flops, 1.0);  // compute floor, ms
+    const double ms = std::max(share_per_ms, read_floor_ms(machine, precision, p.weights));
+    floor.parts_ms.emplace_back(p.kind, ms);
+    floor.precisions.emplace_back(p.kind, precision);
+    floor.ms += ms;
+  }
+  return floor;
+}
+
 std::string cpu_class() {
   // Under ONEDNN_MAX_CPU_ISA the class says what oneDNN was allowed, beside what the CPU has.
   const std::string cap = model::onednn_isa_cap(), capped = cap.empty() ? "" : " (oneDNN capped at " + cap + ")";
@@ -395,8 +422,10 @@ struct RatedStage {
   bool convolution;
   double flops, ms;
   double weights = 0;  // read once per new frame, for the roofline (0: not counted, compute-bound)
+  const std::vector<model::HeadsPart>* parts = nullptr;  // the heads: their floor part by part
   double share(const model::MachineRate& m) const { return stage_share(m, precision, convolution, flops, ms); }
   double roofline(const model::MachineRate& m) const {
+    if (parts) return ms > 0 ? heads_floor(m, *parts, precision).ms / ms : 0.0;
     return stage_roofline_share(m, precision, convolution, flops, weights, ms);
   }
 };
@@ -407,7 +436,7 @@ std::vector<RatedStage> rated_stages(const BenchResult& r) {
           {"flow_backbone", r.backbone_precision, true, f.flow_backbone, s.flow_backbone_ms},
           {"semantic_backbone", r.backbone_precision, true, f.semantic_backbone, s.semantic_backbone_ms},
           {"lstm", r.lstm_precision, false, f.lstm, s.lstm_ms, f.lstm_weights},
-          {"heads", r.heads_precision, false, f.heads, s.heads_ms}};
+          {"heads", r.heads_precision, false, f.heads, s.heads_ms, 0, &f.heads_parts}};
 }
 
 std::string roofline_table(const BenchReport& rep);
@@ -435,7 +464,25 @@ std::string stage_rate_table(const BenchReport& rep) {
   return out;
 }
 
-// The LSTM projection against its roofline: its weights read once per frame at the read rate.
+// One row's heads against their floor: each kind of part at its precision's rate (HeadsFloor).
+std::string heads_floor_line(const model::MachineRate& machine, const BenchResult& r, const RatedStage& st) {
+  const HeadsFloor floor = heads_floor(machine, *st.parts, st.precision);
+  std::string parts;
+  char c[96];
+  for (size_t i = 0; i < floor.parts_ms.size(); ++i) {
+    if (floor.parts_ms[i].second <= 0) continue;
+    std::snprintf(c, sizeof c, "%s%s %s %.2f", parts.empty() ? "" : ", ", floor.parts_ms[i].first.c_str(),
+                  floor.precisions[i].second.c_str(), floor.parts_ms[i].second);
+    parts += c;
+  }
+  char line[512];
+  std::snprintf(line, sizeof line, "%-6s %2d | heads floor %5.2f ms (%s) | %5.2f ms taken | %3.0f%%\n", r.precision.c_str(),
+                r.objects, floor.ms, parts.c_str(), st.ms, 100.0 * st.roofline(machine));
+  return line;
+}
+
+// The LSTM projection against its roofline: its weights read once per frame at the read rate; the
+// heads against their floor part by part.
 std::string roofline_table(const BenchReport& rep) {
   if (rep.machine.read_gbps <= 0) return "";
   char line[256];
@@ -446,6 +493,10 @@ std::string roofline_table(const BenchReport& rep) {
   std::string out = line;
   for (const auto& r : rep.results)
     for (const RatedStage& st : rated_stages(r)) {
+      if (std::string(st.name) == "heads") {
+        out += heads_floor_line(rep.machine, r, st);
+        continue;
+      }
       if (std::string(st.name) != "lstm") continue;
       std::snprintf(line, sizeof line, "%-6s %2d | %6.1f MB %-4s -> %5.2f ms | %5.2f ms taken | %3.0f%%\n",
                     r.precision.c_str(), r.objects, weight_megabytes(st.precision, st.weights), st.precision.c_str(),
@@ -556,6 +607,13 @@ std::string bench_json(const BenchReport& rep) {
     results.back()["stages_roofline_share"] = roofline;
     results.back()["lstm_weights_m"] = r.flops.lstm_weights / 1e6;
     results.back()["stages_precision"] = precision;
+    const HeadsFloor floor = heads_floor(rep.machine, r.flops.heads_parts, r.heads_precision);
+    json parts_ms, parts_precision;
+    for (size_t i = 0; i < floor.parts_ms.size(); ++i) {
+      parts_ms[floor.parts_ms[i].first] = floor.parts_ms[i].second;
+      parts_precision[floor.precisions[i].first] = floor.precisions[i].second;
+    }
+    results.back()["heads_floor"] = {{"ms", floor.ms}, {"parts_ms", parts_ms}, {"parts_precision", parts_precision}};
   }
   const auto& m = rep.machine;
   json doc{{"commit", rep.commit},

@@ -13,6 +13,7 @@
 #include "config/experiment.h"
 #include "infer/prediction.h"
 #include "model/machine.h"
+#include "model/model_info.h"
 
 namespace toi::infer {
 
@@ -46,6 +47,7 @@ struct StageFlops {
   // Weights the LSTM projection reads once per new frame (parameters, both streams): with few
   // rows it is bound by reading them (stage_roofline_share).
   double lstm_weights = 0;
+  std::vector<model::HeadsPart> heads_parts;  // the heads split by what bounds each part (model_info.h)
   double per_frame() const { return frame_backbone + flow_backbone + semantic_backbone + lstm + heads; }
 };
 
@@ -68,8 +70,9 @@ struct BenchResult {
 // against the 3x3 convolution (fp32), the bf16 GEMM (bf16) or the int8 3x3 convolution (int8);
 // the LSTM projection and the heads against the SGEMM, the bf16 GEMM or the int8 3x3
 // convolution (the int8 rate measured here). 0 when that rate was not measured. The int8 heads
-// mix int8 products with fp32 attention and bf16 OIE products: their share is against the int8
-// rate, a bound none of their fp32 parts could reach.
+// mix int8 products with bf16 attentions and LSTM steps, read-bound OIE products and small fp32
+// parts: their share is against the int8 rate, a bound their other parts cannot reach; their
+// roofline share (stages_roofline_share) is against HeadsFloor, each part at its own rate.
 double stage_share(const model::MachineRate& machine, const std::string& precision, bool convolution, double flops,
                    double ms);
 // The roofline's view of the same stage: the time it cannot beat on this machine, the larger of
@@ -79,6 +82,20 @@ double stage_share(const model::MachineRate& machine, const std::string& precisi
 // and its share of the int8 rate is capped near read rate x ops per byte / int8 rate.
 double stage_roofline_share(const model::MachineRate& machine, const std::string& precision, bool convolution,
                             double flops, double weights, double ms);
+
+// The heads' floor: each part of model::heads_parts at the in-process rate of the precision it runs
+// in for `heads_precision` (fp32: all fp32; bf16: all bf16; int8: the large products int8, the
+// attentions and the LSTM steps bf16 on a native-bf16 CPU (fp32 elsewhere), the OIE's read-bound
+// products in memory_bound_precision and no faster than their weights read at the read rate, the
+// small rest fp32). Against it the heads' time is a share of what their own precisions allow, where
+// stage_share holds the whole stage against the int8 rate.
+struct HeadsFloor {
+  double ms = 0;
+  std::vector<std::pair<std::string, double>> parts_ms;  // kind -> ms, in heads_parts' order
+  std::vector<std::pair<std::string, std::string>> precisions;  // kind -> fp32 | bf16 | int8
+};
+HeadsFloor heads_floor(const model::MachineRate& machine, const std::vector<model::HeadsPart>& parts,
+                       const std::string& heads_precision);
 
 struct BenchReport {
   std::vector<BenchResult> results;

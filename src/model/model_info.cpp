@@ -69,6 +69,45 @@ std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& c,
   return parts;
 }
 
+std::vector<HeadsPart> heads_parts(const ModelConfig& c, int64_t t, int64_t n) {
+  std::vector<HeadsPart> parts{{"products"}, {"attention"}, {"read"}, {"recurrence"}, {"small"}};
+  auto add = [&](size_t kind, double macs, double weights = 0) {
+    parts[kind].flops += 2.0 * macs;
+    parts[kind].weights += weights;
+  };
+  if (is_table2_kind(c.kind)) {
+    for (const auto& [name, f] : baseline_head_flops(c, t, n))
+      if (name != "lstm_projection") add(4, f / 2);  // the bench's own stage
+    return parts;
+  }
+  const bool spatial = c.use_spatial && !c.image_free, temporal = c.use_temporal && !c.image_free;
+  const bool disg = spatial && c.use_disg, folded = c.fold_heads && spatial;
+  const bool geometry = c.use_geometry || c.image_free || (!spatial && !temporal);
+  const double ch = 8.0 * c.backbone_width, cells = static_cast<double>(c.roi_size) * c.roi_size;
+  const double map_cells = (c.input_size / 32.0) * (c.input_size / 32.0), h = c.hidden, e = 2 * ch;
+  if (spatial) {  // Q, K, V (and the output projection unless folded), then the scores and P V
+    add(0, n * (folded ? 3.0 : 4.0) * cells * e * e);
+    add(1, n * 2 * cells * cells * e);
+  }
+  if (disg) {  // the 1x1 projection and keys / values once a clip; the query (and output) per object
+    add(0, ch * e * map_cells + 2 * map_cells * e * e + n * (folded ? 1.0 : 2.0) * cells * e * e);
+    add(1, n * 2 * cells * map_cells * e);
+  }
+  if (spatial) {
+    const double inputs = (folded && disg ? 2.0 : 1.0) * e * cells;
+    add(2, n * inputs * h, inputs * h);
+  }
+  if (temporal) {
+    add(3, 2.0 * n * t * (4 * h * h * (2 * c.lstm_layers - 1)));
+    add(4, attention_macs(n, n, 2 * h) + n * 2 * h * h);
+  }
+  if (c.use_trg && c.use_interaction) add(4, n * 2.0 * c.lanes * c.lane_points * h + attention_macs(n, n, h));
+  if (c.use_trg && c.use_weighting) add(4, n * h);
+  if (geometry) add(4, n * (t * 8.0 * 64 + 128.0 * h));
+  add(4, n * (h * c.oie_hidden + c.oie_hidden * 2.0));
+  return parts;
+}
+
 ModelInfo describe_model(const ModelConfig& config, int64_t clip_length, int64_t objects) {
   ModelInfo info;
   info.clip_length = clip_length;

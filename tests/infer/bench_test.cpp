@@ -71,12 +71,40 @@ TEST(Bench, ReportsMachineRateStageFlopsAndStreamingEqualsTheClip) {
   const auto& roofline = doc.at("results")[0].at("stages_roofline_share");
   for (const char* stage : {"lstm", "heads"})
     EXPECT_GE(roofline.at(stage).get<double>(), share.at(stage).get<double>()) << stage;
-  EXPECT_DOUBLE_EQ(roofline.at("heads").get<double>(), share.at("heads").get<double>());
+  // The heads against their floor part by part (all fp32 here): the same FLOPs at the SGEMM rate,
+  // the OIE's products no faster than their weights read.
+  const HeadsFloor floor = heads_floor(report.machine, r.flops.heads_parts, "fp32");
+  EXPECT_DOUBLE_EQ(roofline.at("heads").get<double>(), floor.ms / r.stages.heads_ms);
+  EXPECT_NEAR(doc.at("results")[0].at("heads_floor").at("ms").get<double>(), floor.ms, 1e-12);
+  EXPECT_NE(table.find("heads floor"), std::string::npos) << table;
   const double read_ms = r.flops.lstm_weights * 4 / 1e6 / report.machine.read_gbps;
   EXPECT_DOUBLE_EQ(roofline.at("lstm").get<double>(),
                    std::max(share.at("lstm").get<double>(), read_ms / r.stages.lstm_ms));
   EXPECT_NE(table.find("against the roofline"), std::string::npos) << table;
   EXPECT_NE(table.find("share of the in-process rate of its precision"), std::string::npos) << table;
+}
+
+// The heads' floor: each kind of part at the rate of the precision it runs in; a read-bound part
+// no faster than its weights at the read rate.
+TEST(Bench, HeadsFloorTakesEachPartAtItsPrecisionsRate) {
+  model::MachineRate m;
+  m.sgemm_gflops = 100;
+  m.bf16_gemm_gflops = 200;
+  m.int8_conv3x3_gops = 400;
+  m.read_gbps = 10;
+  const std::vector<model::HeadsPart> parts{
+      {"products", 4e9}, {"attention", 2e9}, {"read", 0.4e9, 100e6}, {"recurrence", 1e9}, {"small", 1e8}};
+  const HeadsFloor fp32 = heads_floor(m, parts, "fp32");
+  // 4e9 + 2e9 + 1e9 + 1e8 FLOPs at 100 GFLOP/s: 71 ms; the read part 400 MB at 10 GB/s: 40 ms.
+  EXPECT_NEAR(fp32.ms, 71.0 + 40.0, 1e-9);
+  const HeadsFloor int8 = heads_floor(m, parts, "int8");
+  const double small = model::cpu_has_native_bf16() ? 200 : 100;  // attention and recurrence
+  const double read_bytes = model::memory_bound_precision(model::LinearPrecision::kInt8) == model::LinearPrecision::kInt8
+                                ? 100e6 : 200e6;
+  EXPECT_NEAR(int8.ms, 4e9 / 400e6 + (2e9 + 1e9) / (small * 1e6) + read_bytes / 10e6 + 1e8 / 100e6, 1e-9);
+  EXPECT_EQ(int8.precisions[0].second, "int8");
+  EXPECT_EQ(int8.precisions[4].second, "fp32");
+  EXPECT_EQ(heads_floor(m, parts, "bf16").precisions[2].second, "bf16");
 }
 
 // Precisions side by side on the same weights: int8 backbones (calibrated on the stream) keep the

@@ -56,6 +56,30 @@ TEST(ModelSize, ModelInfoAgreesWithTheModel) {
   EXPECT_NEAR(resnet18_macs(64, 224), 1.814e9, 0.01e9);
 }
 
+// The bench's split of the heads by what bounds them counts what flops_per_clip counts, for the
+// paper model folded and not, without DISG, image-free and for a Table 2 network.
+TEST(ModelSize, HeadsPartsSumToTheHeadsFlops) {
+  std::vector<ModelConfig> configs(6);
+  configs[1].fold_heads = false;
+  configs[2].use_disg = false;
+  configs[3].image_free = true;
+  configs[4].kind = "zhang";
+  configs[5].use_trg = false;
+  configs[5].use_geometry = true;
+  for (const ModelConfig& c : configs) {
+    double want = 0, got = 0, read_weights = 0;
+    for (const auto& [part, f] : flops_per_clip(c, 16, 10, /*inference=*/true))
+      if (part != "backbones" && part != "lstm_projection") want += f;
+    for (const HeadsPart& p : heads_parts(c, 16, 10)) {
+      got += p.flops;
+      if (p.kind == "read") read_weights = p.weights;
+    }
+    EXPECT_NEAR(got, want, 1e-9 * want) << c.kind << " fold " << c.fold_heads << " disg " << c.use_disg;
+    if (c.kind == "importance_net" && !c.image_free)  // the OIE's Linear over [a_d, a_s] (folded) or f_ois
+      EXPECT_DOUBLE_EQ(read_weights, (c.fold_heads && c.use_disg ? 2.0 : 1.0) * 1024 * 100 * 256);
+  }
+}
+
 TEST(Backbone, EvalFoldsBatchNormIntoTheConvolutionsAndFollowsChanges) {
   torch::manual_seed(21);
   ResNet18Backbone bb(8);
