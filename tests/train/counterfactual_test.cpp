@@ -136,7 +136,9 @@ TEST(Counterfactual, TrainsOnASynthSet) {
     ASSERT_EQ(result.history.size(), 1u);
     loss[k] = result.history[0].train_loss;
     EXPECT_TRUE(std::isfinite(loss[k]));
-    if (k == 0) EXPECT_NEAR(loss[k], result.history[0].train_bce + result.history[0].train_focal, 1e-4);
+    if (k == 0) {
+      EXPECT_NEAR(loss[k], result.history[0].train_bce + result.history[0].train_focal, 1e-4);
+    }
   }
   EXPECT_GT(loss[1], loss[0]) << "the factors' passes add their loss";
   ExperimentConfig plain = test::tiny_image_free_config();
