@@ -46,7 +46,8 @@ TOI_FEW_BF16_KERNEL void rows_to_pairs(const float* x, int64_t m, int64_t x_stri
 
 // Blocks b .. b + B of 16 outputs for M rows: sum over the pairs in order, then + bias + add.
 // With B = 2 each row's broadcast feeds two vdpbf16ps and 2 M sums are in flight, enough to
-// cover the instruction's latency at 10 rows (one block: 26 us a step; two: see the header).
+// cover the instruction's latency at 10 rows (an LSTM step of 10 rows: 26 us with one block a
+// pass, 23 with two, cell and copies included).
 template <int M, int B>
 TOI_FEW_BF16_KERNEL void block(const uint32_t* xp, int64_t pairs, const uint32_t* w, const float* bias, const float* add,
                                int64_t add_stride, float* out, int64_t out_stride, const __mmask16* mask) {

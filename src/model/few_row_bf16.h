@@ -2,12 +2,14 @@
 // fp32 rows times bf16 weights with AVX-512 BF16 (vdpbf16ps), for the LSTM recurrences of the
 // reduced-precision heads: at M = 10 rows of H = 256 against W_hh [1024, 256], a step is 5.2 MFLOP,
 // and oneDNN's inner product plus LibTorch's conversion, add and copy around it took 27.6 us a
-// step on one thread (the two streams run side by side), about twice the kernel's 13 us.
+// step on one thread (the two streams run side by side); with this kernel a whole step (product
+// and cell) takes about 17 us, the product about 12.
 //
 // y [M, N] = bf16(x) [M, K] . bf16(W)^T + bias + add, sums in fp32: x is rounded to bf16 as
 // LibTorch's .to(kBFloat16) rounds it (nearest even), the weights once when packed. Each 16
-// outputs keep one accumulator per row over the K / 2 pairs in order. oneDNN's blocking sums the
-// same products in another order, so the two agree within fp32 rounding, not to the bit.
+// outputs keep one accumulator per row over the K / 2 pairs in order. oneDNN's blocking may sum
+// the same products in another order: the two are tested to agree within 1e-5 (at the LSTM's
+// paper shapes the LSTM's output was equal to the bit).
 //
 // Layout: the weights in blocks of 16 outputs, [ceil(N/16)][ceil(K/2)][16] pairs (W[n][2i],
 // W[n][2i+1]) as 32-bit lanes, the lower index in the low half; zeros past N and K.
