@@ -75,8 +75,9 @@ TEST(ModelSize, HeadsPartsSumToTheHeadsFlops) {
       if (p.kind == "read") read_weights = p.weights;
     }
     EXPECT_NEAR(got, want, 1e-9 * want) << c.kind << " fold " << c.fold_heads << " disg " << c.use_disg;
-    if (c.kind == "importance_net" && !c.image_free)  // the OIE's Linear over [a_d, a_s] (folded) or f_ois
+    if (c.kind == "importance_net" && !c.image_free) {  // the OIE's Linear over [a_d, a_s] (folded) or f_ois
       EXPECT_DOUBLE_EQ(read_weights, (c.fold_heads && c.use_disg ? 2.0 : 1.0) * 1024 * 100 * 256);
+    }
   }
 }
 
