@@ -477,7 +477,7 @@ std::string heads_floor_line(const model::MachineRate& machine, const BenchResul
   }
   char line[512];
   std::snprintf(line, sizeof line, "%-6s %2d | heads floor %5.2f ms (%s) | %5.2f ms taken | %3.0f%%\n", r.precision.c_str(),
-                r.objects, floor.ms, parts.c_str(), st.ms, 100.0 * st.roofline(machine));
+                r.objects, floor.ms, parts.c_str(), st.ms, st.ms > 0 ? 100.0 * floor.ms / st.ms : 0.0);
   return line;
 }
 

@@ -75,37 +75,34 @@ torch::Tensor blocked(const torch::Tensor& frame, const torch::Tensor& flow, boo
   if (frame.dim() != 4 || frame.sizes() != flow.sizes())
     throw Error("cells_first: expected frame and flow [V, C, R, R] of one shape");
   const torch::Tensor a = frame.contiguous(), b = flow.contiguous();
-  const int64_t v = a.size(0), c = a.size(1), cells = a.size(2) * a.size(3);
+  const int64_t v = a.size(0), c = a.size(1), cells = a.size(2) * a.size(3), row_stride = v * 2 * c;
   torch::Tensor out = torch::empty({cells, v, 2 * c});
   float* dst = out.data_ptr<float>();
-  const int64_t blocks = (c + kBlock - 1) / kBlock, row_stride = v * 2 * c;
-  if (avx512 && cells >= kBlock) {  // jobs of 16 cells: whole blocks by registers, the rest by the loop
-    const int64_t cell_blocks = cells / kBlock, whole = c / kBlock * kBlock;
+  // Object o's stream s (0: frame, 1: flow): its source planes, and its half of cell 0's row.
+  auto source = [&](int64_t o, int64_t s) { return (s == 0 ? a : b).data_ptr<float>() + o * c * cells; };
+  auto target = [&](int64_t o, int64_t s) { return dst + o * 2 * c + s * c; };
+  if (avx512 && cells >= kBlock) {
+    // Jobs of 16 cells: whole blocks of channels by registers, the channels past them by the
+    // loop; the last job also takes the cells past the last whole block, every channel.
+    const int64_t cell_blocks = cells / kBlock, whole = c / kBlock * kBlock, done = cell_blocks * kBlock;
     at::parallel_for(0, 2 * v * cell_blocks, 1, [&](int64_t begin, int64_t end) {
       for (int64_t job = begin; job < end; ++job) {
         const int64_t o = job / (2 * cell_blocks), s = (job / cell_blocks) % 2, r0 = (job % cell_blocks) * kBlock;
-        const float* src = (s == 0 ? a : b).data_ptr<float>() + o * c * cells;
-        float* base = dst + o * 2 * c + s * c;
+        const float* src = source(o, s);
+        float* base = target(o, s);
         move_cells_avx512(src, cells, c, r0, base, row_stride);
         if (whole < c) move_block_portable(src + r0, cells, whole, c, base + r0 * row_stride, row_stride, kBlock);
-      }
-    });
-    const int64_t done = cell_blocks * kBlock;  // the last cells, every channel
-    if (done == cells) return out;
-    at::parallel_for(0, 2 * v, 1, [&](int64_t begin, int64_t end) {
-      for (int64_t job = begin; job < end; ++job) {
-        const int64_t o = job / 2, s = job % 2;
-        const float* src = (s == 0 ? a : b).data_ptr<float>() + o * c * cells;
-        move_block_portable(src + done, cells, 0, c, dst + done * row_stride + o * 2 * c + s * c, row_stride, cells - done);
+        if (r0 + kBlock == done && done < cells)
+          move_block_portable(src + done, cells, 0, c, base + done * row_stride, row_stride, cells - done);
       }
     });
     return out;
   }
+  const int64_t blocks = (c + kBlock - 1) / kBlock;  // jobs of 16 channels along every cell
   at::parallel_for(0, 2 * v * blocks, 1, [&](int64_t begin, int64_t end) {
     for (int64_t job = begin; job < end; ++job) {
       const int64_t o = job / (2 * blocks), s = (job / blocks) % 2, c0 = (job % blocks) * kBlock;
-      const float* src = (s == 0 ? a : b).data_ptr<float>() + o * c * cells;
-      move_block_portable(src, cells, c0, std::min(c, c0 + kBlock), dst + o * 2 * c + s * c, row_stride, cells);
+      move_block_portable(source(o, s), cells, c0, std::min(c, c0 + kBlock), target(o, s), row_stride, cells);
     }
   });
   return out;

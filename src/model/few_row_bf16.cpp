@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <cstring>
+#include <string>
 #include <utility>
 #include <vector>
-#include <string>
 
 #include "core/error.h"
 #include "model/machine.h"

@@ -28,13 +28,27 @@ double resnet18_macs(int64_t w, int64_t s) {
   return macs;
 }
 
-std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& c, int64_t t, int64_t n, bool inference) {
+namespace {
+
+// One counted part of a clip: its name in flops_per_clip, what bounds it at inference (a
+// HeadsPart kind; "" for the backbones and the LSTM projection, which the bench times as stages
+// of their own), its FLOPs and, for a read-bound part, the weights it reads once. A name may come
+// in parts of different kinds (an attention's projections and its scores).
+struct CountedPart {
+  std::string name, kind;
+  double flops = 0, weights = 0;
+};
+
+// The one place the FLOPs of a clip are counted: flops_per_clip sums them by name, heads_parts
+// by kind.
+std::vector<CountedPart> counted_parts(const ModelConfig& c, int64_t t, int64_t n, bool inference) {
+  std::vector<CountedPart> parts;
   if (is_table2_kind(c.kind)) {
     const BaselineNeeds needs = baseline_needs(c);
     const double images = needs.images() ? (needs.flow ? 2.0 : 1.0) * t : 0.0;
-    std::vector<std::pair<std::string, double>> parts = {
-        {"backbones", 2.0 * images * resnet18_macs(c.backbone_width, c.input_size)}};
-    for (const auto& p : baseline_head_flops(c, t, n)) parts.push_back(p);
+    parts.push_back({"backbones", "", 2.0 * images * resnet18_macs(c.backbone_width, c.input_size)});
+    for (const auto& [name, f] : baseline_head_flops(c, t, n))
+      parts.push_back({name, name == "lstm_projection" ? "" : "small", f});
     return parts;
   }
   const bool spatial = c.use_spatial && !c.image_free, temporal = c.use_temporal && !c.image_free;
@@ -42,70 +56,61 @@ std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& c,
   const bool geometry = c.use_geometry || c.image_free || (!spatial && !temporal);
   const double ch = 8.0 * c.backbone_width, cells = static_cast<double>(c.roi_size) * c.roi_size;
   const double map_cells = (c.input_size / 32.0) * (c.input_size / 32.0), h = c.hidden;
-  std::vector<std::pair<std::string, double>> parts;
-  auto add = [&](const char* name, double macs) { parts.emplace_back(name, 2.0 * macs); };
+  auto add = [&](const char* name, const char* kind, double macs, double weights = 0) {
+    parts.push_back({name, kind, 2.0 * macs, weights});
+  };
   const double images = (spatial || temporal ? 2.0 * t : 0.0) + (disg && c.use_semantics ? 1.0 : 0.0);
-  add("backbones", images * resnet18_macs(c.backbone_width, c.input_size));
+  add("backbones", "", images * resnet18_macs(c.backbone_width, c.input_size));
   // Folded (model/folded_spatial.h): no output projection of the spatial attention nor of DISG's,
   // and the OIE linear reads [a_d, a_s] (twice the inputs with DISG).
-  const bool folded = inference && c.fold_heads && spatial && !is_table2_kind(c.kind);
-  const double e = 2 * ch, out_proj = cells * e * e;
-  if (spatial) add("spatial_attention", n * (attention_macs(cells, cells, e) - (folded ? out_proj : 0.0)));
-  if (disg) {
-    // 1x1 conv and the key / value projections once per clip; queries, scores and output per object.
-    add("disg", ch * e * map_cells + 2 * map_cells * e * e +
-                    n * (2 * cells * e * e + 2 * cells * map_cells * e - (folded ? out_proj : 0.0)));
-  }
-  if (spatial) add("oie_spatial_linear", n * (folded && disg ? 2.0 : 1.0) * e * cells * h);
-  if (temporal) {
-    add("lstm_projection", 2.0 * n * t * ch * cells * 4 * h);
-    add("lstm_recurrence", 2.0 * n * t * (4 * h * h * (2 * c.lstm_layers - 1)));
-    add("temporal_attention", attention_macs(n, n, 2 * h) + n * 2 * h * h);
-  }
-  if (c.use_trg && c.use_interaction) add("trg", n * 2.0 * c.lanes * c.lane_points * h + attention_macs(n, n, h));
-  if (c.use_trg && c.use_weighting) add("trg_gate", n * h);
-  if (geometry) add("geometry", n * (t * 8.0 * 64 + 128.0 * h));
-  add("oie_mlp", n * (h * c.oie_hidden + c.oie_hidden * 2.0));
-  return parts;
-}
-
-std::vector<HeadsPart> heads_parts(const ModelConfig& c, int64_t t, int64_t n) {
-  std::vector<HeadsPart> parts{{"products"}, {"attention"}, {"read"}, {"recurrence"}, {"small"}};
-  auto add = [&](size_t kind, double macs, double weights = 0) {
-    parts[kind].flops += 2.0 * macs;
-    parts[kind].weights += weights;
-  };
-  if (is_table2_kind(c.kind)) {
-    for (const auto& [name, f] : baseline_head_flops(c, t, n))
-      if (name != "lstm_projection") add(4, f / 2);  // the bench's own stage
-    return parts;
-  }
-  const bool spatial = c.use_spatial && !c.image_free, temporal = c.use_temporal && !c.image_free;
-  const bool disg = spatial && c.use_disg, folded = c.fold_heads && spatial;
-  const bool geometry = c.use_geometry || c.image_free || (!spatial && !temporal);
-  const double ch = 8.0 * c.backbone_width, cells = static_cast<double>(c.roi_size) * c.roi_size;
-  const double map_cells = (c.input_size / 32.0) * (c.input_size / 32.0), h = c.hidden, e = 2 * ch;
+  const bool folded = inference && c.fold_heads && spatial;
+  const double e = 2 * ch;
   if (spatial) {  // Q, K, V (and the output projection unless folded), then the scores and P V
-    add(0, n * (folded ? 3.0 : 4.0) * cells * e * e);
-    add(1, n * 2 * cells * cells * e);
+    add("spatial_attention", "products", n * (folded ? 3.0 : 4.0) * cells * e * e);
+    add("spatial_attention", "attention", n * 2 * cells * cells * e);
   }
-  if (disg) {  // the 1x1 projection and keys / values once a clip; the query (and output) per object
-    add(0, ch * e * map_cells + 2 * map_cells * e * e + n * (folded ? 1.0 : 2.0) * cells * e * e);
-    add(1, n * 2 * cells * map_cells * e);
+  if (disg) {  // the 1x1 conv and the keys / values once a clip; the query (and output) per object
+    add("disg", "products", ch * e * map_cells + 2 * map_cells * e * e + n * (folded ? 1.0 : 2.0) * cells * e * e);
+    add("disg", "attention", n * 2 * cells * map_cells * e);
   }
   if (spatial) {
     const double inputs = (folded && disg ? 2.0 : 1.0) * e * cells;
-    add(2, n * inputs * h, inputs * h);
+    add("oie_spatial_linear", "read", n * inputs * h, inputs * h);
   }
   if (temporal) {
-    add(3, 2.0 * n * t * (4 * h * h * (2 * c.lstm_layers - 1)));
-    add(4, attention_macs(n, n, 2 * h) + n * 2 * h * h);
+    add("lstm_projection", "", 2.0 * n * t * ch * cells * 4 * h);
+    add("lstm_recurrence", "recurrence", 2.0 * n * t * (4 * h * h * (2 * c.lstm_layers - 1)));
+    add("temporal_attention", "small", attention_macs(n, n, 2 * h) + n * 2 * h * h);
   }
-  if (c.use_trg && c.use_interaction) add(4, n * 2.0 * c.lanes * c.lane_points * h + attention_macs(n, n, h));
-  if (c.use_trg && c.use_weighting) add(4, n * h);
-  if (geometry) add(4, n * (t * 8.0 * 64 + 128.0 * h));
-  add(4, n * (h * c.oie_hidden + c.oie_hidden * 2.0));
+  if (c.use_trg && c.use_interaction) add("trg", "small", n * 2.0 * c.lanes * c.lane_points * h + attention_macs(n, n, h));
+  if (c.use_trg && c.use_weighting) add("trg_gate", "small", n * h);
+  if (geometry) add("geometry", "small", n * (t * 8.0 * 64 + 128.0 * h));
+  add("oie_mlp", "small", n * (h * c.oie_hidden + c.oie_hidden * 2.0));
   return parts;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, double>> flops_per_clip(const ModelConfig& c, int64_t t, int64_t n, bool inference) {
+  std::vector<std::pair<std::string, double>> out;  // a name's parts lie next to each other
+  for (const CountedPart& p : counted_parts(c, t, n, inference)) {
+    if (!out.empty() && out.back().first == p.name)
+      out.back().second += p.flops;
+    else
+      out.emplace_back(p.name, p.flops);
+  }
+  return out;
+}
+
+std::vector<HeadsPart> heads_parts(const ModelConfig& c, int64_t t, int64_t n) {
+  std::vector<HeadsPart> out{{"products"}, {"attention"}, {"read"}, {"recurrence"}, {"small"}};
+  for (const CountedPart& p : counted_parts(c, t, n, /*inference=*/true))
+    for (HeadsPart& kind : out)
+      if (kind.kind == p.kind) {
+        kind.flops += p.flops;
+        kind.weights += p.weights;
+      }
+  return out;
 }
 
 ModelInfo describe_model(const ModelConfig& config, int64_t clip_length, int64_t objects) {
