@@ -1,7 +1,8 @@
 // The heads' large products at paper size, N = 10 (docs/inference.md "int8 heads"): each
 // PackedLinear shape in fp32 / bf16 / int8, the attention heads (batched oneDNN products against
 // LibTorch's operations on the system BLAS), and the two LSTM recurrences one after the other
-// against side by side. 2 threads, as toi runs.
+// against side by side; the few-row VNNI kernel alone, its weights in cache and in memory. 2
+// threads, as toi runs (the few-row kernel also on 1).
 //
 //   build/bench/heads_bench --benchmark_repetitions=3 --benchmark_out=heads.json --benchmark_out_format=json
 #include <ATen/Parallel.h>
@@ -13,6 +14,7 @@
 
 #include "bench_context.h"
 #include "core/process.h"
+#include "model/few_row_int8.h"
 #include "model/guidance.h"
 #include "model/lstm.h"
 #include "model/machine.h"
@@ -91,6 +93,47 @@ void BM_LstmRecurrences(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_LstmRecurrences)->ArgName("side_by_side")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The few-row VNNI kernel alone (model/few_row_int8.h), 10 rows. args: in memory (0: 64 x 16,384
+// weights, 1 MB, which stay in cache between calls; 1: 1,024 x 51,200, the LSTM projection of one
+// stream, after a 64 MB pass that evicts them), threads. In cache the kernel runs at its compute
+// rate (vpdpbusd_G_per_core: 64 multiply-adds each, against the int8 convolution's rate over the
+// threads); in memory, both bounds at once (docs/inference.md "The LSTM projection: both
+// bounds at once").
+void BM_FewRowProduct(benchmark::State& state) {
+  if (!toi::model::few_row_int8_available()) {
+    state.SkipWithError("no AVX-512 VNNI on this CPU");
+    return;
+  }
+  const bool memory = state.range(0) != 0;
+  const int threads = static_cast<int>(state.range(1));
+  const int64_t m = 10, n = memory ? 1024 : 64, k = memory ? 51200 : 16384;
+  torch::manual_seed(0);
+  const toi::model::FewRowWeights w =
+      toi::model::pack_few_row_weights(torch::randint(-127, 128, {n, k}, torch::kLong).to(torch::kChar));
+  const torch::Tensor x = torch::randint(0, 256, {m, k}, torch::kLong).to(torch::kByte);
+  torch::Tensor evict = memory ? torch::ones({int64_t{64} << 20}, torch::kByte) : torch::Tensor();
+  at::set_num_threads(threads);
+  for (auto _ : state) {
+    if (memory) {
+      state.PauseTiming();
+      evict.add_(1);
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(toi::model::few_row_product(x, w));
+  }
+  at::set_num_threads(2);
+  state.counters["weight_GBps"] = benchmark::Counter(static_cast<double>(n * k) / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["vpdpbusd_G_per_core"] =
+      benchmark::Counter(static_cast<double>(m * n * k) / 64 / 1e9 / threads, benchmark::Counter::kIsIterationInvariantRate);
+  if (memory) state.counters["read_GBps"] = toi::model::measure_read_gbps();  // the machine's, this minute
+}
+BENCHMARK(BM_FewRowProduct)
+    ->ArgNames({"memory", "threads"})
+    ->ArgsProduct({{0, 1}, {1, 2}})
+    ->MinWarmUpTime(0.2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 
