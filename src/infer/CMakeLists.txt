@@ -9,6 +9,7 @@ toi_library(toi_infer SOURCES
   yaw_source.cpp
   writers.cpp
   draw.cpp
+  clip_mean.cpp
   streaming_estimator.cpp
   precision.cpp
   predict.cpp

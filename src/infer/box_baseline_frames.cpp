@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "data/dataset.h"
+#include "prep/ego_motion.h"
 #include "run/explain.h"
 #include "run/run_scoring.h"
 
@@ -17,8 +18,6 @@ data::Drive drive_with_boxes(data::Drive drive, const BoxesFile& boxes) {
   drive.num_frames = std::max(drive.num_frames, boxes.last_frame + 1);
   return drive;
 }
-
-int intention_of(double yaw_rate, double beta) { return yaw_rate > beta ? 1 : yaw_rate < -beta ? -1 : 0; }
 
 }  // namespace
 
@@ -45,7 +44,7 @@ std::map<int, FrameResult> box_baseline_frames(const ExperimentConfig& config,
     FrameResult& r = out[c.end_frame];
     r.frame = c.end_frame;
     r.yaw_rate_deg_s = c.yaw_rate_deg_s;
-    r.intention = intention_of(c.yaw_rate_deg_s, config.model.beta);
+    r.intention = prep::intention_class(c.yaw_rate_deg_s, config.model.beta);
     r.reason_names = reasons.names;
     for (const auto& o : c.objects) {
       ObjectScore s;

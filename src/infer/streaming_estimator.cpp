@@ -7,12 +7,12 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <map>
 #include <set>
 
 #include "core/error.h"
 #include "data/dataset.h"
+#include "infer/clip_mean.h"
 #include "run/batch_builder.h"
 #include "prep/flow.h"
 #include "prep/lanes.h"
@@ -464,47 +464,6 @@ void StreamingEstimator::cache_rois(const data::Clip& clip, const torch::Tensor&
   times_.roi_computed = static_cast<int>(missing.size());
 }
 
-namespace {
-
-// acc[i] (+)= row[i] for a row of fp32 or bf16 values (bf16: the high half of an fp32, a shift).
-// Cloned per instruction set (the build has no -march): the AVX-512 clone keeps the mean
-// bound by memory, where SSE2 code was bound by its adds.
-#define TOI_ROW_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-TOI_ROW_CLONES void add_row(float* acc, const float* row, int64_t d, bool first) {
-  if (first) std::copy(row, row + d, acc);
-  else
-    for (int64_t i = 0; i < d; ++i) acc[i] += row[i];
-}
-TOI_ROW_CLONES void add_row(float* acc, const uint16_t* row, int64_t d, bool first) {
-  for (int64_t i = 0; i < d; ++i) {
-    const uint32_t bits = static_cast<uint32_t>(row[i]) << 16;
-    float f;
-    std::memcpy(&f, &bits, sizeof f);
-    acc[i] = first ? f : acc[i] + f;
-  }
-}
-TOI_ROW_CLONES void divide_row(float* acc, int64_t d, float by) {
-  for (int64_t i = 0; i < d; ++i) acc[i] /= by;
-}
-#undef TOI_ROW_CLONES
-
-// out [N, D] fp32 = the mean of rows[o * T + t] over t (each row D contiguous values: float, or
-// uint16_t holding bf16), summed in t order and divided by T as ATen's add_ then div would; the
-// objects split over the threads. At N = 10 this reads 64 MB of fp32 ROI features (2 streams x
-// 160 x 200 KB), half that in bf16.
-template <typename Value>
-void mean_over_t(const std::vector<const void*>& rows, int64_t n, int T, int64_t d, float* out) {
-  at::parallel_for(0, n, 1, [&](int64_t begin, int64_t end) {
-    for (int64_t o = begin; o < end; ++o) {
-      float* acc = out + o * d;
-      for (int t = 0; t < T; ++t) add_row(acc, static_cast<const Value*>(rows[static_cast<size_t>(o * T + t)]), d, t == 0);
-      divide_row(acc, d, static_cast<float>(T));
-    }
-  });
-}
-
-}  // namespace
-
 void StreamingEstimator::gather_features(const data::Clip& clip, model::HeadInputs& heads_in) {
   // The clip's [N, T, ...] from the cache: the ROI features averaged over T straight from the
   // cached rows (stacking N * T maps of C * R * R first costs ~100 ms at N = 10), the projections
@@ -530,10 +489,8 @@ void StreamingEstimator::gather_features(const data::Clip& clip, model::HeadInpu
         rows.push_back(r.scalar_type() == dtype ? r.data_ptr() : converted.back().data_ptr());
       }
       torch::Tensor out = torch::empty({n, first.size(0), first.size(1), first.size(2)});
-      if (dtype == torch::kBFloat16)
-        mean_over_t<uint16_t>(rows, n, T, first.numel(), out.data_ptr<float>());
-      else
-        mean_over_t<float>(rows, n, T, first.numel(), out.data_ptr<float>());
+      mean_over_t(rows, n, T, first.numel(), dtype == torch::kBFloat16 ? RowType::kBf16 : RowType::kFp32,
+                  out.data_ptr<float>());
       return out.unsqueeze(0);
     };
     heads_in.frame_roi_mean = mean(&CachedRoi::frame_roi);

@@ -161,17 +161,20 @@ std::vector<double> smooth_yaw_rates(const std::vector<YawMeasurement>& measurem
   return out;
 }
 
+int intention_class(double yaw_rate_deg_s, double beta) {
+  return yaw_rate_deg_s > beta ? 1 : yaw_rate_deg_s < -beta ? -1 : 0;
+}
+
 YawAgreement compare_yaw_rates(const std::vector<double>& estimate, const std::vector<double>& truth, double beta) {
   if (estimate.size() != truth.size())
     throw Error("compare_yaw_rates: " + std::to_string(estimate.size()) + " estimates for " +
                 std::to_string(truth.size()) + " reference frames");
-  auto intention = [beta](double e) { return e > beta ? 1 : e < -beta ? -1 : 0; };
   YawAgreement a;
   a.frames = static_cast<int>(truth.size());
   int same = 0;
   for (size_t i = 0; i < truth.size(); ++i) {
     a.mean_abs_error_deg_s += std::fabs(estimate[i] - truth[i]);
-    same += intention(estimate[i]) == intention(truth[i]);
+    same += intention_class(estimate[i], beta) == intention_class(truth[i], beta);
   }
   if (a.frames > 0) {
     a.mean_abs_error_deg_s /= a.frames;

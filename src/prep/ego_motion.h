@@ -78,6 +78,10 @@ class BackgroundMotion {
 // Throws toi::Error when no pair has an estimate (e.g. a featureless video).
 std::vector<double> smooth_yaw_rates(const std::vector<YawMeasurement>& measurements, int smooth_frames);
 
+// The driver's intention class of a yaw rate E (deg/s, + = left): +1 left (E > beta), -1 right
+// (E < -beta), 0 straight (model::intention_class is the same rule on a tensor of clips).
+int intention_class(double yaw_rate_deg_s, double beta);
+
 // How well an estimate matches a reference (e.g. the drive's OXTS), frame by frame.
 struct YawAgreement {
   int frames = 0;

@@ -1,6 +1,7 @@
 # tests of src/infer
 toi_test(infer SOURCES
   inputs_test.cpp
+  clip_mean_test.cpp
   draw_test.cpp
   streaming_test.cpp
   predict_test.cpp

@@ -45,6 +45,14 @@ TEST(CompareYawRates, ErrorAndIntentionClasses) {
   EXPECT_THROW(compare_yaw_rates({1}, {1, 2}, 2.2), Error);
 }
 
+TEST(IntentionClass, LeftAboveBetaRightBelowMinusBeta) {
+  EXPECT_EQ(intention_class(2.3, 2.2), 1);
+  EXPECT_EQ(intention_class(2.2, 2.2), 0);  // the threshold itself is straight, both sides
+  EXPECT_EQ(intention_class(-2.2, 2.2), 0);
+  EXPECT_EQ(intention_class(-2.3, 2.2), -1);
+  EXPECT_EQ(intention_class(0.0, 2.2), 0);
+}
+
 TEST(YawFromVideo, RefusesBadCameraAndFrames) {
   EXPECT_THROW(YawFromVideo({0, 0, 10, 10}, 10, {}), Error);
   EXPECT_THROW(YawFromVideo({700, 700, 600, 170}, 0, {}), Error);
