@@ -33,6 +33,15 @@ std::vector<int64_t> axis_edges(const torch::Tensor& lo, const torch::Tensor& hi
   return edges;
 }
 
+// index [K] int64 of maps in [0, maps) (else a toi::Error naming the bad one) -> its values.
+const int64_t* checked_index(const torch::Tensor& index, int64_t maps) {
+  const int64_t* mi = index.data_ptr<int64_t>();
+  for (int64_t i = 0; i < index.size(0); ++i)
+    if (mi[i] < 0 || mi[i] >= maps)
+      throw Error("roi_pool: map_index " + std::to_string(mi[i]) + " out of range [0, " + std::to_string(maps) + ")");
+  return mi;
+}
+
 // Max ROI pooling straight from the maps (no per-box copy): a loop over boxes x channels.
 // maps: [M, C, h, w]; boxes: [K, 4]; index: [K] int64 (checked) -> [K, C, R, R] fp32, and with
 // `argmax` the flat index y * w + x of each output's max in its map plane (-1: empty bin).
@@ -43,11 +52,7 @@ torch::Tensor roi_max_forward(const torch::Tensor& maps, const torch::Tensor& bo
   const torch::Tensor b = boxes.to(torch::kCPU, torch::kFloat).contiguous();
   const std::vector<int64_t> cols = axis_edges(b.select(1, 0).contiguous(), b.select(1, 2).contiguous(), r, scale, w);
   const std::vector<int64_t> rows = axis_edges(b.select(1, 1).contiguous(), b.select(1, 3).contiguous(), r, scale, h);
-  const int64_t* mi = index.data_ptr<int64_t>();
-  for (int64_t i = 0; i < k; ++i)
-    if (mi[i] < 0 || mi[i] >= x.size(0))
-      throw Error("roi_pool: map_index " + std::to_string(mi[i]) + " out of range [0, " + std::to_string(x.size(0)) +
-                  ")");
+  const int64_t* mi = checked_index(index, x.size(0));
   torch::Tensor out = torch::empty({k, c, r, r}, x.options());
   if (argmax) *argmax = torch::empty({k, c, r, r}, torch::kInt);
   const float* src = x.data_ptr<float>();
@@ -75,6 +80,60 @@ torch::Tensor roi_max_forward(const torch::Tensor& maps, const torch::Tensor& bo
           o[py * r + px] = best;
           if (arg) arg[kc * r * r + py * r + px] = static_cast<int32_t>(where);
         }
+      }
+    }
+  });
+  return out;
+}
+
+// best[i] = v[i] when v[i] > best[i]: roi_max_forward's comparison, channel by channel (the
+// first of equal values stays; a NaN never replaces), vectorised across channels.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void max_into(float* best, const float* v, int64_t n) {
+  for (int64_t i = 0; i < n; ++i) best[i] = v[i] > best[i] ? v[i] : best[i];
+}
+
+// One bin's max for every channel: out [C] = 0 for an empty bin, else its first cell's channels,
+// then max_into each further cell in roi_max_forward's order. map: [h, w, C].
+void bin_channels(const float* map, int64_t w, int64_t c, int64_t y0, int64_t y1, int64_t x0, int64_t x1, float* out) {
+  if (y1 <= y0 || x1 <= x0) {
+    std::fill(out, out + c, 0.0f);
+    return;
+  }
+  std::copy(map + (y0 * w + x0) * c, map + (y0 * w + x0 + 1) * c, out);
+  for (int64_t yy = y0; yy < y1; ++yy)
+    for (int64_t xx = yy == y0 ? x0 + 1 : x0; xx < x1; ++xx) max_into(out, map + (yy * w + xx) * c, c);
+}
+
+// roi_max_forward without the argmax (inference), every channel of a bin at once: the maps
+// cells-first [M, h, w, C] (free when they are channels-last); 16 bins of a box at a time into a
+// buffer [16, C], written to [K, C, R, R] 16 bins a channel. The same values to the bit (RoiPool
+// tests); at paper size (10 boxes, 512 x 10 x 10 maps) one call took 1.3-1.6 ms plane by plane.
+torch::Tensor roi_max_channels(const torch::Tensor& maps, const torch::Tensor& boxes, const torch::Tensor& index,
+                               int64_t r, double scale) {
+  constexpr int64_t kBins = 16;  // bins a job
+  const torch::Tensor x = maps.to(torch::kFloat).permute({0, 2, 3, 1}).contiguous();  // [M, h, w, C]
+  const int64_t k = boxes.size(0), h = x.size(1), w = x.size(2), c = x.size(3), cells = r * r;
+  const torch::Tensor b = boxes.to(torch::kCPU, torch::kFloat).contiguous();
+  const std::vector<int64_t> cols = axis_edges(b.select(1, 0).contiguous(), b.select(1, 2).contiguous(), r, scale, w);
+  const std::vector<int64_t> rows = axis_edges(b.select(1, 1).contiguous(), b.select(1, 3).contiguous(), r, scale, h);
+  const int64_t* mi = checked_index(index, x.size(0));
+  torch::Tensor out = torch::empty({k, c, r, r});
+  const float* src = x.data_ptr<float>();
+  float* dst = out.data_ptr<float>();
+  const int64_t jobs_per_box = (cells + kBins - 1) / kBins;
+  at::parallel_for(0, k * jobs_per_box, 1, [&](int64_t begin, int64_t end) {
+    std::vector<float> buffer(static_cast<size_t>(kBins * c));  // [16, C]
+    for (int64_t job = begin; job < end; ++job) {
+      const int64_t box = job / jobs_per_box, first = job % jobs_per_box * kBins, count = std::min(kBins, cells - first);
+      const float* map = src + mi[box] * h * w * c;
+      for (int64_t j = 0; j < count; ++j) {
+        const int64_t py = (first + j) / r, px = (first + j) % r;
+        bin_channels(map, w, c, rows[2 * (box * r + py)], rows[2 * (box * r + py) + 1], cols[2 * (box * r + px)],
+                     cols[2 * (box * r + px) + 1], buffer.data() + j * c);
+      }
+      for (int64_t ch = 0; ch < c; ++ch) {
+        float* o = dst + (box * c + ch) * cells + first;
+        for (int64_t j = 0; j < count; ++j) o[j] = buffer[static_cast<size_t>(j * c + ch)];
       }
     }
   });
@@ -172,7 +231,7 @@ torch::Tensor roi_pool(const torch::Tensor& maps, const torch::Tensor& boxes, co
                                     .to(torch::kCPU, torch::kLong).contiguous();
     if (torch::GradMode::is_enabled() && maps.requires_grad())
       return RoiMaxFunction::apply(maps, boxes, index, output_size, spatial_scale);
-    return roi_max_forward(maps, boxes, index, output_size, spatial_scale, nullptr).to(maps.scalar_type());
+    return roi_max_channels(maps, boxes, index, output_size, spatial_scale).to(maps.scalar_type());
   }
   std::vector<torch::Tensor> parts;
   for (int64_t s = 0; s < k; s += kChunk) {

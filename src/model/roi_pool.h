@@ -4,7 +4,9 @@
 // reading each box's map in place. `max` follows torchvision.ops.roi_pool exactly: the box
 // is quantised to map cells with round(x * scale), split into R x R bins
 // (floor / ceil bin edges, clipped to the map), each bin's max; empty bins are 0.
-// `align` is ROI align (aligned = true, 2 x 2 bilinear samples per bin, averaged).
+// `align` is ROI align (aligned = true, 2 x 2 bilinear samples per bin, averaged). `max` without
+// gradients pools every channel of a bin at once from a cells-first copy of the maps, to the same
+// bits; with gradients it goes plane by plane and keeps each output's argmax for the backward.
 #include <torch/torch.h>
 
 #include <string>

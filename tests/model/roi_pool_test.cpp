@@ -109,6 +109,30 @@ TEST(RoiPool, MaxEqualsTorchvisionOnRandomBoxesAndSendsEachGradientToItsMax) {
   EXPECT_LE((x.grad() - expected).abs().max().item<float>(), 1e-5);
 }
 
+// Inference pools every channel of a bin at once (no argmax); training plane by plane with the
+// argmax. Both give the reference's values to the bit: channel counts past whole vectors, maps in
+// either memory format, boxes over the border (empty bins), ties from rounded values.
+TEST(RoiPool, InferenceEqualsTheTrainingPathToTheBit) {
+  torch::manual_seed(12);
+  const int64_t maps_count = 2, c = 37, cells = 10, r = 10, k = 25;
+  const torch::Tensor lo = torch::rand({k, 2}) * 360.0 - 30.0;
+  const torch::Tensor boxes = torch::cat({lo, lo + torch::rand({k, 2}) * 200.0}, 1);
+  const torch::Tensor map_index = torch::randint(maps_count, {k}, torch::kLong);
+  for (const bool channels_last : {false, true}) {
+    torch::Tensor maps = (torch::randn({maps_count, c, cells, cells}) * 4).round();  // ties
+    if (channels_last) maps = maps.contiguous(at::MemoryFormat::ChannelsLast);
+    torch::Tensor inference;
+    {
+      torch::NoGradGuard no_grad;
+      inference = roi_pool(maps, boxes, map_index, r, 1.0 / 32, "max");
+    }
+    const torch::Tensor training = roi_pool(maps.clone().requires_grad_(true), boxes, map_index, r, 1.0 / 32, "max");
+    EXPECT_TRUE(torch::equal(inference, training.detach())) << channels_last;
+    EXPECT_TRUE(torch::equal(inference, reference_roi_max(maps.contiguous(), boxes, map_index, r, 1.0 / 32)))
+        << channels_last;
+  }
+}
+
 TEST(RoiPool, MaxKeepsTheDtypeAndRejectsABadMapIndex) {
   const torch::Tensor maps = torch::randn({2, 3, 10, 10});
   const torch::Tensor boxes = torch::tensor({{10.f, 20.f, 200.f, 150.f}});
