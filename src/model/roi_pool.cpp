@@ -42,22 +42,35 @@ const int64_t* checked_index(const torch::Tensor& index, int64_t maps) {
   return mi;
 }
 
-// Max ROI pooling straight from the maps (no per-box copy): a loop over boxes x channels.
-// maps: [M, C, h, w]; boxes: [K, 4]; index: [K] int64 (checked) -> [K, C, R, R] fp32, and with
-// `argmax` the flat index y * w + x of each output's max in its map plane (-1: empty bin).
+// Every box's bins, for both max paths: (start, end) map cells per box and bin along x (cols)
+// and y (rows) from axis_edges, and each box's map (index checked against `maps`).
+struct BoxBins {
+  std::vector<int64_t> cols, rows;
+  const int64_t* map = nullptr;  // [K]
+};
+BoxBins box_bins(const torch::Tensor& boxes, const torch::Tensor& index, int64_t r, double scale, int64_t h,
+                 int64_t w, int64_t maps) {
+  const torch::Tensor b = boxes.to(torch::kCPU, torch::kFloat).contiguous();
+  return {axis_edges(b.select(1, 0).contiguous(), b.select(1, 2).contiguous(), r, scale, w),
+          axis_edges(b.select(1, 1).contiguous(), b.select(1, 3).contiguous(), r, scale, h), checked_index(index, maps)};
+}
+
+// Max ROI pooling straight from the maps (no per-box copy), for training: a loop over boxes x
+// channels. maps: [M, C, h, w]; boxes: [K, 4]; index: [K] int64 (checked) -> [K, C, R, R] fp32,
+// and in `argmax` the flat index y * w + x of each output's max in its map plane (-1: empty bin).
 torch::Tensor roi_max_forward(const torch::Tensor& maps, const torch::Tensor& boxes, const torch::Tensor& index,
-                              int64_t r, double scale, torch::Tensor* argmax) {
+                              int64_t r, double scale, torch::Tensor& argmax) {
   const torch::Tensor x = maps.to(torch::kFloat).contiguous();
   const int64_t k = boxes.size(0), c = x.size(1), h = x.size(2), w = x.size(3);
-  const torch::Tensor b = boxes.to(torch::kCPU, torch::kFloat).contiguous();
-  const std::vector<int64_t> cols = axis_edges(b.select(1, 0).contiguous(), b.select(1, 2).contiguous(), r, scale, w);
-  const std::vector<int64_t> rows = axis_edges(b.select(1, 1).contiguous(), b.select(1, 3).contiguous(), r, scale, h);
-  const int64_t* mi = checked_index(index, x.size(0));
+  const BoxBins bins = box_bins(boxes, index, r, scale, h, w, x.size(0));
+  const std::vector<int64_t>& cols = bins.cols;
+  const std::vector<int64_t>& rows = bins.rows;
+  const int64_t* mi = bins.map;
   torch::Tensor out = torch::empty({k, c, r, r}, x.options());
-  if (argmax) *argmax = torch::empty({k, c, r, r}, torch::kInt);
+  argmax = torch::empty({k, c, r, r}, torch::kInt);
   const float* src = x.data_ptr<float>();
   float* dst = out.data_ptr<float>();
-  int32_t* arg = argmax ? argmax->data_ptr<int32_t>() : nullptr;
+  int32_t* arg = argmax.data_ptr<int32_t>();
   at::parallel_for(0, k * c, 64, [&](int64_t begin, int64_t end) {
     for (int64_t kc = begin; kc < end; ++kc) {
       const int64_t box = kc / c, channel = kc % c;
@@ -78,7 +91,7 @@ torch::Tensor roi_max_forward(const torch::Tensor& maps, const torch::Tensor& bo
               }
             }
           o[py * r + px] = best;
-          if (arg) arg[kc * r * r + py * r + px] = static_cast<int32_t>(where);
+          arg[kc * r * r + py * r + px] = static_cast<int32_t>(where);
         }
       }
     }
@@ -113,10 +126,10 @@ torch::Tensor roi_max_channels(const torch::Tensor& maps, const torch::Tensor& b
   constexpr int64_t kBins = 16;  // bins a job
   const torch::Tensor x = maps.to(torch::kFloat).permute({0, 2, 3, 1}).contiguous();  // [M, h, w, C]
   const int64_t k = boxes.size(0), h = x.size(1), w = x.size(2), c = x.size(3), cells = r * r;
-  const torch::Tensor b = boxes.to(torch::kCPU, torch::kFloat).contiguous();
-  const std::vector<int64_t> cols = axis_edges(b.select(1, 0).contiguous(), b.select(1, 2).contiguous(), r, scale, w);
-  const std::vector<int64_t> rows = axis_edges(b.select(1, 1).contiguous(), b.select(1, 3).contiguous(), r, scale, h);
-  const int64_t* mi = checked_index(index, x.size(0));
+  const BoxBins bins = box_bins(boxes, index, r, scale, h, w, x.size(0));
+  const std::vector<int64_t>& cols = bins.cols;
+  const std::vector<int64_t>& rows = bins.rows;
+  const int64_t* mi = bins.map;
   torch::Tensor out = torch::empty({k, c, r, r});
   const float* src = x.data_ptr<float>();
   float* dst = out.data_ptr<float>();
@@ -148,7 +161,7 @@ class RoiMaxFunction : public torch::autograd::Function<RoiMaxFunction> {
                                const torch::Tensor& boxes, const torch::Tensor& index, int64_t r,
                                double scale) {
     torch::Tensor argmax;
-    torch::Tensor out = roi_max_forward(maps, boxes, index, r, scale, &argmax);
+    torch::Tensor out = roi_max_forward(maps, boxes, index, r, scale, argmax);
     ctx->save_for_backward({argmax, index});
     ctx->saved_data["maps_sizes"] = maps.sizes().vec();
     ctx->saved_data["maps_dtype"] = static_cast<int64_t>(maps.scalar_type());
